@@ -1,0 +1,80 @@
+cmake_minimum_required(VERSION 3.20)
+project(fdof LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
+
+option(FDOF_BUILD_VIEWER "Build the OpenGL viewer" ON)
+option(FDOF_SANITIZE "Build with -fsanitize=<value> (address,undefined | thread)" "")
+
+if(FDOF_SANITIZE)
+  add_compile_options(-fsanitize=${FDOF_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${FDOF_SANITIZE})
+endif()
+
+find_package(embree 3 CONFIG REQUIRED)
+find_package(TBB CONFIG REQUIRED)
+find_package(OpenEXR 3 CONFIG REQUIRED)
+find_package(glm CONFIG REQUIRED)
+find_package(TinyGLTF CONFIG REQUIRED)
+find_package(tinyobjloader CONFIG REQUIRED)
+find_package(nlohmann_json 3 CONFIG REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+
+# core: the renderer library. No GL here.
+file(GLOB FDOF_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/core/*.cpp)
+list(FILTER FDOF_CORE_SOURCES EXCLUDE REGEX "_test\\.cpp$")
+add_library(fdof_core STATIC ${FDOF_CORE_SOURCES})
+target_include_directories(fdof_core PUBLIC ${CMAKE_SOURCE_DIR})
+target_compile_options(fdof_core PRIVATE -Wall -Wextra -Wno-missing-field-initializers)
+target_compile_definitions(fdof_core PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
+target_link_libraries(fdof_core PUBLIC embree TBB::tbb OpenEXR::OpenEXR glm::glm
+  TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader nlohmann_json::nlohmann_json PkgConfig::STB)
+
+# fdof: the command line. Its parsing and commands are a library so tests and fuzzers reach them.
+file(GLOB FDOF_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/cli/*.cpp)
+list(FILTER FDOF_CLI_SOURCES EXCLUDE REGEX "(_test|main)\\.cpp$")
+add_library(fdof_cli STATIC ${FDOF_CLI_SOURCES})
+target_link_libraries(fdof_cli PUBLIC fdof_core)
+add_executable(fdof ${CMAKE_SOURCE_DIR}/app/cli/main.cpp)
+target_link_libraries(fdof PRIVATE fdof_cli)
+
+# fdof-view: the interactive viewer.
+if(FDOF_BUILD_VIEWER)
+  find_package(glfw3 3.3 CONFIG REQUIRED)
+  find_package(OpenGL REQUIRED)
+  pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
+  file(GLOB FDOF_VIEWER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/viewer/*.cpp)
+  add_executable(fdof-view ${FDOF_VIEWER_SOURCES})
+  target_link_libraries(fdof-view PRIVATE fdof_core PkgConfig::IMGUI glfw OpenGL::GL)
+  target_compile_definitions(fdof-view PRIVATE FDOF_SHADER_DIR="${CMAKE_SOURCE_DIR}/shaders")
+endif()
+
+# One gtest runner for every foo_test.cpp.
+enable_testing()
+find_package(GTest REQUIRED)
+file(GLOB FDOF_TEST_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_SOURCE_DIR}/core/*_test.cpp ${CMAKE_SOURCE_DIR}/app/cli/*_test.cpp ${CMAKE_SOURCE_DIR}/tests/*_test.cpp)
+add_executable(fdof_tests ${FDOF_TEST_SOURCES})
+target_link_libraries(fdof_tests PRIVATE fdof_cli GTest::gtest GTest::gtest_main)
+target_compile_definitions(fdof_tests PRIVATE
+  FDOF_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  FDOF_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
+  FDOF_CLI_PATH="$<TARGET_FILE:fdof>")
+add_dependencies(fdof_tests fdof)
+include(GoogleTest)
+gtest_discover_tests(fdof_tests WORKING_DIRECTORY ${CMAKE_BINARY_DIR} DISCOVERY_TIMEOUT 60)
+
+# Benchmarks.
+file(GLOB FDOF_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)
+if(FDOF_BENCH_SOURCES)
+  add_executable(fdof_bench ${FDOF_BENCH_SOURCES})
+  target_link_libraries(fdof_bench PRIVATE fdof_core)
+  target_compile_definitions(fdof_bench PRIVATE FDOF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+endif()

@@ -1,0 +1,205 @@
+// The `fdof` command line as a user meets it: exit codes, messages, files written or not.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "core/exr_io.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Run {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+Run run_fdof(const std::string& args) {
+  const std::string cmd = std::string(FDOF_CLI_PATH) + " " + args + " 2>&1";
+  Run r;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+class CommandLine : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir = fs::path(::testing::TempDir()) / ("fdof_cli_" + std::to_string(::getpid()) + "_" +
+                                            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir);
+    scene = (dir / "quad.obj").string();
+    std::ofstream(scene) << "# a lit quad\n"
+                            "v -1 -1 -3\nv 1 -1 -3\nv 1 1 -3\nv -1 1 -3\n"
+                            "f 1 2 3 4\n";
+  }
+  void TearDown() override { fs::remove_all(dir); }
+  fs::path dir;
+  std::string scene;
+  std::string out(const std::string& name) const { return (dir / name).string(); }
+  bool dir_holds_only(std::initializer_list<std::string> names) const {
+    size_t count = 0;
+    for (const auto& e : fs::directory_iterator(dir)) {
+      ++count;
+      bool expected = false;
+      for (const std::string& n : names) expected |= e.path().filename() == n;
+      if (!expected) return false;
+    }
+    return count == names.size();
+  }
+};
+
+TEST_F(CommandLine, RenderWritesEveryLayerAndAttribute) {
+  const Run r = run_fdof("render " + scene + " --width 16 --height 12 --spp 4 --focus 3 --fstop 2 --png --quiet --stats " +
+                         out("s.json") + " -o " + out("r.exr"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const fdof::ExrFile exr = fdof::read_exr(out("r.exr"));
+  EXPECT_EQ(exr.width, 16);
+  EXPECT_EQ(exr.height, 12);
+  for (const char* c : {"R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z", "albedo.R", "albedo.G", "albedo.B"})
+    EXPECT_NE(exr.find(c), nullptr) << c;
+  for (const char* a : {"renderTimeSeconds", "method", "spp", "primaryRays", "focusDistance", "apertureDiameter", "seed", "scene"})
+    EXPECT_EQ(exr.attributes.count(a), 1u) << a;
+  EXPECT_EQ(std::get<int>(exr.attributes.at("spp")), 4);
+  EXPECT_EQ(std::get<std::string>(exr.attributes.at("method")), "stratified");
+  EXPECT_FLOAT_EQ(std::get<float>(exr.attributes.at("focusDistance")), 3.0f);
+  // The OBJ has no camera: the default one frames the bounding sphere (radius sqrt(2)) in a
+  // 40 degree field of view from 1.05 r / sin(20 deg) in front of its centre, so the quad at
+  // the centre of the image is 4.3416 m away.
+  EXPECT_NEAR(exr.find("Z")->values[6 * 16 + 8], 1.05 * std::sqrt(2.0) / std::sin(20.0 * M_PI / 180.0), 1e-3);
+  EXPECT_TRUE(fs::exists(out("r.png")));
+  std::ifstream stats(out("s.json"));
+  std::stringstream ss;
+  ss << stats.rdbuf();
+  EXPECT_NE(ss.str().find("\"primary_rays\""), std::string::npos);
+  EXPECT_NE(ss.str().find("\"stages\""), std::string::npos);
+  EXPECT_NE(ss.str().find("\"trace\""), std::string::npos);
+}
+
+TEST_F(CommandLine, SameSeedSameImageAnyThreadCount) {
+  ASSERT_EQ(run_fdof("render " + scene + " --width 16 --height 12 --spp 8 --threads 1 --quiet -o " + out("a.exr")).exit_code, 0);
+  ASSERT_EQ(run_fdof("render " + scene + " --width 16 --height 12 --spp 8 --threads 2 --quiet -o " + out("b.exr")).exit_code, 0);
+  ASSERT_EQ(run_fdof("render " + scene + " --width 16 --height 12 --spp 8 --seed 5 --quiet -o " + out("c.exr")).exit_code, 0);
+  const auto a = fdof::read_exr(out("a.exr")), b = fdof::read_exr(out("b.exr")), c = fdof::read_exr(out("c.exr"));
+  EXPECT_EQ(a.find("R")->values, b.find("R")->values);
+  EXPECT_NE(a.find("R")->values, c.find("R")->values);
+}
+
+TEST_F(CommandLine, BadValuesAreRefusedWithExitCode2AndNoOutput) {
+  struct Case {
+    std::string args;
+    std::string must_mention;
+  };
+  const std::vector<Case> cases = {
+      {"--focus 0", "--focus"},
+      {"--focus -1", "--focus"},
+      {"--focus nan", "--focus"},
+      {"--aperture -0.1", "--aperture"},
+      {"--fstop 0", "--fstop"},
+      {"--width 0", "--width"},
+      {"--spp 0", "--spp"},
+      {"--spp many", "--spp"},
+      {"--blades 2", "--blades"},
+      {"--bounces -1", "--bounces"},
+      {"--no-such-flag", "--no-such-flag"},
+      {"--focus-at 999,999", "--focus-at"},
+      {"--focus-at 3", "--focus-at"},
+      {"--camera 7", "--camera"},
+      {"--method magic", "--method"},
+      {"--spp", "--spp"},
+  };
+  for (const Case& c : cases) {
+    const Run r = run_fdof("render " + scene + " --width 16 --height 12 --quiet " + c.args + " -o " + out("x.exr"));
+    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.must_mention), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_FALSE(fs::exists(out("x.exr"))) << c.args;
+  }
+  EXPECT_TRUE(dir_holds_only({"quad.obj"}));
+}
+
+TEST_F(CommandLine, BadScenesAreRefusedNamingTheFile) {
+  const std::string missing = out("missing.gltf");
+  Run r = run_fdof("render " + missing + " --quiet -o " + out("x.exr"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find(missing), std::string::npos) << r.output;
+  const std::string broken = out("broken.gltf");
+  std::ofstream(broken) << "{\"asset\": {\"version\": \"2.0\"}, \"meshes\": [";
+  r = run_fdof("render " + broken + " --quiet -o " + out("x.exr"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find(broken), std::string::npos) << r.output;
+  const std::string text = out("scene.txt");
+  std::ofstream(text) << "hello";
+  r = run_fdof("render " + text + " --quiet -o " + out("x.exr"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find(text), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out("x.exr")));
+  // An output into a folder that does not exist.
+  r = run_fdof("render " + scene + " --width 8 --height 6 --spp 1 --quiet -o " + out("nowhere/x.exr"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("nowhere"), std::string::npos) << r.output;
+}
+
+TEST_F(CommandLine, HelpDocumentsEveryFlagWithItsUnit) {
+  const Run r = run_fdof("render --help");
+  EXPECT_EQ(r.exit_code, 0);
+  for (const char* flag : {"--camera", "--width", "--height", "--focus", "--focus-at", "--fstop", "--aperture", "--blades",
+                           "--blade-rotation", "--method", "--spp", "--bounces", "--seed", "--threads", "--png", "--quiet",
+                           "--stats", "--outfile"})
+    EXPECT_NE(r.output.find(flag), std::string::npos) << flag;
+  EXPECT_NE(r.output.find("metres"), std::string::npos);
+  EXPECT_NE(r.output.find("degrees"), std::string::npos);
+  EXPECT_EQ(run_fdof("").exit_code, 2);
+  EXPECT_EQ(run_fdof("frobnicate").exit_code, 2);
+}
+
+TEST_F(CommandLine, InfoPrintsCountsAndTheDepthRange) {
+  const Run r = run_fdof("info " + scene);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("triangles  2"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("depth"), std::string::npos) << r.output;
+}
+
+TEST_F(CommandLine, ReportLogsErrorAgainstTimeAtEachPass) {
+  ASSERT_EQ(run_fdof("render " + scene + " --width 16 --height 12 --spp 64 --seed 1 --quiet -o " + out("ref.exr")).exit_code, 0);
+  const Run r = run_fdof("render " + scene + " --width 16 --height 12 --spp 8 --quiet --reference " + out("ref.exr") +
+                         " --report " + out("rep.csv") + " -o " + out("r.exr"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("relMSE"), std::string::npos);
+  std::ifstream csv(out("rep.csv"));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "method,seconds,primary_rays,relmse,rmse,psnr");
+  int rows = 0;
+  double last_seconds = -1.0;
+  while (std::getline(csv, line)) {
+    ++rows;
+    std::stringstream ss(line);
+    std::string method, seconds;
+    std::getline(ss, method, ',');
+    std::getline(ss, seconds, ',');
+    EXPECT_EQ(method, "stratified");
+    EXPECT_GT(std::stod(seconds), last_seconds);
+    last_seconds = std::stod(seconds);
+  }
+  EXPECT_EQ(rows, 4);  // 1, 2, 4, 8 spp
+  // A reference of the wrong size is refused.
+  ASSERT_EQ(run_fdof("render " + scene + " --width 8 --height 6 --spp 1 --quiet -o " + out("small.exr")).exit_code, 0);
+  const Run bad = run_fdof("render " + scene + " --width 16 --height 12 --spp 1 --quiet --reference " + out("small.exr") +
+                           " -o " + out("r2.exr"));
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("--reference"), std::string::npos);
+  EXPECT_FALSE(fs::exists(out("r2.exr")));
+}
+
+}  // namespace

@@ -1,0 +1,240 @@
+#include "app/cli/commands.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <mutex>
+
+#include "app/cli/options.h"
+#include "core/error.h"
+#include "core/exr_io.h"
+#include "core/metrics.h"
+#include "core/render_output.h"
+
+namespace fdof::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// A progress bar on stderr, shown only once the work has run for a second.
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool quiet) : quiet_(quiet), start_(Clock::now()) {}
+  ~ProgressBar() { finish(); }
+  void update(float fraction) {
+    if (quiet_) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
+    if (elapsed < 1.0) return;
+    const int percent = std::clamp(int(fraction * 100.0f), 0, 100);
+    if (percent == last_percent_) return;
+    last_percent_ = percent;
+    const int width = 40, filled = percent * width / 100;
+    std::fprintf(stderr, "\r[%.*s%*s] %3d%% %6.1fs", filled, "========================================", width - filled,
+                 "", percent, elapsed);
+    std::fflush(stderr);
+    shown_ = true;
+  }
+  void finish() {
+    if (shown_) std::fprintf(stderr, "\n");
+    shown_ = false;
+  }
+
+ private:
+  bool quiet_;
+  Clock::time_point start_;
+  std::mutex mutex_;
+  int last_percent_ = -1;
+  bool shown_ = false;
+};
+
+Image read_reference(const std::string& path, int width, int height) {
+  const ExrFile ref = read_exr(path);
+  const ExrChannel* r = ref.find("R");
+  const ExrChannel* g = ref.find("G");
+  const ExrChannel* b = ref.find("B");
+  if (!r || !g || !b) throw InputError("--reference", path, "has no R, G, B channels");
+  if (ref.width != width || ref.height != height)
+    throw InputError("--reference", path,
+                     "is " + std::to_string(ref.width) + "x" + std::to_string(ref.height) + ", the render is " +
+                         std::to_string(width) + "x" + std::to_string(height));
+  Image img(width, height, 3);
+  for (size_t p = 0; p < img.pixel_count(); ++p) {
+    img.pixels[p * 3 + 0] = r->values[p];
+    img.pixels[p * 3 + 1] = g->values[p];
+    img.pixels[p * 3 + 2] = b->values[p];
+  }
+  return img;
+}
+
+std::string png_path_for(const std::string& exr_path) {
+  const size_t dot = exr_path.rfind('.');
+  const size_t slash = exr_path.rfind('/');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return exr_path + ".png";
+  return exr_path.substr(0, dot) + ".png";
+}
+
+void check_output_path(const std::string& flag, const std::string& path, const std::string& extension) {
+  const bool ok = path.size() >= extension.size() &&
+                  std::equal(extension.rbegin(), extension.rend(), path.rbegin(),
+                             [](char a, char b) { return std::tolower((unsigned char)a) == std::tolower((unsigned char)b); });
+  if (!ok) throw InputError(flag, path, "must end in " + extension);
+}
+
+}  // namespace
+
+int run_render(const std::vector<std::string>& args) {
+  const ParsedArgs parsed = parse_flags("render", args, render_flags());
+  if (parsed.has("--help")) {
+    std::printf("%s", command_help("render", "SCENE [flags] -o OUT.exr", render_flags()).c_str());
+    return 0;
+  }
+  const RenderOptions o = parse_render_options(parsed);
+  check_output_path("--outfile", o.output, ".exr");
+  if (!o.stats_path.empty()) check_output_path("--stats", o.stats_path, ".json");
+  if (!o.report_path.empty()) check_output_path("--report", o.report_path, ".csv");
+
+  const Scene scene = load_scene(o.scene);
+  const auto context = make_scene_context(scene);
+  const ResolvedCamera cam = resolve_camera(scene, *context, o.camera);
+  RenderParams params = o.params;
+  params.width = cam.camera.width;
+  params.height = cam.camera.height;
+
+  Image reference;
+  if (!o.reference_path.empty()) reference = read_reference(o.reference_path, params.width, params.height);
+
+  ProgressBar bar(o.quiet);
+  StratifiedRender render(*context, cam.camera, params);
+  std::string report = "method,seconds,primary_rays,relmse,rmse,psnr\n";
+  // With a report, passes double the sample count so that the error is logged at 1, 2, 4, ... spp.
+  int done = 0;
+  while (done < params.spp) {
+    const int pass = o.report_path.empty() ? params.spp : std::min(std::max(done, 1), params.spp - done);
+    render.add_samples(pass, nullptr, [&](float f) { bar.update((float(done) + f * float(pass)) / float(params.spp)); });
+    done = render.samples_done();
+    if (!o.report_path.empty()) {
+      const RenderResult r = render.result();
+      const Image rgb = beauty_rgb(r.beauty);
+      char line[256];
+      std::snprintf(line, sizeof line, "%s,%.6f,%llu,%.8g,%.8g,%.4f\n", o.method.c_str(), r.stats.total_seconds,
+                    (unsigned long long)r.stats.rays.camera, relative_mse(rgb, reference), rmse(rgb, reference),
+                    psnr(rgb, reference));
+      report += line;
+    }
+  }
+  bar.finish();
+  const RenderResult result = render.result();
+
+  RenderMetadata meta;
+  meta.scene = o.scene;
+  meta.method = o.method;
+  meta.focus_distance = cam.lens.focus_distance;
+  meta.aperture_diameter = cam.lens.aperture_diameter;
+  meta.fstop = cam.fstop;
+  meta.blades = cam.lens.blades;
+  meta.blade_rotation = cam.lens.blade_rotation;
+  meta.seed = params.seed;
+  meta.bounces = params.bounces;
+  write_exr(o.output, make_render_exr(result, meta));
+  if (o.png) write_png_tonemapped(png_path_for(o.output), beauty_rgb(result.beauty));
+  if (!o.stats_path.empty()) write_text_file(o.stats_path, render_stats_json(result.stats));
+  if (!o.report_path.empty()) write_text_file(o.report_path, report);
+
+  if (!o.quiet) {
+    std::fprintf(stderr, "fdof: %s %dx%d, %d spp, focus %.4g m, aperture %.4g m (f/%.3g): %.2f s, %llu primary rays\n",
+                 o.method.c_str(), params.width, params.height, result.stats.spp, double(cam.lens.focus_distance),
+                 double(cam.lens.aperture_diameter), double(cam.fstop), result.stats.total_seconds,
+                 (unsigned long long)result.stats.rays.camera);
+  }
+  if (!reference.pixels.empty()) {
+    const Image rgb = beauty_rgb(result.beauty);
+    std::printf("error against %s: relMSE %.6g, RMSE %.6g, PSNR %.2f dB, time %.3f s\n", o.reference_path.c_str(),
+                relative_mse(rgb, reference), rmse(rgb, reference), psnr(rgb, reference), result.stats.total_seconds);
+  }
+  return 0;
+}
+
+int run_info(const std::vector<std::string>& args) {
+  const ParsedArgs parsed = parse_flags("info", args, info_flags());
+  if (parsed.has("--help")) {
+    std::printf("%s", command_help("info", "SCENE [camera flags]", info_flags()).c_str());
+    return 0;
+  }
+  if (parsed.positional.size() != 1) throw InputError("fdof info", "", "needs exactly one SCENE file");
+  const std::string path = parsed.positional[0];
+  const CameraSettings settings = parse_camera_settings(parsed);
+  const Scene scene = load_scene(path);
+  size_t triangles = 0, vertices = 0;
+  for (const Mesh& m : scene.meshes) {
+    triangles += m.triangles.size();
+    vertices += m.positions.size();
+  }
+  size_t emissive = 0;
+  for (const Material& m : scene.materials) emissive += material_is_emissive(scene, m) ? 1 : 0;
+  const Bounds b = scene_bounds(scene);
+  std::printf("scene      %s\n", path.c_str());
+  std::printf("meshes     %zu\ntriangles  %zu\nvertices   %zu\n", scene.meshes.size(), triangles, vertices);
+  std::printf("materials  %zu (%zu emissive)\ntextures   %zu\n", scene.materials.size(), emissive, scene.textures.size());
+  std::printf("lights     %zu punctual", scene.lights.size());
+  for (const PunctualLight& l : scene.lights)
+    std::printf("; %s '%s'", l.type == LightType::point ? "point" : l.type == LightType::spot ? "spot" : "directional",
+                l.name.c_str());
+  std::printf("\nenvironment %s(%g, %g, %g)\n", scene.default_environment ? "default " : "", double(scene.environment.x),
+              double(scene.environment.y), double(scene.environment.z));
+  std::printf("cameras    %zu", scene.cameras.size());
+  for (const SceneCamera& c : scene.cameras) std::printf("; '%s' yfov %.2f deg", c.name.c_str(), double(glm::degrees(c.yfov)));
+  std::printf("\n");
+  if (b.empty()) {
+    std::printf("bounds     empty\n");
+    return 0;
+  }
+  std::printf("bounds     (%g, %g, %g) to (%g, %g, %g) m\n", double(b.min.x), double(b.min.y), double(b.min.z),
+              double(b.max.x), double(b.max.y), double(b.max.z));
+  const auto context = make_scene_context(scene);
+  CameraSettings small = settings;
+  if (small.width == 0) small.width = 320;
+  const ResolvedCamera cam = resolve_camera(scene, *context, small);
+  const Image depth = render_depth_map(*context, cam.camera);
+  float zmin = kMissDepth, zmax = 0.0f;
+  size_t hits = 0;
+  for (float z : depth.pixels)
+    if (z < kMissDepth) {
+      zmin = std::min(zmin, z);
+      zmax = std::max(zmax, z);
+      ++hits;
+    }
+  std::printf("camera     '%s', focus %.4g m%s, aperture %.4g m (f/%.3g)\n", cam.scene_camera.name.c_str(),
+              double(cam.lens.focus_distance), cam.autofocused ? " (autofocus)" : "", double(cam.lens.aperture_diameter),
+              double(cam.fstop));
+  if (hits) {
+    std::printf("depth      %.4g to %.4g m seen from the camera (%.1f%% of pixels hit geometry)\n", double(zmin),
+                double(zmax), 100.0 * double(hits) / double(depth.pixel_count()));
+  } else {
+    std::printf("depth      the camera sees no geometry\n");
+  }
+  return 0;
+}
+
+int run_command_line(const std::vector<std::string>& argv) {
+  try {
+    if (argv.size() < 2 || argv[1] == "--help" || argv[1] == "-h" || argv[1] == "help") {
+      std::printf("%s", usage().c_str());
+      return argv.size() < 2 ? 2 : 0;
+    }
+    const std::string command = argv[1];
+    const std::vector<std::string> args(argv.begin() + 2, argv.end());
+    if (command == "render") return run_render(args);
+    if (command == "info") return run_info(args);
+    throw InputError("fdof", command, "unknown command (see fdof --help)");
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "fdof: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fdof: internal error: %s\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace fdof::cli

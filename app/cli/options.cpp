@@ -1,0 +1,224 @@
+#include "app/cli/options.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+
+#include "core/error.h"
+
+namespace fdof::cli {
+
+bool ParsedArgs::has(const std::string& flag) const {
+  for (const std::string& s : switches)
+    if (s == flag) return true;
+  return values.count(flag) > 0;
+}
+
+const std::string* ParsedArgs::value(const std::string& flag) const {
+  auto it = values.find(flag);
+  return it == values.end() ? nullptr : &it->second;
+}
+
+ParsedArgs parse_flags(const std::string& command, const std::vector<std::string>& args,
+                       const std::vector<FlagSpec>& flags) {
+  ParsedArgs out;
+  out.command = command;
+  for (size_t i = 0; i < args.size(); ++i) {
+    std::string arg = args[i];
+    if (arg.size() > 1 && arg[0] == '-' && !(arg.size() > 1 && (std::isdigit((unsigned char)arg[1]) || arg[1] == '.'))) {
+      std::string value;
+      bool inline_value = false;
+      if (const size_t eq = arg.find('='); arg.rfind("--", 0) == 0 && eq != std::string::npos) {
+        value = arg.substr(eq + 1);
+        arg = arg.substr(0, eq);
+        inline_value = true;
+      }
+      if (arg == "-o") arg = "--outfile";
+      const FlagSpec* spec = nullptr;
+      for (const FlagSpec& f : flags)
+        if (arg == f.name) spec = &f;
+      if (!spec) throw InputError(arg, "", "unknown flag for 'fdof " + command + "' (see fdof " + command + " --help)");
+      if (!spec->value_name) {
+        if (inline_value) throw InputError(arg, "", "takes no value");
+        out.switches.push_back(arg);
+        continue;
+      }
+      if (!inline_value) {
+        if (i + 1 >= args.size()) throw InputError(arg, "", std::string("needs a value (") + spec->value_name + ")");
+        value = args[++i];
+      }
+      out.values[arg] = value;
+    } else {
+      out.positional.push_back(arg);
+    }
+  }
+  return out;
+}
+
+std::optional<int> get_int(const ParsedArgs& a, const std::string& flag, long min, long max) {
+  const std::string* v = a.value(flag);
+  if (!v) return std::nullopt;
+  errno = 0;
+  char* end = nullptr;
+  const long x = std::strtol(v->c_str(), &end, 10);
+  if (v->empty() || *end != '\0' || errno == ERANGE) throw InputError(flag, *v, "is not an integer");
+  if (x < min || x > max)
+    throw InputError(flag, *v, "must be between " + std::to_string(min) + " and " + std::to_string(max));
+  return int(x);
+}
+
+std::optional<uint64_t> get_u64(const ParsedArgs& a, const std::string& flag) {
+  const std::string* v = a.value(flag);
+  if (!v) return std::nullopt;
+  errno = 0;
+  char* end = nullptr;
+  const unsigned long long x = std::strtoull(v->c_str(), &end, 10);
+  if (v->empty() || (*v)[0] == '-' || *end != '\0' || errno == ERANGE)
+    throw InputError(flag, *v, "is not a non-negative integer");
+  return uint64_t(x);
+}
+
+std::optional<double> get_double(const ParsedArgs& a, const std::string& flag) {
+  const std::string* v = a.value(flag);
+  if (!v) return std::nullopt;
+  char* end = nullptr;
+  const double x = std::strtod(v->c_str(), &end);
+  if (v->empty() || *end != '\0') throw InputError(flag, *v, "is not a number");
+  if (!std::isfinite(x)) throw InputError(flag, *v, "must be finite");
+  return x;
+}
+
+std::optional<glm::vec2> get_pair(const ParsedArgs& a, const std::string& flag) {
+  const std::string* v = a.value(flag);
+  if (!v) return std::nullopt;
+  const size_t comma = v->find(',');
+  if (comma == std::string::npos) throw InputError(flag, *v, "must be two numbers X,Y");
+  char* end = nullptr;
+  const std::string xs = v->substr(0, comma), ys = v->substr(comma + 1);
+  const double x = std::strtod(xs.c_str(), &end);
+  if (xs.empty() || *end != '\0') throw InputError(flag, *v, "must be two numbers X,Y");
+  const double y = std::strtod(ys.c_str(), &end);
+  if (ys.empty() || *end != '\0') throw InputError(flag, *v, "must be two numbers X,Y");
+  if (!std::isfinite(x) || !std::isfinite(y)) throw InputError(flag, *v, "must be finite");
+  return glm::vec2(float(x), float(y));
+}
+
+const std::vector<FlagSpec>& camera_flags() {
+  static const std::vector<FlagSpec> flags = {
+      {"--camera", "NAME|INDEX", "scene camera by name or index (default: the first; a framing camera if none)"},
+      {"--width", "W", "image width in pixels (default 640)"},
+      {"--height", "H", "image height in pixels (default: width / the camera's aspect ratio, else 480)"},
+      {"--focus", "D", "distance of the plane in focus along the view axis, metres (default: the scene camera's, else autofocus on the image centre)"},
+      {"--focus-at", "X,Y", "focus on the surface seen at pixel (X,Y), (0,0) = top-left"},
+      {"--fstop", "N", "f-number; aperture diameter A = F / N with F = 12 mm / tan(yfov/2) (default: the scene camera's, else 2.8)"},
+      {"--aperture", "A", "aperture diameter in metres, overrides --fstop; 0 = pinhole"},
+      {"--blades", "N", "aperture blades: 0 = disk (default), 3..64 = regular polygon"},
+      {"--blade-rotation", "DEG", "rotation of the polygonal aperture, degrees (default 0)"},
+  };
+  return flags;
+}
+
+static std::vector<FlagSpec> with_camera(std::vector<FlagSpec> own) {
+  std::vector<FlagSpec> all = camera_flags();
+  all.insert(all.end(), own.begin(), own.end());
+  all.push_back({"--help", nullptr, "print this help"});
+  return all;
+}
+
+const std::vector<FlagSpec>& render_flags() {
+  static const std::vector<FlagSpec> flags = with_camera({
+      {"--method", "NAME", "rendering method: stratified (default)"},
+      {"--spp", "N", "samples per pixel, each a camera ray through its own lens point (default 64)"},
+      {"--bounces", "N", "indirect bounces: 0 = direct light only, as in the paper's figures (default 1)"},
+      {"--seed", "S", "seed of every random choice (default 0)"},
+      {"--threads", "T", "worker threads, 0 = all cores (default 0); the image does not depend on it"},
+      {"--outfile", "OUT.exr", "output OpenEXR file (also -o); required"},
+      {"--png", nullptr, "also write a tone-mapped PNG preview beside the EXR"},
+      {"--quiet", nullptr, "no progress bar"},
+      {"--stats", "FILE.json", "write timings, ray and sample counts as JSON"},
+      {"--reference", "REF.exr", "report the error against this reference when the render ends"},
+      {"--report", "FILE.csv", "log error against time at each progressive pass (needs --reference)"},
+  });
+  return flags;
+}
+
+const std::vector<FlagSpec>& info_flags() {
+  static const std::vector<FlagSpec> flags = with_camera({});
+  return flags;
+}
+
+CameraSettings parse_camera_settings(const ParsedArgs& a) {
+  CameraSettings s;
+  if (const std::string* v = a.value("--camera")) s.camera = *v;
+  if (auto w = get_int(a, "--width", 1, 65536)) s.width = *w;
+  if (auto h = get_int(a, "--height", 1, 65536)) s.height = *h;
+  if (auto f = get_double(a, "--focus")) {
+    if (!(*f > 0.0)) throw InputError("--focus", *a.value("--focus"), "must be a distance > 0 metres");
+    s.focus = float(*f);
+  }
+  if (auto p = get_pair(a, "--focus-at")) s.focus_at = *p;
+  if (s.focus && s.focus_at) throw InputError("--focus-at", "", "give either --focus or --focus-at, not both");
+  if (auto n = get_double(a, "--fstop")) {
+    if (!(*n > 0.0)) throw InputError("--fstop", *a.value("--fstop"), "must be a positive f-number");
+    s.fstop = float(*n);
+  }
+  if (auto ap = get_double(a, "--aperture")) {
+    if (*ap < 0.0) throw InputError("--aperture", *a.value("--aperture"), "must be a diameter >= 0 metres");
+    s.aperture = float(*ap);
+  }
+  if (auto b = get_int(a, "--blades", 0, 64)) {
+    if (*b == 1 || *b == 2) throw InputError("--blades", *a.value("--blades"), "must be 0 (a disk) or 3 to 64");
+    s.blades = *b;
+  }
+  if (auto r = get_double(a, "--blade-rotation")) s.blade_rotation = float(*r);
+  return s;
+}
+
+RenderOptions parse_render_options(const ParsedArgs& a) {
+  RenderOptions o;
+  if (a.positional.size() != 1)
+    throw InputError("fdof render", "", a.positional.empty() ? "needs a SCENE file" : "takes one SCENE file, got " + std::to_string(a.positional.size()));
+  o.scene = a.positional[0];
+  if (const std::string* v = a.value("--outfile")) o.output = *v;
+  if (o.output.empty()) throw InputError("--outfile", "", "an output file is required (-o OUT.exr)");
+  o.camera = parse_camera_settings(a);
+  if (const std::string* v = a.value("--method")) o.method = *v;
+  if (o.method != "stratified") throw InputError("--method", o.method, "unknown method; available: stratified");
+  if (auto n = get_int(a, "--spp", 1, 1 << 24)) o.params.spp = *n;
+  if (auto n = get_int(a, "--bounces", 0, 64)) o.params.bounces = *n;
+  if (auto s = get_u64(a, "--seed")) o.params.seed = *s;
+  if (auto t = get_int(a, "--threads", 0, 1024)) o.params.threads = *t;
+  o.png = a.has("--png");
+  o.quiet = a.has("--quiet");
+  if (const std::string* v = a.value("--stats")) o.stats_path = *v;
+  if (const std::string* v = a.value("--reference")) o.reference_path = *v;
+  if (const std::string* v = a.value("--report")) o.report_path = *v;
+  if (!o.report_path.empty() && o.reference_path.empty())
+    throw InputError("--report", o.report_path, "needs --reference REF.exr to measure the error against");
+  return o;
+}
+
+std::string command_help(const std::string& command, const std::string& synopsis, const std::vector<FlagSpec>& flags) {
+  std::ostringstream out;
+  out << "usage: fdof " << command << " " << synopsis << "\n\nflags:\n";
+  for (const FlagSpec& f : flags) {
+    std::string left = std::string("  ") + f.name + (f.value_name ? std::string(" ") + f.value_name : "");
+    if (left.size() < 26) left.resize(26, ' ');
+    else left += "\n" + std::string(26, ' ');
+    out << left << f.help << "\n";
+  }
+  return out.str();
+}
+
+std::string usage() {
+  return "fdof: adaptive depth-of-field rendering driven by a frequency analysis of light\n"
+         "(Soler et al., Fourier Depth of Field, ACM TOG 2009).\n\n"
+         "usage: fdof COMMAND [flags]\n\n"
+         "commands:\n"
+         "  render SCENE -o OUT.exr   render a scene (glTF 2.0 .gltf/.glb or OBJ) to a multi-layer EXR\n"
+         "  info SCENE                counts, bounds, lights, cameras and the depth range seen by the camera\n\n"
+         "fdof COMMAND --help lists a command's flags. Exit codes: 0 success, 2 bad input, 1 internal error.\n";
+}
+
+}  // namespace fdof::cli

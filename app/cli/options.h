@@ -1,0 +1,63 @@
+// Command-line parsing for `fdof`: a table of flags per command drives both the parser and
+// --help, so every flag is documented with its unit and default where it is declared.
+#pragma once
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/render.h"
+#include "core/setup.h"
+
+namespace fdof::cli {
+
+struct FlagSpec {
+  const char* name;        // "--spp"
+  const char* value_name;  // "N", or nullptr for a switch
+  const char* help;        // what it does, with its unit and default
+};
+
+struct ParsedArgs {
+  std::string command;
+  std::vector<std::string> positional;
+  std::map<std::string, std::string> values;  // flag -> value (last one wins)
+  std::vector<std::string> switches;
+  bool has(const std::string& flag) const;
+  const std::string* value(const std::string& flag) const;
+};
+
+// Throws InputError naming the flag: unknown flags, a missing value, a repeated positional.
+ParsedArgs parse_flags(const std::string& command, const std::vector<std::string>& args,
+                       const std::vector<FlagSpec>& flags);
+
+// Typed getters: InputError(flag, value, why) when the value does not parse or is out of range.
+std::optional<int> get_int(const ParsedArgs& a, const std::string& flag, long min, long max);
+std::optional<double> get_double(const ParsedArgs& a, const std::string& flag);
+std::optional<glm::vec2> get_pair(const ParsedArgs& a, const std::string& flag);
+std::optional<uint64_t> get_u64(const ParsedArgs& a, const std::string& flag);
+
+// The options of `fdof render`.
+struct RenderOptions {
+  std::string scene;
+  std::string output;           // -o / --outfile
+  CameraSettings camera;
+  RenderParams params;
+  std::string method = "stratified";
+  bool png = false;
+  bool quiet = false;
+  std::string stats_path;       // --stats FILE.json
+  std::string reference_path;   // --reference REF.exr
+  std::string report_path;      // --report FILE.csv
+};
+
+const std::vector<FlagSpec>& camera_flags();
+const std::vector<FlagSpec>& render_flags();
+const std::vector<FlagSpec>& info_flags();
+
+CameraSettings parse_camera_settings(const ParsedArgs& a);
+RenderOptions parse_render_options(const ParsedArgs& a);
+
+std::string usage();  // the top-level help
+std::string command_help(const std::string& command, const std::string& synopsis, const std::vector<FlagSpec>& flags);
+
+}  // namespace fdof::cli

@@ -1,0 +1,92 @@
+// Progressive rendering on a worker thread for the viewer. No GL here: the worker only fills
+// snapshots; the UI thread polls them and uploads what is current.
+//
+// Generations: every restart() gets a new number and sets the cancel flag; the worker drops
+// the pass in flight (StratifiedRender checks the flag per 16x16 tile) and starts the newest
+// request. The UI never waits for the worker: restart() only swaps a request under a mutex.
+#pragma once
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "core/render.h"
+#include "core/render_output.h"
+
+namespace fdof::view {
+
+// One render the UI asks for. params.spp is the sample budget (max spp).
+struct RenderRequest {
+  Camera camera;
+  RenderParams params;
+  RenderMetadata metadata;  // what an EXR export of this render records
+};
+
+// What the worker publishes after each progressive pass.
+struct Snapshot {
+  uint64_t generation = 0;
+  RenderResult result;  // beauty RGBA, depth, normal, albedo, stats
+  RenderMetadata metadata;
+  int passes = 0;       // progressive passes done in this generation
+  int spp = 0;          // samples per pixel so far
+  uint64_t primary_rays = 0;
+  double seconds = 0.0;  // wall clock since the generation started (depth map included)
+  bool finished = false; // the sample budget is spent
+  float depth_min = 0.0f, depth_max = 0.0f;  // metres over pixels that hit geometry; 0, 0 = none
+};
+
+// Samples the next progressive pass adds: 1, 1, 2, 4, 8, ... (each pass doubles the total),
+// capped so the total never exceeds max_spp; 0 once it is reached.
+int next_pass_samples(int samples_done, int max_spp);
+
+// Nearest and farthest depth (metres) of pixels that hit geometry; {0, 0} if none do.
+std::pair<float, float> depth_range(const Image& depth);
+
+// Lowers the calling thread's scheduling priority (Linux nice +10) so that render work never
+// takes the CPU from the UI thread. Threads inherit it, so call it before spawning TBB work.
+void lower_thread_priority();
+
+class RenderSession {
+ public:
+  // The context must outlive the session.
+  explicit RenderSession(const SceneContext& context);
+  // Cancels the pass in flight and joins the worker (at most one tile of work per thread).
+  ~RenderSession();
+  RenderSession(const RenderSession&) = delete;
+  RenderSession& operator=(const RenderSession&) = delete;
+
+  // Starts a new generation rendering `request` and returns its number. Never blocks on a pass.
+  uint64_t restart(const RenderRequest& request);
+  // Changes the sample budget of the current generation without restarting it: a finished
+  // render resumes when the budget grows.
+  void set_max_spp(int max_spp);
+  // The generation of the latest restart() (0 before the first).
+  uint64_t generation() const { return generation_.load(); }
+  // Moves out the newest published snapshot, if any since the last call. It may belong to an
+  // older generation: the caller compares with generation() and drops stale ones.
+  std::optional<Snapshot> take_snapshot();
+  // The last error a render threw ("" if none).
+  std::string error() const;
+
+ private:
+  void run();
+  void render_generation(const RenderRequest& request, uint64_t generation);
+  void publish(Snapshot&& snapshot);
+
+  const SceneContext& context_;
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::optional<RenderRequest> pending_;
+  std::optional<Snapshot> slot_;
+  std::string error_;
+  bool stop_ = false;
+  std::atomic<uint64_t> generation_{0};
+  std::atomic<bool> cancel_{false};
+  std::atomic<int> max_spp_{1};
+  std::thread worker_;
+};
+
+}  // namespace fdof::view

@@ -1,0 +1,126 @@
+// `make bench`: the renderer's Embree query rate against a bare loop issuing the very same
+// queries (recorded from the renderer, replayed without shading, sampling or bookkeeping),
+// in one run on the kitchen scene at 640x480. The ratio is the renderer's efficiency.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <chrono>
+#include <cstdio>
+#include <string>
+
+#include "core/render.h"
+#include "core/setup.h"
+
+using namespace fdof;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Replays the log in chunks on all cores; returns seconds. `sink` keeps the work observable.
+double replay(const RayTracer& tracer, const std::vector<LoggedRay>& rays, uint64_t& sink) {
+  // Chunk boundaries never split a packet.
+  std::vector<size_t> starts;
+  for (size_t i = 0; i < rays.size();) {
+    starts.push_back(i);
+    size_t end = std::min(rays.size(), i + 4096);
+    while (end < rays.size() && rays[end].kind == LoggedRay::packet16 && rays[end].lane_count == 0) ++end;
+    i = end;
+  }
+  starts.push_back(rays.size());
+  std::atomic<uint64_t> hits{0};
+  const auto t0 = Clock::now();
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, starts.size() - 1), [&](const tbb::blocked_range<size_t>& r) {
+    set_ftz_daz();
+    uint64_t local = 0;
+    RayPacket16 packet;
+    Hit hit16[16];
+    for (size_t c = r.begin(); c != r.end(); ++c) {
+      for (size_t i = starts[c]; i < starts[c + 1];) {
+        const LoggedRay& ray = rays[i];
+        if (ray.kind == LoggedRay::packet16) {
+          const int n = std::max<int>(1, ray.lane_count);
+          packet.active = n;
+          for (int k = 0; k < n; ++k) {
+            packet.origin[k] = rays[i + k].origin;
+            packet.direction[k] = rays[i + k].direction;
+            packet.tmin[k] = rays[i + k].tmin;
+          }
+          tracer.intersect16(packet, hit16);
+          for (int k = 0; k < n; ++k) local += hit16[k].valid();
+          i += size_t(n);
+        } else if (ray.kind == LoggedRay::shadow) {
+          local += tracer.occluded(ray.origin, ray.direction, ray.tmin, ray.tmax);
+          ++i;
+        } else {
+          local += tracer.intersect(ray.origin, ray.direction, ray.tmin, ray.tmax).valid();
+          ++i;
+        }
+      }
+    }
+    hits += local;
+  });
+  sink += hits;
+  return seconds_since(t0);
+}
+
+void bench_ray_rate(const std::string& scene_path) {
+  const Scene scene = load_scene(scene_path);
+  const auto context = make_scene_context(scene);
+  CameraSettings settings;
+  settings.width = 640;
+  settings.height = 480;
+  const ResolvedCamera cam = resolve_camera(scene, *context, settings);
+  RenderParams params;
+  params.width = 640;
+  params.height = 480;
+  params.bounces = 1;
+  const int spp = 8;
+
+  // 1. The renderer, timed: rate over the tracing pass only (the depth map is a separate stage).
+  StratifiedRender timed(*context, cam.camera, params);
+  const RayCounts before = timed.stats().rays;
+  timed.add_samples(spp);
+  RayCounts rays = timed.stats().rays;
+  rays.camera -= before.camera;
+  const double render_seconds = timed.stats().stage_seconds("trace");
+
+  // 2. The same render again with every query logged (not timed), then the bare replay.
+  StratifiedRender logged(*context, cam.camera, params);
+  RayLog* log = make_ray_log();
+  context->tracer->set_ray_log(log);
+  logged.add_samples(spp);
+  context->tracer->set_ray_log(nullptr);
+  std::vector<LoggedRay> all = collect_ray_log(log);
+  destroy_ray_log(log);
+  uint64_t sink = 0;
+  replay(*context->tracer, all, sink);  // warm-up
+  const double bare_seconds = replay(*context->tracer, all, sink);
+
+  const double queries = double(rays.total());
+  size_t triangles = 0;
+  for (const Mesh& m : scene.meshes) triangles += m.triangles.size();
+  std::printf("ray rate, %s (%zu triangles), 640x480, %d spp, 1 bounce, all cores:\n", scene_path.c_str(), triangles, spp);
+  std::printf("  renderer queries: %.0f camera + %.0f shadow + %.0f bounce = %.3g in %.3f s: %.2f M queries/s\n",
+              double(rays.camera), double(rays.shadow), double(rays.bounce), queries, render_seconds,
+              queries / render_seconds * 1e-6);
+  std::printf("  bare replay of the logged queries: %.3g in %.3f s: %.2f M queries/s\n", double(all.size()), bare_seconds,
+              double(all.size()) / bare_seconds * 1e-6);
+  std::printf("  renderer / bare rate: %.1f%% (target >= 60%%)   [checksum %llu]\n",
+              100.0 * (queries / render_seconds) / (double(all.size()) / bare_seconds), (unsigned long long)sink);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string root = FDOF_SOURCE_DIR;
+  const std::string scene = argc > 1 ? argv[1] : root + "/assets/scenes/kitchen/kitchen.gltf";
+  try {
+    bench_ray_rate(scene);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fdof_bench: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

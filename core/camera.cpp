@@ -1,0 +1,69 @@
+#include "core/camera.h"
+
+#include <cmath>
+
+#include "core/sampling.h"
+
+namespace fdof {
+
+float focal_length_from_yfov(float yfov_radians) {
+  constexpr float kHalfSensorHeight = 0.012f;  // metres (a 24 mm sensor height)
+  return kHalfSensorHeight / std::tan(0.5f * yfov_radians);
+}
+
+float aperture_from_fstop(float yfov_radians, float fstop) { return focal_length_from_yfov(yfov_radians) / fstop; }
+
+Camera make_camera(const SceneCamera& scene_camera, int width, int height, const LensSettings& lens) {
+  Camera camera;
+  camera.origin = glm::vec3(scene_camera.camera_to_world[3]);
+  camera.rotation = glm::mat3(scene_camera.camera_to_world);
+  camera.width = width;
+  camera.height = height;
+  camera.yfov = scene_camera.yfov;
+  camera.tan_half_y = std::tan(0.5f * scene_camera.yfov);
+  camera.tan_half_x = camera.tan_half_y * float(width) / float(height);
+  camera.focus_distance = lens.focus_distance;
+  camera.aperture_radius = 0.5f * lens.aperture_diameter;
+  camera.blades = lens.blades;
+  camera.blade_rotation = glm::radians(lens.blade_rotation);
+  camera.znear = 0.0f;
+  return camera;
+}
+
+Ray generate_camera_ray(const Camera& camera, glm::vec2 film, glm::vec2 lens) {
+  // Direction of the pinhole ray through the film point, scaled so that its z is -1: it meets
+  // the focal plane at focus_distance times this vector.
+  const float x = (2.0f * film.x / float(camera.width) - 1.0f) * camera.tan_half_x;
+  const float y = (1.0f - 2.0f * film.y / float(camera.height)) * camera.tan_half_y;
+  glm::vec3 origin_cam(0.0f);
+  glm::vec3 dir_cam(x, y, -1.0f);
+  if (camera.aperture_radius > 0.0f) {
+    const glm::vec2 on_lens = camera.aperture_radius * square_to_aperture(lens, camera.blades, camera.blade_rotation);
+    origin_cam = glm::vec3(on_lens, 0.0f);
+    // (focal point - lens point) / focus_distance, written so that neither a tiny nor a huge
+    // focus distance loses precision.
+    dir_cam -= glm::vec3(on_lens / camera.focus_distance, 0.0f);
+  }
+  Ray ray;
+  ray.origin = camera.origin + camera.rotation * origin_cam;
+  ray.direction = glm::normalize(camera.rotation * dir_cam);
+  ray.tmin = 0.0f;
+  return ray;
+}
+
+float pixels_per_radian(const Camera& camera) { return 0.5f * float(camera.height) / camera.tan_half_y; }
+
+float coc_diameter_pixels(const Camera& camera, float depth) {
+  if (camera.aperture_radius <= 0.0f || !(depth > 0.0f)) return 0.0f;
+  const double a = 2.0 * double(camera.aperture_radius);
+  const double zf = camera.focus_distance;
+  const double z = depth;
+  return float(a * std::abs(z - zf) / (z * zf) * double(pixels_per_radian(camera)));
+}
+
+float view_depth(const Camera& camera, glm::vec3 p) {
+  const glm::vec3 axis = camera.rotation * glm::vec3(0, 0, -1);
+  return glm::dot(p - camera.origin, axis);
+}
+
+}  // namespace fdof

@@ -1,0 +1,63 @@
+// Multi-layer OpenEXR files: named float channels (e.g. "R", "Z", "N.X", "albedo.R") plus
+// header attributes. Writes go to a temporary file that is renamed into place, so a failure
+// never leaves a half-written file.
+#pragma once
+#include <map>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "core/image.h"
+
+namespace fdof {
+
+using ExrAttribute = std::variant<std::string, float, double, int>;
+
+struct ExrChannel {
+  std::string name;          // full channel name, layer prefix included ("albedo.R")
+  std::vector<float> values; // width * height, row 0 = top
+};
+
+struct ExrFile {
+  int width = 0;
+  int height = 0;
+  std::vector<ExrChannel> channels;
+  std::map<std::string, ExrAttribute> attributes;
+
+  const ExrChannel* find(const std::string& name) const;
+  // Adds the channels of `image` named by `names` (one per image channel).
+  void add_image(const Image& image, const std::vector<std::string>& names);
+};
+
+// Throws InputError (path, "", reason) on failure. Channels are written as 32-bit float,
+// ZIP-compressed; attributes as string, float, double or int header attributes.
+void write_exr(const std::string& path, const ExrFile& file);
+ExrFile read_exr(const std::string& path);
+
+// Tone-mapped 8-bit sRGB PNG of an RGB(A) image: value * 2^exposure, clamped, sRGB-encoded.
+void write_png_tonemapped(const std::string& path, const Image& rgb, float exposure = 0.0f);
+// 8-bit RGB(A) PNG of already-encoded bytes (w * h * channels).
+void write_png_bytes(const std::string& path, int width, int height, int channels,
+                     const unsigned char* bytes);
+
+// Writes a file atomically: `write(temp_path)` then rename to path. Removes the temporary
+// file on any exception and rethrows.
+template <class WriteFn>
+void write_atomically(const std::string& path, WriteFn&& write);
+std::string temporary_path_for(const std::string& path);
+void commit_temporary(const std::string& temp_path, const std::string& path);
+void discard_temporary(const std::string& temp_path);
+
+template <class WriteFn>
+void write_atomically(const std::string& path, WriteFn&& write) {
+  const std::string temp = temporary_path_for(path);
+  try {
+    write(temp);
+    commit_temporary(temp, path);
+  } catch (...) {
+    discard_temporary(temp);
+    throw;
+  }
+}
+
+}  // namespace fdof

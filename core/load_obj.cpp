@@ -1,0 +1,250 @@
+// Wavefront OBJ + MTL via tinyobjloader. OBJ indexes positions, normals and texcoords
+// separately; each distinct (v, vn, vt) corner becomes one vertex, so shared positions stay
+// shared and generated normals come out smooth.
+#include <tiny_obj_loader.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <map>
+#include <unordered_map>
+
+#include "core/error.h"
+#include "core/loaders.h"
+
+namespace fdof {
+namespace {
+
+struct Corner {
+  int v, vn, vt;
+  bool operator==(const Corner& o) const { return v == o.v && vn == o.vn && vt == o.vt; }
+};
+
+struct CornerHash {
+  size_t operator()(const Corner& c) const {
+    uint64_t h = uint64_t(uint32_t(c.v)) * 0x9E3779B97F4A7C15ull;
+    h ^= (uint64_t(uint32_t(c.vn)) + 0x632BE59BD9B4E019ull) * 0xC2B2AE3D27D4EB4Full;
+    h ^= (uint64_t(uint32_t(c.vt)) + 0x85EBCA77C2B2AE63ull) * 0x165667B19E3779F9ull;
+    return size_t(h ^ (h >> 29));
+  }
+};
+
+// One output mesh (one per material) while it is being filled.
+struct MeshBuilder {
+  Mesh mesh;
+  std::unordered_map<Corner, uint32_t, CornerHash> vertex_of;
+  size_t corners_with_normal = 0;
+  size_t corners_with_uv = 0;
+  size_t corners = 0;
+};
+
+void forward_warnings(const std::string& path, const std::string& text) {
+  size_t start = 0;
+  while (start < text.size()) {
+    size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    std::string line = text.substr(start, end - start);
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ' || line.back() == '.')) line.pop_back();
+    if (!line.empty()) warn(path + ": " + line);
+    start = end + 1;
+  }
+}
+
+std::string one_line(std::string s) {
+  while (!s.empty() && (s.back() == '\n' || s.back() == '\r' || s.back() == ' ')) s.pop_back();
+  for (char& c : s) {
+    if (c == '\n') c = ' ';
+  }
+  return s;
+}
+
+bool read_file(const std::string& path, std::vector<std::uint8_t>& out) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  out.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return !in.bad();
+}
+
+class ObjReader {
+ public:
+  ObjReader(const std::string& path, Scene& scene) : path_(path), folder_(parent_folder(path)), scene_(scene) {}
+
+  void read() {
+    tinyobj::ObjReaderConfig config;
+    config.triangulate = true;
+    config.vertex_color = false;
+    // tinyobjloader splits the search path at ':'; an empty path means "next to the OBJ".
+    config.mtl_search_path = folder_;
+    tinyobj::ObjReader reader;
+    bool ok = false;
+    try {
+      ok = reader.ParseFromFile(path_, config);
+    } catch (const std::exception& e) {
+      throw InputError(path_, "", std::string("malformed OBJ (") + e.what() + ")");
+    }
+    forward_warnings(path_, reader.Warning());
+    if (!ok) throw InputError(path_, "", reader.Error().empty() ? "malformed OBJ" : one_line(reader.Error()));
+    if (!reader.Error().empty()) forward_warnings(path_, reader.Error());
+
+    read_materials(reader.GetMaterials());
+    read_faces(reader.GetAttrib(), reader.GetShapes());
+  }
+
+ private:
+  void read_materials(const std::vector<tinyobj::material_t>& materials) {
+    for (const tinyobj::material_t& mt : materials) {
+      Material m;
+      m.name = mt.name;
+      m.model = MaterialModel::specular_glossy;
+      m.base_color = glm::vec3(mt.diffuse[0], mt.diffuse[1], mt.diffuse[2]);
+      m.specular_color = glm::vec3(mt.specular[0], mt.specular[1], mt.specular[2]);
+      m.phong_exponent = mt.shininess;
+      m.emissive_factor = glm::vec3(mt.emission[0], mt.emission[1], mt.emission[2]);
+      m.metallic = 0.0f;
+      m.roughness = 1.0f;
+      if (!mt.diffuse_texname.empty()) m.base_color_texture = texture_for(mt.diffuse_texname, mt.name);
+      scene_.materials.push_back(std::move(m));
+    }
+  }
+
+  int texture_for(const std::string& name, const std::string& material) {
+    std::string relative = name;
+    for (char& c : relative) {
+      if (c == '\\') c = '/';  // MTL files written on Windows
+    }
+    // The MTL is found next to the OBJ (the search path), so its relative paths resolve there.
+    const std::string file = join_path(folder_, relative);
+    const auto cached = texture_of_file_.find(file);
+    if (cached != texture_of_file_.end()) return cached->second;
+
+    Texture texture;
+    std::string why;
+    std::vector<std::uint8_t> bytes;
+    bool ok = false;
+    if (!read_file(file, bytes) || bytes.empty()) {
+      why = "cannot read the file";
+    } else {
+      ok = decode_image_file_bytes(file, bytes.data(), bytes.size(), /*srgb=*/true, texture, why);
+    }
+    if (!ok) {
+      warn(path_ + ": material '" + material + "': map_Kd '" + file + "': " + why + "; using a fallback texture");
+      texture = make_fallback_texture(file);
+    }
+    texture.name = file;
+    const int index = int(scene_.textures.size());
+    scene_.textures.push_back(std::move(texture));
+    texture_of_file_.emplace(file, index);
+    return index;
+  }
+
+  int material_slot(int material_id) {
+    if (material_id >= 0 && size_t(material_id) < scene_.materials.size()) return material_id;
+    if (default_material_ < 0) {
+      default_material_ = int(scene_.materials.size());
+      scene_.materials.push_back(make_default_material());
+    }
+    return default_material_;
+  }
+
+  void read_faces(const tinyobj::attrib_t& attrib, const std::vector<tinyobj::shape_t>& shapes) {
+    const int nv = int(std::min<size_t>(attrib.vertices.size() / 3, size_t(INT32_MAX)));
+    const int nn = int(std::min<size_t>(attrib.normals.size() / 3, size_t(INT32_MAX)));
+    const int nt = int(std::min<size_t>(attrib.texcoords.size() / 2, size_t(INT32_MAX)));
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+
+    std::map<int, size_t> builder_of_material;  // ordered: meshes come out in material order
+    std::vector<MeshBuilder> builders;
+    size_t bad_faces = 0;
+
+    for (const tinyobj::shape_t& shape : shapes) {
+      const tinyobj::mesh_t& m = shape.mesh;
+      size_t offset = 0;
+      for (size_t f = 0; f < m.num_face_vertices.size(); ++f) {
+        const size_t count = m.num_face_vertices[f];
+        if (offset + count > m.indices.size()) break;  // inconsistent tinyobj output: stop safely
+        const tinyobj::index_t* face = &m.indices[offset];
+        offset += count;
+        bool valid = count >= 3;
+        for (size_t k = 0; k < count && valid; ++k) {
+          const tinyobj::index_t& c = face[k];
+          valid = c.vertex_index >= 0 && c.vertex_index < nv && c.normal_index >= -1 && c.normal_index < nn &&
+                  c.texcoord_index >= -1 && c.texcoord_index < nt;
+        }
+        if (!valid) {
+          ++bad_faces;
+          continue;
+        }
+        const int material_id = f < m.material_ids.size() ? m.material_ids[f] : -1;
+        const int slot = material_slot(material_id);
+        auto [it, inserted] = builder_of_material.try_emplace(slot, builders.size());
+        if (inserted) {
+          builders.emplace_back();
+          builders.back().mesh.material = slot;
+          builders.back().mesh.name = scene_.materials[size_t(slot)].name;
+        }
+        MeshBuilder& b = builders[it->second];
+
+        uint32_t corner_vertex[256];
+        for (size_t k = 0; k < count; ++k) {
+          const tinyobj::index_t& c = face[k];
+          const Corner key{c.vertex_index, c.normal_index, c.texcoord_index};
+          ++b.corners;
+          if (key.vn >= 0) ++b.corners_with_normal;
+          if (key.vt >= 0) ++b.corners_with_uv;
+          auto [vit, fresh] = b.vertex_of.try_emplace(key, uint32_t(b.mesh.positions.size()));
+          if (fresh) {
+            const size_t v = size_t(key.v) * 3;
+            b.mesh.positions.emplace_back(attrib.vertices[v], attrib.vertices[v + 1], attrib.vertices[v + 2]);
+            if (key.vn >= 0) {
+              const size_t n = size_t(key.vn) * 3;
+              b.mesh.normals.emplace_back(attrib.normals[n], attrib.normals[n + 1], attrib.normals[n + 2]);
+            } else {
+              b.mesh.normals.emplace_back(nan);  // no normal: generated by finalize_scene
+            }
+            if (key.vt >= 0) {
+              const size_t t = size_t(key.vt) * 2;
+              // OBJ's v runs bottom-up, the glTF convention used everywhere here top-down.
+              b.mesh.uvs.emplace_back(attrib.texcoords[t], 1.0f - attrib.texcoords[t + 1]);
+            } else {
+              b.mesh.uvs.emplace_back(nan);
+            }
+          }
+          corner_vertex[k] = vit->second;
+        }
+        for (size_t k = 1; k + 1 < count; ++k) b.mesh.triangles.emplace_back(corner_vertex[0], corner_vertex[k], corner_vertex[k + 1]);
+      }
+    }
+    if (bad_faces > 0) {
+      warn(path_ + ": skipped " + std::to_string(bad_faces) + " faces with vertex, normal or texcoord indices out of range");
+    }
+
+    for (MeshBuilder& b : builders) {
+      // All or nothing per mesh: no normals at all means "generate"; a few missing ones
+      // stay NaN and finalize_scene repairs them with a warning. Same for uvs.
+      if (b.corners_with_normal == 0) b.mesh.normals.clear();
+      if (b.corners_with_uv == 0) b.mesh.uvs.clear();
+      scene_.meshes.push_back(std::move(b.mesh));
+    }
+  }
+
+  const std::string& path_;
+  std::string folder_;
+  Scene& scene_;
+  int default_material_ = -1;
+  std::map<std::string, int> texture_of_file_;
+};
+
+}  // namespace
+
+Scene load_obj(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "", "no such file");
+  Scene scene;
+  scene.path = path;
+  ObjReader(path, scene).read();
+  return scene;
+}
+
+}  // namespace fdof

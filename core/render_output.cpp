@@ -1,0 +1,74 @@
+#include "core/render_output.h"
+
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+
+namespace fdof {
+
+ExrFile make_render_exr(const RenderResult& result, const RenderMetadata& meta, const std::vector<ExtraLayer>& extra) {
+  ExrFile file;
+  file.width = result.beauty.width;
+  file.height = result.beauty.height;
+  file.add_image(result.beauty, {"R", "G", "B", "A"});
+  file.add_image(result.depth, {"Z"});
+  file.add_image(result.normal, {"N.X", "N.Y", "N.Z"});
+  file.add_image(result.albedo, {"albedo.R", "albedo.G", "albedo.B"});
+  for (const ExtraLayer& layer : extra) file.add_image(layer.image, {layer.name});
+  const RenderStats& s = result.stats;
+  file.attributes["renderTimeSeconds"] = float(s.total_seconds);
+  file.attributes["method"] = meta.method;
+  file.attributes["spp"] = s.spp;
+  file.attributes["primaryRays"] = double(s.rays.camera);
+  file.attributes["imageSamples"] = double(s.image_samples);
+  file.attributes["shadowRays"] = double(s.rays.shadow);
+  file.attributes["bounceRays"] = double(s.rays.bounce);
+  file.attributes["focusDistance"] = meta.focus_distance;
+  file.attributes["apertureDiameter"] = meta.aperture_diameter;
+  file.attributes["fstop"] = meta.fstop;
+  file.attributes["blades"] = meta.blades;
+  file.attributes["bladeRotation"] = meta.blade_rotation;
+  file.attributes["seed"] = std::to_string(meta.seed);
+  file.attributes["bounces"] = meta.bounces;
+  file.attributes["scene"] = meta.scene;
+  return file;
+}
+
+std::string render_stats_json(const RenderStats& stats) {
+  nlohmann::ordered_json j;
+  j["method"] = stats.method;
+  nlohmann::ordered_json seconds;
+  seconds["total"] = stats.total_seconds;
+  for (const StageTime& s : stats.stages) seconds[s.name] = s.seconds;
+  j["seconds"] = seconds;
+  j["primary_rays"] = stats.rays.camera;
+  j["shadow_rays"] = stats.rays.shadow;
+  j["bounce_rays"] = stats.rays.bounce;
+  j["image_samples"] = stats.image_samples;
+  j["spp"] = stats.spp;
+  nlohmann::ordered_json stages = nlohmann::ordered_json::array();
+  for (const StageTime& s : stats.stages) stages.push_back(s.name);
+  j["stages"] = stages;
+  return j.dump(2) + "\n";
+}
+
+void write_text_file(const std::string& path, const std::string& text) {
+  write_atomically(path, [&](const std::string& temp) {
+    std::ofstream out(temp, std::ios::binary);
+    if (!out) throw InputError(path, "", "cannot open for writing");
+    out << text;
+    out.close();
+    if (!out) throw InputError(path, "", "write failed");
+  });
+}
+
+Image beauty_rgb(const Image& rgba) {
+  Image rgb(rgba.width, rgba.height, 3);
+  for (size_t p = 0; p < rgba.pixel_count(); ++p)
+    for (int c = 0; c < 3; ++c) rgb.pixels[p * 3 + c] = rgba.pixels[p * size_t(rgba.channels) + size_t(c)];
+  return rgb;
+}
+
+}  // namespace fdof

@@ -1,0 +1,40 @@
+// What a render writes: the multi-layer EXR (beauty, Z, N, albedo, plus any extra layers a
+// method adds), its tone-mapped PNG preview and the --stats JSON. The viewer's export writes
+// the same file through the same function.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "core/exr_io.h"
+#include "core/render.h"
+
+namespace fdof {
+
+struct RenderMetadata {
+  std::string scene;         // scene path
+  std::string method;        // "stratified", ...
+  float focus_distance = 0;  // metres
+  float aperture_diameter = 0;  // metres
+  float fstop = 0;
+  int blades = 0;
+  float blade_rotation = 0;  // degrees
+  uint64_t seed = 0;
+  int bounces = 1;
+};
+
+// Extra single-channel layers, e.g. {"coc.Y", image}.
+struct ExtraLayer {
+  std::string name;
+  Image image;
+};
+
+ExrFile make_render_exr(const RenderResult& result, const RenderMetadata& meta,
+                        const std::vector<ExtraLayer>& extra = {});
+std::string render_stats_json(const RenderStats& stats);
+// Writes text to path atomically.
+void write_text_file(const std::string& path, const std::string& text);
+
+// A linear RGB image of the beauty (first three channels of an RGBA image).
+Image beauty_rgb(const Image& rgba);
+
+}  // namespace fdof

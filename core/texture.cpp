@@ -1,0 +1,232 @@
+#include "core/texture.h"
+
+#include <stb/stb_image.h>
+
+#include <algorithm>
+#include <array>
+#include <climits>
+#include <cmath>
+#include <cstring>
+
+#include "core/loaders.h"
+
+namespace fdof {
+namespace {
+
+// Brings a coordinate into one period of its wrap mode before it is turned into an integer,
+// so that huge (or non-finite) uvs cannot overflow the texel arithmetic; the texel addressed
+// is the same one the unreduced coordinate would address.
+inline float reduce_coordinate(float u, TextureWrap wrap) {
+  if (!std::isfinite(u)) return 0.0f;
+  switch (wrap) {
+    case TextureWrap::repeat:
+      return u - std::floor(u);  // [0, 1]
+    case TextureWrap::mirrored_repeat:
+      return u - 2.0f * std::floor(0.5f * u);  // [0, 2]
+    case TextureWrap::clamp_to_edge:
+    default:
+      return std::clamp(u, 0.0f, 1.0f);
+  }
+}
+
+// Texel index after reduce_coordinate: i lies in [-1, 2n] for every mode.
+inline int wrap_index(int i, int n, TextureWrap wrap) {
+  switch (wrap) {
+    case TextureWrap::repeat:
+      if (i < 0) i += n;
+      if (i >= n) i -= n;
+      break;
+    case TextureWrap::mirrored_repeat:
+      if (i < 0) i = -1 - i;
+      if (i >= 2 * n) i -= 2 * n;
+      if (i >= n) i = 2 * n - 1 - i;
+      break;
+    case TextureWrap::clamp_to_edge:
+    default:
+      break;
+  }
+  // Rounding in reduce_coordinate can land one texel outside; never read out of bounds.
+  return std::clamp(i, 0, n - 1);
+}
+
+const std::array<float, 256>& srgb8_table() {
+  static const std::array<float, 256> table = [] {
+    std::array<float, 256> t{};
+    for (int i = 0; i < 256; ++i) t[i] = srgb_to_linear(float(i) / 255.0f);
+    return t;
+  }();
+  return table;
+}
+
+const std::array<float, 256>& linear8_table() {
+  static const std::array<float, 256> table = [] {
+    std::array<float, 256> t{};
+    for (int i = 0; i < 256; ++i) t[i] = float(i) / 255.0f;
+    return t;
+  }();
+  return table;
+}
+
+}  // namespace
+
+glm::vec4 eval_texture(const Texture& texture, glm::vec2 uv) {
+  const int w = texture.width;
+  const int h = texture.height;
+  if (w <= 0 || h <= 0 || texture.texels.size() < size_t(w) * size_t(h)) {
+    return glm::vec4(1.0f, 0.0f, 1.0f, 1.0f);  // same magenta as the fallback: visibly wrong
+  }
+  const float u = reduce_coordinate(uv.x, texture.wrap_s);
+  const float v = reduce_coordinate(uv.y, texture.wrap_t);
+  const glm::vec4* texels = texture.texels.data();
+
+  if (texture.mag_filter == TextureFilter::nearest) {
+    const int x = wrap_index(int(std::floor(u * float(w))), w, texture.wrap_s);
+    const int y = wrap_index(int(std::floor(v * float(h))), h, texture.wrap_t);
+    return texels[size_t(y) * size_t(w) + size_t(x)];
+  }
+
+  // Texel centres sit at (i + 0.5) / size.
+  const float s = u * float(w) - 0.5f;
+  const float t = v * float(h) - 0.5f;
+  const float s0 = std::floor(s);
+  const float t0 = std::floor(t);
+  const float fs = s - s0;
+  const float ft = t - t0;
+  const int x0 = wrap_index(int(s0), w, texture.wrap_s);
+  const int x1 = wrap_index(int(s0) + 1, w, texture.wrap_s);
+  const int y0 = wrap_index(int(t0), h, texture.wrap_t);
+  const int y1 = wrap_index(int(t0) + 1, h, texture.wrap_t);
+  const glm::vec4* row0 = texels + size_t(y0) * size_t(w);
+  const glm::vec4* row1 = texels + size_t(y1) * size_t(w);
+  const glm::vec4 top = row0[x0] + (row0[x1] - row0[x0]) * fs;
+  const glm::vec4 bottom = row1[x0] + (row1[x1] - row1[x0]) * fs;
+  return top + (bottom - top) * ft;
+}
+
+float srgb_to_linear(float encoded) {
+  if (encoded <= 0.04045f) return encoded / 12.92f;
+  return std::pow((encoded + 0.055f) / 1.055f, 2.4f);
+}
+
+float linear_to_srgb(float linear) {
+  if (linear <= 0.0031308f) return linear * 12.92f;
+  return 1.055f * std::pow(linear, 1.0f / 2.4f) - 0.055f;
+}
+
+Texture make_fallback_texture(const std::string& name) {
+  constexpr int kSize = 8;
+  Texture t;
+  t.name = name;
+  t.width = kSize;
+  t.height = kSize;
+  t.texels.resize(kSize * kSize);
+  for (int y = 0; y < kSize; ++y) {
+    for (int x = 0; x < kSize; ++x) {
+      t.texels[y * kSize + x] = ((x + y) % 2 == 0) ? glm::vec4(1.0f, 0.0f, 1.0f, 1.0f) : glm::vec4(0.0f, 0.0f, 0.0f, 1.0f);
+    }
+  }
+  // Nearest keeps the checker crisp however far it is magnified.
+  t.mag_filter = TextureFilter::nearest;
+  t.min_filter = TextureFilter::nearest;
+  return t;
+}
+
+bool texture_from_pixels(const std::string& name, int width_px, int height_px, int components,
+                         int bits_per_channel, const std::uint8_t* pixels, std::size_t pixels_bytes,
+                         bool srgb, Texture& texture) {
+  if (width_px <= 0 || height_px <= 0 || components < 1 || components > 4) return false;
+  if (bits_per_channel != 8 && bits_per_channel != 16) return false;
+  if (pixels == nullptr) return false;
+  const size_t count = size_t(width_px) * size_t(height_px);
+  const size_t channel_bytes = size_t(bits_per_channel / 8);
+  if (count > (size_t(1) << 28) || pixels_bytes / channel_bytes / size_t(components) < count) return false;
+
+  Texture t;
+  t.name = name;
+  t.width = width_px;
+  t.height = height_px;
+  // Filled by push_back into reserved storage: one pass over the (often 64 MB) texel array
+  // instead of zero-filling it first.
+  t.texels.reserve(count);
+  const int colour_channels = components >= 3 ? 3 : 1;
+  const bool has_alpha = components == 2 || components == 4;
+  const size_t nc = size_t(components);
+
+  if (bits_per_channel == 8) {
+    const float* colour = srgb ? srgb8_table().data() : linear8_table().data();
+    const float* linear = linear8_table().data();
+    const std::uint8_t* p = pixels;
+    for (size_t i = 0; i < count; ++i, p += nc) {
+      if (colour_channels == 3) {
+        t.texels.emplace_back(colour[p[0]], colour[p[1]], colour[p[2]], has_alpha ? linear[p[3]] : 1.0f);
+      } else {
+        const float g = colour[p[0]];
+        t.texels.emplace_back(g, g, g, has_alpha ? linear[p[1]] : 1.0f);
+      }
+    }
+  } else {
+    auto channel = [&](size_t i, int k) {
+      std::uint16_t s;
+      std::memcpy(&s, pixels + (i * nc + size_t(k)) * 2, 2);  // native order, as stb_image stores it
+      const float f = float(s) * (1.0f / 65535.0f);
+      return (srgb && k < colour_channels) ? srgb_to_linear(f) : f;
+    };
+    for (size_t i = 0; i < count; ++i) {
+      if (colour_channels == 3) {
+        t.texels.emplace_back(channel(i, 0), channel(i, 1), channel(i, 2), has_alpha ? channel(i, 3) : 1.0f);
+      } else {
+        const float g = channel(i, 0);
+        t.texels.emplace_back(g, g, g, has_alpha ? channel(i, 1) : 1.0f);
+      }
+    }
+  }
+  texture = std::move(t);
+  return true;
+}
+
+bool decode_image_file_bytes(const std::string& name, const std::uint8_t* bytes, std::size_t size_bytes,
+                             bool srgb, Texture& texture, std::string& why) {
+  if (bytes == nullptr || size_bytes == 0) {
+    why = "no image data";
+    return false;
+  }
+  if (size_bytes > size_t(INT_MAX)) {
+    why = "image data larger than 2 GiB";
+    return false;
+  }
+  const int size = int(size_bytes);
+  int w = 0, h = 0, comp = 0;
+  if (!stbi_info_from_memory(bytes, size, &w, &h, &comp)) {
+    const char* reason = stbi_failure_reason();
+    why = std::string("cannot decode image (") + (reason ? reason : "unknown format") + ")";
+    return false;
+  }
+  // Checked before decoding so that a forged header cannot make stb allocate gigabytes.
+  if (w <= 0 || h <= 0 || size_t(w) * size_t(h) > (size_t(1) << 28)) {
+    why = "image dimensions " + std::to_string(w) + "x" + std::to_string(h) + " out of range";
+    return false;
+  }
+  int bits = 8;
+  void* data = nullptr;
+  if (stbi_is_16_bit_from_memory(bytes, size)) {
+    data = stbi_load_16_from_memory(bytes, size, &w, &h, &comp, 0);
+    bits = 16;
+  }
+  if (data == nullptr) {
+    data = stbi_load_from_memory(bytes, size, &w, &h, &comp, 0);
+    bits = 8;
+  }
+  if (data == nullptr) {
+    const char* reason = stbi_failure_reason();
+    why = std::string("cannot decode image (") + (reason ? reason : "unknown") + ")";
+    return false;
+  }
+  const size_t data_bytes = size_t(w) * size_t(h) * size_t(comp) * size_t(bits / 8);
+  const bool ok = texture_from_pixels(name, w, h, comp, bits, static_cast<const std::uint8_t*>(data),
+                                      data_bytes, srgb, texture);
+  stbi_image_free(data);
+  if (!ok) why = "unsupported image layout";
+  return ok;
+}
+
+}  // namespace fdof
