@@ -355,15 +355,14 @@ class GltfReader {
       }
       m.metallic = float(pbr.metallicFactor);
       m.roughness = float(pbr.roughnessFactor);
-      m.base_color_texture = texture_for(pbr.baseColorTexture.index, pbr.baseColorTexture.texCoord, true, item + ".baseColorTexture");
-      m.metallic_roughness_texture = texture_for(pbr.metallicRoughnessTexture.index, pbr.metallicRoughnessTexture.texCoord,
-                                                 false, item + ".metallicRoughnessTexture");
-      m.normal_texture = texture_for(gm.normalTexture.index, gm.normalTexture.texCoord, false, item + ".normalTexture");
+      m.base_color_texture = texture_for(pbr.baseColorTexture, true, item + ".baseColorTexture");
+      m.metallic_roughness_texture = texture_for(pbr.metallicRoughnessTexture, false, item + ".metallicRoughnessTexture");
+      m.normal_texture = texture_for(gm.normalTexture, false, item + ".normalTexture");
       m.normal_scale = float(gm.normalTexture.scale);
       if (gm.emissiveFactor.size() >= 3) {
         m.emissive_factor = glm::vec3(float(gm.emissiveFactor[0]), float(gm.emissiveFactor[1]), float(gm.emissiveFactor[2]));
       }
-      m.emissive_texture = texture_for(gm.emissiveTexture.index, gm.emissiveTexture.texCoord, true, item + ".emissiveTexture");
+      m.emissive_texture = texture_for(gm.emissiveTexture, true, item + ".emissiveTexture");
       const auto strength = gm.extensions.find("KHR_materials_emissive_strength");
       if (strength != gm.extensions.end()) {
         double s = 1.0;
@@ -380,8 +379,14 @@ class GltfReader {
   }
 
   // Returns the Scene texture index for a material's texture slot, or -1 for none.
-  int texture_for(int texture_index, int tex_coord, bool srgb, const std::string& what) {
+  template <typename Info>  // tinygltf::TextureInfo or NormalTextureInfo
+  int texture_for(const Info& info, bool srgb, const std::string& what) {
+    const int texture_index = info.index;
+    const int tex_coord = info.texCoord;
     if (texture_index < 0) return -1;
+    if (info.extensions.count("KHR_texture_transform")) {
+      warn(path_ + ": " + what + ": KHR_texture_transform is not supported; the texture is applied untransformed");
+    }
     if (size_t(texture_index) >= model_.textures.size()) {
       warn(path_ + ": " + what + ": textures[" + std::to_string(texture_index) + "] does not exist; ignored");
       return -1;
@@ -578,10 +583,13 @@ class GltfReader {
     const tinygltf::Mesh& gm = model_.meshes[size_t(node.mesh)];
     const glm::dmat3 linear(world);
     const double det = glm::determinant(linear);
-    // Cofactor matrix = det * inverse-transpose: transforms normals even for a singular
-    // transform; the sign keeps them pointing outward when det < 0.
-    glm::dmat3 normal_matrix = det != 0.0 ? glm::transpose(glm::inverse(linear)) : glm::dmat3(1.0);
-    if (det == 0.0) {
+    // A singular transform has no inverse; its cofactor matrix (det * inverse-transpose where
+    // the inverse exists) still gives finite normals. The geometry it flattens has zero area
+    // and finalize_scene drops it anyway.
+    glm::dmat3 normal_matrix;
+    if (det != 0.0) {
+      normal_matrix = glm::transpose(glm::inverse(linear));
+    } else {
       const glm::dvec3 c0 = linear[0], c1 = linear[1], c2 = linear[2];
       normal_matrix = glm::dmat3(glm::cross(c1, c2), glm::cross(c2, c0), glm::cross(c0, c1));
     }
@@ -759,12 +767,13 @@ class GltfReader {
       warn(path_ + ": " + item + ": KHR_lights_punctual without a light index; ignored");
       return;
     }
-    const long index = long(index_d);
-    if (index < 0 || size_t(index) >= model_.lights.size()) {
-      warn(path_ + ": " + item + ": KHR_lights_punctual light " + std::to_string(index) + " does not exist; ignored");
+    // Range-checked as a double: converting an out-of-range double to an integer is undefined.
+    if (!(index_d >= 0.0 && index_d < double(model_.lights.size()))) {
+      warn(path_ + ": " + item + ": KHR_lights_punctual light " + std::to_string(index_d) + " does not exist; ignored");
       return;
     }
-    const tinygltf::Light& gl = model_.lights[size_t(index)];
+    const size_t index = size_t(index_d);
+    const tinygltf::Light& gl = model_.lights[index];
     const std::string light_item = "KHR_lights_punctual.lights[" + std::to_string(index) + "]";
     PunctualLight l;
     l.name = gl.name.empty() ? light_item : gl.name;
@@ -841,7 +850,11 @@ Scene load_gltf(const std::string& path) {
     throw InputError(path, "", std::string("malformed glTF (") + e.what() + ")");
   }
   forward_warnings(path, warn_text);
-  if (!ok) throw InputError(path, "", err.empty() ? "malformed glTF" : trimmed(err));
+  if (!ok) {
+    // Some tinygltf failures (an empty embedded image, say) only explain themselves in the warnings.
+    const std::string why = !err.empty() ? err : !warn_text.empty() ? warn_text : "malformed glTF";
+    throw InputError(path, "", trimmed(why));
+  }
   if (!err.empty()) forward_warnings(path, err);  // non-fatal complaints tinygltf filed as errors
 
   Scene scene;

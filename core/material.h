@@ -37,6 +37,14 @@ glm::vec3 eval_bsdf_cos(const Bsdf& bsdf, const ShadingFrame& frame, glm::vec3 w
 // Solid-angle pdf of sample_bsdf producing wi.
 float pdf_bsdf(const Bsdf& bsdf, const ShadingFrame& frame, glm::vec3 wo, glm::vec3 wi);
 
+// Both of the above from one evaluation (light sampling with MIS needs the two together);
+// bit-identical to eval_bsdf_cos and pdf_bsdf.
+struct BsdfEval {
+  glm::vec3 f_cos{0.0f};  // f(wo, wi) * |cos(n, wi)|
+  float pdf = 0.0f;       // solid-angle pdf of sample_bsdf producing wi
+};
+BsdfEval eval_bsdf(const Bsdf& bsdf, const ShadingFrame& frame, glm::vec3 wo, glm::vec3 wi);
+
 struct BsdfSample {
   glm::vec3 wi{0.0f};
   glm::vec3 weight{0.0f};  // f * |cos| / pdf; zero when the sample failed

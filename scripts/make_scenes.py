@@ -418,11 +418,11 @@ def tex_bricks(size, rng, courses, bricks_per_course, mortar_px):
     grain = [rng.random() for _ in range(size * size)]
     course_h = size // courses
     brick_w = size // bricks_per_course
-    palette = [(0.62, 0.30, 0.22), (0.55, 0.26, 0.19), (0.68, 0.38, 0.27), (0.50, 0.24, 0.20),
-               (0.60, 0.34, 0.26), (0.45, 0.22, 0.17)]
+    palette = [(0.74, 0.40, 0.30), (0.68, 0.36, 0.27), (0.78, 0.48, 0.35), (0.62, 0.34, 0.28),
+               (0.72, 0.44, 0.34), (0.58, 0.31, 0.24)]
     brick_col = [[vmul(palette[rng.randrange(len(palette))], 0.9 + 0.2 * rng.random())
                   for _ in range(bricks_per_course)] for _ in range(courses)]
-    mortar = (0.72, 0.70, 0.66)
+    mortar = (0.78, 0.76, 0.72)
     for y in range(size):
         row, fy = divmod(y, course_h)
         offset = (brick_w // 2) if (row & 1) else 0
@@ -997,6 +997,10 @@ def emissive_quad_geo(name, width_m, height_m):
     return geo
 
 
+AREA_CUBES = 26.0
+POINT_CUBES = 55.0
+
+
 def build_cubes():
     g = Gltf("cubes")
     rng = random.Random(20090101)
@@ -1031,13 +1035,13 @@ def build_cubes():
     g.node("wall", g.mesh("wall", [(wall, wall_mat)]))
 
     cube = g.geometry(unit_cube_geo("cube"))
-    # (texture, edge m, x, z, yaw deg, lift above floor m)
-    layout = [("text", 0.30, -0.30, -1.00, 28.0, 0.0),
-              ("checker_coarse", 0.42, 0.42, -1.85, -22.0, 0.0),
-              ("stripes", 0.48, -0.58, -2.80, 40.0, 0.30),
-              ("marble", 0.55, 0.30, -3.70, 12.0, 0.0),
-              ("checker_fine", 0.65, -0.95, -4.80, -30.0, 0.45),
-              ("mosaic", 0.80, 1.15, -6.00, 18.0, 0.0)]
+    # (texture, edge m, x, z, yaw deg, lift above floor m); the camera is at z = 0.
+    layout = [("text", 0.18, -0.20, -1.00, 28.0, 0.30),
+              ("checker_coarse", 0.32, 0.30, -1.85, -22.0, 0.0),
+              ("stripes", 0.40, -0.42, -2.90, 40.0, 0.20),
+              ("marble", 0.48, 0.45, -3.80, 12.0, 0.0),
+              ("checker_fine", 0.56, -1.05, -4.90, -30.0, 0.30),
+              ("mosaic", 0.75, 1.25, -6.20, 18.0, 0.0)]
     group = g.node("cubes")
     centres = []
     for k, (tname, edge, x, z, yaw, lift) in enumerate(layout):
@@ -1049,21 +1053,680 @@ def build_cubes():
                s=(edge, edge, edge), parent=group)
         centres.append(centre)
 
-    # Area light: a 0.9 m square panel 3 m up, tilted toward the camera side of the cubes.
-    panel = g.area_light_material("area_light", (1.0, 0.97, 0.92), 45.0)
-    quad = g.mesh("area_light", [(emissive_quad_geo("area_light", 0.9, 0.9), panel)])
-    g.node("area_light", quad, t=(0.4, 3.0, -3.2), r=quat_look((-0.05, -1.0, 0.25)))
-    g.light("point_light", "point", (1.0, 0.92, 0.80), 28.0, t=(-1.6, 2.6, -0.6))
+    # Area light: a 1 m square panel above and behind the camera, aimed into the scene.
+    panel = g.area_light_material("area_light", (1.0, 0.97, 0.92), AREA_CUBES)
+    quad = g.mesh("area_light", [(emissive_quad_geo("area_light", 1.0, 1.0), panel)])
+    g.node("area_light", quad, t=(0.5, 2.8, 0.3), r=quat_look((-0.5, -2.3, -3.3)))
+    g.light("point_light", "point", (1.0, 0.90, 0.76), POINT_CUBES, t=(-0.5, 3.2, -5.6))
 
-    eye = (0.0, 0.72, 0.55)
-    target = (0.05, 0.42, -3.7)
-    yfov = 40.0
+    eye = (0.0, 0.62, 0.0)
+    target = (0.05, 0.25, -3.5)
+    yfov = 30.0
     right, up, back = look_at_basis(eye, target)
     fwd = vmul(back, -1.0)
     depth = [vdot(vsub(c, eye), fwd) for c in centres]
-    fstop = fstop_for_blur(depth[0], depth[3], yfov, 22.0)
-    g.camera("camera", eye, target, yfov, centres[3], fstop)
+    fstop = fstop_for_blur(depth[0], depth[2], yfov, 22.0)
+    g.camera("camera", eye, target, yfov, centres[2], fstop)
     return g
+
+
+
+
+# ----------------------------------------------------------------------------------------------
+# Scene 2: snooker. A full-size table (3.57 x 1.78 m bed) seen from a low camera at one end,
+# fourteen glossy balls spread from 0.6 m to 3.6 m, a long rectangular lamp above the table.
+
+LAMP_SNOOKER = 10.0
+FILL_SNOOKER = 2.5
+BALL_RADIUS = 0.02625
+BED_HALF_X = 0.889
+BED_HALF_Z = 1.778
+
+
+def prism(geo, profile, start, end, up=(0.0, 1.0, 0.0)):
+    """Extrudes a convex profile [(s, h)] along the segment start->end, s measured along
+    `outward` = direction x up (so walk the sides with the table on your left) and h along
+    up; flat-shaded sides, closed ends."""
+    axis = vnorm(vsub(end, start))
+    outward = vnorm(vcross(axis, up))
+    length = vlen(vsub(end, start))
+
+    def at(base, sh):
+        return vadd(base, vadd(vmul(outward, sh[0]), vmul(up, sh[1])))
+
+    n = len(profile)
+    centre = (sum(p[0] for p in profile) / n, sum(p[1] for p in profile) / n)
+    for k in range(n):
+        a, b = profile[k], profile[(k + 1) % n]
+        mid = ((a[0] + b[0]) / 2 - centre[0], (a[1] + b[1]) / 2 - centre[1])
+        edge = (b[0] - a[0], b[1] - a[1])
+        nrm2 = (edge[1], -edge[0])
+        if nrm2[0] * mid[0] + nrm2[1] * mid[1] < 0.0:
+            nrm2 = (-nrm2[0], -nrm2[1])
+        nrm = vnorm(vadd(vmul(outward, nrm2[0]), vmul(up, nrm2[1])))
+        elen = math.hypot(edge[0], edge[1])
+        ids = [geo.vert(at(start, a), nrm, (0.0, 0.0)), geo.vert(at(end, a), nrm, (length * 2.0, 0.0)),
+               geo.vert(at(end, b), nrm, (length * 2.0, elen * 2.0)), geo.vert(at(start, b), nrm, (0.0, elen * 2.0))]
+        geo.quad(*ids)
+    for base, nrm in ((start, vmul(axis, -1.0)), (end, axis)):
+        ids = [geo.vert(at(base, sh), nrm, (sh[0] * 2.0, sh[1] * 2.0)) for sh in profile]
+        for k in range(1, n - 1):
+            geo.tri(ids[0], ids[k], ids[k + 1])
+
+
+def tex_carpet(size, rng):
+    """Dark red carpet with a repeating gold diamond lattice and pile noise."""
+    tex = Tex(size, size)
+    noise = fbm(rng, size, size, 32, 3)
+    grain = [rng.random() for _ in range(size * size)]
+    for y in range(size):
+        for x in range(size):
+            i = y * size + x
+            u = (x / size * 4.0) % 1.0
+            v = (y / size * 4.0) % 1.0
+            d = abs(u - 0.5) + abs(v - 0.5)
+            c = (0.42, 0.08, 0.07)
+            if abs(d - 0.42) < 0.035:
+                c = (0.62, 0.48, 0.20)
+            elif d < 0.12:
+                c = (0.20, 0.10, 0.08)
+            tex.set(i, vmul(c, 0.8 + 0.25 * noise[i] + 0.15 * (grain[i] - 0.5)))
+    return tex
+
+
+def tex_wallpaper(size, rng):
+    """Muted green stripes with a fine damask-like noise band."""
+    tex = Tex(size, size)
+    noise = fbm(rng, size, size, 16, 4)
+    for y in range(size):
+        for x in range(size):
+            i = y * size + x
+            band = (x * 8 // size) & 1
+            c = (0.36, 0.42, 0.34) if band else (0.30, 0.35, 0.29)
+            if (x * 32 // size) % 4 == 0 and (x * 64 // size) % 2 == 0:
+                c = (0.55, 0.50, 0.36)
+            tex.set(i, vmul(c, 0.88 + 0.24 * noise[i]))
+    return tex
+
+
+def build_snooker():
+    g = Gltf("snooker")
+    felt_tex = g.texture("felt.png", lambda: tex_noise_color(
+        512, random.Random(21), (0.09, 0.40, 0.13), (0.12, 0.46, 0.16), cells=8, octaves=4,
+        grain=0.22, grain_rng=random.Random(22)))
+    wood_tex = g.texture("mahogany.png", lambda: tex_wood(
+        512, 512, random.Random(23), (0.55, 0.25, 0.13), (0.28, 0.10, 0.05), 9, vertical=False, knots=2),
+        wrap=MIRRORED_REPEAT)
+    carpet_tex = g.texture("carpet.png", lambda: tex_carpet(256, random.Random(24)))
+    wall_tex = g.texture("wallpaper.png", lambda: tex_wallpaper(256, random.Random(25)))
+
+    felt = g.material("felt", base_tex=felt_tex, roughness=0.9)
+    wood = g.material("mahogany_varnished", base_tex=wood_tex, roughness=0.3)
+    pocket = g.material("pocket_black", base=(0.01, 0.01, 0.01), roughness=0.9)
+    carpet = g.material("carpet", base_tex=carpet_tex, roughness=1.0)
+    wallpaper = g.material("wallpaper", base_tex=wall_tex, roughness=0.85)
+    metal_dark = g.material("lamp_housing", base=(0.05, 0.12, 0.07), metallic=0.6, roughness=0.4)
+    brass = g.material("brass", base=(0.85, 0.65, 0.35), metallic=1.0, roughness=0.2)
+
+    # Room: carpet floor, three walls.
+    room = Geo("room_floor")
+    room.face((-2.8, 0.0, -3.6), (5.6, 0, 0), (0, 0, 8.0), (5.6 / 1.0, 8.0 / 1.0))
+    g.node("floor", g.mesh("floor", [(room, carpet)]))
+    walls = Geo("walls")
+    walls.face((-2.8, 3.0, -3.6), (5.6, 0, 0), (0, -3.0, 0), (5.6 / 0.8, 3.0 / 0.8))
+    walls.face((-2.8, 3.0, 4.4), (0, 0, -8.0), (0, -3.0, 0), (8.0 / 0.8, 3.0 / 0.8))
+    walls.face((2.8, 3.0, -3.6), (0, 0, 8.0), (0, -3.0, 0), (8.0 / 0.8, 3.0 / 0.8))
+    g.node("walls", g.mesh("walls", [(walls, wallpaper)]))
+
+    # Table, in a node whose origin is the centre of the bed surface (nested transforms).
+    bed_y = 0.85
+    table = g.node("table", t=(0.0, bed_y, 0.0))
+    hx, hz = BED_HALF_X, BED_HALF_Z
+    cush_w = 0.05
+    rail_w = 0.14
+    bed = Geo("bed")
+    bed.face((-hx - cush_w, 0.0, -hz - cush_w), (2 * (hx + cush_w), 0, 0), (0, 0, 2 * (hz + cush_w)),
+             (2 * (hx + cush_w) / 0.5, 2 * (hz + cush_w) / 0.5))
+    # Cushions: felt-covered rubber, nose 36 mm above the bed, in segments between the pockets.
+    cushion = Geo("cushions")
+    profile = [(0.0, 0.036), (0.012, 0.0), (cush_w, 0.0), (cush_w, 0.045), (0.008, 0.045)]
+    gap_corner = 0.085
+    gap_middle = 0.06
+    for sx in (-1.0, 1.0):
+        for z0, z1 in ((-hz + gap_corner, -gap_middle), (gap_middle, hz - gap_corner)):
+            if sx > 0:
+                cushion_start, cushion_end = (hx, 0.0, z1), (hx, 0.0, z0)
+            else:
+                cushion_start, cushion_end = (-hx, 0.0, z0), (-hx, 0.0, z1)
+            prism(cushion, profile, cushion_start, cushion_end)
+    for sz in (-1.0, 1.0):
+        x0, x1 = -hx + gap_corner, hx - gap_corner
+        if sz > 0:
+            prism(cushion, profile, (x0, 0.0, hz), (x1, 0.0, hz))
+        else:
+            prism(cushion, profile, (x1, 0.0, -hz), (x0, 0.0, -hz))
+    # Pockets: black cups at the four corners and the middle of the long sides.
+    pockets = Geo("pockets")
+    for px, pz in ((-hx, -hz), (hx, -hz), (-hx, 0.0), (hx, 0.0), (-hx, hz), (hx, hz)):
+        # centres pushed 25 mm outward (and along z at the corners) so the cup sits under the rail edge
+        cx = px + math.copysign(0.025, px)
+        cz = pz + (math.copysign(0.025, pz) if pz != 0.0 else 0.0)
+        pockets.cylinder((cx, -0.10, cz), 0.055, 0.1012, 32, caps=True)
+    # Rails: varnished wood boxes around the cushions, and the body below.
+    rails = Geo("rails")
+    ro = cush_w + rail_w
+    rails.box((hx + cush_w, -0.12, -hz - ro), (hx + ro, 0.05, hz + ro), uv_per_m=1.2)
+    rails.box((-hx - ro, -0.12, -hz - ro), (-hx - cush_w, 0.05, hz + ro), uv_per_m=1.2)
+    rails.box((-hx - cush_w, -0.12, hz + cush_w), (hx + cush_w, 0.05, hz + ro), uv_per_m=1.2)
+    rails.box((-hx - cush_w, -0.12, -hz - ro), (hx + cush_w, 0.05, -hz - cush_w), uv_per_m=1.2)
+    rails.box((-hx - 0.06, -0.40, -hz - 0.06), (hx + 0.06, -0.12, hz + 0.06), uv_per_m=1.2)
+    for lx in (-hx + 0.05, hx - 0.05):
+        for lz in (-hz + 0.05, 0.0, hz - 0.05):
+            rails.box((lx - 0.07, -bed_y, lz - 0.07), (lx + 0.07, -0.40, lz + 0.07), uv_per_m=1.2)
+    # Brass spots on the rail tops (the sighting diamonds), small discs.
+    spots = Geo("rail_spots")
+    for k in range(1, 7):
+        z = -hz + k * (2 * hz) / 7.0
+        for x in (hx + cush_w + rail_w / 2, -hx - cush_w - rail_w / 2):
+            spots.cylinder((x, 0.05, z), 0.008, 0.0015, 16)
+    for k in range(1, 4):
+        x = -hx + k * (2 * hx) / 4.0
+        for z in (hz + cush_w + rail_w / 2, -hz - cush_w - rail_w / 2):
+            spots.cylinder((x, 0.05, z), 0.008, 0.0015, 16)
+    g.node("bed", g.mesh("bed", [(bed, felt)]), parent=table)
+    g.node("cushions", g.mesh("cushions", [(cushion, felt)]), parent=table)
+    g.node("pockets", g.mesh("pockets", [(pockets, pocket)]), parent=table)
+    g.node("rails", g.mesh("rails", [(rails, wood)]), parent=table)
+    g.node("rail_spots", g.mesh("rail_spots", [(spots, brass)]), parent=table)
+
+    # Balls: one UV sphere (64 x 32) shared by every ball mesh; glossy dielectric.
+    ball = g.geometry(_sphere_geo("ball", BALL_RADIUS, 64, 32))
+    colours = {"white": (0.78, 0.76, 0.70), "red": (0.60, 0.025, 0.02), "yellow": (0.85, 0.62, 0.03),
+               "green": (0.02, 0.28, 0.07), "brown": (0.28, 0.10, 0.03), "blue": (0.02, 0.08, 0.50),
+               "pink": (0.85, 0.32, 0.42), "black": (0.015, 0.015, 0.015)}
+    ball_mesh = {}
+    for name, col in colours.items():
+        mat = g.material("ball_" + name, base=col, roughness=0.08)
+        ball_mesh[name] = g.mesh("ball_" + name, [(ball, mat)])
+    layout = [("white", 0.10, 1.52), ("red", -0.24, 1.26), ("yellow", 0.36, 0.98), ("red", 0.02, 0.62),
+              ("green", -0.55, 0.30), ("brown", 0.26, 0.18), ("blue", -0.08, -0.05), ("red", 0.55, -0.35),
+              ("red", -0.30, -0.62), ("pink", 0.12, -0.85), ("red", 0.36, -1.15), ("red", -0.46, -1.30),
+              ("black", 0.02, -1.50), ("red", 0.62, -1.62)]
+    counts = {}
+    positions = {}
+    for colour, x, z in layout:
+        counts[colour] = counts.get(colour, 0) + 1
+        name = "ball_%s%d" % (colour, counts[colour]) if colour == "red" else "ball_" + colour
+        g.node(name, ball_mesh[colour], t=(x, BALL_RADIUS, z), parent=table)
+        positions[name] = (x, bed_y + BALL_RADIUS, z)
+
+    # Lamp: a long dark housing 1 m above the bed with an emissive panel under it.
+    lamp_y = bed_y + 1.0
+    housing = Geo("lamp_housing")
+    housing.box((-0.32, lamp_y + 0.004, -1.25), (0.32, lamp_y + 0.16, 1.25))
+    g.node("lamp_housing", g.mesh("lamp_housing", [(housing, metal_dark)]))
+    panel = g.area_light_material("lamp_panel", (1.0, 0.96, 0.88), LAMP_SNOOKER)
+    panel_geo = emissive_quad_geo("lamp_panel", 0.5, 2.3)
+    g.node("lamp_panel", g.mesh("lamp_panel", [(panel_geo, panel)]), t=(0.0, lamp_y, 0.0),
+           r=quat_look((0.0, -1.0, 0.0), up=(0.0, 0.0, -1.0)))
+    g.light("fill_light", "point", (0.85, 0.9, 1.0), FILL_SNOOKER, t=(0.4, 2.4, 3.4))
+
+    eye = (0.05, bed_y + 0.20, 2.05)
+    target = (0.0, bed_y - 0.06, 0.2)
+    yfov = 32.0
+    right, up, back = look_at_basis(eye, target)
+    fwd = vmul(back, -1.0)
+    near = vdot(vsub(positions["ball_white"], eye), fwd)
+    focus_ball = positions["ball_blue"]
+    fstop = fstop_for_blur(near, vdot(vsub(focus_ball, eye), fwd), yfov, 22.0)
+    g.camera("camera", eye, target, yfov, focus_ball, fstop)
+    return g
+
+
+
+# ----------------------------------------------------------------------------------------------
+# Scene 3: kitchen. A row of oak cabinets with polished curved metal handles, granite
+# counter and tiled backsplash at 2.4-3 m, a potted plant with ~1500 small leaves at 0.6-0.9 m
+# in the foreground. The handle meshes are instanced under their door nodes.
+
+STRIP_KITCHEN = 30.0
+PANEL_KITCHEN = 40.0
+POINT_KITCHEN = 7.0
+SPOT_KITCHEN = 6.0
+WALL_Z = -3.0
+
+
+def bow_handle_geo(name, radius_arc=0.075, half_angle_deg=62.0, tube=0.006, along=192, around=32):
+    """Circular-arc handle in the local XZ plane, feet on the door (z = 0) and bulging to +Z;
+    the arc runs 5 degrees past the feet so they are buried in the door."""
+    geo = Geo(name)
+    a = math.radians(half_angle_deg + 5.0)
+    z0 = radius_arc * math.cos(math.radians(half_angle_deg))
+    pts = []
+    for k in range(along + 1):
+        th = -a + 2.0 * a * k / along
+        pts.append((radius_arc * math.sin(th), 0.0, radius_arc * math.cos(th) - z0))
+    geo.tube(pts, tube, around, up_hint=(0.0, 1.0, 0.0))
+    return geo
+
+
+def d_handle_geo(name, half_span=0.075, reach=0.036, bend=0.014, tube=0.006, bend_steps=48, around=32):
+    """Bent-bar 'D' handle in the local YZ plane: two posts out of the door joined by a bar,
+    with tight bends (radius `bend`), feet buried 5 mm in the door."""
+    geo = Geo(name)
+    pts = []
+
+    def straight(p0, p1, steps):
+        for k in range(steps):
+            pts.append(vlerp(p0, p1, k / steps))
+
+    def arc(centre, start_deg, end_deg, steps):
+        for k in range(steps):
+            th = math.radians(start_deg + (end_deg - start_deg) * k / steps)
+            pts.append((0.0, centre[1] + bend * math.cos(th), centre[2] + bend * math.sin(th)))
+
+    y0, y1 = -half_span, half_span
+    straight((0.0, y0, -0.005), (0.0, y0, reach - bend), 4)
+    arc((0.0, y0 + bend, reach - bend), 180.0, 90.0, bend_steps)
+    straight((0.0, y0 + bend, reach), (0.0, y1 - bend, reach), 12)
+    arc((0.0, y1 - bend, reach - bend), 90.0, 0.0, bend_steps)
+    straight((0.0, y1, reach - bend), (0.0, y1, -0.005), 4)
+    pts.append((0.0, y1, -0.005))
+    geo.tube(pts, tube, around, up_hint=(1.0, 0.0, 0.0))
+    return geo
+
+
+def add_leaf(geo, base, direction, normal_hint, length, width, fold, droop):
+    """One small leaf blade: 5 rows x 3 columns, V-folded along the midrib and drooping toward
+    the tip; uv u across the blade, v from base (0) to tip (1)."""
+    t = vnorm(direction)
+    side = vnorm(vcross(normal_hint, t))
+    nrm = vcross(t, side)
+    first_v = len(geo.p)
+    first_i = len(geo.idx)
+    rows, cols = 5, 3
+    for j in range(rows):
+        u = j / (rows - 1)
+        half_w = 0.5 * width * math.sin(math.pi * (u ** 0.75))
+        if j == rows - 1:
+            half_w = 0.0
+        for i in range(cols):
+            v = -1.0 + 2.0 * i / (cols - 1)
+            off = vadd(vmul(t, u * length), vmul(side, v * half_w))
+            off = vadd(off, vmul(nrm, fold * abs(v) * half_w - droop * u * u * length))
+            geo.vert(vadd(base, off), nrm, ((v + 1.0) * 0.5, u))
+    for j in range(rows - 1):
+        for i in range(cols - 1):
+            a = first_v + j * cols + i
+            geo.quad(a, a + 1, a + cols + 1, a + cols)
+    smooth_normals_patch(geo, first_v, first_i)
+
+
+def plant_geometry(rng, pot_top_y, soil_y):
+    """Stems, twigs and leaves of a small-leaved shrub around the local Y axis."""
+    stems = Geo("plant_stems")
+    leaves = [Geo("plant_leaves_%d" % k) for k in range(3)]
+    up = (0.0, 1.0, 0.0)
+    n_stems = 22
+    n_leaves = 0
+    for s_i in range(n_stems):
+        az = 2.0 * math.pi * (s_i + rng.random() * 0.7) / n_stems
+        tilt = math.radians(8.0 + 42.0 * rng.random())
+        out = (math.cos(az), 0.0, -math.sin(az))
+        d = vnorm(vadd(vmul(up, math.cos(tilt)), vmul(out, math.sin(tilt))))
+        r0 = 0.045 * math.sqrt(rng.random())
+        base = (r0 * math.cos(az + 0.5), soil_y, -r0 * math.sin(az + 0.5))
+        length = 0.20 + 0.16 * rng.random()
+        # quadratic Bezier that arches outward and droops at the tip
+        p1 = vadd(base, vmul(d, length * 0.6))
+        p2 = vadd(vadd(base, vmul(d, length)), vadd(vmul(out, 0.06), vmul(up, -0.05 * math.sin(tilt))))
+
+        def stem_at(t, base=base, p1=p1, p2=p2):
+            a = vlerp(base, p1, t)
+            b = vlerp(p1, p2, t)
+            return vlerp(a, b, t)
+
+        pts = [stem_at(k / 10.0) for k in range(11)]
+        stems.tube(pts, 0.0032, 6, closed_ends=True, radius_end=0.0015)
+        n_twigs = 7
+        for k in range(n_twigs):
+            t = 0.35 + 0.6 * (k + rng.random() * 0.5) / n_twigs
+            p = stem_at(t)
+            tan = vnorm(vsub(stem_at(min(t + 0.02, 1.0)), stem_at(max(t - 0.02, 0.0))))
+            side_az = az + (1.0 if k % 2 else -1.0) * (0.9 + 0.6 * rng.random())
+            side = (math.cos(side_az), 0.25 + 0.3 * rng.random(), -math.sin(side_az))
+            tw_dir = vnorm(vadd(vmul(tan, 0.6), vmul(vnorm(side), 0.8)))
+            tw_len = 0.05 + 0.05 * rng.random()
+            tw_pts = [vadd(p, vmul(tw_dir, tw_len * q / 3.0)) for q in range(4)]
+            stems.tube(tw_pts, 0.0013, 4, closed_ends=True, radius_end=0.0008)
+            for q in range(8):
+                lt = 0.15 + 0.85 * q / 7.0
+                lp = vadd(p, vmul(tw_dir, tw_len * lt))
+                lside = vnorm(vcross(tw_dir, up))
+                if vlen(lside) < 1e-6:
+                    lside = (1.0, 0.0, 0.0)
+                sgn = 1.0 if q % 2 else -1.0
+                ldir = vnorm(vadd(vadd(vmul(tw_dir, 0.55), vmul(lside, 0.8 * sgn)),
+                                  vmul(up, 0.15 + 0.3 * rng.random())))
+                lnorm = vnorm(vadd(up, vmul(vnorm(side), 0.4 * rng.random())))
+                ll = 0.024 + 0.02 * rng.random()
+                add_leaf(leaves[rng.randrange(3)], lp, ldir, lnorm, ll, ll * (0.42 + 0.12 * rng.random()),
+                         0.25 + 0.3 * rng.random(), 0.05 + 0.25 * rng.random())
+                n_leaves += 1
+        for q in range(10):
+            t = 0.45 + 0.55 * q / 9.0
+            p = stem_at(t)
+            tan = vnorm(vsub(stem_at(min(t + 0.02, 1.0)), stem_at(max(t - 0.02, 0.0))))
+            la = rng.random() * 2.0 * math.pi
+            radial = (math.cos(la), 0.0, -math.sin(la))
+            ldir = vnorm(vadd(vmul(tan, 0.6), vmul(radial, 0.8)))
+            lnorm = vnorm(vadd(up, vmul(radial, 0.3)))
+            ll = 0.026 + 0.02 * rng.random()
+            add_leaf(leaves[rng.randrange(3)], p, ldir, lnorm, ll, ll * 0.5, 0.3, 0.1 + 0.2 * rng.random())
+            n_leaves += 1
+    return stems, leaves, n_leaves
+
+
+def build_kitchen():
+    g = Gltf("kitchen")
+    oak_tex = g.texture("oak.png", lambda: tex_wood(
+        512, 512, random.Random(31), (0.78, 0.60, 0.40), (0.55, 0.36, 0.20), 14, vertical=True, knots=1),
+        wrap=MIRRORED_REPEAT)
+    block_tex = g.texture("butcher_block.png", lambda: tex_wood(
+        512, 512, random.Random(32), (0.80, 0.62, 0.42), (0.50, 0.32, 0.18), 24, vertical=False))
+    granite_tex = g.texture("granite.png", lambda: tex_granite(512, random.Random(33)))
+    granite_mr = g.texture("granite_mr.png", lambda: tex_metal_roughness(256, random.Random(34), 0.2, 0.45))
+    tile_tex = g.texture("subway_tiles.png", lambda: tex_tiles(
+        512, 512, 4, 8, random.Random(35), (0.90, 0.91, 0.89), (0.55, 0.55, 0.53), 3,
+        variation=0.03, noise_amp=0.05, offset_rows=True))
+    floor_tex = g.texture("floor_tiles.png", lambda: tex_tiles(
+        512, 512, 2, 2, random.Random(36), [(0.58, 0.52, 0.46), (0.40, 0.36, 0.33)], (0.25, 0.24, 0.22), 4,
+        variation=0.05, noise_amp=0.2))
+    wall_tex = g.texture("wall_paint.png", lambda: tex_noise_color(
+        256, random.Random(37), (0.80, 0.77, 0.70), (0.86, 0.83, 0.76), cells=16, octaves=4))
+    leaf_tex = g.texture("leaf.png", lambda: tex_leaf(128, 256, random.Random(38)), wrap=CLAMP_TO_EDGE)
+    clay_tex = g.texture("terracotta.png", lambda: tex_noise_color(
+        256, random.Random(39), (0.66, 0.34, 0.20), (0.74, 0.42, 0.26), cells=16, octaves=5,
+        grain=0.12, grain_rng=random.Random(40)))
+    soil_tex = g.texture("soil.png", lambda: tex_noise_color(
+        256, random.Random(41), (0.16, 0.11, 0.08), (0.30, 0.22, 0.16), cells=32, octaves=3,
+        grain=0.5, grain_rng=random.Random(42)))
+
+    oak = g.material("oak_doors", base_tex=oak_tex, roughness=0.45)
+    carcass = g.material("cabinet_carcass", base=(0.82, 0.80, 0.76), roughness=0.6)
+    block = g.material("butcher_block", base_tex=block_tex, roughness=0.55)
+    granite = g.material("granite", base_tex=granite_tex, mr_tex=granite_mr, roughness=1.0)
+    tiles = g.material("subway_tiles", base_tex=tile_tex, roughness=0.15)
+    floor_m = g.material("floor_tiles", base_tex=floor_tex, roughness=0.5)
+    wall_m = g.material("wall_paint", base_tex=wall_tex, roughness=0.9)
+    plinth = g.material("plinth", base=(0.10, 0.10, 0.10), roughness=0.6)
+    steel = g.material("polished_steel", base=(0.92, 0.92, 0.90), metallic=1.0, roughness=0.05)
+    brushed = g.material("brushed_steel", base=(0.85, 0.85, 0.84), metallic=1.0, roughness=0.18)
+    ceramic = g.material("ceramic_white", base=(0.85, 0.85, 0.82), roughness=0.12)
+    clay = g.material("terracotta", base_tex=clay_tex, roughness=0.8)
+    soil = g.material("soil", base_tex=soil_tex, roughness=1.0)
+    stem_m = g.material("stems", base=(0.22, 0.26, 0.10), roughness=0.7, double_sided=True)
+    leaf_mats = [g.material("leaves_%d" % k, base=tint, base_tex=leaf_tex, roughness=0.45, double_sided=True)
+                 for k, tint in enumerate([(1.0, 1.0, 1.0), (0.8, 0.95, 0.75), (1.1, 1.05, 0.8)])]
+    fruit_m = [g.material("orange", base=(0.85, 0.30, 0.02), roughness=0.35),
+               g.material("apple_red", base=(0.55, 0.04, 0.03), roughness=0.25),
+               g.material("apple_green", base=(0.35, 0.55, 0.06), roughness=0.25)]
+
+    # Room shell.
+    room = Geo("floor")
+    room.face((-3.0, 0.0, WALL_Z), (6.0, 0, 0), (0, 0, 4.5), (6.0 / 0.8, 4.5 / 0.8))
+    g.node("floor", g.mesh("floor", [(room, floor_m)]))
+    wall = Geo("back_wall")
+    wall.face((-3.0, 2.6, WALL_Z), (6.0, 0, 0), (0, -2.6, 0), (6.0 / 1.5, 2.6 / 1.5))
+    g.node("back_wall", g.mesh("back_wall", [(wall, wall_m)]))
+    splash = Geo("backsplash")
+    splash.face((-2.1, 1.45, WALL_Z + 0.004), (4.2, 0, 0), (0, -0.55, 0), (4.2 / 0.6, 0.55 / 0.6))
+    g.node("backsplash", g.mesh("backsplash", [(splash, tiles)]))
+
+    # Base run: carcass, plinth, counter; seven doors with bow handles.
+    x0, x1 = -2.1, 2.1
+    base_front = -2.42
+    body = Geo("base_carcass")
+    body.box((x0, 0.10, WALL_Z), (x1, 0.86, base_front), faces="xXYZ")
+    kick = Geo("plinth")
+    kick.box((x0, 0.0, WALL_Z), (x1, 0.10, base_front - 0.05 + 0.1), faces="xXZ")
+    counter = Geo("countertop")
+    counter.box((x0 - 0.02, 0.86, WALL_Z), (x1 + 0.02, 0.90, base_front - 0.06), uv_per_m=1.0 / 0.6)
+    g.node("base_carcass", g.mesh("base_carcass", [(body, carcass), (kick, plinth)]))
+    g.node("countertop", g.mesh("countertop", [(counter, granite)]))
+
+    # Wall run: carcass with a front pelmet that hides the light strip, seven doors.
+    wall_front = -2.67
+    wall_body = Geo("wall_carcass")
+    wall_body.box((x0, 1.45, WALL_Z), (x1, 2.25, wall_front), faces="xXyYZ")
+    pelmet = Geo("pelmet")
+    pelmet.box((x0, 1.425, wall_front - 0.018), (x1, 1.45, wall_front), faces="xXyYZ")
+    g.node("wall_carcass", g.mesh("wall_carcass", [(wall_body, carcass), (pelmet, carcass)]))
+
+    unit = 0.6
+    gap = 0.003
+    base_door = Geo("base_door")
+    base_door.box((-unit / 2 + gap, 0.0, 0.0), (unit / 2 - gap, 0.74, 0.02))
+    wall_door = Geo("wall_door")
+    wall_door.box((-unit / 2 + gap, 0.0, 0.0), (unit / 2 - gap, 0.80, 0.02))
+    base_door_mesh = g.mesh("base_door", [(base_door, oak)])
+    wall_door_mesh = g.mesh("wall_door", [(wall_door, oak)])
+    bow_mesh = g.mesh("bow_handle", [(bow_handle_geo("bow_handle"), steel)])
+    d_mesh = g.mesh("d_handle", [(d_handle_geo("d_handle"), steel)])
+
+    base_run = g.node("base_doors", t=(0.0, 0.11, base_front))
+    wall_run = g.node("wall_doors", t=(0.0, 1.445, wall_front - 0.018 - 0.02 + 0.018))
+    n_units = 7
+    handles = 0
+    for k in range(n_units):
+        xc = x0 + unit * (k + 0.5)
+        door = g.node("base_door_%d" % (k + 1), base_door_mesh, t=(xc, 0.0, 0.0), parent=base_run)
+        g.node("base_handle_%d" % (k + 1), bow_mesh, t=(0.0, 0.64, 0.02), parent=door)
+        door = g.node("wall_door_%d" % (k + 1), wall_door_mesh, t=(xc, 0.0, 0.0), parent=wall_run)
+        side = 1.0 if k % 2 == 0 else -1.0
+        # hinge side alternates, so the handles sit at alternate outer edges near the bottom
+        g.node("wall_handle_%d" % (k + 1), d_mesh, t=(side * 0.24, 0.15, 0.02), parent=door)
+        handles += 2
+
+    # Counter props: a fruit bowl, a steel kettle, a cutting board leaning on the tiles.
+    bowl = Geo("bowl")
+    bowl.lathe([(0.0, 0.0), (0.05, 0.0), (0.055, 0.004), (0.11, 0.06), (0.135, 0.085), (0.14, 0.09),
+                (0.132, 0.092), (0.126, 0.085), (0.10, 0.06), (0.045, 0.016), (0.0, 0.012)], 64)
+    bowl_node = g.node("fruit_bowl", g.mesh("fruit_bowl", [(bowl, ceramic)]), t=(0.55, 0.90, -2.74))
+    fruit = g.geometry(_sphere_geo("fruit", 1.0, 40, 20))
+    fruit_meshes = [g.mesh("fruit_%d" % k, [(fruit, m)]) for k, m in enumerate(fruit_m)]
+    for k, (fx, fy, fz, fr, kind) in enumerate([(-0.04, 0.05, 0.02, 0.038, 0), (0.045, 0.052, 0.015, 0.036, 1),
+                                               (0.0, 0.05, -0.05, 0.037, 2), (0.05, 0.09, -0.03, 0.035, 0),
+                                               (-0.045, 0.085, -0.035, 0.036, 1), (0.0, 0.11, 0.01, 0.034, 0)]):
+        g.node("fruit_%d" % (k + 1), fruit_meshes[kind], t=(fx, fy, fz), s=(fr, fr, fr), parent=bowl_node)
+    kettle = Geo("kettle")
+    kettle.lathe([(0.0, 0.0), (0.085, 0.0), (0.095, 0.012), (0.10, 0.06), (0.096, 0.12), (0.08, 0.17),
+                  (0.05, 0.195), (0.045, 0.2), (0.012, 0.205), (0.012, 0.225), (0.0, 0.228)], 64)
+    kettle.tube([(0.0, 0.19, 0.04), (0.0, 0.26, 0.045), (0.0, 0.285, 0.0), (0.0, 0.26, -0.045),
+                 (0.0, 0.19, -0.04)], 0.008, 16, closed_ends=True)
+    spout = [(0.09, 0.05, 0.0), (0.13, 0.09, 0.0), (0.155, 0.14, 0.0), (0.17, 0.16, 0.0)]
+    kettle.tube(spout, 0.014, 20, closed_ends=True, radius_end=0.007, up_hint=(0.0, 0.0, 1.0))
+    g.node("kettle", g.mesh("kettle", [(kettle, brushed)]), t=(1.35, 0.90, -2.72),
+           r=quat_axis_angle((0, 1, 0), math.radians(-120.0)))
+    board = Geo("cutting_board")
+    board.box((-0.2, 0.0, 0.0), (0.2, 0.32, 0.02), uv_per_m=1.6)
+    g.node("cutting_board", g.mesh("cutting_board", [(board, block)]), t=(-0.75, 0.9, WALL_Z + 0.075),
+           r=quat_axis_angle((1, 0, 0), math.radians(-12.0)))
+
+    # Foreground: the end of an island (butcher block top) carrying the plant pot.
+    island = Geo("island")
+    island.box((-1.4, 0.0, -1.2), (0.6, 0.04, -0.35), uv_per_m=1.0)
+    island_body = Geo("island_body")
+    island_body.box((-1.35, -0.86, -1.15), (0.55, 0.0, -0.40), faces="xXzZ")
+    g.node("island", g.mesh("island", [(island, block), (island_body, carcass)]), t=(0.0, 0.86, 0.0))
+    pot = Geo("pot")
+    pot.lathe([(0.0, 0.0), (0.062, 0.0), (0.066, 0.004), (0.088, 0.15), (0.095, 0.152), (0.098, 0.166),
+               (0.098, 0.176), (0.086, 0.176), (0.084, 0.16)], 48)
+    soil_geo = Geo("soil")
+    soil_geo.lathe([(0.085, 0.152), (0.05, 0.157), (0.0, 0.159)], 48)
+    pot_node = g.node("plant", g.mesh("pot", [(pot, clay), (soil_geo, soil)]), t=(-0.30, 0.90, -0.74),
+                      r=quat_axis_angle((0, 1, 0), math.radians(20.0)))
+    stems, leaf_geos, n_leaves = plant_geometry(random.Random(3001), 0.176, 0.155)
+    prims = [(stems, stem_m)] + [(lg, leaf_mats[k]) for k, lg in enumerate(leaf_geos)]
+    g.node("plant_foliage", g.mesh("plant_foliage", prims), parent=pot_node)
+    g.notes.append("%d leaves" % n_leaves)
+
+    # Lights: strip under the wall cabinets, a ceiling panel, a warm point light, a spot.
+    strip = g.area_light_material("led_strip", (1.0, 0.93, 0.82), STRIP_KITCHEN)
+    g.node("led_strip", g.mesh("led_strip", [(emissive_quad_geo("led_strip", 3.9, 0.03), strip)]),
+           t=(0.0, 1.448, wall_front - 0.06), r=quat_look((0.0, -1.0, 0.0), up=(0.0, 0.0, -1.0)))
+    panel = g.area_light_material("ceiling_panel", (1.0, 0.98, 0.95), PANEL_KITCHEN)
+    g.node("ceiling_panel", g.mesh("ceiling_panel", [(emissive_quad_geo("ceiling_panel", 0.7, 0.7), panel)]),
+           t=(0.0, 2.55, -1.5), r=quat_look((0.0, -1.0, 0.0), up=(0.0, 0.0, -1.0)))
+    g.light("warm_point", "point", (1.0, 0.85, 0.65), POINT_KITCHEN, t=(-1.1, 2.3, -1.3))
+    g.light("counter_spot", "spot", (1.0, 0.95, 0.9), SPOT_KITCHEN, t=(1.0, 2.5, -2.3),
+            direction=(0.0, -1.6, -0.4), inner=math.radians(20.0), outer=math.radians(32.0))
+
+    eye = (0.05, 1.30, 0.0)
+    target = (0.15, 1.12, -2.6)
+    yfov = 34.0
+    right, up, back = look_at_basis(eye, target)
+    fwd = vmul(back, -1.0)
+    focus_point = (0.15, 0.80, base_front + 0.02)   # the base door fronts (handles just in front)
+    plant_centre = (-0.30, 1.12, -0.74)
+    fstop = fstop_for_blur(vdot(vsub(plant_centre, eye), fwd), vdot(vsub(focus_point, eye), fwd), yfov, 24.0)
+    g.camera("camera", eye, target, yfov, focus_point, fstop)
+    return g
+
+
+def tex_granite(size, rng):
+    """Speckled grey-brown granite: mottled base plus dark and light grains of a few texels."""
+    tex = Tex(size, size)
+    base = fbm(rng, size, size, 16, 5)
+    grain = fbm(rng, size, size, 128, 2)
+    grain2 = fbm(rng, size, size, 96, 2)
+    for i in range(size * size):
+        c = mix3((0.36, 0.33, 0.31), (0.52, 0.48, 0.44), base[i])
+        if grain[i] > 0.68:
+            c = (0.08, 0.07, 0.07)
+        elif grain2[i] > 0.72:
+            c = (0.82, 0.78, 0.74)
+        elif grain2[i] < 0.25:
+            c = mix3(c, (0.45, 0.30, 0.24), 0.6)
+        tex.set(i, c)
+    return tex
+
+
+# ----------------------------------------------------------------------------------------------
+# Scene 4: default. A row of seven objects receding along a checkered floor from 0.8 m to
+# 8 m: the first thing a newcomer sees, so the blur of the near and far objects is obvious.
+
+AREA_DEFAULT = 30.0
+POINT_DEFAULT = 55.0
+
+
+def tex_hex_backdrop(size, rng):
+    """Soft-coloured hexagon mosaic with dark seams (offset rows of cells, tileable)."""
+    tex = Tex(size, size)
+    noise = fbm(rng, size, size, 8, 4)
+    cols, rows = 8, 12  # cells per tile; rows is even so the offset pattern tiles
+    palette = [(0.80, 0.55, 0.45), (0.55, 0.68, 0.80), (0.85, 0.78, 0.55), (0.62, 0.78, 0.62),
+               (0.78, 0.62, 0.78), (0.88, 0.86, 0.82)]
+    colour = [[vmul(palette[rng.randrange(len(palette))], 0.9 + 0.15 * rng.random())
+               for _ in range(cols)] for _ in range(rows)]
+    sx = size / cols
+    sy = size / rows
+    for y in range(size):
+        r0 = int(math.floor(y / sy))
+        for x in range(size):
+            # nearest and second-nearest cell centres (a Voronoi of offset rows is hexagonal)
+            d1 = d2 = None
+            key = None
+            for r in (r0 - 1, r0, r0 + 1):
+                off = 0.5 if (r & 1) else 0.0
+                c0 = int(math.floor(x / sx - off))
+                for c in (c0 - 1, c0, c0 + 1):
+                    dx = x - (c + off + 0.5) * sx
+                    dy = (y - (r + 0.5) * sy) * 1.15
+                    d = dx * dx + dy * dy
+                    if d1 is None or d < d1:
+                        d2, d1, key = d1, d, (r % rows, c % cols)
+                    elif d2 is None or d < d2:
+                        d2 = d
+            c = colour[key[0]][key[1]]
+            if math.sqrt(d2) - math.sqrt(d1) < 2.5:
+                c = vmul(c, 0.45)
+            tex.set(y * size + x, vmul(c, 0.92 + 0.16 * noise[y * size + x]))
+    return tex
+
+
+def build_default():
+    g = Gltf("default")
+    floor_tex = g.texture("floor_checker.png", lambda: tex_checker(
+        512, 8, (0.80, 0.78, 0.72), (0.28, 0.32, 0.40), random.Random(41), 0.10))
+    floor_mr = g.texture("floor_checker_mr.png", lambda: tex_checker(
+        512, 8, (1.0, 0.35, 0.0), (1.0, 0.75, 0.0)))
+    back_tex = g.texture("backdrop_hex.png", lambda: tex_hex_backdrop(512, random.Random(42)),
+                         wrap=MIRRORED_REPEAT)
+    text_tex = g.texture("cube_text.png", lambda: tex_glyphs(512, random.Random(43)))
+    mosaic_tex = g.texture("cube_mosaic.png", lambda: tex_mosaic(
+        512, 8, random.Random(44), [(0.90, 0.35, 0.25), (0.95, 0.82, 0.30), (0.30, 0.55, 0.85),
+                                    (0.35, 0.75, 0.45), (0.92, 0.90, 0.86)], grout=(0.15, 0.15, 0.17)))
+
+    # roughness comes from the texture's G channel times roughnessFactor 1
+    floor_mat = g.material("floor_checker", base_tex=floor_tex, mr_tex=floor_mr, roughness=1.0)
+    back_mat = g.material("backdrop", base_tex=back_tex, roughness=0.85)
+    floor = Geo("floor")
+    floor.face((-5.0, 0.0, -10.5), (10.0, 0, 0), (0, 0, 12.0), (10.0 / 2.0, 12.0 / 2.0))
+    g.node("floor", g.mesh("floor", [(floor, floor_mat)]))
+    back = Geo("backdrop")
+    back.face((-6.0, 5.0, -10.5), (12.0, 0, 0), (0, -5.0, 0), (12.0 / 2.5, 5.0 / 2.5))
+    g.node("backdrop", g.mesh("backdrop", [(back, back_mat)]))
+
+    sphere = g.geometry(_sphere_geo("sphere", 1.0, 96, 48))
+    cube = g.geometry(unit_cube_geo("cube"))
+    torus = Geo("torus")
+    torus.torus((0.0, 0.0, 0.0), 0.20, 0.07, 128, 48, axis="z")
+
+    mats = {
+        "red": g.material("red_clay", base=(0.75, 0.12, 0.08), roughness=0.7),
+        "text": g.material("paper_cube", base_tex=text_tex, roughness=0.6),
+        "glossy": g.material("glossy_blue", base=(0.08, 0.22, 0.70), roughness=0.1),
+        "gold": g.material("gold", base=(1.0, 0.78, 0.34), metallic=1.0, roughness=0.25),
+        "chrome": g.material("chrome", base=(0.95, 0.95, 0.95), metallic=1.0, roughness=0.05),
+        "mosaic": g.material("mosaic_cube", base_tex=mosaic_tex, roughness=0.5),
+        "orange": g.material("orange_matte", base=(0.90, 0.45, 0.08), roughness=0.55),
+    }
+    # (name, geometry, material, centre, scale, yaw deg)
+    row = [("red_sphere", sphere, "red", (-0.24, 0.16, -0.85), 0.16, 0.0),
+           ("text_cube", cube, "text", (0.34, 0.12, -1.50), 0.24, 30.0),
+           ("glossy_sphere", sphere, "glossy", (-0.18, 0.20, -2.30), 0.20, 0.0),
+           ("gold_torus", torus, "gold", (0.45, 0.27, -3.30), 1.0, -35.0),
+           ("chrome_sphere", sphere, "chrome", (-0.95, 0.28, -4.60), 0.28, 0.0),
+           ("mosaic_cube", cube, "mosaic", (1.45, 0.22, -6.10), 0.44, 20.0),
+           ("orange_sphere", sphere, "orange", (0.10, 0.36, -8.30), 0.36, 0.0)]
+    centres = []
+    for name, geom, mat, centre, scale, yaw in row:
+        mesh = g.mesh(name, [(geom, mats[mat])])
+        g.node(name, mesh, t=centre, r=quat_axis_angle((0, 1, 0), math.radians(yaw)) if yaw else None,
+               s=(scale, scale, scale) if scale != 1.0 else None)
+        centres.append(centre)
+
+    panel = g.area_light_material("area_light", (1.0, 0.98, 0.95), AREA_DEFAULT)
+    quad = g.mesh("area_light", [(emissive_quad_geo("area_light", 1.2, 0.8), panel)])
+    g.node("area_light", quad, t=(0.8, 2.6, 0.4), r=quat_look((-0.6, -2.0, -3.0)))
+    g.light("warm_point_light", "point", (1.0, 0.78, 0.52), POINT_DEFAULT, t=(-1.2, 3.0, -6.0))
+
+    eye = (0.0, 0.45, 0.0)
+    target = (0.1, 0.22, -4.0)
+    yfov = 32.0
+    right, up, back_axis = look_at_basis(eye, target)
+    fwd = vmul(back_axis, -1.0)
+    depth = [vdot(vsub(c, eye), fwd) for c in centres]
+    fstop = fstop_for_blur(depth[0], depth[2], yfov, 26.0)
+    g.camera("camera", eye, target, yfov, centres[2], fstop)
+    return g
+
+
+def _sphere_geo(name, radius, nu, nv):
+    geo = Geo(name)
+    geo.sphere((0.0, 0.0, 0.0), radius, nu, nv)
+    return geo
 
 
 # ----------------------------------------------------------------------------------------------
@@ -1260,7 +1923,13 @@ def render_preview(scene, out_png, width=400, height=300):
     mats = scene.doc["materials"]
 
     emit_samples = []  # (position, normal, radiance rgb, area)
+    covers = []
+    names = []
     for name, mat, wp, wn, uvs, idx in scene.world_prims():
+        inst = len(covers)
+        cover = set()
+        covers.append(cover)
+        names.append(name)
         m = mats[mat]
         if "emissiveFactor" in m:
             strength = m.get("extensions", {}).get("KHR_materials_emissive_strength", {}).get("emissiveStrength", 1.0)
@@ -1273,7 +1942,8 @@ def render_preview(scene, out_png, width=400, height=300):
                 if vdot(nrm, wn[idx[k]]) < 0.0:
                     nrm = vmul(nrm, -1.0)
                 edge = max(vlen(vsub(b, a)), vlen(vsub(c, a)), vlen(vsub(c, b)))
-                n = max(1, int(math.ceil(edge / 0.08)))
+                min_edge = min(vlen(vsub(b, a)), vlen(vsub(c, a)), vlen(vsub(c, b)))
+                n = max(1, min(int(math.ceil(edge / 0.25)), 16 if edge > 8.0 * min_edge else 4))
                 # n^2 sub-triangles' centroids, each with area/n^2
                 for i in range(n):
                     for j in range(n - i):
@@ -1304,9 +1974,10 @@ def render_preview(scene, out_png, width=400, height=300):
                 sy = (1.0 - cy / (cz * tan_y)) * 0.5 * height
                 scr.append((sx, sy, 1.0 / cz, p, n, uv, cz))
             for t in range(1, len(scr) - 1):
-                _raster_tri(scr[0], scr[t], scr[t + 1], width, height, zbuf, gbuf, mat)
+                _raster_tri(scr[0], scr[t], scr[t + 1], width, height, zbuf, gbuf, mat, inst, cover)
 
     lights = scene.lights
+    visible = [0] * len(covers)
     out = bytearray(width * height * 3)
     coc_img = bytearray(width * height * 3)
     lum = []
@@ -1314,7 +1985,8 @@ def render_preview(scene, out_png, width=400, height=300):
         gb = gbuf[i]
         if gb is None:
             continue
-        p, n, uv, mat, depth = gb
+        p, n, uv, mat, depth, inst = gb
+        visible[inst] += 1
         m = mats[mat]
         pbr = m["pbrMetallicRoughness"]
         base = list(pbr["baseColorFactor"][:3])
@@ -1346,7 +2018,11 @@ def render_preview(scene, out_png, width=400, height=300):
             nh = max(vdot(n, h), 0.0)
             d = alpha * alpha / (math.pi * (nh * nh * (alpha * alpha - 1.0) + 1.0) ** 2)
             fres = (1.0 - max(vdot(h, wo), 0.0)) ** 5
-            spec = d / (4.0 * max(vdot(n, wo), 1e-3) * cos_i)
+            nv = max(vdot(n, wo), 1e-3)
+            a2 = alpha * alpha
+            g1v = 2.0 * nv / (nv + math.sqrt(a2 + (1.0 - a2) * nv * nv))
+            g1l = 2.0 * cos_i / (cos_i + math.sqrt(a2 + (1.0 - a2) * cos_i * cos_i))
+            spec = d * g1v * g1l / (4.0 * nv * cos_i)
             for c in range(3):
                 f = f0[c] + (1.0 - f0[c]) * fres
                 col[c] += irr_rgb[c] * cos_i * (diffuse[c] * (1.0 - f) + f * spec)
@@ -1387,11 +2063,16 @@ def render_preview(scene, out_png, width=400, height=300):
     with open(out_png[:-4] + "_coc.png", "wb") as f:
         f.write(png_encode(width, height, bytes(coc_img)))
     lum.sort()
+    vis = {}
+    for k, name in enumerate(names):
+        if covers[k]:
+            v = vis.get(name, (0, 0))
+            vis[name] = (v[0] + visible[k], v[1] + len(covers[k]))
     if lum:
         q = lambda f: lum[min(len(lum) - 1, int(f * len(lum)))]
         clipped = sum(1 for v in lum if v > 1.0) / len(lum)
         return {"p10": q(0.1), "p50": q(0.5), "p90": q(0.9), "p99": q(0.99), "clipped": clipped,
-                "covered": len(lum) / (width * height)}
+                "covered": len(lum) / (width * height), "visibility": vis}
     return {}
 
 
@@ -1412,7 +2093,7 @@ def _clip_near(verts, znear):
     return out
 
 
-def _raster_tri(a, b, c, width, height, zbuf, gbuf, mat):
+def _raster_tri(a, b, c, width, height, zbuf, gbuf, mat, inst=0, cover=None):
     ax, ay = a[0], a[1]
     bx, by = b[0], b[1]
     cx, cy = c[0], c[1]
@@ -1439,6 +2120,8 @@ def _raster_tri(a, b, c, width, height, zbuf, gbuf, mat):
             inv_z = l0 * wa + l1 * wb + l2 * wc
             z = 1.0 / inv_z
             i = py * width + px
+            if cover is not None:
+                cover.add(i)
             if z >= zbuf[i]:
                 continue
             zbuf[i] = z
@@ -1446,7 +2129,7 @@ def _raster_tri(a, b, c, width, height, zbuf, gbuf, mat):
             p = tuple(k0 * a[3][j] + k1 * b[3][j] + k2 * c[3][j] for j in range(3))
             n = vnorm(tuple(k0 * a[4][j] + k1 * b[4][j] + k2 * c[4][j] for j in range(3)))
             uv = (k0 * a[5][0] + k1 * b[5][0] + k2 * c[5][0], k0 * a[5][1] + k1 * b[5][1] + k2 * c[5][1])
-            gbuf[i] = (p, n, uv, mat, z)
+            gbuf[i] = (p, n, uv, mat, z, inst)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -1545,6 +2228,9 @@ def main(argv=None):
             print("preview %-8s luminance p10 %.3f p50 %.3f p90 %.3f p99 %.3f clipped %.4f covered %.2f" % (
                 name, stats.get("p10", 0), stats.get("p50", 0), stats.get("p90", 0), stats.get("p99", 0),
                 stats.get("clipped", 0), stats.get("covered", 0)))
+            if args.report:
+                for inst, (seen, total) in sorted(stats.get("visibility", {}).items()):
+                    print("  visible %-28s %6d px of %6d in frame (%3.0f%%)" % (inst, seen, total, 100.0 * seen / total))
     return 0
 
 

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <tuple>
+#include <vector>
 
 #include "core/render.h"
 #include "tests/test_scenes.h"
@@ -149,8 +151,9 @@ TEST(ThinLensRender, PartialOcclusionGivesTheAnalyticEdgeProfile) {
   // An emissive half-plane x < 0 at 2 m (radiance 1) in front of a background at 6 m
   // (radiance 0.25), focus on the background. A ray from lens point l toward the focal point
   // F (at 6 m) crosses z = -2 at x = F_x / 3 + (2/3) l_x: it is blocked when l_x < -F_x / 2.
+  // 240 pixels per radian: the edge's circle of confusion is 0.06 * 4 / 12 * 240 = 4.8 pixels.
   const float tan_half = 0.1f, aperture = 0.06f, z_front = 2.0f, z_back = 6.0f;
-  const int w = 96, h = 8;
+  const int w = 96, h = 48;
   Scene scene;
   scene.materials.push_back(make_emitter(glm::vec3(1.0f)));
   scene.materials.push_back(make_emitter(glm::vec3(0.25f)));
@@ -202,6 +205,8 @@ TEST(ThinLensRender, MovingTheFocusSwapsWhichObjectIsSharp) {
   Scene scene;
   scene.textures.push_back(make_checker_texture(2));
   scene.materials.push_back(make_emitter(glm::vec3(1.0f), 0));
+  // 160 pixels per radian at 128x64: a 5 cm square at 1.5 m spans 5.3 pixels, a 15 cm square
+  // at 5 m 4.8 pixels; with a 10 cm aperture each is blurred over 7.5 pixels when out of focus.
   const float tan_half = 0.2f;
   Mesh near = make_facing_rect(-10.0f, 0.0f, -10.0f, 10.0f, 1.5f, 0);
   for (glm::vec2& uv : near.uvs) uv *= 100.0f;  // 5 cm squares
@@ -210,17 +215,17 @@ TEST(ThinLensRender, MovingTheFocusSwapsWhichObjectIsSharp) {
   scene.meshes = {near, far};
   finalize_scene(scene);
   const SceneCamera sc = make_origin_camera(2.0f * std::atan(tan_half));
-  const int w = 64, h = 32;
-  const RenderResult near_focus = render(scene, sc, w, h, 1.5f, 0.04f, 64);
-  const RenderResult far_focus = render(scene, sc, w, h, 5.0f, 0.04f, 64);
+  const int w = 128, h = 64;
+  const RenderResult near_focus = render(scene, sc, w, h, 1.5f, 0.1f, 64);
+  const RenderResult far_focus = render(scene, sc, w, h, 5.0f, 0.1f, 64);
   const double nl = sharpness(near_focus.beauty, 2, w / 2 - 2), nr = sharpness(near_focus.beauty, w / 2 + 2, w - 2);
   const double fl = sharpness(far_focus.beauty, 2, w / 2 - 2), fr = sharpness(far_focus.beauty, w / 2 + 2, w - 2);
   std::printf("sharpness near focus: left %.4f right %.4f; far focus: left %.4f right %.4f\n", nl, nr, fl, fr);
   EXPECT_GT(nl, 4.0 * fl);  // the near object loses its sharpness when the focus moves away
   EXPECT_GT(fr, 4.0 * nr);  // the far object gains it
   // Depth layer: the depth along the view axis, exactly.
-  EXPECT_NEAR(near_focus.depth.at(5, 16, 0), 1.5f, 1e-4f);
-  EXPECT_NEAR(near_focus.depth.at(60, 16, 0), 5.0f, 1e-4f);
+  EXPECT_NEAR(near_focus.depth.at(5, 32, 0), 1.5f, 1e-4f);
+  EXPECT_NEAR(near_focus.depth.at(120, 32, 0), 5.0f, 1e-4f);
 }
 
 TEST(ThinLensRender, DiffusePlaneUnderTheUniformEnvironmentHasRadianceAlbedo) {
@@ -306,33 +311,53 @@ TEST(ThinLensRender, UnbiasedMeanOfManyLowSampleRendersMatchesAHighSampleRender)
   finalize_scene(scene);
   const SceneCamera sc = make_origin_camera(0.8f);
   const int w = 24, h = 16;
-  Image mean(w, h, 4);
-  const int runs = 16;
+  // Independent low-count renders: their spread gives the standard error honestly, fireflies
+  // included, so the test holds the difference to a z-score instead of a guessed tolerance.
+  const int runs = 64, low_spp = 8, high_spp = 2048;
+  std::vector<double> sums;
+  std::vector<double> block_sums[24];  // 6 x 4 blocks of 4x4 pixels
   for (int run = 0; run < runs; ++run) {
-    const RenderResult r = render(scene, sc, w, h, 2.0f, 0.1f, 4, 100 + run, 1);
-    for (size_t i = 0; i < mean.pixels.size(); ++i) mean.pixels[i] += r.beauty.pixels[i] / runs;
+    const RenderResult r = render(scene, sc, w, h, 2.0f, 0.1f, low_spp, 100 + run, 1);
+    double s = 0.0;
+    for (int by = 0; by < h / 4; ++by)
+      for (int bx = 0; bx < w / 4; ++bx) {
+        double b = 0.0;
+        for (int y = by * 4; y < by * 4 + 4; ++y)
+          for (int x = bx * 4; x < bx * 4 + 4; ++x) b += r.beauty.at(x, y, 1);
+        block_sums[by * (w / 4) + bx].push_back(b);
+        s += b;
+      }
+    sums.push_back(s);
   }
-  const RenderResult high = render(scene, sc, w, h, 2.0f, 0.1f, 512, 7, 1);
-  double sum_mean = 0.0, sum_high = 0.0;
-  for (size_t p = 0; p < mean.pixel_count(); ++p)
-    for (int c = 0; c < 3; ++c) {
-      sum_mean += mean.pixels[p * 4 + c];
-      sum_high += high.beauty.pixels[p * 4 + c];
-    }
-  std::printf("image sums: mean of %d x 4 spp = %.4f, 512 spp = %.4f\n", runs, sum_mean, sum_high);
-  ASSERT_GT(sum_high, 1.0);
-  EXPECT_NEAR(sum_mean / sum_high, 1.0, 0.01);
-  // Coarse 4x4 blocks agree too (noise in a block of 16 pixels x 64 samples is a few percent).
-  for (int by = 0; by < h; by += 4)
-    for (int bx = 0; bx < w; bx += 4) {
-      double a = 0.0, b = 0.0;
-      for (int y = by; y < by + 4; ++y)
-        for (int x = bx; x < bx + 4; ++x) {
-          a += mean.at(x, y, 1);
-          b += high.beauty.at(x, y, 1);
-        }
-      EXPECT_NEAR(a, b, 0.06 * b + 0.02) << "block " << bx << "," << by;
-    }
+  const RenderResult high = render(scene, sc, w, h, 2.0f, 0.1f, high_spp, 7, 1);
+  auto mean_and_se = [&](const std::vector<double>& v) {
+    double m = 0.0, m2 = 0.0;
+    for (double x : v) m += x / double(v.size());
+    for (double x : v) m2 += (x - m) * (x - m) / double(v.size() - 1);
+    // Standard error of the mean of the runs, and of one render with high_spp samples.
+    return std::tuple<double, double, double>(m, std::sqrt(m2 / double(v.size())),
+                                              std::sqrt(m2 * double(low_spp) / double(high_spp)));
+  };
+  double high_sum = 0.0;
+  for (size_t p = 0; p < high.beauty.pixel_count(); ++p) high_sum += high.beauty.pixels[p * 4 + 1];
+  const auto [m, se_runs, se_high] = mean_and_se(sums);
+  const double z = (m - high_sum) / std::sqrt(se_runs * se_runs + se_high * se_high);
+  std::printf("green sum: mean of %d x %d spp = %.4f +- %.4f, %d spp = %.4f +- %.4f, z = %.2f\n", runs, low_spp, m,
+              se_runs, high_spp, high_sum, se_high, z);
+  ASSERT_GT(high_sum, 1.0);
+  EXPECT_LT(std::abs(z), 4.0);
+  EXPECT_LT(se_runs / m, 0.01);  // precise enough that a 3% bias would fail
+  int outliers = 0;
+  for (int b = 0; b < 24; ++b) {
+    const auto [bm, bse_runs, bse_high] = mean_and_se(block_sums[b]);
+    double hb = 0.0;
+    const int bx = b % (w / 4), by = b / (w / 4);
+    for (int y = by * 4; y < by * 4 + 4; ++y)
+      for (int x = bx * 4; x < bx * 4 + 4; ++x) hb += high.beauty.at(x, y, 1);
+    const double zb = (bm - hb) / std::sqrt(bse_runs * bse_runs + bse_high * bse_high + 1e-12);
+    outliers += std::abs(zb) > 4.0;
+  }
+  EXPECT_EQ(outliers, 0);
 }
 
 TEST(ThinLensRender, ResultDoesNotDependOnTheThreadCount) {

@@ -15,14 +15,14 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
+struct CliRun {
   int exit_code = -1;
   std::string output;  // stdout and stderr together
 };
 
-Run run_fdof(const std::string& args) {
+CliRun run_fdof(const std::string& args) {
   const std::string cmd = std::string(FDOF_CLI_PATH) + " " + args + " 2>&1";
-  Run r;
+  CliRun r;
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return r;
   char buf[4096];
@@ -61,7 +61,7 @@ class CommandLine : public ::testing::Test {
 };
 
 TEST_F(CommandLine, RenderWritesEveryLayerAndAttribute) {
-  const Run r = run_fdof("render " + scene + " --width 16 --height 12 --spp 4 --focus 3 --fstop 2 --png --quiet --stats " +
+  const CliRun r = run_fdof("render " + scene + " --width 16 --height 12 --spp 4 --focus 3 --fstop 2 --png --quiet --stats " +
                          out("s.json") + " -o " + out("r.exr"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const fdof::ExrFile exr = fdof::read_exr(out("r.exr"));
@@ -120,7 +120,7 @@ TEST_F(CommandLine, BadValuesAreRefusedWithExitCode2AndNoOutput) {
       {"--spp", "--spp"},
   };
   for (const Case& c : cases) {
-    const Run r = run_fdof("render " + scene + " --width 16 --height 12 --quiet " + c.args + " -o " + out("x.exr"));
+    const CliRun r = run_fdof("render " + scene + " --width 16 --height 12 --quiet " + c.args + " -o " + out("x.exr"));
     EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.output;
     EXPECT_NE(r.output.find(c.must_mention), std::string::npos) << c.args << "\n" << r.output;
     EXPECT_FALSE(fs::exists(out("x.exr"))) << c.args;
@@ -130,7 +130,7 @@ TEST_F(CommandLine, BadValuesAreRefusedWithExitCode2AndNoOutput) {
 
 TEST_F(CommandLine, BadScenesAreRefusedNamingTheFile) {
   const std::string missing = out("missing.gltf");
-  Run r = run_fdof("render " + missing + " --quiet -o " + out("x.exr"));
+  CliRun r = run_fdof("render " + missing + " --quiet -o " + out("x.exr"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find(missing), std::string::npos) << r.output;
   const std::string broken = out("broken.gltf");
@@ -151,7 +151,7 @@ TEST_F(CommandLine, BadScenesAreRefusedNamingTheFile) {
 }
 
 TEST_F(CommandLine, HelpDocumentsEveryFlagWithItsUnit) {
-  const Run r = run_fdof("render --help");
+  const CliRun r = run_fdof("render --help");
   EXPECT_EQ(r.exit_code, 0);
   for (const char* flag : {"--camera", "--width", "--height", "--focus", "--focus-at", "--fstop", "--aperture", "--blades",
                            "--blade-rotation", "--method", "--spp", "--bounces", "--seed", "--threads", "--png", "--quiet",
@@ -164,7 +164,7 @@ TEST_F(CommandLine, HelpDocumentsEveryFlagWithItsUnit) {
 }
 
 TEST_F(CommandLine, InfoPrintsCountsAndTheDepthRange) {
-  const Run r = run_fdof("info " + scene);
+  const CliRun r = run_fdof("info " + scene);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("triangles  2"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("depth"), std::string::npos) << r.output;
@@ -172,7 +172,7 @@ TEST_F(CommandLine, InfoPrintsCountsAndTheDepthRange) {
 
 TEST_F(CommandLine, ReportLogsErrorAgainstTimeAtEachPass) {
   ASSERT_EQ(run_fdof("render " + scene + " --width 16 --height 12 --spp 64 --seed 1 --quiet -o " + out("ref.exr")).exit_code, 0);
-  const Run r = run_fdof("render " + scene + " --width 16 --height 12 --spp 8 --quiet --reference " + out("ref.exr") +
+  const CliRun r = run_fdof("render " + scene + " --width 16 --height 12 --spp 8 --quiet --reference " + out("ref.exr") +
                          " --report " + out("rep.csv") + " -o " + out("r.exr"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("relMSE"), std::string::npos);
@@ -195,7 +195,7 @@ TEST_F(CommandLine, ReportLogsErrorAgainstTimeAtEachPass) {
   EXPECT_EQ(rows, 4);  // 1, 2, 4, 8 spp
   // A reference of the wrong size is refused.
   ASSERT_EQ(run_fdof("render " + scene + " --width 8 --height 6 --spp 1 --quiet -o " + out("small.exr")).exit_code, 0);
-  const Run bad = run_fdof("render " + scene + " --width 16 --height 12 --spp 1 --quiet --reference " + out("small.exr") +
+  const CliRun bad = run_fdof("render " + scene + " --width 16 --height 12 --spp 1 --quiet --reference " + out("small.exr") +
                            " -o " + out("r2.exr"));
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.output.find("--reference"), std::string::npos);

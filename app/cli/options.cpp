@@ -20,13 +20,18 @@ const std::string* ParsedArgs::value(const std::string& flag) const {
   return it == values.end() ? nullptr : &it->second;
 }
 
+// "-o", "--spp" are flags; "-1", "-.5" are negative numbers.
+static bool looks_like_flag(const std::string& arg) {
+  return arg.size() > 1 && arg[0] == '-' && !std::isdigit((unsigned char)arg[1]) && arg[1] != '.';
+}
+
 ParsedArgs parse_flags(const std::string& command, const std::vector<std::string>& args,
                        const std::vector<FlagSpec>& flags) {
   ParsedArgs out;
   out.command = command;
   for (size_t i = 0; i < args.size(); ++i) {
     std::string arg = args[i];
-    if (arg.size() > 1 && arg[0] == '-' && !(arg.size() > 1 && (std::isdigit((unsigned char)arg[1]) || arg[1] == '.'))) {
+    if (looks_like_flag(arg)) {
       std::string value;
       bool inline_value = false;
       if (const size_t eq = arg.find('='); arg.rfind("--", 0) == 0 && eq != std::string::npos) {
@@ -45,7 +50,9 @@ ParsedArgs parse_flags(const std::string& command, const std::vector<std::string
         continue;
       }
       if (!inline_value) {
-        if (i + 1 >= args.size()) throw InputError(arg, "", std::string("needs a value (") + spec->value_name + ")");
+        const bool next_is_flag = i + 1 < args.size() && looks_like_flag(args[i + 1]);
+        if (i + 1 >= args.size() || next_is_flag)
+          throw InputError(arg, "", std::string("needs a value (") + spec->value_name + ")");
         value = args[++i];
       }
       out.values[arg] = value;

@@ -18,6 +18,9 @@ std::string load_gl_functions(GlProcLoader loader) {
   FDOF_GL(Viewport);
   FDOF_GL(ClearColor);
   FDOF_GL(Clear);
+  FDOF_GL(Enable);
+  FDOF_GL(Disable);
+  FDOF_GL(GetIntegerv);
   FDOF_GL(PixelStorei);
   FDOF_GL(ReadBuffer);
   FDOF_GL(ReadPixels);

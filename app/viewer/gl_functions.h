@@ -14,6 +14,9 @@ struct GlFunctions {
   PFNGLVIEWPORTPROC Viewport = nullptr;
   PFNGLCLEARCOLORPROC ClearColor = nullptr;
   PFNGLCLEARPROC Clear = nullptr;
+  PFNGLENABLEPROC Enable = nullptr;
+  PFNGLDISABLEPROC Disable = nullptr;
+  PFNGLGETINTEGERVPROC GetIntegerv = nullptr;
   PFNGLPIXELSTOREIPROC PixelStorei = nullptr;
   PFNGLREADBUFFERPROC ReadBuffer = nullptr;
   PFNGLREADPIXELSPROC ReadPixels = nullptr;

@@ -1,0 +1,228 @@
+#include "app/viewer/gl_image.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "app/viewer/gl_functions.h"
+#include "core/integrator.h"
+
+namespace fdof::view {
+namespace {
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read shader " + path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+GLuint compile(GLenum type, const std::string& path) {
+  const std::string source = read_text(path);
+  const GLuint shader = gl.CreateShader(type);
+  const char* text = source.c_str();
+  gl.ShaderSource(shader, 1, &text, nullptr);
+  gl.CompileShader(shader);
+  GLint ok = 0;
+  gl.GetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    char log[4096] = {};
+    gl.GetShaderInfoLog(shader, sizeof log, nullptr, log);
+    gl.DeleteShader(shader);
+    throw std::runtime_error(path + ": " + log);
+  }
+  return shader;
+}
+
+void set_filtering() {
+  // Nearest when magnified: zooming in is for looking at individual samples.
+  gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+}
+
+}  // namespace
+
+std::array<float, 3> false_colour(float t) {
+  // Turbo colour map, polynomial approximation (Google AI blog, 2019).
+  const double x = std::clamp(double(t), 0.0, 1.0);
+  const double x2 = x * x, x3 = x2 * x, x4 = x2 * x2, x5 = x4 * x;
+  const double r = 0.13572138 + 4.61539260 * x - 42.66032258 * x2 + 132.13108234 * x3 - 152.94239396 * x4 + 59.28637943 * x5;
+  const double g = 0.09140261 + 2.19418839 * x + 4.84296658 * x2 - 14.18503333 * x3 + 4.27729857 * x4 + 2.82956604 * x5;
+  const double b = 0.10667330 + 12.64194608 * x - 60.58204836 * x2 + 110.36276771 * x3 - 89.90310912 * x4 + 27.34824973 * x5;
+  return {float(std::clamp(r, 0.0, 1.0)), float(std::clamp(g, 0.0, 1.0)), float(std::clamp(b, 0.0, 1.0))};
+}
+
+std::vector<unsigned char> read_window_rgb(int width, int height) {
+  std::vector<unsigned char> bottom_up(size_t(width) * size_t(height) * 3);
+  gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
+  gl.ReadBuffer(GL_BACK);
+  gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
+  gl.ReadPixels(0, 0, width, height, GL_RGB, GL_UNSIGNED_BYTE, bottom_up.data());
+  std::vector<unsigned char> top_down(bottom_up.size());
+  const size_t row = size_t(width) * 3;
+  for (int y = 0; y < height; ++y)
+    std::copy_n(bottom_up.data() + size_t(height - 1 - y) * row, row, top_down.data() + size_t(y) * row);
+  return top_down;
+}
+
+GlImage::GlImage(const std::string& shader_dir) {
+  const GLuint vs = compile(GL_VERTEX_SHADER, shader_dir + "/image.vert");
+  GLuint fs = 0;
+  try {
+    fs = compile(GL_FRAGMENT_SHADER, shader_dir + "/image.frag");
+  } catch (...) {
+    gl.DeleteShader(vs);
+    throw;
+  }
+  program_ = gl.CreateProgram();
+  gl.AttachShader(program_, vs);
+  gl.AttachShader(program_, fs);
+  gl.LinkProgram(program_);
+  gl.DeleteShader(vs);
+  gl.DeleteShader(fs);
+  GLint ok = 0;
+  gl.GetProgramiv(program_, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    char log[4096] = {};
+    gl.GetProgramInfoLog(program_, sizeof log, nullptr, log);
+    gl.DeleteProgram(program_);
+    throw std::runtime_error("linking the image shaders: " + std::string(log));
+  }
+  u_rect_ = gl.GetUniformLocation(program_, "u_rect");
+  u_image_ = gl.GetUniformLocation(program_, "u_image");
+  u_colormap_ = gl.GetUniformLocation(program_, "u_colormap");
+  u_mode_ = gl.GetUniformLocation(program_, "u_mode");
+  u_exposure_ = gl.GetUniformLocation(program_, "u_exposure");
+  u_tonemap_ = gl.GetUniformLocation(program_, "u_tonemap");
+  u_range_ = gl.GetUniformLocation(program_, "u_range");
+  u_log_ = gl.GetUniformLocation(program_, "u_log");
+  u_no_data_ = gl.GetUniformLocation(program_, "u_no_data");
+  // Core profile draws need a vertex array object bound, even with no attributes.
+  gl.GenVertexArrays(1, &vao_);
+
+  unsigned char table[256 * 4];
+  for (int i = 0; i < 256; ++i) {
+    const std::array<float, 3> c = false_colour(float(i) / 255.0f);
+    for (int k = 0; k < 3; ++k) table[i * 4 + k] = (unsigned char)std::lround(c[size_t(k)] * 255.0f);
+    table[i * 4 + 3] = 255;
+  }
+  gl.GenTextures(1, &colormap_);
+  gl.BindTexture(GL_TEXTURE_2D, colormap_);
+  gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, 256, 1, 0, GL_RGBA, GL_UNSIGNED_BYTE, table);
+  set_filtering();
+  gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+}
+
+GlImage::~GlImage() {
+  for (auto& [name, layer] : layers_) gl.DeleteTextures(1, &layer.texture);
+  gl.DeleteTextures(1, &colormap_);
+  gl.DeleteVertexArrays(1, &vao_);
+  gl.DeleteProgram(program_);
+}
+
+void GlImage::upload(const std::string& name, const Image& image) {
+  if (image.width <= 0 || image.height <= 0) return;
+  GLenum format, internal;
+  switch (image.channels) {
+    case 1: format = GL_RED; internal = GL_R32F; break;
+    case 3: format = GL_RGB; internal = GL_RGB32F; break;
+    case 4: format = GL_RGBA; internal = GL_RGBA32F; break;
+    default: return;
+  }
+  Layer& layer = layers_[name];
+  if (!layer.texture) gl.GenTextures(1, &layer.texture);
+  gl.BindTexture(GL_TEXTURE_2D, layer.texture);
+  gl.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  if (layer.width != image.width || layer.height != image.height || layer.channels != image.channels) {
+    gl.TexImage2D(GL_TEXTURE_2D, 0, GLint(internal), image.width, image.height, 0, format, GL_FLOAT, image.pixels.data());
+    set_filtering();
+    layer.width = image.width;
+    layer.height = image.height;
+    layer.channels = image.channels;
+  } else {
+    gl.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, image.width, image.height, format, GL_FLOAT, image.pixels.data());
+  }
+}
+
+void GlImage::bind_and_set(const DrawSettings& s, const Layer& layer) {
+  gl.UseProgram(program_);
+  gl.ActiveTexture(GL_TEXTURE0);
+  gl.BindTexture(GL_TEXTURE_2D, layer.texture);
+  gl.ActiveTexture(GL_TEXTURE1);
+  gl.BindTexture(GL_TEXTURE_2D, colormap_);
+  gl.ActiveTexture(GL_TEXTURE0);
+  gl.Uniform1i(u_image_, 0);
+  gl.Uniform1i(u_colormap_, 1);
+  gl.Uniform1i(u_mode_, s.kind == ViewKind::colour ? 0 : 1);
+  gl.Uniform1f(u_exposure_, std::exp2(s.exposure_ev));
+  gl.Uniform1i(u_tonemap_, s.tonemap ? 1 : 0);
+  gl.Uniform2f(u_range_, s.range_min, s.range_max);
+  gl.Uniform1i(u_log_, s.log_scale ? 1 : 0);
+  gl.Uniform1f(u_no_data_, 0.5f * kMissDepth);
+  gl.BindVertexArray(vao_);
+  gl.Disable(GL_BLEND);
+  gl.Disable(GL_SCISSOR_TEST);
+  gl.Disable(GL_DEPTH_TEST);
+  gl.Disable(GL_CULL_FACE);
+}
+
+void GlImage::draw(const DrawSettings& s, const ImageViewport& vp, int window_width, int window_height) {
+  const auto it = layers_.find(s.layer);
+  if (it == layers_.end() || window_width <= 0 || window_height <= 0) return;
+  const Layer& layer = it->second;
+  bind_and_set(s, layer);
+  const glm::vec2 a = vp.to_window(glm::vec2(0.0f));
+  const glm::vec2 b = vp.to_window(glm::vec2(float(layer.width), float(layer.height)));
+  const auto ndc_x = [&](float x) { return 2.0f * x / float(window_width) - 1.0f; };
+  const auto ndc_y = [&](float y) { return 1.0f - 2.0f * y / float(window_height); };
+  gl.Uniform4f(u_rect_, ndc_x(a.x), ndc_y(a.y), ndc_x(b.x), ndc_y(b.y));
+  gl.DrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+  gl.BindVertexArray(0);
+  gl.UseProgram(0);
+}
+
+std::vector<unsigned char> GlImage::render_native(const DrawSettings& s, int& width, int& height) {
+  const auto it = layers_.find(s.layer);
+  if (it == layers_.end()) return {};
+  const Layer& layer = it->second;
+  width = layer.width;
+  height = layer.height;
+  GLint old_viewport[4];
+  gl.GetIntegerv(GL_VIEWPORT, old_viewport);
+  GLuint target = 0, fbo = 0;
+  gl.GenTextures(1, &target);
+  gl.BindTexture(GL_TEXTURE_2D, target);
+  gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, width, height, 0, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);
+  set_filtering();
+  gl.GenFramebuffers(1, &fbo);
+  gl.BindFramebuffer(GL_FRAMEBUFFER, fbo);
+  gl.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, target, 0);
+  std::vector<unsigned char> rgb;
+  if (gl.CheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE) {
+    gl.Viewport(0, 0, width, height);
+    bind_and_set(s, layer);
+    // Image row 0 at framebuffer row 0 (the bottom), so reading rows upwards gives top-down.
+    gl.Uniform4f(u_rect_, -1.0f, -1.0f, 1.0f, 1.0f);
+    gl.DrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+    std::vector<unsigned char> rgba(size_t(width) * size_t(height) * 4);
+    gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
+    gl.ReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+    rgb.resize(size_t(width) * size_t(height) * 3);
+    for (size_t p = 0; p < size_t(width) * size_t(height); ++p)
+      for (int c = 0; c < 3; ++c) rgb[p * 3 + size_t(c)] = rgba[p * 4 + size_t(c)];
+    gl.BindVertexArray(0);
+    gl.UseProgram(0);
+  }
+  gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
+  gl.DeleteFramebuffers(1, &fbo);
+  gl.DeleteTextures(1, &target);
+  gl.Viewport(old_viewport[0], old_viewport[1], old_viewport[2], old_viewport[3]);
+  return rgb;
+}
+
+}  // namespace fdof::view

@@ -1,0 +1,69 @@
+// The image on screen: float textures per layer ("beauty", "depth", ...), the shader program
+// that maps them to display colours (shaders/image.vert, image.frag, read at run time) and the
+// quad they are drawn on. UI thread only: every call needs the GL context current.
+#pragma once
+#include <array>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "app/viewer/views.h"
+#include "core/image.h"
+
+namespace fdof::view {
+
+// How a layer becomes display colours.
+struct DrawSettings {
+  std::string layer;
+  ViewKind kind = ViewKind::colour;
+  float exposure_ev = 0.0f;  // colour: value * 2^EV
+  bool tonemap = false;      // colour: ACES filmic fit instead of clamping
+  float range_min = 0.0f;    // scalar: value at the cold end of the colour map
+  float range_max = 1.0f;    // scalar: value at the hot end
+  bool log_scale = false;    // scalar
+};
+
+// The false-colour map (Turbo, polynomial fit), display-encoded RGB in [0,1], t in [0,1].
+std::array<float, 3> false_colour(float t);
+
+// Reads the default framebuffer's back buffer (call after drawing, before the swap) as 8-bit
+// RGB, top row first.
+std::vector<unsigned char> read_window_rgb(int framebuffer_width, int framebuffer_height);
+
+class GlImage {
+ public:
+  // Compiles the shaders in shader_dir; throws std::runtime_error with the GL log on failure.
+  explicit GlImage(const std::string& shader_dir);
+  ~GlImage();
+  GlImage(const GlImage&) = delete;
+  GlImage& operator=(const GlImage&) = delete;
+
+  // Uploads a float image (1, 3 or 4 channels); glTexSubImage2D when the size is unchanged.
+  void upload(const std::string& layer, const Image& image);
+  bool has(const std::string& layer) const { return layers_.count(layer) > 0; }
+
+  // Draws a layer with its top-left at `viewport.offset` (window pixels) scaled by its zoom.
+  void draw(const DrawSettings& settings, const ImageViewport& viewport, int window_width, int window_height);
+  // Draws a layer at its own resolution into an offscreen buffer and reads it back: 8-bit
+  // RGB, top row first. Empty if the layer is missing.
+  std::vector<unsigned char> render_native(const DrawSettings& settings, int& width, int& height);
+
+  // 256x1 RGBA8 texture of false_colour(), for legends (ImGui::Image).
+  unsigned colormap_texture() const { return colormap_; }
+
+ private:
+  struct Layer {
+    unsigned texture = 0;
+    int width = 0, height = 0, channels = 0;
+  };
+  void bind_and_set(const DrawSettings& settings, const Layer& layer);
+
+  unsigned program_ = 0;
+  unsigned vao_ = 0;
+  unsigned colormap_ = 0;
+  std::map<std::string, Layer> layers_;
+  int u_rect_ = -1, u_image_ = -1, u_colormap_ = -1, u_mode_ = -1, u_exposure_ = -1, u_tonemap_ = -1,
+      u_range_ = -1, u_log_ = -1, u_no_data_ = -1;
+};
+
+}  // namespace fdof::view

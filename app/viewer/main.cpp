@@ -1,0 +1,202 @@
+// fdof-view: the interactive viewer. Arguments, the window and the frame loop; the viewer's
+// logic is in viewer_app.cpp, the worker in render_session.cpp.
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+#include <backends/imgui_impl_glfw.h>
+#include <backends/imgui_impl_opengl3.h>
+#include <imgui.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "app/viewer/gl_functions.h"
+#include "app/viewer/viewer_app.h"
+
+namespace fdof::view {
+namespace {
+
+constexpr int kWindowWidth = 1280, kWindowHeight = 720;  // window pixels
+constexpr double kFramePeriod = 1.0 / 60.0;               // seconds
+
+const char* kUsage =
+    "usage: fdof-view [SCENE] [--width W] [--height H] [--script FILE] [--frame-log FILE]\n"
+    "  SCENE            .gltf, .glb or .obj (default: assets/scenes/default/default.gltf)\n"
+    "  --width, --height  render size in pixels (default 640 wide, height from the camera, else 480)\n"
+    "  --script FILE    replay viewer commands, one per line (see app/viewer/script.h)\n"
+    "  --frame-log FILE on exit, write each UI frame's duration in seconds, one per line\n";
+
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+int parse_size(const std::string& flag, const std::string& value) {
+  char* end = nullptr;
+  const long v = std::strtol(value.c_str(), &end, 10);
+  if (value.empty() || *end != '\0' || v < 1 || v > 16384)
+    throw UsageError(flag + ": '" + value + "' must be a whole number of pixels from 1 to 16384");
+  return int(v);
+}
+
+// Returns false for --help.
+bool parse_args(int argc, char** argv, ViewerOptions& o) {
+  std::vector<std::string> positional;
+  for (int i = 1; i < argc; ++i) {
+    std::string arg = argv[i], value;
+    if (arg == "--help" || arg == "-h") return false;
+    const size_t eq = arg.find('=');
+    const bool is_flag = arg.rfind("--", 0) == 0;
+    if (is_flag && eq != std::string::npos) {
+      value = arg.substr(eq + 1);
+      arg = arg.substr(0, eq);
+    } else if (is_flag) {
+      if (i + 1 >= argc) throw UsageError(arg + ": needs a value");
+      value = argv[++i];
+    }
+    if (!is_flag) positional.push_back(arg);
+    else if (arg == "--width") o.width = parse_size(arg, value);
+    else if (arg == "--height") o.height = parse_size(arg, value);
+    else if (arg == "--script") o.script = value;
+    else if (arg == "--frame-log") o.frame_log = value;
+    else throw UsageError(arg + ": unknown flag");
+  }
+  if (positional.size() > 1) throw UsageError("'" + positional[1] + "': only one SCENE may be given");
+  o.scene = positional.empty()
+                ? (std::filesystem::path(FDOF_SHADER_DIR).parent_path() / "assets/scenes/default/default.gltf").string()
+                : positional[0];
+  return true;
+}
+
+std::string g_glfw_error = "unknown reason";
+void on_glfw_error(int code, const char* description) {
+  g_glfw_error = std::string(description ? description : "") + " (GLFW error " + std::to_string(code) + ")";
+}
+
+double seconds_between(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+void report_frames(const ViewerOptions& o, std::vector<double> frames) {
+  if (!o.frame_log.empty()) {
+    std::ofstream out(o.frame_log);
+    for (double f : frames) out << f << "\n";
+    if (!out) std::fprintf(stderr, "fdof-view: cannot write the frame log %s\n", o.frame_log.c_str());
+  }
+  if (o.script.empty() || frames.empty()) return;
+  std::sort(frames.begin(), frames.end());
+  std::fprintf(stderr, "fdof-view: %zu frames, max frame time %.1f ms, median %.1f ms\n", frames.size(),
+               1000.0 * frames.back(), 1000.0 * frames[frames.size() / 2]);
+}
+
+int run(int argc, char** argv) {
+  ViewerOptions options;
+  try {
+    if (!parse_args(argc, argv, options)) {
+      std::printf("%s", kUsage);
+      return 0;
+    }
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "fdof-view: error: %s\n%s", e.what(), kUsage);
+    return 2;
+  }
+  std::optional<ScriptRunner> script;
+  if (!options.script.empty()) {
+    try {
+      script.emplace(options.script, load_script(options.script));
+    } catch (const ScriptError& e) {
+      std::fprintf(stderr, "%s\n", e.what());
+      return 2;
+    }
+  }
+
+  glfwSetErrorCallback(on_glfw_error);
+  if (!glfwInit()) {
+    std::fprintf(stderr, "fdof-view: no display available (%s)\n", g_glfw_error.c_str());
+    return 3;
+  }
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+  glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
+  const std::string title = "fdof-view - " + options.scene;
+  GLFWwindow* window = glfwCreateWindow(kWindowWidth, kWindowHeight, title.c_str(), nullptr, nullptr);
+  if (!window) {
+    std::fprintf(stderr, "fdof-view: no display available (%s)\n", g_glfw_error.c_str());
+    glfwTerminate();
+    return 3;
+  }
+  glfwMakeContextCurrent(window);
+  glfwSwapInterval(getenv("SWAP0") ? 0 : 1);
+  const std::string missing = load_gl_functions(glfwGetProcAddress);
+  if (!missing.empty()) {
+    std::fprintf(stderr, "fdof-view: OpenGL 3.3 functions missing: %s\n", missing.c_str());
+    glfwDestroyWindow(window);
+    glfwTerminate();
+    return 1;
+  }
+
+  IMGUI_CHECKVERSION();
+  ImGui::CreateContext();
+  ImGui::GetIO().IniFilename = nullptr;  // the panel layout is fixed; do not litter the cwd
+  ImGui::StyleColorsDark();
+  ImGui_ImplGlfw_InitForOpenGL(window, true);
+  ImGui_ImplOpenGL3_Init("#version 330");
+
+  int exit_code = 0;
+  std::vector<double> frames;
+  try {
+    ViewerApp app(options, std::move(script), FDOF_SHADER_DIR);
+    using Clock = std::chrono::steady_clock;
+    const auto start = Clock::now();
+    auto frame_start = start;
+    while (!glfwWindowShouldClose(window) && !app.exit_code()) {
+      // Pace to 60 frames per second, waking early for input.
+      const double idle = kFramePeriod - seconds_between(frame_start, Clock::now());
+      if (idle > 0.0) glfwWaitEventsTimeout(idle);
+      frame_start = Clock::now();
+      glfwPollEvents();
+      ImGui_ImplOpenGL3_NewFrame();
+      ImGui_ImplGlfw_NewFrame();
+      ImGui::NewFrame();
+      int ww, wh, fw, fh;
+      glfwGetWindowSize(window, &ww, &wh);
+      glfwGetFramebufferSize(window, &fw, &fh);
+      auto tA = Clock::now();
+      app.update(seconds_between(start, frame_start), ww, wh);
+      auto tB = Clock::now();
+      ImGui::Render();
+      gl.Viewport(0, 0, fw, fh);
+      gl.ClearColor(0.10f, 0.10f, 0.11f, 1.0f);
+      gl.Clear(GL_COLOR_BUFFER_BIT);
+      app.draw(ww, wh);
+      ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+      app.after_draw(fw, fh);
+      auto tC = Clock::now();
+      glfwSwapBuffers(window);
+      auto tD = Clock::now();
+      if (getenv("PROF")) fprintf(stderr, "prof %.2f %.2f %.2f %.2f\n", 1e3*seconds_between(frame_start,tA), 1e3*seconds_between(tA,tB), 1e3*seconds_between(tB,tC), 1e3*seconds_between(tC,tD));
+      frames.push_back(seconds_between(frame_start, Clock::now()));
+    }
+    exit_code = app.exit_code().value_or(0);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fdof-view: error: %s\n", e.what());
+    exit_code = 1;
+  }
+  report_frames(options, frames);
+  ImGui_ImplOpenGL3_Shutdown();
+  ImGui_ImplGlfw_Shutdown();
+  ImGui::DestroyContext();
+  glfwDestroyWindow(window);
+  glfwTerminate();
+  return exit_code;
+}
+
+}  // namespace
+}  // namespace fdof::view
+
+int main(int argc, char** argv) { return fdof::view::run(argc, argv); }

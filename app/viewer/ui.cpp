@@ -1,0 +1,192 @@
+#include "app/viewer/ui.h"
+
+#include <imgui.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "app/viewer/views.h"
+
+namespace fdof::view {
+namespace {
+
+void tip(const char* text) {
+  if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", text);
+}
+
+void lens_controls(ViewerControls& c, const PanelStatus& s) {
+  ImGui::SliderFloat("focus", &c.focus_m, s.focus_min_m, s.focus_max_m, "%.3f m",
+                     ImGuiSliderFlags_Logarithmic | ImGuiSliderFlags_NoRoundToFormat);
+  tip("Focus distance along the view axis, metres (log scale).\n"
+      "Left-click the image to focus on the surface under the cursor.\nCtrl+click to type a value.");
+  ImGui::BeginDisabled(c.pinhole);
+  ImGui::SliderFloat("f-number", &c.fstop, 0.5f, 64.0f, "f/%.2f",
+                     ImGuiSliderFlags_Logarithmic | ImGuiSliderFlags_NoRoundToFormat);
+  tip("Aperture as an f-number N: diameter = focal length / N.\nSmaller N = wider aperture = more blur.");
+  ImGui::EndDisabled();
+  ImGui::Checkbox("pinhole", &c.pinhole);
+  tip("Zero aperture: everything in focus.");
+  ImGui::SameLine();
+  const float aperture_mm = c.pinhole || c.fstop <= 0.0f ? 0.0f : 1000.0f * s.focal_length_m / c.fstop;
+  ImGui::TextDisabled("A = %.2f mm, F = %.1f mm", double(aperture_mm), double(1000.0f * s.focal_length_m));
+  tip("Aperture diameter and focal length (24 mm sensor height).");
+
+  const char* blade_names[] = {"disk", "3", "4", "5", "6", "7", "8", "9", "10", "11", "12"};
+  int blade_item = c.blades == 0 ? 0 : std::clamp(c.blades - 2, 1, 10);
+  if (ImGui::Combo("blades", &blade_item, blade_names, IM_ARRAYSIZE(blade_names))) c.blades = blade_item == 0 ? 0 : blade_item + 2;
+  tip("Aperture shape: a disk or a regular polygon with this many blades\n(shapes the bokeh of out-of-focus highlights).");
+  ImGui::BeginDisabled(c.blades == 0);
+  ImGui::SliderFloat("rotation", &c.blade_rotation_deg, 0.0f, 360.0f, "%.0f deg");
+  tip("Rotation of the polygonal aperture, degrees.");
+  ImGui::EndDisabled();
+}
+
+void sampling_controls(ViewerControls& c) {
+  ImGui::SliderInt("bounces", &c.bounces, 0, 16);
+  tip("Indirect bounces per path; 0 = direct lighting only.");
+  ImGui::SliderInt("max spp", &c.max_spp, 1, 65536, "%d", ImGuiSliderFlags_Logarithmic);
+  tip("Sample budget per pixel. Passes add 1, 1, 2, 4, 8, ... samples until it is reached.\n"
+      "Raising it continues the current render instead of restarting.");
+  c.max_spp = std::clamp(c.max_spp, 1, 1 << 20);
+  ImGui::InputInt("seed", &c.seed);
+  tip("Seed of every random choice: the same seed gives the same image.");
+  c.seed = std::max(c.seed, 0);
+}
+
+void legend(const ViewInfo& view, const ViewerControls& c, const PanelStatus& s) {
+  const Snapshot* shot = s.shown;
+  if (!shot || shot->depth_max <= 0.0f) {
+    ImGui::TextDisabled("no surface in view");
+    return;
+  }
+  const float lo = shot->depth_min, hi = std::max(shot->depth_max, shot->depth_min * 1.0001f);
+  const float width = ImGui::GetContentRegionAvail().x;
+  const ImVec2 origin = ImGui::GetCursorScreenPos();
+  ImGui::Image((ImTextureID)(intptr_t)s.colormap_texture, ImVec2(width, 14.0f));
+  tip(view.tooltip);
+  // Focus distance marker: where the sharp plane sits in the depth range.
+  if (c.focus_m >= lo && c.focus_m <= hi) {
+    const float t = std::log(c.focus_m / lo) / std::log(hi / lo);
+    const float x = origin.x + t * width;
+    ImGui::GetWindowDrawList()->AddLine(ImVec2(x, origin.y - 2), ImVec2(x, origin.y + 16), IM_COL32(255, 255, 255, 255), 2.0f);
+  }
+  char label[32];
+  for (int i = 0; i <= 4; ++i) {
+    const float t = float(i) / 4.0f;
+    const float z = lo * std::pow(hi / lo, t);
+    std::snprintf(label, sizeof label, "%.3g", double(z));
+    const float w = ImGui::CalcTextSize(label).x;
+    if (i > 0) ImGui::SameLine(std::clamp(t * width - 0.5f * w, 0.0f, width - w) + ImGui::GetStyle().WindowPadding.x);
+    ImGui::TextUnformatted(label);
+  }
+  ImGui::TextDisabled("metres (log scale); white line = focus; grey = no surface");
+}
+
+void inspector(const PanelStatus& s) {
+  if (!s.hover) {
+    ImGui::TextDisabled("move the cursor over the image");
+    return;
+  }
+  const HoverInfo& h = *s.hover;
+  ImGui::Text("pixel  %d, %d", h.x, h.y);
+  ImGui::Text("RGB    %.4g  %.4g  %.4g", double(h.rgba[0]), double(h.rgba[1]), double(h.rgba[2]));
+  tip("Linear radiance of the beauty image (before exposure).");
+  ImGui::Text("alpha  %.3f", double(h.rgba[3]));
+  tip("Fraction of the pixel's samples that hit geometry.");
+  if (h.depth < 0.5f * kMissDepth)
+    ImGui::Text("depth  %.4g m", double(h.depth));
+  else
+    ImGui::Text("depth  (no surface)");
+  tip("Depth along the view axis through the lens centre at the pixel centre.");
+}
+
+void status_lines(const PanelStatus& s) {
+  const Snapshot* shot = s.shown;
+  if (s.loading) {
+    ImGui::Text("loading %s ...", s.scene.c_str());
+    return;
+  }
+  if (!shot) {
+    ImGui::Text("rendering the first pass ...");
+    return;
+  }
+  const bool current = shot->generation == s.generation;
+  const bool done = shot->finished || shot->spp >= s.max_spp;
+  ImGui::Text("%s", !current ? "restarting (showing the previous render)" : done ? "done" : "rendering ...");
+  tip("A lens or sampling change restarts the render; the old image stays until the first new pass.");
+  ImGui::Text("passes  %d   spp %d", shot->passes, shot->spp);
+  ImGui::Text("primary rays  %llu", (unsigned long long)shot->primary_rays);
+  tip("Camera rays traced, the depth map's included.");
+  const double samples = double(shot->spp) * double(s.width) * double(s.height);
+  ImGui::Text("elapsed %.2f s   %.3g samples/s", shot->seconds, shot->seconds > 0.0 ? samples / shot->seconds : 0.0);
+  tip("Wall-clock time of this render and image samples per second.");
+}
+
+void file_actions(PanelText& text, PanelActions& a) {
+  ImGui::InputText("##exr", text.export_path, sizeof text.export_path);
+  tip("Where Export EXR writes (the same multi-layer file `fdof render` writes).");
+  ImGui::SameLine();
+  a.export_exr = ImGui::Button("Export EXR");
+  tip("Write the render on screen: beauty, Z, N, albedo and the lens metadata.");
+  ImGui::InputText("##png", text.png_path, sizeof text.png_path);
+  tip("Where Save PNG writes.");
+  ImGui::SameLine();
+  a.save_png = ImGui::Button("Save PNG");
+  tip("Write the current view as shown (exposure, tone map, false colour) at the render's resolution.");
+}
+
+}  // namespace
+
+PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s, int window_height) {
+  PanelActions a;
+  ImGui::SetNextWindowPos(ImVec2(0, 0));
+  ImGui::SetNextWindowSize(ImVec2(kPanelWidth, float(window_height)));
+  ImGui::Begin("fdof-view", nullptr, ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse);
+  ImGui::PushItemWidth(-90.0f);
+  ImGui::TextWrapped("%s  (%dx%d)", s.scene.c_str(), s.width, s.height);
+  if (ImGui::CollapsingHeader("lens", ImGuiTreeNodeFlags_DefaultOpen)) lens_controls(c, s);
+  if (ImGui::CollapsingHeader("sampling", ImGuiTreeNodeFlags_DefaultOpen)) sampling_controls(c);
+  if (ImGui::CollapsingHeader("view", ImGuiTreeNodeFlags_DefaultOpen)) {
+    for (int i = 0; i < kViewCount; ++i) {
+      if (i) ImGui::SameLine();
+      ImGui::RadioButton(kViews[i].name, &c.view, i);
+      tip(kViews[i].tooltip);
+    }
+    const ViewInfo& view = kViews[std::clamp(c.view, 0, kViewCount - 1)];
+    if (view.kind == ViewKind::colour) {
+      ImGui::SliderFloat("exposure", &c.exposure_ev, -10.0f, 10.0f, "%+.1f EV");
+      tip("Display brightness: the image is multiplied by 2^EV before encoding.");
+      ImGui::Checkbox("filmic tone map", &c.tonemap);
+      tip("ACES filmic curve instead of clipping at 1 (then sRGB).");
+    } else {
+      legend(view, c, s);
+    }
+    a.fit = ImGui::Button("Fit");
+    tip("Zoom so the whole image fits the window.");
+    ImGui::SameLine();
+    a.one_to_one = ImGui::Button("1:1");
+    tip("One image pixel per screen pixel.");
+    ImGui::SameLine();
+    ImGui::TextDisabled("zoom %.0f%%", double(100.0f * s.zoom));
+    tip("Scroll over the image to zoom about the cursor; drag with the right or middle button to pan.");
+  }
+  if (ImGui::CollapsingHeader("pixel", ImGuiTreeNodeFlags_DefaultOpen)) inspector(s);
+  if (ImGui::CollapsingHeader("status", ImGuiTreeNodeFlags_DefaultOpen)) status_lines(s);
+  if (ImGui::CollapsingHeader("files", ImGuiTreeNodeFlags_DefaultOpen)) file_actions(text, a);
+  if (!s.worker_error.empty()) ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "render failed: %s", s.worker_error.c_str());
+  if (!s.message.empty()) {
+    if (s.message_is_error)
+      ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1, 0.4f, 0.4f, 1));
+    ImGui::TextWrapped("%s", s.message.c_str());
+    if (s.message_is_error) ImGui::PopStyleColor();
+  }
+  if (!s.warnings.empty() && ImGui::CollapsingHeader("warnings")) {
+    for (const std::string& w : s.warnings) ImGui::TextWrapped("%s", w.c_str());
+  }
+  ImGui::PopItemWidth();
+  ImGui::End();
+  return a;
+}
+
+}  // namespace fdof::view

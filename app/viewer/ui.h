@@ -1,0 +1,72 @@
+// The ImGui control panel: lens and sampling controls, view selector, legend, pixel inspector,
+// status and file actions. It only edits ViewerControls and reports button presses; the app
+// decides what a change means (a restart, a new exposure, ...).
+#pragma once
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "app/viewer/render_session.h"
+
+namespace fdof::view {
+
+constexpr float kPanelWidth = 340.0f;  // window pixels; the image area is the rest of the window
+
+// What the user controls. A change of a lens or sampling field restarts the render; the
+// display fields only change how the current one is shown.
+struct ViewerControls {
+  float focus_m = 1.0f;
+  float fstop = 2.8f;
+  bool pinhole = false;
+  int blades = 0;  // 0 = disk
+  float blade_rotation_deg = 0.0f;
+  int bounces = 1;
+  int max_spp = 1024;
+  int seed = 0;
+  int view = 0;  // index into kViews
+  float exposure_ev = 0.0f;
+  bool tonemap = false;
+};
+
+// Editable text fields (ImGui edits fixed buffers in place).
+struct PanelText {
+  char export_path[1024] = "";
+  char png_path[1024] = "";
+};
+
+// The image values under the cursor.
+struct HoverInfo {
+  int x = 0, y = 0;     // image pixel
+  float rgba[4] = {};   // linear beauty
+  float depth = 0.0f;   // metres; >= kMissDepth = no surface
+};
+
+// Read-only facts the panel shows.
+struct PanelStatus {
+  std::string scene;
+  int width = 0, height = 0;         // render size, pixels
+  float focal_length_m = 0.0f;
+  float focus_min_m = 0.05f, focus_max_m = 100.0f;  // focus slider range
+  bool loading = true;
+  const Snapshot* shown = nullptr;   // the image on screen (may be an older generation)
+  uint64_t generation = 0;           // the generation being rendered
+  std::optional<HoverInfo> hover;
+  float zoom = 1.0f;
+  unsigned colormap_texture = 0;
+  std::string message;               // the last action's outcome
+  bool message_is_error = false;
+  std::string worker_error;
+  std::vector<std::string> warnings;
+  int max_spp = 0;                   // the budget now (may be below the shown spp)
+};
+
+struct PanelActions {
+  bool export_exr = false;
+  bool save_png = false;
+  bool fit = false;
+  bool one_to_one = false;
+};
+
+PanelActions draw_panel(ViewerControls& controls, PanelText& text, const PanelStatus& status, int window_height);
+
+}  // namespace fdof::view

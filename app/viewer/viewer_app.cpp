@@ -1,0 +1,375 @@
+#include "app/viewer/viewer_app.h"
+
+#include <imgui.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "app/viewer/gl_functions.h"
+#include "core/error.h"
+#include "core/exr_io.h"
+#include "core/render_output.h"
+
+namespace fdof::view {
+namespace {
+
+// Warnings arrive from the loader thread; the panel lists them and stderr gets them too.
+std::mutex g_warnings_mutex;
+std::vector<std::string> g_warnings;
+void collect_warning(const std::string& message) {
+  std::fprintf(stderr, "fdof-view: warning: %s\n", message.c_str());
+  std::lock_guard<std::mutex> lock(g_warnings_mutex);
+  g_warnings.push_back(message);
+}
+
+void make_parent_folder(const std::string& path) {
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  std::error_code ignored;  // a failure shows up as the write's own error
+  if (!parent.empty()) std::filesystem::create_directories(parent, ignored);
+}
+
+std::string format(const char* fmt, double a, double b = 0.0, double c = 0.0) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, fmt, a, b, c);
+  return buf;
+}
+
+}  // namespace
+
+ViewerApp::ViewerApp(ViewerOptions options, std::optional<ScriptRunner> script, const std::string& shader_dir)
+    : options_(std::move(options)), image_(shader_dir), script_(std::move(script)) {
+  scene_name_ = std::filesystem::path(options_.scene).stem().string();
+  std::snprintf(text_.export_path, sizeof text_.export_path, "out/%s.exr", scene_name_.c_str());
+  std::snprintf(text_.png_path, sizeof text_.png_path, "out/%s.png", scene_name_.c_str());
+  set_warning_sink(collect_warning);
+  loader_ = std::thread([this] {
+    // Before any TBB work, so Embree's and the renderer's worker threads inherit it.
+    lower_thread_priority();
+    try {
+      auto l = std::make_unique<LoadedScene>();
+      l->scene = std::make_unique<Scene>(load_scene(options_.scene));
+      l->context = make_scene_context(*l->scene);
+      CameraSettings settings;
+      settings.width = options_.width;
+      settings.height = options_.height;
+      l->camera = resolve_camera(*l->scene, *l->context, settings);
+      const auto [lo, hi] = depth_range(render_depth_map(*l->context, l->camera.camera));
+      const float focus = l->camera.lens.focus_distance;
+      l->near_depth_m = std::min(0.05f, hi > 0.0f ? 0.5f * lo : 0.05f);
+      l->far_depth_m = std::max(hi > 0.0f ? 1.25f * hi : 100.0f, 1.25f * focus);
+      loaded_ = std::move(l);
+    } catch (const std::exception& e) {
+      load_error_ = e.what();
+    }
+    load_done_ = true;
+  });
+}
+
+ViewerApp::~ViewerApp() {
+  session_.reset();  // joins the worker before the scene it renders goes
+  if (loader_.joinable()) loader_.join();
+  set_warning_sink(nullptr);
+}
+
+void ViewerApp::update(double now_seconds, int window_width, int window_height) {
+  window_width_ = window_width;
+  window_height_ = window_height;
+  poll_loading(window_width, window_height);
+  if (exit_code_) return;
+  poll_snapshot();
+  if (script_ && scene_) {
+    const std::string error = script_->step(*this, now_seconds);
+    if (!error.empty()) fail(error, 2);
+    const std::string worker = session_->error();
+    if (!worker.empty()) fail("fdof-view: render failed: " + worker, 1);
+    if (exit_code_) return;
+  }
+  handle_mouse(window_width, window_height);
+  const PanelActions a = draw_panel(controls_, text_, panel_status(), window_height);
+  if (scene_) {
+    const glm::vec2 area_min(kPanelWidth, 0.0f), area_size(float(window_width) - kPanelWidth, float(window_height));
+    const glm::vec2 size(float(scene_->camera.camera.width), float(scene_->camera.camera.height));
+    if (a.fit) viewport_.fit(area_min, area_size, size);
+    if (a.one_to_one) viewport_.one_to_one(area_min, area_size, size);
+  }
+  if (a.export_exr) {
+    const std::string error = export_exr(text_.export_path);
+    report(error.empty() ? "wrote " + std::string(text_.export_path) : error, !error.empty());
+  }
+  if (a.save_png) {
+    const std::string error = save_png(text_.png_path);
+    report(error.empty() ? "wrote " + std::string(text_.png_path) : error, !error.empty());
+  }
+  apply_controls();
+}
+
+void ViewerApp::poll_loading(int window_width, int window_height) {
+  if (scene_ || !load_done_.load()) return;
+  loader_.join();
+  if (!load_error_.empty()) {
+    fail("fdof-view: error: " + load_error_, 2);
+    return;
+  }
+  scene_ = loaded_.get();
+  const ResolvedCamera& cam = scene_->camera;
+  controls_.focus_m = cam.lens.focus_distance;
+  controls_.fstop = cam.fstop > 0.0f ? cam.fstop : kDefaultFstop;
+  controls_.pinhole = cam.lens.aperture_diameter <= 0.0f;
+  viewport_.fit(glm::vec2(kPanelWidth, 0.0f), glm::vec2(float(window_width) - kPanelWidth, float(window_height)),
+                glm::vec2(float(cam.camera.width), float(cam.camera.height)));
+  session_ = std::make_unique<RenderSession>(*scene_->context);
+  apply_controls();
+}
+
+void ViewerApp::poll_snapshot() {
+  if (!session_) return;
+  std::optional<Snapshot> s = session_->take_snapshot();
+  if (!s || s->generation != session_->generation()) return;  // stale: a restart came after it
+  image_.upload("beauty", s->result.beauty);
+  image_.upload("depth", s->result.depth);
+  shown_ = std::move(s);
+}
+
+void ViewerApp::handle_mouse(int window_width, int window_height) {
+  hover_.reset();
+  if (!scene_) return;
+  const ImGuiIO& io = ImGui::GetIO();
+  const glm::vec2 mouse(io.MousePos.x, io.MousePos.y);
+  const bool in_window = mouse.x >= 0 && mouse.y >= 0 && mouse.x < float(window_width) && mouse.y < float(window_height);
+  if (io.WantCaptureMouse || !in_window) return;
+  if (io.MouseWheel != 0.0f) {
+    const float zoom = std::clamp(viewport_.zoom * std::pow(1.25f, io.MouseWheel), 1.0f / 64.0f, 64.0f);
+    viewport_.zoom_about(mouse, zoom / viewport_.zoom);
+  }
+  if (ImGui::IsMouseDown(ImGuiMouseButton_Right) || ImGui::IsMouseDown(ImGuiMouseButton_Middle))
+    viewport_.offset += glm::vec2(io.MouseDelta.x, io.MouseDelta.y);
+  const glm::vec2 p = glm::floor(viewport_.to_image(mouse));
+  const int x = int(p.x), y = int(p.y);
+  const bool on_image = p.x >= 0 && p.y >= 0 && x < scene_->camera.camera.width && y < scene_->camera.camera.height;
+  if (on_image && shown_) {
+    HoverInfo h;
+    h.x = x;
+    h.y = y;
+    for (int c = 0; c < 4; ++c) h.rgba[c] = shown_->result.beauty.at(x, y, c);
+    h.depth = shown_->result.depth.at(x, y, 0);
+    hover_ = h;
+  }
+  if (ImGui::IsMouseClicked(ImGuiMouseButton_Left)) {
+    if (!on_image) {
+      report("click on the image to focus on a surface", false);
+      return;
+    }
+    const std::string error = focus_at(x, y);
+    if (!error.empty()) report(error, true);
+  }
+}
+
+ViewerApp::RenderKey ViewerApp::render_key() const {
+  RenderKey k;
+  k.focus = controls_.focus_m;
+  k.aperture = controls_.pinhole ? 0.0f : aperture_from_fstop(scene_->camera.scene_camera.yfov, controls_.fstop);
+  k.rotation = controls_.blades ? controls_.blade_rotation_deg : 0.0f;
+  k.blades = controls_.blades;
+  k.bounces = controls_.bounces;
+  k.seed = controls_.seed;
+  return k;
+}
+
+RenderRequest ViewerApp::make_request() const {
+  const RenderKey k = render_key();
+  const ResolvedCamera& cam = scene_->camera;
+  LensSettings lens;
+  lens.focus_distance = k.focus;
+  lens.aperture_diameter = k.aperture;
+  lens.blades = k.blades;
+  lens.blade_rotation = k.rotation;
+  RenderRequest r;
+  r.camera = make_camera(cam.scene_camera, cam.camera.width, cam.camera.height, lens);
+  r.params.width = cam.camera.width;
+  r.params.height = cam.camera.height;
+  r.params.spp = controls_.max_spp;
+  r.params.bounces = k.bounces;
+  r.params.seed = uint64_t(k.seed);
+  r.params.threads = 0;
+  RenderMetadata& m = r.metadata;
+  m.scene = options_.scene;
+  m.method = "stratified";
+  m.focus_distance = k.focus;
+  m.aperture_diameter = k.aperture;
+  m.fstop = controls_.pinhole ? 0.0f : controls_.fstop;
+  m.blades = k.blades;
+  m.blade_rotation = k.rotation;
+  m.seed = r.params.seed;
+  m.bounces = k.bounces;
+  return r;
+}
+
+void ViewerApp::apply_controls() {
+  if (!session_) return;
+  const RenderKey key = render_key();
+  if (!started_ || key != *started_) {
+    session_->restart(make_request());
+    started_ = key;
+    started_max_spp_ = controls_.max_spp;
+  } else if (controls_.max_spp != started_max_spp_) {
+    session_->set_max_spp(controls_.max_spp);
+    started_max_spp_ = controls_.max_spp;
+  }
+}
+
+std::string ViewerApp::focus_at(int x, int y) {
+  if (!scene_) return "the scene is still loading";
+  const Camera& c = scene_->camera.camera;
+  if (x < 0 || y < 0 || x >= c.width || y >= c.height)
+    return "pixel " + std::to_string(x) + "," + std::to_string(y) + " is outside the " + std::to_string(c.width) + "x" +
+           std::to_string(c.height) + " image";
+  const std::optional<float> z =
+      depth_at_pixel(*scene_->context, make_request().camera, glm::vec2(float(x) + 0.5f, float(y) + 0.5f));
+  if (!z) return "no surface at pixel " + std::to_string(x) + "," + std::to_string(y);
+  controls_.focus_m = *z;
+  report(format("focus %.4g m (surface at pixel %.0f, %.0f)", double(*z), double(x), double(y)), false);
+  return "";
+}
+
+std::string ViewerApp::set_parameter(const std::string& key, double value) {
+  const float v = float(value);
+  if (key == "focus") {
+    controls_.focus_m = v;
+  } else if (key == "fstop") {
+    controls_.fstop = v;
+    controls_.pinhole = false;
+  } else if (key == "aperture") {
+    controls_.pinhole = v <= 0.0f;
+    if (v > 0.0f) controls_.fstop = focal_length_from_yfov(scene_->camera.scene_camera.yfov) / v;
+  } else if (key == "blades") {
+    controls_.blades = int(value);
+  } else if (key == "rotation") {
+    controls_.blade_rotation_deg = v;
+  } else if (key == "bounces") {
+    controls_.bounces = int(value);
+  } else if (key == "spp") {
+    controls_.max_spp = int(value);
+  } else if (key == "seed") {
+    controls_.seed = int(value);
+  } else if (key == "exposure") {
+    controls_.exposure_ev = v;
+  } else {
+    return "unknown parameter '" + key + "'";
+  }
+  return "";
+}
+
+std::string ViewerApp::set_view(const std::string& name) {
+  const int i = find_view(name);
+  if (i < 0) return "unknown view '" + name + "'";
+  controls_.view = i;
+  return "";
+}
+
+std::string ViewerApp::click(int x, int y) { return focus_at(x, y); }
+
+bool ViewerApp::passes_reached(int passes) {
+  if (!session_ || !shown_ || shown_->generation != session_->generation()) return false;
+  return shown_->passes >= passes || shown_->finished || shown_->spp >= controls_.max_spp;
+}
+
+std::string ViewerApp::screenshot(const std::string& path, int line) {
+  pending_screenshot_ = path;
+  pending_screenshot_line_ = line;
+  return "";
+}
+
+std::string ViewerApp::export_exr(const std::string& path) {
+  if (!shown_) return "nothing rendered yet";
+  try {
+    make_parent_folder(path);
+    write_exr(path, make_render_exr(shown_->result, shown_->metadata));
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string ViewerApp::save_png(const std::string& path) {
+  int width = 0, height = 0;
+  const std::vector<unsigned char> rgb = image_.render_native(draw_settings(), width, height);
+  if (rgb.empty()) return "nothing rendered yet";
+  try {
+    make_parent_folder(path);
+    write_png_bytes(path, width, height, 3, rgb.data());
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+void ViewerApp::draw(int window_width, int window_height) {
+  if (shown_) image_.draw(draw_settings(), viewport_, window_width, window_height);
+}
+
+void ViewerApp::after_draw(int framebuffer_width, int framebuffer_height) {
+  if (pending_screenshot_.empty()) return;
+  const std::string path = std::move(pending_screenshot_);
+  pending_screenshot_.clear();
+  try {
+    const std::vector<unsigned char> rgb = read_window_rgb(framebuffer_width, framebuffer_height);
+    make_parent_folder(path);
+    write_png_bytes(path, framebuffer_width, framebuffer_height, 3, rgb.data());
+  } catch (const std::exception& e) {
+    fail(script_error(script_ ? script_->file() : "", pending_screenshot_line_, e.what()), 2);
+  }
+}
+
+DrawSettings ViewerApp::draw_settings() const {
+  const ViewInfo& v = kViews[std::clamp(controls_.view, 0, kViewCount - 1)];
+  DrawSettings s;
+  s.layer = v.layer;
+  s.kind = v.kind;
+  s.exposure_ev = controls_.exposure_ev;
+  s.tonemap = controls_.tonemap;
+  s.log_scale = v.log_scale;
+  if (shown_) {
+    s.range_min = shown_->depth_min;
+    s.range_max = std::max(shown_->depth_max, shown_->depth_min * 1.0001f);
+  }
+  return s;
+}
+
+PanelStatus ViewerApp::panel_status() const {
+  PanelStatus s;
+  s.scene = options_.scene;
+  s.loading = scene_ == nullptr;
+  if (scene_) {
+    s.width = scene_->camera.camera.width;
+    s.height = scene_->camera.camera.height;
+    s.focal_length_m = focal_length_from_yfov(scene_->camera.scene_camera.yfov);
+    s.focus_min_m = scene_->near_depth_m;
+    s.focus_max_m = scene_->far_depth_m;
+  }
+  s.shown = shown_ ? &*shown_ : nullptr;
+  s.generation = session_ ? session_->generation() : 0;
+  s.hover = hover_;
+  s.zoom = viewport_.zoom;
+  s.colormap_texture = image_.colormap_texture();
+  s.message = message_;
+  s.message_is_error = message_is_error_;
+  s.worker_error = session_ ? session_->error() : "";
+  s.max_spp = controls_.max_spp;
+  std::lock_guard<std::mutex> lock(g_warnings_mutex);
+  s.warnings = g_warnings;
+  return s;
+}
+
+void ViewerApp::report(const std::string& message, bool error) {
+  message_ = message;
+  message_is_error_ = error;
+}
+
+void ViewerApp::fail(const std::string& message, int code) {
+  std::fprintf(stderr, "%s\n", message.c_str());
+  exit_code_ = code;
+}
+
+}  // namespace fdof::view

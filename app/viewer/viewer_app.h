@@ -1,0 +1,103 @@
+// The viewer's state and per-frame logic: loads the scene off the UI thread, owns the render
+// session, turns control changes into restarts, uploads fresh snapshots, handles mouse input on
+// the image and runs the script. main.cpp owns the window and the frame loop around it.
+#pragma once
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "app/viewer/gl_image.h"
+#include "app/viewer/render_session.h"
+#include "app/viewer/script.h"
+#include "app/viewer/ui.h"
+#include "core/setup.h"
+
+namespace fdof::view {
+
+struct ViewerOptions {
+  std::string scene;
+  int width = 0, height = 0;  // render size, pixels; 0 = as `fdof render` picks (640 wide)
+  std::string script;
+  std::string frame_log;
+};
+
+// Everything built from the scene file, on the loader thread.
+struct LoadedScene {
+  std::unique_ptr<Scene> scene;  // a pointer: the context points into it
+  std::unique_ptr<SceneContext> context;
+  ResolvedCamera camera;
+  float near_depth_m = 0.05f;  // the focus slider's range: the nearest and farthest surfaces
+  float far_depth_m = 100.0f;
+};
+
+class ViewerApp final : public ScriptHost {
+ public:
+  // Needs the GL context current (compiles the shaders); starts loading the scene.
+  ViewerApp(ViewerOptions options, std::optional<ScriptRunner> script, const std::string& shader_dir);
+  ~ViewerApp() override;
+
+  // The frame's work between ImGui::NewFrame() and drawing: window size in window pixels.
+  void update(double now_seconds, int window_width, int window_height);
+  // Draws the image; call before rendering ImGui's draw data.
+  void draw(int window_width, int window_height);
+  // After the frame is drawn, before the swap: takes a pending screenshot.
+  void after_draw(int framebuffer_width, int framebuffer_height);
+  // Set once the viewer should close: 0 after `quit`, 2 after a script or scene error.
+  std::optional<int> exit_code() const { return exit_code_; }
+
+  std::string set_parameter(const std::string& key, double value) override;
+  std::string set_view(const std::string& name) override;
+  std::string click(int x, int y) override;
+  bool passes_reached(int passes) override;
+  std::string screenshot(const std::string& path, int line) override;
+  std::string export_exr(const std::string& path) override;
+  void quit() override { exit_code_ = 0; }
+
+ private:
+  struct RenderKey {
+    float focus = 0, aperture = 0, rotation = 0;
+    int blades = 0, bounces = 0, seed = 0;
+    bool operator==(const RenderKey&) const = default;
+  };
+  void poll_loading(int window_width, int window_height);
+  void poll_snapshot();
+  void handle_mouse(int window_width, int window_height);
+  void apply_controls();
+  RenderKey render_key() const;
+  RenderRequest make_request() const;
+  std::string focus_at(int x, int y);
+  std::string save_png(const std::string& path);
+  DrawSettings draw_settings() const;
+  PanelStatus panel_status() const;
+  void report(const std::string& message, bool error);
+  void fail(const std::string& message, int code);
+
+  ViewerOptions options_;
+  std::string scene_name_;
+  GlImage image_;
+  std::thread loader_;
+  std::atomic<bool> load_done_{false};
+  std::unique_ptr<LoadedScene> loaded_;  // written by the loader before load_done_
+  std::string load_error_;
+  LoadedScene* scene_ = nullptr;         // set on the UI thread once loaded
+  std::unique_ptr<RenderSession> session_;
+  ViewerControls controls_;
+  PanelText text_;
+  std::optional<RenderKey> started_;  // what the current generation renders
+  int started_max_spp_ = 0;
+  std::optional<Snapshot> shown_;
+  std::optional<HoverInfo> hover_;
+  ImageViewport viewport_;
+  std::optional<ScriptRunner> script_;
+  std::string pending_screenshot_;
+  int pending_screenshot_line_ = 0;
+  std::optional<int> exit_code_;
+  std::string message_;
+  bool message_is_error_ = false;
+  int window_width_ = 0, window_height_ = 0;
+};
+
+}  // namespace fdof::view

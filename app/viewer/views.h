@@ -1,0 +1,67 @@
+// What the viewer can show and where on the window: the list of views (a later analysis-map
+// issue appends to it) and the zoom/pan mapping between window and image pixels. No GL.
+#pragma once
+#include <glm/glm.hpp>
+#include <string_view>
+
+namespace fdof::view {
+
+enum class ViewKind {
+  colour,  // linear RGB: exposure, then sRGB encoding or a tone map
+  scalar,  // one channel in false colour with a legend
+};
+
+struct ViewInfo {
+  const char* name;     // also the script's `view NAME`
+  const char* layer;    // the uploaded image layer it samples
+  ViewKind kind;
+  bool log_scale;       // scalar views: colour by log(value)
+  const char* unit;     // scalar views: legend unit
+  const char* tooltip;
+};
+
+inline constexpr ViewInfo kViews[] = {
+    {"beauty", "beauty", ViewKind::colour, false, "",
+     "The render: linear radiance times 2^exposure, sRGB-encoded (or tone-mapped)."},
+    {"depth", "depth", ViewKind::scalar, true, "m",
+     "Depth along the view axis of the surface seen through the lens centre, in false colour on a "
+     "log scale between the nearest and farthest surface; grey = no surface."},
+};
+inline constexpr int kViewCount = int(sizeof(kViews) / sizeof(kViews[0]));
+
+// Index into kViews, or -1.
+inline int find_view(std::string_view name) {
+  for (int i = 0; i < kViewCount; ++i)
+    if (name == kViews[i].name) return i;
+  return -1;
+}
+
+// Where the image sits on the window: window = offset + zoom * image (both in window pixels,
+// origin top-left, +y down, like image pixels).
+struct ImageViewport {
+  float zoom = 1.0f;              // window pixels per image pixel
+  glm::vec2 offset{0.0f};         // window position of the image's top-left corner
+
+  glm::vec2 to_image(glm::vec2 window) const { return (window - offset) / zoom; }
+  glm::vec2 to_window(glm::vec2 image) const { return offset + image * zoom; }
+  // Zooms by `factor` keeping the image point under `window_anchor` in place.
+  void zoom_about(glm::vec2 window_anchor, float factor) {
+    const glm::vec2 image = to_image(window_anchor);
+    zoom *= factor;
+    offset = window_anchor - image * zoom;
+  }
+  // Largest zoom that shows the whole image inside the area, centred.
+  void fit(glm::vec2 area_min, glm::vec2 area_size, glm::vec2 image_size) {
+    zoom = glm::min(area_size.x / image_size.x, area_size.y / image_size.y);
+    centre(area_min, area_size, image_size);
+  }
+  void one_to_one(glm::vec2 area_min, glm::vec2 area_size, glm::vec2 image_size) {
+    zoom = 1.0f;
+    centre(area_min, area_size, image_size);
+  }
+  void centre(glm::vec2 area_min, glm::vec2 area_size, glm::vec2 image_size) {
+    offset = glm::floor(area_min + 0.5f * (area_size - image_size * zoom));
+  }
+};
+
+}  // namespace fdof::view
