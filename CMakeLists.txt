@@ -7,7 +7,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
-set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 
 option(FDOF_BUILD_VIEWER "Build the OpenGL viewer" ON)
 option(FDOF_SANITIZE "Build with -fsanitize=<value> (address,undefined | thread)" "")
@@ -45,14 +45,19 @@ target_link_libraries(fdof_cli PUBLIC fdof_core)
 add_executable(fdof ${CMAKE_SOURCE_DIR}/app/cli/main.cpp)
 target_link_libraries(fdof PRIVATE fdof_cli)
 
+# The viewer's logic that needs no GL (render sessions, scripts): a library so tests reach it.
+add_library(fdof_viewer_logic STATIC ${CMAKE_SOURCE_DIR}/app/viewer/render_session.cpp ${CMAKE_SOURCE_DIR}/app/viewer/script.cpp)
+target_link_libraries(fdof_viewer_logic PUBLIC fdof_core)
+
 # fdof-view: the interactive viewer.
 if(FDOF_BUILD_VIEWER)
   find_package(glfw3 3.3 CONFIG REQUIRED)
   find_package(OpenGL REQUIRED)
   pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
   file(GLOB FDOF_VIEWER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/viewer/*.cpp)
+  list(FILTER FDOF_VIEWER_SOURCES EXCLUDE REGEX "(_test|render_session|script)\\.cpp$")
   add_executable(fdof-view ${FDOF_VIEWER_SOURCES})
-  target_link_libraries(fdof-view PRIVATE fdof_core PkgConfig::IMGUI glfw OpenGL::GL)
+  target_link_libraries(fdof-view PRIVATE fdof_viewer_logic PkgConfig::IMGUI glfw OpenGL::GL)
   target_compile_definitions(fdof-view PRIVATE FDOF_SHADER_DIR="${CMAKE_SOURCE_DIR}/shaders")
 endif()
 
@@ -60,9 +65,10 @@ endif()
 enable_testing()
 find_package(GTest REQUIRED)
 file(GLOB FDOF_TEST_SOURCES CONFIGURE_DEPENDS
-  ${CMAKE_SOURCE_DIR}/core/*_test.cpp ${CMAKE_SOURCE_DIR}/app/cli/*_test.cpp ${CMAKE_SOURCE_DIR}/tests/*_test.cpp)
+  ${CMAKE_SOURCE_DIR}/core/*_test.cpp ${CMAKE_SOURCE_DIR}/app/cli/*_test.cpp ${CMAKE_SOURCE_DIR}/app/viewer/*_test.cpp
+  ${CMAKE_SOURCE_DIR}/tests/*_test.cpp)
 add_executable(fdof_tests ${FDOF_TEST_SOURCES})
-target_link_libraries(fdof_tests PRIVATE fdof_cli GTest::gtest GTest::gtest_main)
+target_link_libraries(fdof_tests PRIVATE fdof_cli fdof_viewer_logic GTest::gtest GTest::gtest_main)
 target_compile_definitions(fdof_tests PRIVATE
   FDOF_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   FDOF_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
@@ -77,4 +83,10 @@ if(FDOF_BENCH_SOURCES)
   add_executable(fdof_bench ${FDOF_BENCH_SOURCES})
   target_link_libraries(fdof_bench PRIVATE fdof_core)
   target_compile_definitions(fdof_bench PRIVATE FDOF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+endif()
+
+# The viewer under Xvfb, scripted (needs xvfb-run, installed by scripts/install-deps.sh).
+if(FDOF_BUILD_VIEWER)
+  add_test(NAME viewer_smoke COMMAND bash ${CMAKE_SOURCE_DIR}/tests/viewer_smoke.sh $<TARGET_FILE:fdof-view> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(viewer_smoke PROPERTIES TIMEOUT 300)
 endif()

@@ -159,7 +159,8 @@ PathState trace_path(const SceneContext& ctx, const TraceSettings& settings, glm
       const glm::vec2 u(rng.next_float(), rng.next_float());
       const LightSample ls = sample_light(lights, scene, sp.p, u_select, u);
       if (ls.pdf > 0.0f && glm::dot(ls.wi, sp.ng) > 0.0f) {
-        const glm::vec3 f = eval_bsdf_cos(bsdf, sp.frame, wo, ls.wi);
+        const BsdfEval be = eval_bsdf(bsdf, sp.frame, wo, ls.wi);
+        const glm::vec3 f = be.f_cos;
         if (f.x > 0.0f || f.y > 0.0f || f.z > 0.0f) {
           const glm::vec3 o = offset_ray_origin(sp.p, sp.ng, ls.wi, min_offset);
           // Stop short of the emitter's own surface.
@@ -169,7 +170,7 @@ PathState trace_path(const SceneContext& ctx, const TraceSettings& settings, glm
             if (ls.delta) {
               out.radiance += beta * f * ls.radiance / ls.pdf;
             } else {
-              const float w = power_heuristic(ls.pdf, pdf_bsdf(bsdf, sp.frame, wo, ls.wi));
+              const float w = power_heuristic(ls.pdf, be.pdf);
               out.radiance += beta * f * ls.radiance * (w / ls.pdf);
             }
           }

@@ -104,7 +104,12 @@ class ObjReader {
       m.emissive_factor = glm::vec3(mt.emission[0], mt.emission[1], mt.emission[2]);
       m.metallic = 0.0f;
       m.roughness = 1.0f;
-      if (!mt.diffuse_texname.empty()) m.base_color_texture = texture_for(mt.diffuse_texname, mt.name);
+      if (!mt.diffuse_texname.empty()) {
+        m.base_color_texture = texture_for(mt.diffuse_texname, mt.name);
+        // tinyobjloader reports an absent Kd as 0; with a map_Kd, a black factor would hide the
+        // texture entirely, so the texture is taken as the colour (Kd 1), as MTL readers do.
+        if (m.base_color == glm::vec3(0.0f)) m.base_color = glm::vec3(1.0f);
+      }
       scene_.materials.push_back(std::move(m));
     }
   }

@@ -65,7 +65,7 @@ inline glm::vec3 to_local(const ShadingFrame& frame, glm::vec3 w) {
 
 // f * cos_i and the sampling pdf for local directions (z along the shading normal). Both come
 // from one function so that sample_bsdf, eval_bsdf_cos and pdf_bsdf agree to the bit.
-BsdfEval eval_local(const Bsdf& bsdf, glm::vec3 wo, glm::vec3 wi) {
+inline BsdfEval eval_local(const Bsdf& bsdf, glm::vec3 wo, glm::vec3 wi) {
   const float co = wo.z;
   const float ci = wi.z;
   if (!(co > 0.0f && ci > 0.0f)) return BsdfEval{};  // also rejects NaN
@@ -103,6 +103,12 @@ BsdfEval eval_local(const Bsdf& bsdf, glm::vec3 wo, glm::vec3 wi) {
   out.f_cos = spec + diff;
   out.pdf = p_spec * pdf_spec + (1.0f - p_spec) * (ci * kInvPi);
   return out;
+}
+
+// The one copy every public entry point runs: identical machine code gives identical pdfs
+// even under flags where inlined copies could contract float operations differently.
+[[gnu::noinline]] BsdfEval evaluate(const Bsdf& bsdf, const ShadingFrame& frame, glm::vec3 wo, glm::vec3 wi) {
+  return eval_local(bsdf, to_local(frame, wo), to_local(frame, wi));
 }
 
 // Heitz 2018, "Sampling the GGX Distribution of Visible Normals" (isotropic alpha).
@@ -173,15 +179,15 @@ Bsdf make_bsdf(const Material& material, glm::vec3 base_color, float metallic, f
 }
 
 BsdfEval eval_bsdf(const Bsdf& bsdf, const ShadingFrame& frame, glm::vec3 wo, glm::vec3 wi) {
-  return eval_local(bsdf, to_local(frame, wo), to_local(frame, wi));
+  return evaluate(bsdf, frame, wo, wi);
 }
 
 glm::vec3 eval_bsdf_cos(const Bsdf& bsdf, const ShadingFrame& frame, glm::vec3 wo, glm::vec3 wi) {
-  return eval_local(bsdf, to_local(frame, wo), to_local(frame, wi)).f_cos;
+  return evaluate(bsdf, frame, wo, wi).f_cos;
 }
 
 float pdf_bsdf(const Bsdf& bsdf, const ShadingFrame& frame, glm::vec3 wo, glm::vec3 wi) {
-  return eval_local(bsdf, to_local(frame, wo), to_local(frame, wi)).pdf;
+  return evaluate(bsdf, frame, wo, wi).pdf;
 }
 
 BsdfSample sample_bsdf(const Bsdf& bsdf, const ShadingFrame& frame, glm::vec3 wo, glm::vec2 u, float u_lobe) {
@@ -198,8 +204,8 @@ BsdfSample sample_bsdf(const Bsdf& bsdf, const ShadingFrame& frame, glm::vec3 wo
   if (!(wi_local.z > 0.0f)) return BsdfSample{};
   BsdfSample s;
   s.wi = glm::normalize(wi_local.x * frame.t + wi_local.y * frame.b + wi_local.z * frame.n);
-  // Evaluated from the returned world direction, exactly as pdf_bsdf and eval_bsdf_cos would.
-  const BsdfEval e = eval_local(bsdf, wo_local, to_local(frame, s.wi));
+  // Evaluated from the returned world direction, exactly as pdf_bsdf and eval_bsdf_cos will be.
+  const BsdfEval e = evaluate(bsdf, frame, wo, s.wi);
   if (!(e.pdf > 0.0f) || !std::isfinite(e.pdf)) return BsdfSample{};
   s.pdf = e.pdf;
   s.weight = e.f_cos / e.pdf;

@@ -381,11 +381,15 @@ TEST(Bsdf, Reciprocity) {
   double max_rel = 0.0;
   for (int i = 0; i < 100000; ++i) {
     const Bsdf b = make(glm::vec3(rng.next_float()), glm::vec3(rng.next_float(), rng.next_float(), 0.5f), alphas[i % 5]);
-    const ShadingFrame frame = make_frame(random_unit(rng));
+    // Every tenth pair is an exact mirror configuration, down to grazing, in the z-up frame
+    // (where local coordinates are exact); the others go through a random frame, whose float
+    // round trip perturbs cosines by ~1e-7 absolute, so they stay above cos 1e-2.
+    const bool mirror = i % 10 == 0;
+    const ShadingFrame frame = mirror ? kZUp : make_frame(random_unit(rng));
     const glm::vec3 lo = random_upper(rng);
-    // Every tenth pair is an exact mirror configuration.
-    const glm::vec3 li = i % 10 == 0 ? glm::vec3(-lo.x, -lo.y, lo.z) : random_upper(rng);
-    if (lo.z < 1e-4f || li.z < 1e-4f) continue;
+    const glm::vec3 li = mirror ? glm::vec3(-lo.x, -lo.y, lo.z) : random_upper(rng);
+    const float min_cos = mirror ? 1e-4f : 1e-2f;
+    if (lo.z < min_cos || li.z < min_cos) continue;
     const glm::vec3 wo = to_world(frame, lo), wi = to_world(frame, li);
     const glm::vec3 a = eval_bsdf_cos(b, frame, wo, wi) / glm::dot(wi, frame.n);
     const glm::vec3 c = eval_bsdf_cos(b, frame, wi, wo) / glm::dot(wo, frame.n);
@@ -503,8 +507,10 @@ TEST(Bsdf, NoNanOrInfInDegenerateConfigurations) {
     ASSERT_TRUE(std::isfinite(pdf)) << i;
     ASSERT_GE(pdf, 0.0f);
     ASSERT_GE(std::min({f.x, f.y, f.z}), 0.0f);
-    // The side a direction is on is decided after the round trip through the frame.
-    if (glm::dot(wo, frame.n) <= 0.0f || glm::dot(wi, frame.n) <= 0.0f) {
+    // The side a direction is on is decided after the round trip through the frame; within
+    // rounding of the horizon either answer is right.
+    const float co = glm::dot(wo, frame.n), ci = glm::dot(wi, frame.n);
+    if (co < -1e-6f || ci < -1e-6f || (frame.n == kZUp.n && (co <= 0.0f || ci <= 0.0f))) {
       ASSERT_EQ(pdf, 0.0f);
       ASSERT_EQ(f, glm::vec3(0.0f));
     }
@@ -515,7 +521,7 @@ TEST(Bsdf, NoNanOrInfInDegenerateConfigurations) {
     ASSERT_TRUE(finite3(s.wi)) << i;
     ASSERT_TRUE(std::isfinite(s.pdf)) << i;
     ASSERT_GE(s.pdf, 0.0f);
-    if (glm::dot(wo, frame.n) <= 0.0f) {
+    if (co < -1e-6f || (frame.n == kZUp.n && co <= 0.0f)) {
       ASSERT_FALSE(s.valid());
     }
     ++checked;

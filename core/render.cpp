@@ -122,10 +122,13 @@ bool StratifiedRender::add_samples(int count, const std::atomic<bool>* cancel, c
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
         const uint64_t seed = pixel_seed(params_.seed, x, y);
+        uint32_t dim_seed[4];
+        for (int d = 0; d < 4; ++d) dim_seed[d] = sobol_dimension_seed(d, seed);
         for (int i = 0; i < count; ++i) {
           const uint32_t index = uint32_t(first + i);
-          samples[size_t(i)].film = glm::vec2(float(x) + sobol_owen(index, 0, seed), float(y) + sobol_owen(index, 1, seed));
-          samples[size_t(i)].lens = glm::vec2(sobol_owen(index, 2, seed), sobol_owen(index, 3, seed));
+          samples[size_t(i)].film = glm::vec2(float(x) + sobol_owen_seeded(index, 0, dim_seed[0]),
+                                              float(y) + sobol_owen_seeded(index, 1, dim_seed[1]));
+          samples[size_t(i)].lens = glm::vec2(sobol_owen_seeded(index, 2, dim_seed[2]), sobol_owen_seeded(index, 3, dim_seed[3]));
         }
         const RadianceEstimate est = estimate_radiance(context_, camera_, settings, samples, seed, uint32_t(first));
         const size_t p = size_t(y) * size_t(width) + size_t(x);

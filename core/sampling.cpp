@@ -51,10 +51,11 @@ constexpr Directions kDim1 = joe_kuo_directions(1, 0, {1});
 // matrix. Such a T maps every aligned block of 2^m indices onto itself, so (2, 3) is a
 // (0, 2)-sequence exactly like (0, 1); T only decides how the two pairs are correlated.
 // T came from a greedy beam search over its columns (column j = image of index bit j) that
-// required, for the first 2^m points: 4D t-value <= 2 for m <= 9, <= 3 for m <= 13, <= 4 for
-// m <= 20; and every "square" 4D stratum (2^a x 2^a pixel cells x 2^b x 2^b lens cells,
-// 2a + 2b = m) holding exactly one point, for m <= 16. Joe-Kuo dims 0..3 have t <= 3 but fail
-// the squares at m = 2, 6, 8 (e.g. 2x2 pixel x 4x4 lens at 64 points).
+// required every "square" 4D stratum (2^a x 2^a pixel cells x 2^b x 2^b lens cells, 2a + 2b = m)
+// to hold exactly one of the first 2^m points for m <= 16, and minimised the 4D t-value: it is
+// <= 2 for m <= 9, 3 for m <= 14, 4 for m <= 20, 5 for m <= 25, 6 up to m = 32. Joe-Kuo dims
+// 0..3 have t <= 3 throughout but fail squares at m = 2 (2x2 lens cells), 6 (2x2 pixel x 4x4
+// lens) and 8 (16x16 lens; 4x4 pixel x 4x4 lens).
 constexpr std::array<uint32_t, 32> kLensIndexMatrix = {
     0x00000001u, 0x00000002u, 0x00000005u, 0x0000000au, 0x00000010u, 0x00000021u, 0x00000064u,
     0x000000c2u, 0x00000135u, 0x0000020fu, 0x00000639u, 0x000008e7u, 0x00001862u, 0x000029b1u,
@@ -145,14 +146,21 @@ uint32_t Rng::next_u32() {
 
 float Rng::next_float() { return bits_to_unit_float(next_u32()); }
 
-float sobol_owen(uint32_t index, int dim, uint64_t seed) {
+uint32_t sobol_dimension_seed(int dim, uint64_t seed) {
+  return static_cast<uint32_t>(hash_keys(seed, static_cast<uint64_t>(dim)) >> 32);
+}
+
+float sobol_owen_seeded(uint32_t index, int dim, uint32_t dimension_seed) {
   // Dimensions past the table wrap around; the scramble seed still differs, so they act as
   // independently scrambled copies rather than repeats.
   const Directions& v = kDirections[static_cast<unsigned>(dim) % kSobolDimensions];
   uint32_t x = 0;
   for (uint32_t i = index; i != 0; i &= i - 1) x ^= v[std::countr_zero(i)];
-  const uint32_t dim_seed = static_cast<uint32_t>(hash_keys(seed, static_cast<uint64_t>(dim)) >> 32);
-  return bits_to_unit_float(nested_uniform_scramble(x, dim_seed));
+  return bits_to_unit_float(nested_uniform_scramble(x, dimension_seed));
+}
+
+float sobol_owen(uint32_t index, int dim, uint64_t seed) {
+  return sobol_owen_seeded(index, dim, sobol_dimension_seed(dim, seed));
 }
 
 glm::vec2 square_to_concentric_disk(glm::vec2 u) {

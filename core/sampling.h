@@ -26,6 +26,10 @@ struct Rng {
 // (0, 2)-sequences, so a pixel's area (0,1) and the lens (2,3) are stratified jointly.
 constexpr int kSobolDimensions = 4;
 float sobol_owen(uint32_t index, int dim, uint64_t seed);
+// The same value with the per-dimension scramble seed hoisted out of a loop over indices:
+// sobol_owen(i, d, s) == sobol_owen_seeded(i, d, sobol_dimension_seed(d, s)).
+uint32_t sobol_dimension_seed(int dim, uint64_t seed);
+float sobol_owen_seeded(uint32_t index, int dim, uint32_t dimension_seed);
 
 // Unit square to the unit disk, Shirley-Chiu concentric map (area preserving, continuous).
 glm::vec2 square_to_concentric_disk(glm::vec2 u);

@@ -133,7 +133,6 @@ def r6(x):
 # usual minimum-sum-of-absolute-differences heuristic; rows are filtered as big integers with a
 # SIMD-within-a-register byte subtraction because a Python loop per byte is too slow at 1024^2.
 
-_SIGNED_ABS = bytes(min(v, 256 - v) if v else 0 for v in range(256))
 _ABS_COST = [min(v, 256 - v) for v in range(256)]
 
 
@@ -340,7 +339,7 @@ def tex_stripes(size, colors, period_px, rng):
     return tex
 
 
-def tex_glyphs(size, rng, paper=(0.93, 0.90, 0.80), ink=(0.08, 0.08, 0.12), cell=2,
+def tex_glyphs(size, rng, paper=(0.88, 0.85, 0.76), ink=(0.08, 0.08, 0.12), cell=2,
                margin=16, line_gap=6):
     """Text-like page: words of random 3x5 glyph bitmaps (cell texels per glyph pixel)."""
     tex = Tex(size, size)
@@ -466,24 +465,28 @@ def tex_tiles(width, height, cols, rows, rng, base, grout, grout_px, variation=0
 
 
 def tex_wood(width, height, rng, light, dark, rings, vertical=True, knots=0):
-    """Plank-like wood grain: ring lines along v (vertical=True) warped by noise."""
+    """Plank-like wood grain: thin dark growth lines along v (vertical=True, else along u)
+    warped by noise, over fine streaks elongated along the grain."""
     tex = Tex(width, height)
     warp = fbm(rng, width, height, 4, 4, aspect_cells_y=2)
-    fine = fbm(rng, width, height, 64, 2, aspect_cells_y=8)
+    if vertical:
+        streak = fbm(rng, width, height, 96, 3, aspect_cells_y=4)
+    else:
+        streak = fbm(rng, width, height, 4, 3, aspect_cells_y=96)
     knot_list = [(rng.random(), rng.random(), 0.02 + 0.03 * rng.random()) for _ in range(knots)]
     for y in range(height):
         for x in range(width):
             i = y * width + x
             u = (x / width) if vertical else (y / height)
             v = (y / height) if vertical else (x / width)
-            phase = u * rings + 1.8 * warp[i]
+            phase = u * rings + 1.5 * warp[i]
             for kx, ky, kr in knot_list:
                 du = (u - kx + 0.5) % 1.0 - 0.5
                 dv = ((v - ky + 0.5) % 1.0 - 0.5) * 0.3
                 phase += kr / (math.sqrt(du * du + dv * dv) + kr)
-            ring = 0.5 + 0.5 * math.cos(2.0 * math.pi * phase)
-            ring = ring ** 3
-            t = clamp01(0.25 + 0.6 * ring + 0.25 * (fine[i] - 0.5))
+            line = max(0.0, math.cos(2.0 * math.pi * phase)) ** 6
+            band = 0.5 + 0.5 * math.cos(2.0 * math.pi * phase + 1.0)
+            t = clamp01(0.15 + 0.55 * line + 0.15 * band + 0.45 * (streak[i] - 0.5))
             tex.set(i, mix3(light, dark, t))
     return tex
 
@@ -505,9 +508,9 @@ def tex_leaf(width, height, rng):
     """Leaf blade colours across (u) and along (v, 0 = base, 1 = tip): midrib and side veins."""
     tex = Tex(width, height)
     noise = fbm(rng, width, height, 8, 3)
-    base = (0.16, 0.42, 0.10)
-    edge = (0.10, 0.30, 0.07)
-    vein = (0.45, 0.62, 0.25)
+    base = (0.24, 0.50, 0.14)
+    edge = (0.15, 0.36, 0.09)
+    vein = (0.52, 0.68, 0.30)
     for y in range(height):
         v = (y + 0.5) / height
         for x in range(width):
@@ -997,13 +1000,12 @@ def emissive_quad_geo(name, width_m, height_m):
     return geo
 
 
-AREA_CUBES = 26.0
+AREA_CUBES = 24.0
 POINT_CUBES = 55.0
 
 
 def build_cubes():
     g = Gltf("cubes")
-    rng = random.Random(20090101)
 
     floor_tex = g.texture("floor_tiles.png", lambda: tex_tiles(
         512, 512, 2, 2, random.Random(11), [(0.62, 0.58, 0.52), (0.52, 0.50, 0.47)],
@@ -1062,8 +1064,7 @@ def build_cubes():
     eye = (0.0, 0.62, 0.0)
     target = (0.05, 0.25, -3.5)
     yfov = 30.0
-    right, up, back = look_at_basis(eye, target)
-    fwd = vmul(back, -1.0)
+    fwd = vnorm(vsub(target, eye))
     depth = [vdot(vsub(c, eye), fwd) for c in centres]
     fstop = fstop_for_blur(depth[0], depth[2], yfov, 22.0)
     g.camera("camera", eye, target, yfov, centres[2], fstop)
@@ -1076,8 +1077,8 @@ def build_cubes():
 # Scene 2: snooker. A full-size table (3.57 x 1.78 m bed) seen from a low camera at one end,
 # fourteen glossy balls spread from 0.6 m to 3.6 m, a long rectangular lamp above the table.
 
-LAMP_SNOOKER = 10.0
-FILL_SNOOKER = 2.5
+LAMP_SNOOKER = 13.0
+FILL_SNOOKER = 3.0
 BALL_RADIUS = 0.02625
 BED_HALF_X = 0.889
 BED_HALF_Z = 1.778
@@ -1274,8 +1275,7 @@ def build_snooker():
     eye = (0.05, bed_y + 0.20, 2.05)
     target = (0.0, bed_y - 0.06, 0.2)
     yfov = 32.0
-    right, up, back = look_at_basis(eye, target)
-    fwd = vmul(back, -1.0)
+    fwd = vnorm(vsub(target, eye))
     near = vdot(vsub(positions["ball_white"], eye), fwd)
     focus_ball = positions["ball_blue"]
     fstop = fstop_for_blur(near, vdot(vsub(focus_ball, eye), fwd), yfov, 22.0)
@@ -1290,9 +1290,9 @@ def build_snooker():
 # in the foreground. The handle meshes are instanced under their door nodes.
 
 STRIP_KITCHEN = 30.0
-PANEL_KITCHEN = 40.0
-POINT_KITCHEN = 7.0
-SPOT_KITCHEN = 6.0
+PANEL_KITCHEN = 30.0
+POINT_KITCHEN = 6.0
+SPOT_KITCHEN = 5.0
 WALL_Z = -3.0
 
 
@@ -1362,21 +1362,21 @@ def add_leaf(geo, base, direction, normal_hint, length, width, fold, droop):
     smooth_normals_patch(geo, first_v, first_i)
 
 
-def plant_geometry(rng, pot_top_y, soil_y):
+def plant_geometry(rng, soil_y):
     """Stems, twigs and leaves of a small-leaved shrub around the local Y axis."""
     stems = Geo("plant_stems")
     leaves = [Geo("plant_leaves_%d" % k) for k in range(3)]
     up = (0.0, 1.0, 0.0)
-    n_stems = 22
+    n_stems = 26
     n_leaves = 0
     for s_i in range(n_stems):
         az = 2.0 * math.pi * (s_i + rng.random() * 0.7) / n_stems
-        tilt = math.radians(8.0 + 42.0 * rng.random())
+        tilt = math.radians(5.0 + 32.0 * rng.random())
         out = (math.cos(az), 0.0, -math.sin(az))
         d = vnorm(vadd(vmul(up, math.cos(tilt)), vmul(out, math.sin(tilt))))
         r0 = 0.045 * math.sqrt(rng.random())
         base = (r0 * math.cos(az + 0.5), soil_y, -r0 * math.sin(az + 0.5))
-        length = 0.20 + 0.16 * rng.random()
+        length = 0.22 + 0.18 * rng.random()
         # quadratic Bezier that arches outward and droops at the tip
         p1 = vadd(base, vmul(d, length * 0.6))
         p2 = vadd(vadd(base, vmul(d, length)), vadd(vmul(out, 0.06), vmul(up, -0.05 * math.sin(tilt))))
@@ -1388,7 +1388,7 @@ def plant_geometry(rng, pot_top_y, soil_y):
 
         pts = [stem_at(k / 10.0) for k in range(11)]
         stems.tube(pts, 0.0032, 6, closed_ends=True, radius_end=0.0015)
-        n_twigs = 7
+        n_twigs = 8
         for k in range(n_twigs):
             t = 0.35 + 0.6 * (k + rng.random() * 0.5) / n_twigs
             p = stem_at(t)
@@ -1396,11 +1396,11 @@ def plant_geometry(rng, pot_top_y, soil_y):
             side_az = az + (1.0 if k % 2 else -1.0) * (0.9 + 0.6 * rng.random())
             side = (math.cos(side_az), 0.25 + 0.3 * rng.random(), -math.sin(side_az))
             tw_dir = vnorm(vadd(vmul(tan, 0.6), vmul(vnorm(side), 0.8)))
-            tw_len = 0.05 + 0.05 * rng.random()
+            tw_len = 0.04 + 0.045 * rng.random()
             tw_pts = [vadd(p, vmul(tw_dir, tw_len * q / 3.0)) for q in range(4)]
             stems.tube(tw_pts, 0.0013, 4, closed_ends=True, radius_end=0.0008)
-            for q in range(8):
-                lt = 0.15 + 0.85 * q / 7.0
+            for q in range(9):
+                lt = 0.12 + 0.88 * q / 8.0
                 lp = vadd(p, vmul(tw_dir, tw_len * lt))
                 lside = vnorm(vcross(tw_dir, up))
                 if vlen(lside) < 1e-6:
@@ -1430,14 +1430,14 @@ def plant_geometry(rng, pot_top_y, soil_y):
 def build_kitchen():
     g = Gltf("kitchen")
     oak_tex = g.texture("oak.png", lambda: tex_wood(
-        512, 512, random.Random(31), (0.78, 0.60, 0.40), (0.55, 0.36, 0.20), 14, vertical=True, knots=1),
+        512, 512, random.Random(31), (0.80, 0.62, 0.42), (0.50, 0.32, 0.17), 22, vertical=True, knots=1),
         wrap=MIRRORED_REPEAT)
     block_tex = g.texture("butcher_block.png", lambda: tex_wood(
         512, 512, random.Random(32), (0.80, 0.62, 0.42), (0.50, 0.32, 0.18), 24, vertical=False))
     granite_tex = g.texture("granite.png", lambda: tex_granite(512, random.Random(33)))
     granite_mr = g.texture("granite_mr.png", lambda: tex_metal_roughness(256, random.Random(34), 0.2, 0.45))
     tile_tex = g.texture("subway_tiles.png", lambda: tex_tiles(
-        512, 512, 4, 8, random.Random(35), (0.90, 0.91, 0.89), (0.55, 0.55, 0.53), 3,
+        512, 512, 4, 8, random.Random(35), (0.85, 0.86, 0.84), (0.52, 0.52, 0.50), 3,
         variation=0.03, noise_amp=0.05, offset_rows=True))
     floor_tex = g.texture("floor_tiles.png", lambda: tex_tiles(
         512, 512, 2, 2, random.Random(36), [(0.58, 0.52, 0.46), (0.40, 0.36, 0.33)], (0.25, 0.24, 0.22), 4,
@@ -1453,7 +1453,7 @@ def build_kitchen():
         grain=0.5, grain_rng=random.Random(42)))
 
     oak = g.material("oak_doors", base_tex=oak_tex, roughness=0.45)
-    carcass = g.material("cabinet_carcass", base=(0.82, 0.80, 0.76), roughness=0.6)
+    carcass = g.material("cabinet_carcass", base=(0.62, 0.60, 0.56), roughness=0.6)
     block = g.material("butcher_block", base_tex=block_tex, roughness=0.55)
     granite = g.material("granite", base_tex=granite_tex, mr_tex=granite_mr, roughness=1.0)
     tiles = g.material("subway_tiles", base_tex=tile_tex, roughness=0.15)
@@ -1489,9 +1489,9 @@ def build_kitchen():
     body = Geo("base_carcass")
     body.box((x0, 0.10, WALL_Z), (x1, 0.86, base_front), faces="xXYZ")
     kick = Geo("plinth")
-    kick.box((x0, 0.0, WALL_Z), (x1, 0.10, base_front - 0.05 + 0.1), faces="xXZ")
+    kick.box((x0, 0.0, WALL_Z), (x1, 0.10, base_front - 0.05), faces="xXZ")
     counter = Geo("countertop")
-    counter.box((x0 - 0.02, 0.86, WALL_Z), (x1 + 0.02, 0.90, base_front - 0.06), uv_per_m=1.0 / 0.6)
+    counter.box((x0 - 0.02, 0.86, WALL_Z), (x1 + 0.02, 0.90, base_front + 0.04), uv_per_m=1.0 / 0.6)
     g.node("base_carcass", g.mesh("base_carcass", [(body, carcass), (kick, plinth)]))
     g.node("countertop", g.mesh("countertop", [(counter, granite)]))
 
@@ -1500,7 +1500,7 @@ def build_kitchen():
     wall_body = Geo("wall_carcass")
     wall_body.box((x0, 1.45, WALL_Z), (x1, 2.25, wall_front), faces="xXyYZ")
     pelmet = Geo("pelmet")
-    pelmet.box((x0, 1.425, wall_front - 0.018), (x1, 1.45, wall_front), faces="xXyYZ")
+    pelmet.box((x0, 1.425, wall_front), (x1, 1.46, wall_front + 0.02), faces="xXyYZ")
     g.node("wall_carcass", g.mesh("wall_carcass", [(wall_body, carcass), (pelmet, carcass)]))
 
     unit = 0.6
@@ -1508,16 +1508,15 @@ def build_kitchen():
     base_door = Geo("base_door")
     base_door.box((-unit / 2 + gap, 0.0, 0.0), (unit / 2 - gap, 0.74, 0.02))
     wall_door = Geo("wall_door")
-    wall_door.box((-unit / 2 + gap, 0.0, 0.0), (unit / 2 - gap, 0.80, 0.02))
+    wall_door.box((-unit / 2 + gap, 0.0, 0.0), (unit / 2 - gap, 0.78, 0.02))
     base_door_mesh = g.mesh("base_door", [(base_door, oak)])
     wall_door_mesh = g.mesh("wall_door", [(wall_door, oak)])
     bow_mesh = g.mesh("bow_handle", [(bow_handle_geo("bow_handle"), steel)])
     d_mesh = g.mesh("d_handle", [(d_handle_geo("d_handle"), steel)])
 
     base_run = g.node("base_doors", t=(0.0, 0.11, base_front))
-    wall_run = g.node("wall_doors", t=(0.0, 1.445, wall_front - 0.018 - 0.02 + 0.018))
+    wall_run = g.node("wall_doors", t=(0.0, 1.46, wall_front))
     n_units = 7
-    handles = 0
     for k in range(n_units):
         xc = x0 + unit * (k + 0.5)
         door = g.node("base_door_%d" % (k + 1), base_door_mesh, t=(xc, 0.0, 0.0), parent=base_run)
@@ -1526,18 +1525,17 @@ def build_kitchen():
         side = 1.0 if k % 2 == 0 else -1.0
         # hinge side alternates, so the handles sit at alternate outer edges near the bottom
         g.node("wall_handle_%d" % (k + 1), d_mesh, t=(side * 0.24, 0.15, 0.02), parent=door)
-        handles += 2
 
     # Counter props: a fruit bowl, a steel kettle, a cutting board leaning on the tiles.
     bowl = Geo("bowl")
     bowl.lathe([(0.0, 0.0), (0.05, 0.0), (0.055, 0.004), (0.11, 0.06), (0.135, 0.085), (0.14, 0.09),
                 (0.132, 0.092), (0.126, 0.085), (0.10, 0.06), (0.045, 0.016), (0.0, 0.012)], 64)
-    bowl_node = g.node("fruit_bowl", g.mesh("fruit_bowl", [(bowl, ceramic)]), t=(0.55, 0.90, -2.74))
+    bowl_node = g.node("fruit_bowl", g.mesh("fruit_bowl", [(bowl, ceramic)]), t=(0.50, 0.90, -2.74))
     fruit = g.geometry(_sphere_geo("fruit", 1.0, 40, 20))
     fruit_meshes = [g.mesh("fruit_%d" % k, [(fruit, m)]) for k, m in enumerate(fruit_m)]
-    for k, (fx, fy, fz, fr, kind) in enumerate([(-0.04, 0.05, 0.02, 0.038, 0), (0.045, 0.052, 0.015, 0.036, 1),
-                                               (0.0, 0.05, -0.05, 0.037, 2), (0.05, 0.09, -0.03, 0.035, 0),
-                                               (-0.045, 0.085, -0.035, 0.036, 1), (0.0, 0.11, 0.01, 0.034, 0)]):
+    for k, (fx, fy, fz, fr, kind) in enumerate([(-0.045, 0.062, 0.025, 0.038, 0), (0.05, 0.062, 0.02, 0.036, 1),
+                                               (0.0, 0.062, -0.05, 0.037, 2), (0.045, 0.118, -0.02, 0.035, 0),
+                                               (-0.04, 0.115, -0.03, 0.036, 1), (0.005, 0.125, 0.035, 0.034, 2)]):
         g.node("fruit_%d" % (k + 1), fruit_meshes[kind], t=(fx, fy, fz), s=(fr, fr, fr), parent=bowl_node)
     kettle = Geo("kettle")
     kettle.lathe([(0.0, 0.0), (0.085, 0.0), (0.095, 0.012), (0.10, 0.06), (0.096, 0.12), (0.08, 0.17),
@@ -1546,11 +1544,11 @@ def build_kitchen():
                  (0.0, 0.19, -0.04)], 0.008, 16, closed_ends=True)
     spout = [(0.09, 0.05, 0.0), (0.13, 0.09, 0.0), (0.155, 0.14, 0.0), (0.17, 0.16, 0.0)]
     kettle.tube(spout, 0.014, 20, closed_ends=True, radius_end=0.007, up_hint=(0.0, 0.0, 1.0))
-    g.node("kettle", g.mesh("kettle", [(kettle, brushed)]), t=(1.35, 0.90, -2.72),
+    g.node("kettle", g.mesh("kettle", [(kettle, brushed)]), t=(1.05, 0.90, -2.72),
            r=quat_axis_angle((0, 1, 0), math.radians(-120.0)))
     board = Geo("cutting_board")
     board.box((-0.2, 0.0, 0.0), (0.2, 0.32, 0.02), uv_per_m=1.6)
-    g.node("cutting_board", g.mesh("cutting_board", [(board, block)]), t=(-0.75, 0.9, WALL_Z + 0.075),
+    g.node("cutting_board", g.mesh("cutting_board", [(board, block)]), t=(-0.05, 0.9, WALL_Z + 0.075),
            r=quat_axis_angle((1, 0, 0), math.radians(-12.0)))
 
     # Foreground: the end of an island (butcher block top) carrying the plant pot.
@@ -1564,9 +1562,9 @@ def build_kitchen():
                (0.098, 0.176), (0.086, 0.176), (0.084, 0.16)], 48)
     soil_geo = Geo("soil")
     soil_geo.lathe([(0.085, 0.152), (0.05, 0.157), (0.0, 0.159)], 48)
-    pot_node = g.node("plant", g.mesh("pot", [(pot, clay), (soil_geo, soil)]), t=(-0.30, 0.90, -0.74),
+    pot_node = g.node("plant", g.mesh("pot", [(pot, clay), (soil_geo, soil)]), t=(-0.19, 0.90, -0.72),
                       r=quat_axis_angle((0, 1, 0), math.radians(20.0)))
-    stems, leaf_geos, n_leaves = plant_geometry(random.Random(3001), 0.176, 0.155)
+    stems, leaf_geos, n_leaves = plant_geometry(random.Random(3001), 0.155)
     prims = [(stems, stem_m)] + [(lg, leaf_mats[k]) for k, lg in enumerate(leaf_geos)]
     g.node("plant_foliage", g.mesh("plant_foliage", prims), parent=pot_node)
     g.notes.append("%d leaves" % n_leaves)
@@ -1579,16 +1577,15 @@ def build_kitchen():
     g.node("ceiling_panel", g.mesh("ceiling_panel", [(emissive_quad_geo("ceiling_panel", 0.7, 0.7), panel)]),
            t=(0.0, 2.55, -1.5), r=quat_look((0.0, -1.0, 0.0), up=(0.0, 0.0, -1.0)))
     g.light("warm_point", "point", (1.0, 0.85, 0.65), POINT_KITCHEN, t=(-1.1, 2.3, -1.3))
-    g.light("counter_spot", "spot", (1.0, 0.95, 0.9), SPOT_KITCHEN, t=(1.0, 2.5, -2.3),
-            direction=(0.0, -1.6, -0.4), inner=math.radians(20.0), outer=math.radians(32.0))
+    g.light("counter_spot", "spot", (1.0, 0.95, 0.9), SPOT_KITCHEN, t=(1.0, 2.5, -1.5),
+            direction=(0.0, -1.6, -0.95), inner=math.radians(10.0), outer=math.radians(16.0))
 
-    eye = (0.05, 1.30, 0.0)
+    eye = (0.05, 1.48, 0.0)
     target = (0.15, 1.12, -2.6)
     yfov = 34.0
-    right, up, back = look_at_basis(eye, target)
-    fwd = vmul(back, -1.0)
+    fwd = vnorm(vsub(target, eye))
     focus_point = (0.15, 0.80, base_front + 0.02)   # the base door fronts (handles just in front)
-    plant_centre = (-0.30, 1.12, -0.74)
+    plant_centre = (-0.19, 1.12, -0.72)
     fstop = fstop_for_blur(vdot(vsub(plant_centre, eye), fwd), vdot(vsub(focus_point, eye), fwd), yfov, 24.0)
     g.camera("camera", eye, target, yfov, focus_point, fstop)
     return g
@@ -1715,8 +1712,7 @@ def build_default():
     eye = (0.0, 0.45, 0.0)
     target = (0.1, 0.22, -4.0)
     yfov = 32.0
-    right, up, back_axis = look_at_basis(eye, target)
-    fwd = vmul(back_axis, -1.0)
+    fwd = vnorm(vsub(target, eye))
     depth = [vdot(vsub(c, eye), fwd) for c in centres]
     fstop = fstop_for_blur(depth[0], depth[2], yfov, 26.0)
     g.camera("camera", eye, target, yfov, centres[2], fstop)
@@ -2155,8 +2151,9 @@ def generate(out_root, names, verbose=True):
             tris = sum(g.mesh_tris[g.doc["nodes"][i]["mesh"]] for i in range(len(g.doc["nodes"]))
                        if "mesh" in g.doc["nodes"][i])
             ci = g.camera_info
-            print("%-8s %7d triangles  %5.2f MB  yfov %.2f deg  focus %.3f m  f/%.1f" % (
-                name, tris, size / 1e6, math.degrees(ci["yfov"]), ci["focus"], ci["fstop"]))
+            print("%-8s %7d triangles  %5.2f MB  yfov %.2f deg  focus %.3f m  f/%.1f%s" % (
+                name, tris, size / 1e6, math.degrees(ci["yfov"]), ci["focus"], ci["fstop"],
+                "".join("  " + n for n in g.notes)))
     return written
 
 

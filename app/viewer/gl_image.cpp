@@ -70,28 +70,46 @@ std::vector<unsigned char> read_window_rgb(int width, int height) {
   return top_down;
 }
 
-GlImage::GlImage(const std::string& shader_dir) {
-  const GLuint vs = compile(GL_VERTEX_SHADER, shader_dir + "/image.vert");
+static GLuint link(const std::string& vertex_path, const std::string& fragment_path) {
+  const GLuint vs = compile(GL_VERTEX_SHADER, vertex_path);
   GLuint fs = 0;
   try {
-    fs = compile(GL_FRAGMENT_SHADER, shader_dir + "/image.frag");
+    fs = compile(GL_FRAGMENT_SHADER, fragment_path);
   } catch (...) {
     gl.DeleteShader(vs);
     throw;
   }
-  program_ = gl.CreateProgram();
-  gl.AttachShader(program_, vs);
-  gl.AttachShader(program_, fs);
-  gl.LinkProgram(program_);
+  const GLuint program = gl.CreateProgram();
+  gl.AttachShader(program, vs);
+  gl.AttachShader(program, fs);
+  gl.LinkProgram(program);
   gl.DeleteShader(vs);
   gl.DeleteShader(fs);
   GLint ok = 0;
-  gl.GetProgramiv(program_, GL_LINK_STATUS, &ok);
+  gl.GetProgramiv(program, GL_LINK_STATUS, &ok);
   if (!ok) {
     char log[4096] = {};
-    gl.GetProgramInfoLog(program_, sizeof log, nullptr, log);
+    gl.GetProgramInfoLog(program, sizeof log, nullptr, log);
+    gl.DeleteProgram(program);
+    throw std::runtime_error("linking " + fragment_path + ": " + std::string(log));
+  }
+  return program;
+}
+
+static void quad_state() {
+  gl.Disable(GL_BLEND);
+  gl.Disable(GL_SCISSOR_TEST);
+  gl.Disable(GL_DEPTH_TEST);
+  gl.Disable(GL_CULL_FACE);
+}
+
+GlImage::GlImage(const std::string& shader_dir) {
+  program_ = link(shader_dir + "/image.vert", shader_dir + "/image.frag");
+  try {
+    present_program_ = link(shader_dir + "/image.vert", shader_dir + "/present.frag");
+  } catch (...) {
     gl.DeleteProgram(program_);
-    throw std::runtime_error("linking the image shaders: " + std::string(log));
+    throw;
   }
   u_rect_ = gl.GetUniformLocation(program_, "u_rect");
   u_image_ = gl.GetUniformLocation(program_, "u_image");
@@ -102,6 +120,8 @@ GlImage::GlImage(const std::string& shader_dir) {
   u_range_ = gl.GetUniformLocation(program_, "u_range");
   u_log_ = gl.GetUniformLocation(program_, "u_log");
   u_no_data_ = gl.GetUniformLocation(program_, "u_no_data");
+  u_present_rect_ = gl.GetUniformLocation(present_program_, "u_rect");
+  u_present_image_ = gl.GetUniformLocation(present_program_, "u_image");
   // Core profile draws need a vertex array object bound, even with no attributes.
   gl.GenVertexArrays(1, &vao_);
 
@@ -116,13 +136,17 @@ GlImage::GlImage(const std::string& shader_dir) {
   gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, 256, 1, 0, GL_RGBA, GL_UNSIGNED_BYTE, table);
   set_filtering();
   gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  gl.GenFramebuffers(1, &display_fbo_);
 }
 
 GlImage::~GlImage() {
   for (auto& [name, layer] : layers_) gl.DeleteTextures(1, &layer.texture);
   gl.DeleteTextures(1, &colormap_);
+  if (display_texture_) gl.DeleteTextures(1, &display_texture_);
+  gl.DeleteFramebuffers(1, &display_fbo_);
   gl.DeleteVertexArrays(1, &vao_);
   gl.DeleteProgram(program_);
+  gl.DeleteProgram(present_program_);
 }
 
 void GlImage::upload(const std::string& name, const Image& image) {
@@ -147,82 +171,105 @@ void GlImage::upload(const std::string& name, const Image& image) {
   } else {
     gl.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, image.width, image.height, format, GL_FLOAT, image.pixels.data());
   }
+  layer.version = next_version_++;
 }
 
-void GlImage::bind_and_set(const DrawSettings& s, const Layer& layer) {
-  gl.UseProgram(program_);
-  gl.ActiveTexture(GL_TEXTURE0);
-  gl.BindTexture(GL_TEXTURE_2D, layer.texture);
-  gl.ActiveTexture(GL_TEXTURE1);
-  gl.BindTexture(GL_TEXTURE_2D, colormap_);
-  gl.ActiveTexture(GL_TEXTURE0);
-  gl.Uniform1i(u_image_, 0);
-  gl.Uniform1i(u_colormap_, 1);
-  gl.Uniform1i(u_mode_, s.kind == ViewKind::colour ? 0 : 1);
-  gl.Uniform1f(u_exposure_, std::exp2(s.exposure_ev));
-  gl.Uniform1i(u_tonemap_, s.tonemap ? 1 : 0);
-  gl.Uniform2f(u_range_, s.range_min, s.range_max);
-  gl.Uniform1i(u_log_, s.log_scale ? 1 : 0);
-  gl.Uniform1f(u_no_data_, 0.5f * kMissDepth);
-  gl.BindVertexArray(vao_);
-  gl.Disable(GL_BLEND);
-  gl.Disable(GL_SCISSOR_TEST);
-  gl.Disable(GL_DEPTH_TEST);
-  gl.Disable(GL_CULL_FACE);
+bool GlImage::update_display(const DrawSettings& s) {
+  const auto it = layers_.find(s.layer);
+  if (it == layers_.end()) return false;
+  const Layer& layer = it->second;
+  if (display_version_ == layer.version && display_settings_ == s) return true;
+  if (display_width_ != layer.width || display_height_ != layer.height) {
+    if (!display_texture_) gl.GenTextures(1, &display_texture_);
+    gl.BindTexture(GL_TEXTURE_2D, display_texture_);
+    gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, layer.width, layer.height, 0, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);
+    set_filtering();
+    display_width_ = layer.width;
+    display_height_ = layer.height;
+    gl.BindFramebuffer(GL_FRAMEBUFFER, display_fbo_);
+    gl.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, display_texture_, 0);
+  }
+  gl.BindFramebuffer(GL_FRAMEBUFFER, display_fbo_);
+  const bool complete = gl.CheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE;
+  if (complete) {
+    GLint old_viewport[4];
+    gl.GetIntegerv(GL_VIEWPORT, old_viewport);
+    gl.Viewport(0, 0, layer.width, layer.height);
+    quad_state();
+    gl.UseProgram(program_);
+    gl.ActiveTexture(GL_TEXTURE1);
+    gl.BindTexture(GL_TEXTURE_2D, colormap_);
+    gl.ActiveTexture(GL_TEXTURE0);
+    gl.BindTexture(GL_TEXTURE_2D, layer.texture);
+    gl.Uniform1i(u_image_, 0);
+    gl.Uniform1i(u_colormap_, 1);
+    gl.Uniform1i(u_mode_, s.kind == ViewKind::colour ? 0 : 1);
+    gl.Uniform1f(u_exposure_, std::exp2(s.exposure_ev));
+    gl.Uniform1i(u_tonemap_, s.tonemap ? 1 : 0);
+    gl.Uniform2f(u_range_, s.range_min, s.range_max);
+    gl.Uniform1i(u_log_, s.log_scale ? 1 : 0);
+    gl.Uniform1f(u_no_data_, 0.5f * kMissDepth);
+    // Image row 0 at framebuffer row 0: texture t = 0 is the top row, as in the layers.
+    gl.Uniform4f(u_rect_, -1.0f, -1.0f, 1.0f, 1.0f);
+    gl.BindVertexArray(vao_);
+    gl.DrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+    gl.BindVertexArray(0);
+    gl.UseProgram(0);
+    gl.Viewport(old_viewport[0], old_viewport[1], old_viewport[2], old_viewport[3]);
+    display_version_ = layer.version;
+    display_settings_ = s;
+  }
+  gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
+  return complete;
 }
 
 void GlImage::draw(const DrawSettings& s, const ImageViewport& vp, int window_width, int window_height) {
-  const auto it = layers_.find(s.layer);
-  if (it == layers_.end() || window_width <= 0 || window_height <= 0) return;
-  const Layer& layer = it->second;
-  bind_and_set(s, layer);
+  if (window_width <= 0 || window_height <= 0 || !update_display(s)) return;
   const glm::vec2 a = vp.to_window(glm::vec2(0.0f));
-  const glm::vec2 b = vp.to_window(glm::vec2(float(layer.width), float(layer.height)));
+  const glm::vec2 b = vp.to_window(glm::vec2(float(display_width_), float(display_height_)));
   const auto ndc_x = [&](float x) { return 2.0f * x / float(window_width) - 1.0f; };
   const auto ndc_y = [&](float y) { return 1.0f - 2.0f * y / float(window_height); };
-  gl.Uniform4f(u_rect_, ndc_x(a.x), ndc_y(a.y), ndc_x(b.x), ndc_y(b.y));
+  quad_state();
+  gl.UseProgram(present_program_);
+  gl.ActiveTexture(GL_TEXTURE0);
+  gl.BindTexture(GL_TEXTURE_2D, display_texture_);
+  gl.Uniform1i(u_present_image_, 0);
+  gl.Uniform4f(u_present_rect_, ndc_x(a.x), ndc_y(a.y), ndc_x(b.x), ndc_y(b.y));
+  gl.BindVertexArray(vao_);
   gl.DrawArrays(GL_TRIANGLE_STRIP, 0, 4);
   gl.BindVertexArray(0);
   gl.UseProgram(0);
 }
 
 std::vector<unsigned char> GlImage::render_native(const DrawSettings& s, int& width, int& height) {
-  const auto it = layers_.find(s.layer);
-  if (it == layers_.end()) return {};
-  const Layer& layer = it->second;
-  width = layer.width;
-  height = layer.height;
-  GLint old_viewport[4];
-  gl.GetIntegerv(GL_VIEWPORT, old_viewport);
-  GLuint target = 0, fbo = 0;
-  gl.GenTextures(1, &target);
-  gl.BindTexture(GL_TEXTURE_2D, target);
-  gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, width, height, 0, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);
-  set_filtering();
-  gl.GenFramebuffers(1, &fbo);
-  gl.BindFramebuffer(GL_FRAMEBUFFER, fbo);
-  gl.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, target, 0);
-  std::vector<unsigned char> rgb;
-  if (gl.CheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE) {
-    gl.Viewport(0, 0, width, height);
-    bind_and_set(s, layer);
-    // Image row 0 at framebuffer row 0 (the bottom), so reading rows upwards gives top-down.
-    gl.Uniform4f(u_rect_, -1.0f, -1.0f, 1.0f, 1.0f);
-    gl.DrawArrays(GL_TRIANGLE_STRIP, 0, 4);
-    std::vector<unsigned char> rgba(size_t(width) * size_t(height) * 4);
-    gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
-    gl.ReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
-    rgb.resize(size_t(width) * size_t(height) * 3);
-    for (size_t p = 0; p < size_t(width) * size_t(height); ++p)
-      for (int c = 0; c < 3; ++c) rgb[p * 3 + size_t(c)] = rgba[p * 4 + size_t(c)];
-    gl.BindVertexArray(0);
-    gl.UseProgram(0);
-  }
+  if (!update_display(s)) return {};
+  width = display_width_;
+  height = display_height_;
+  std::vector<unsigned char> rgba(size_t(width) * size_t(height) * 4), rgb(size_t(width) * size_t(height) * 3);
+  gl.BindFramebuffer(GL_FRAMEBUFFER, display_fbo_);
+  gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
+  // Framebuffer row 0 holds image row 0, so rows come back top row first.
+  gl.ReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
   gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
-  gl.DeleteFramebuffers(1, &fbo);
-  gl.DeleteTextures(1, &target);
-  gl.Viewport(old_viewport[0], old_viewport[1], old_viewport[2], old_viewport[3]);
+  for (size_t p = 0; p < size_t(width) * size_t(height); ++p)
+    for (size_t c = 0; c < 3; ++c) rgb[p * 3 + c] = rgba[p * 4 + c];
   return rgb;
+}
+
+void GlImage::warm_up(int window_width, int window_height) {
+  // llvmpipe specialises texture sampling on whether each side is a power of two, so each
+  // combination is drawn for each layer format. It runs while the scene loads.
+  const int sides[][2] = {{3, 3}, {4, 4}, {4, 3}, {3, 4}};
+  for (const auto& side : sides)
+    for (int channels : {4, 1}) {
+      upload("__warm", Image(side[0], side[1], channels, 0.5f));
+      DrawSettings s;  // the view kind is a uniform: it needs no variant of its own
+      s.layer = "__warm";
+      draw(s, ImageViewport{}, window_width, window_height);
+      gl.DeleteTextures(1, &layers_["__warm"].texture);
+      layers_.erase("__warm");
+    }
+  display_version_ = 0;
 }
 
 }  // namespace fdof::view

@@ -1,8 +1,13 @@
 // The image on screen: float textures per layer ("beauty", "depth", ...), the shader program
 // that maps them to display colours (shaders/image.vert, image.frag, read at run time) and the
 // quad they are drawn on. UI thread only: every call needs the GL context current.
+//
+// The display transform runs once per change (new pixels, exposure, view) into an 8-bit
+// texture at the image's resolution; each frame only presents that texture (present.frag).
+// On software GL (llvmpipe) the full transform every frame cost most of a core.
 #pragma once
 #include <array>
+#include <cstdint>
 #include <map>
 #include <string>
 #include <vector>
@@ -21,6 +26,7 @@ struct DrawSettings {
   float range_min = 0.0f;    // scalar: value at the cold end of the colour map
   float range_max = 1.0f;    // scalar: value at the hot end
   bool log_scale = false;    // scalar
+  bool operator==(const DrawSettings&) const = default;
 };
 
 // The false-colour map (Turbo, polynomial fit), display-encoded RGB in [0,1], t in [0,1].
@@ -44,9 +50,13 @@ class GlImage {
 
   // Draws a layer with its top-left at `viewport.offset` (window pixels) scaled by its zoom.
   void draw(const DrawSettings& settings, const ImageViewport& viewport, int window_width, int window_height);
-  // Draws a layer at its own resolution into an offscreen buffer and reads it back: 8-bit
-  // RGB, top row first. Empty if the layer is missing.
+  // The layer as displayed, at its own resolution: 8-bit RGB, top row first. Empty if the
+  // layer is missing.
   std::vector<unsigned char> render_native(const DrawSettings& settings, int& width, int& height);
+
+  // Draws every view kind once (clear the window afterwards): software GL compiles shader
+  // variants on first use, which would otherwise stall the first frames that need them.
+  void warm_up(int window_width, int window_height);
 
   // 256x1 RGBA8 texture of false_colour(), for legends (ImGui::Image).
   unsigned colormap_texture() const { return colormap_; }
@@ -55,15 +65,23 @@ class GlImage {
   struct Layer {
     unsigned texture = 0;
     int width = 0, height = 0, channels = 0;
+    uint64_t version = 0;  // bumped by every upload
   };
-  void bind_and_set(const DrawSettings& settings, const Layer& layer);
+  // Brings the display texture up to date with the layer and settings; false if no layer.
+  bool update_display(const DrawSettings& settings);
 
-  unsigned program_ = 0;
+  unsigned program_ = 0, present_program_ = 0;
   unsigned vao_ = 0;
   unsigned colormap_ = 0;
   std::map<std::string, Layer> layers_;
+  uint64_t next_version_ = 1;
+  // The display texture and what it holds.
+  unsigned display_texture_ = 0, display_fbo_ = 0;
+  int display_width_ = 0, display_height_ = 0;
+  DrawSettings display_settings_;
+  uint64_t display_version_ = 0;  // 0 = nothing
   int u_rect_ = -1, u_image_ = -1, u_colormap_ = -1, u_mode_ = -1, u_exposure_ = -1, u_tonemap_ = -1,
-      u_range_ = -1, u_log_ = -1, u_no_data_ = -1;
+      u_range_ = -1, u_log_ = -1, u_no_data_ = -1, u_present_rect_ = -1, u_present_image_ = -1;
 };
 
 }  // namespace fdof::view

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -23,6 +24,9 @@ namespace {
 
 constexpr int kWindowWidth = 1280, kWindowHeight = 720;  // window pixels
 constexpr double kFramePeriod = 1.0 / 60.0;               // seconds
+// Without input or news, frames stop after kInputLinger and come back every kIdleRefresh
+// (so the status clock moves): an idle viewer leaves the CPU to the render.
+constexpr double kInputLinger = 0.3, kIdleRefresh = 0.5;   // seconds
 
 const char* kUsage =
     "usage: fdof-view [SCENE] [--width W] [--height H] [--script FILE] [--frame-log FILE]\n"
@@ -77,6 +81,27 @@ void on_glfw_error(int code, const char* description) {
   g_glfw_error = std::string(description ? description : "") + " (GLFW error " + std::to_string(code) + ")";
 }
 
+// Ctrl+C or a kill: close like the window's close button (the worker is joined, the frame
+// log written).
+volatile std::sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+// When the last input arrived (glfwGetTime seconds): frames are drawn for a while after it.
+double g_last_input = 0.0;
+void note_input(GLFWwindow*) { g_last_input = glfwGetTime(); }
+// Installed before ImGui's backend, which chains to them.
+void install_input_callbacks(GLFWwindow* w) {
+  glfwSetCursorPosCallback(w, [](GLFWwindow* x, double, double) { note_input(x); });
+  glfwSetMouseButtonCallback(w, [](GLFWwindow* x, int, int, int) { note_input(x); });
+  glfwSetScrollCallback(w, [](GLFWwindow* x, double, double) { note_input(x); });
+  glfwSetKeyCallback(w, [](GLFWwindow* x, int, int, int, int) { note_input(x); });
+  glfwSetCharCallback(w, [](GLFWwindow* x, unsigned) { note_input(x); });
+  glfwSetCursorEnterCallback(w, [](GLFWwindow* x, int) { note_input(x); });
+  glfwSetWindowFocusCallback(w, [](GLFWwindow* x, int) { note_input(x); });
+  glfwSetWindowSizeCallback(w, [](GLFWwindow* x, int, int) { note_input(x); });
+  glfwSetWindowRefreshCallback(w, [](GLFWwindow* x) { note_input(x); });
+}
+
 double seconds_between(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
@@ -114,6 +139,8 @@ int run(int argc, char** argv) {
     }
   }
 
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
   glfwSetErrorCallback(on_glfw_error);
   if (!glfwInit()) {
     std::fprintf(stderr, "fdof-view: no display available (%s)\n", g_glfw_error.c_str());
@@ -131,7 +158,7 @@ int run(int argc, char** argv) {
     return 3;
   }
   glfwMakeContextCurrent(window);
-  glfwSwapInterval(getenv("SWAP0") ? 0 : 1);
+  glfwSwapInterval(1);
   const std::string missing = load_gl_functions(glfwGetProcAddress);
   if (!missing.empty()) {
     std::fprintf(stderr, "fdof-view: OpenGL 3.3 functions missing: %s\n", missing.c_str());
@@ -144,6 +171,7 @@ int run(int argc, char** argv) {
   ImGui::CreateContext();
   ImGui::GetIO().IniFilename = nullptr;  // the panel layout is fixed; do not litter the cwd
   ImGui::StyleColorsDark();
+  install_input_callbacks(window);
   ImGui_ImplGlfw_InitForOpenGL(window, true);
   ImGui_ImplOpenGL3_Init("#version 330");
 
@@ -151,13 +179,26 @@ int run(int argc, char** argv) {
   std::vector<double> frames;
   try {
     ViewerApp app(options, std::move(script), FDOF_SHADER_DIR);
+    {
+      int ww, wh;
+      glfwGetWindowSize(window, &ww, &wh);
+      app.warm_up(ww, wh);
+      gl.Clear(GL_COLOR_BUFFER_BIT);
+      glfwSwapBuffers(window);
+    }
     using Clock = std::chrono::steady_clock;
     const auto start = Clock::now();
-    auto frame_start = start;
-    while (!glfwWindowShouldClose(window) && !app.exit_code()) {
-      // Pace to 60 frames per second, waking early for input.
-      const double idle = kFramePeriod - seconds_between(frame_start, Clock::now());
-      if (idle > 0.0) glfwWaitEventsTimeout(idle);
+    auto frame_start = start - std::chrono::seconds(1);
+    while (!glfwWindowShouldClose(window) && !app.exit_code() && !g_stop) {
+      const double since_frame = seconds_between(frame_start, Clock::now());
+      if (since_frame < kFramePeriod) {  // pace to 60 frames per second; input still gets handled
+        glfwWaitEventsTimeout(kFramePeriod - since_frame);
+        continue;
+      }
+      if (!app.wants_frame() && glfwGetTime() - g_last_input > kInputLinger && since_frame < kIdleRefresh) {
+        glfwWaitEventsTimeout(0.05);
+        continue;
+      }
       frame_start = Clock::now();
       glfwPollEvents();
       ImGui_ImplOpenGL3_NewFrame();
@@ -166,9 +207,7 @@ int run(int argc, char** argv) {
       int ww, wh, fw, fh;
       glfwGetWindowSize(window, &ww, &wh);
       glfwGetFramebufferSize(window, &fw, &fh);
-      auto tA = Clock::now();
       app.update(seconds_between(start, frame_start), ww, wh);
-      auto tB = Clock::now();
       ImGui::Render();
       gl.Viewport(0, 0, fw, fh);
       gl.ClearColor(0.10f, 0.10f, 0.11f, 1.0f);
@@ -176,13 +215,10 @@ int run(int argc, char** argv) {
       app.draw(ww, wh);
       ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
       app.after_draw(fw, fh);
-      auto tC = Clock::now();
       glfwSwapBuffers(window);
-      auto tD = Clock::now();
-      if (getenv("PROF")) fprintf(stderr, "prof %.2f %.2f %.2f %.2f\n", 1e3*seconds_between(frame_start,tA), 1e3*seconds_between(tA,tB), 1e3*seconds_between(tB,tC), 1e3*seconds_between(tC,tD));
       frames.push_back(seconds_between(frame_start, Clock::now()));
     }
-    exit_code = app.exit_code().value_or(0);
+    exit_code = app.finish();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fdof-view: error: %s\n", e.what());
     exit_code = 1;

@@ -5,7 +5,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 
 namespace fdof::view {
 
@@ -71,6 +70,11 @@ std::optional<Snapshot> RenderSession::take_snapshot() {
   return out;
 }
 
+bool RenderSession::has_snapshot() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return slot_.has_value();
+}
+
 std::string RenderSession::error() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return error_;
@@ -94,8 +98,6 @@ void RenderSession::run() {
 }
 
 void RenderSession::render_generation(const RenderRequest& request, uint64_t generation) {
-  using Clock = std::chrono::steady_clock;
-  const auto t0 = Clock::now();
   try {
     StratifiedRender render(context_, request.camera, request.params);
     const auto [zmin, zmax] = depth_range(render.result().depth);
@@ -118,7 +120,7 @@ void RenderSession::render_generation(const RenderRequest& request, uint64_t gen
       s.passes = passes;
       s.spp = render.samples_done();
       s.primary_rays = s.result.stats.rays.camera;
-      s.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+      s.seconds = s.result.stats.total_seconds;
       s.finished = s.spp >= max_spp_.load();
       s.depth_min = zmin;
       s.depth_max = zmax;

@@ -33,8 +33,8 @@ struct Snapshot {
   int passes = 0;       // progressive passes done in this generation
   int spp = 0;          // samples per pixel so far
   uint64_t primary_rays = 0;
-  double seconds = 0.0;  // wall clock since the generation started (depth map included)
-  bool finished = false; // the sample budget is spent
+  double seconds = 0.0;  // render time so far (depth map and passes; idle time excluded)
+  bool finished = false; // the budget at publish time is spent (set_max_spp may raise it)
   float depth_min = 0.0f, depth_max = 0.0f;  // metres over pixels that hit geometry; 0, 0 = none
 };
 
@@ -68,6 +68,8 @@ class RenderSession {
   // Moves out the newest published snapshot, if any since the last call. It may belong to an
   // older generation: the caller compares with generation() and drops stale ones.
   std::optional<Snapshot> take_snapshot();
+  // True if a snapshot waits to be taken (cheap: for deciding whether to draw a frame).
+  bool has_snapshot() const;
   // The last error a render threw ("" if none).
   std::string error() const;
 

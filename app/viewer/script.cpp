@@ -141,7 +141,7 @@ ParsedLine parse_script_line(std::string_view line, int line_number) {
 }
 
 std::string script_error(const std::string& file, int line, const std::string& why) {
-  return "script " + file + ":" + std::to_string(line) + ": error: " + why;
+  return "script " + file + (line > 0 ? ":" + std::to_string(line) : "") + ": error: " + why;
 }
 
 std::vector<ScriptCommand> parse_script(std::string_view text, const std::string& file) {
@@ -190,7 +190,7 @@ std::string ScriptRunner::step(ScriptHost& host, double now_seconds) {
     case ScriptOp::view: why = host.set_view(c.key); break;
     case ScriptOp::click: why = host.click(c.x, c.y); break;
     case ScriptOp::screenshot: why = host.screenshot(c.path, c.line); break;
-    case ScriptOp::export_exr: why = host.export_exr(c.path); break;
+    case ScriptOp::export_exr: why = host.export_exr(c.path, c.line); break;
     case ScriptOp::quit: host.quit(); break;
   }
   ++next_;

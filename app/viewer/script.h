@@ -34,7 +34,8 @@ struct ParsedLine {
 };
 ParsedLine parse_script_line(std::string_view line, int line_number = 0);
 
-// "script FILE:LINE: error: WHY", the one format every script failure is reported in.
+// "script FILE:LINE: error: WHY", the one format every script failure is reported in
+// ("script FILE: error: WHY" for line 0, the file as a whole).
 std::string script_error(const std::string& file, int line, const std::string& why);
 
 struct ScriptError : std::runtime_error {
@@ -54,9 +55,10 @@ class ScriptHost {
   virtual std::string click(int x, int y) = 0;
   // True once the current generation has done `passes` passes or spent its sample budget.
   virtual bool passes_reached(int passes) = 0;
-  // Captures the window after this frame is drawn; a failure is reported by the host later.
+  // Both write in the background (screenshot: the window after this frame is drawn); a later
+  // failure is reported by the host as a script_error() at `line`.
   virtual std::string screenshot(const std::string& path, int line) = 0;
-  virtual std::string export_exr(const std::string& path) = 0;
+  virtual std::string export_exr(const std::string& path, int line) = 0;
   virtual void quit() = 0;
 };
 

@@ -80,16 +80,23 @@ void legend(const ViewInfo& view, const ViewerControls& c, const PanelStatus& s)
     if (i > 0) ImGui::SameLine(std::clamp(t * width - 0.5f * w, 0.0f, width - w) + ImGui::GetStyle().WindowPadding.x);
     ImGui::TextUnformatted(label);
   }
-  ImGui::TextDisabled("metres (log scale); white line = focus; grey = no surface");
+  ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
+  ImGui::TextWrapped("metres, log scale; white line = focus distance; grey = no surface");
+  ImGui::PopStyleColor();
 }
 
 void inspector(const PanelStatus& s) {
+  // Always four lines, so the widgets below do not jump when the cursor leaves the image.
   if (!s.hover) {
-    ImGui::TextDisabled("move the cursor over the image");
+    for (const char* label : {"pixel", "RGB  ", "alpha", "depth"}) {
+      ImGui::TextDisabled("%s  -", label);
+      tip("Move the cursor over the image to read its values.");
+    }
     return;
   }
   const HoverInfo& h = *s.hover;
   ImGui::Text("pixel  %d, %d", h.x, h.y);
+  tip("Image pixel under the cursor, (0,0) = top-left.");
   ImGui::Text("RGB    %.4g  %.4g  %.4g", double(h.rgba[0]), double(h.rgba[1]), double(h.rgba[2]));
   tip("Linear radiance of the beauty image (before exposure).");
   ImGui::Text("alpha  %.3f", double(h.rgba[3]));
@@ -112,7 +119,7 @@ void status_lines(const PanelStatus& s) {
     return;
   }
   const bool current = shot->generation == s.generation;
-  const bool done = shot->finished || shot->spp >= s.max_spp;
+  const bool done = shot->spp >= s.max_spp;  // the budget may have changed since the snapshot
   ImGui::Text("%s", !current ? "restarting (showing the previous render)" : done ? "done" : "rendering ...");
   tip("A lens or sampling change restarts the render; the old image stays until the first new pass.");
   ImGui::Text("passes  %d   spp %d", shot->passes, shot->spp);
@@ -120,7 +127,7 @@ void status_lines(const PanelStatus& s) {
   tip("Camera rays traced, the depth map's included.");
   const double samples = double(shot->spp) * double(s.width) * double(s.height);
   ImGui::Text("elapsed %.2f s   %.3g samples/s", shot->seconds, shot->seconds > 0.0 ? samples / shot->seconds : 0.0);
-  tip("Wall-clock time of this render and image samples per second.");
+  tip("Render time of this image so far (depth map and passes) and image samples per second.");
 }
 
 void file_actions(PanelText& text, PanelActions& a) {
@@ -142,6 +149,7 @@ PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s
   PanelActions a;
   ImGui::SetNextWindowPos(ImVec2(0, 0));
   ImGui::SetNextWindowSize(ImVec2(kPanelWidth, float(window_height)));
+  ImGui::SetNextWindowBgAlpha(1.0f);  // opaque: the image may pan underneath
   ImGui::Begin("fdof-view", nullptr, ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse);
   ImGui::PushItemWidth(-90.0f);
   ImGui::TextWrapped("%s  (%dx%d)", s.scene.c_str(), s.width, s.height);

@@ -74,9 +74,8 @@ ViewerApp::~ViewerApp() {
 }
 
 void ViewerApp::update(double now_seconds, int window_width, int window_height) {
-  window_width_ = window_width;
-  window_height_ = window_height;
   poll_loading(window_width, window_height);
+  poll_writes(false);
   if (exit_code_) return;
   poll_snapshot();
   if (script_ && scene_) {
@@ -95,12 +94,12 @@ void ViewerApp::update(double now_seconds, int window_width, int window_height) 
     if (a.one_to_one) viewport_.one_to_one(area_min, area_size, size);
   }
   if (a.export_exr) {
-    const std::string error = export_exr(text_.export_path);
-    report(error.empty() ? "wrote " + std::string(text_.export_path) : error, !error.empty());
+    const std::string error = export_exr(text_.export_path, 0);
+    report(error.empty() ? "writing " + std::string(text_.export_path) + " ..." : error, !error.empty());
   }
   if (a.save_png) {
     const std::string error = save_png(text_.png_path);
-    report(error.empty() ? "wrote " + std::string(text_.png_path) : error, !error.empty());
+    report(error.empty() ? "writing " + std::string(text_.png_path) + " ..." : error, !error.empty());
   }
   apply_controls();
 }
@@ -127,9 +126,62 @@ void ViewerApp::poll_snapshot() {
   if (!session_) return;
   std::optional<Snapshot> s = session_->take_snapshot();
   if (!s || s->generation != session_->generation()) return;  // stale: a restart came after it
-  image_.upload("beauty", s->result.beauty);
-  image_.upload("depth", s->result.depth);
-  shown_ = std::move(s);
+  shown_ = std::make_shared<const Snapshot>(std::move(*s));
+  ++shown_serial_;
+}
+
+void ViewerApp::upload_current_layer() {
+  // Only the layer on screen is uploaded, and only once per snapshot: each is megabytes.
+  if (!shown_) return;
+  const std::string layer = kViews[std::clamp(controls_.view, 0, kViewCount - 1)].layer;
+  uint64_t& serial = uploaded_[layer];
+  if (serial == shown_serial_) return;
+  if (layer == "beauty") image_.upload(layer, shown_->result.beauty);
+  if (layer == "depth") image_.upload(layer, shown_->result.depth);
+  serial = shown_serial_;
+}
+
+bool ViewerApp::wants_frame() const {
+  if (!scene_ || (script_ && !script_->done()) || !writes_.empty()) return true;
+  if (session_ && session_->has_snapshot()) return true;
+  const auto it = uploaded_.find(kViews[std::clamp(controls_.view, 0, kViewCount - 1)].layer);
+  return shown_ && (it == uploaded_.end() || it->second != shown_serial_);
+}
+
+void ViewerApp::start_write(const std::string& path, int script_line, std::function<void()> write) {
+  Write w;
+  w.path = path;
+  w.script_line = script_line;
+  w.error = std::async(std::launch::async, [path, write = std::move(write)]() -> std::string {
+    lower_thread_priority();
+    try {
+      make_parent_folder(path);
+      write();
+    } catch (const std::exception& e) {
+      return e.what();
+    }
+    return "";
+  });
+  writes_.push_back(std::move(w));
+}
+
+void ViewerApp::poll_writes(bool wait) {
+  for (size_t i = 0; i < writes_.size();) {
+    Write& w = writes_[i];
+    if (!wait && w.error.wait_for(std::chrono::seconds(0)) != std::future_status::ready) {
+      ++i;
+      continue;
+    }
+    const std::string error = w.error.get();
+    if (!error.empty() && w.script_line > 0) fail(script_error(script_->file(), w.script_line, error), 2);
+    else if (w.script_line == 0) report(error.empty() ? "wrote " + w.path : error, !error.empty());
+    writes_.erase(writes_.begin() + std::ptrdiff_t(i));
+  }
+}
+
+int ViewerApp::finish() {
+  poll_writes(true);
+  return exit_code_.value_or(0);
 }
 
 void ViewerApp::handle_mouse(int window_width, int window_height) {
@@ -272,7 +324,8 @@ std::string ViewerApp::click(int x, int y) { return focus_at(x, y); }
 
 bool ViewerApp::passes_reached(int passes) {
   if (!session_ || !shown_ || shown_->generation != session_->generation()) return false;
-  return shown_->passes >= passes || shown_->finished || shown_->spp >= controls_.max_spp;
+  // Against the budget now, not the snapshot's `finished`: the budget may have grown since.
+  return shown_->passes >= passes || shown_->spp >= controls_.max_spp;
 }
 
 std::string ViewerApp::screenshot(const std::string& path, int line) {
@@ -281,31 +334,24 @@ std::string ViewerApp::screenshot(const std::string& path, int line) {
   return "";
 }
 
-std::string ViewerApp::export_exr(const std::string& path) {
+std::string ViewerApp::export_exr(const std::string& path, int script_line) {
   if (!shown_) return "nothing rendered yet";
-  try {
-    make_parent_folder(path);
-    write_exr(path, make_render_exr(shown_->result, shown_->metadata));
-  } catch (const std::exception& e) {
-    return e.what();
-  }
+  std::shared_ptr<const Snapshot> shot = shown_;
+  start_write(path, script_line, [path, shot] { write_exr(path, make_render_exr(shot->result, shot->metadata)); });
   return "";
 }
 
 std::string ViewerApp::save_png(const std::string& path) {
+  upload_current_layer();
   int width = 0, height = 0;
-  const std::vector<unsigned char> rgb = image_.render_native(draw_settings(), width, height);
-  if (rgb.empty()) return "nothing rendered yet";
-  try {
-    make_parent_folder(path);
-    write_png_bytes(path, width, height, 3, rgb.data());
-  } catch (const std::exception& e) {
-    return e.what();
-  }
+  auto rgb = std::make_shared<std::vector<unsigned char>>(image_.render_native(draw_settings(), width, height));
+  if (rgb->empty()) return "nothing rendered yet";
+  start_write(path, 0, [path, width, height, rgb] { write_png_bytes(path, width, height, 3, rgb->data()); });
   return "";
 }
 
 void ViewerApp::draw(int window_width, int window_height) {
+  upload_current_layer();
   if (shown_) image_.draw(draw_settings(), viewport_, window_width, window_height);
 }
 
@@ -313,13 +359,9 @@ void ViewerApp::after_draw(int framebuffer_width, int framebuffer_height) {
   if (pending_screenshot_.empty()) return;
   const std::string path = std::move(pending_screenshot_);
   pending_screenshot_.clear();
-  try {
-    const std::vector<unsigned char> rgb = read_window_rgb(framebuffer_width, framebuffer_height);
-    make_parent_folder(path);
-    write_png_bytes(path, framebuffer_width, framebuffer_height, 3, rgb.data());
-  } catch (const std::exception& e) {
-    fail(script_error(script_ ? script_->file() : "", pending_screenshot_line_, e.what()), 2);
-  }
+  auto rgb = std::make_shared<std::vector<unsigned char>>(read_window_rgb(framebuffer_width, framebuffer_height));
+  const int w = framebuffer_width, h = framebuffer_height;
+  start_write(path, pending_screenshot_line_, [path, w, h, rgb] { write_png_bytes(path, w, h, 3, rgb->data()); });
 }
 
 DrawSettings ViewerApp::draw_settings() const {
@@ -348,7 +390,7 @@ PanelStatus ViewerApp::panel_status() const {
     s.focus_min_m = scene_->near_depth_m;
     s.focus_max_m = scene_->far_depth_m;
   }
-  s.shown = shown_ ? &*shown_ : nullptr;
+  s.shown = shown_.get();
   s.generation = session_ ? session_->generation() : 0;
   s.hover = hover_;
   s.zoom = viewport_.zoom;

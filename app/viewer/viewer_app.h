@@ -3,6 +3,9 @@
 // the image and runs the script. main.cpp owns the window and the frame loop around it.
 #pragma once
 #include <atomic>
+#include <functional>
+#include <future>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -41,19 +44,27 @@ class ViewerApp final : public ScriptHost {
 
   // The frame's work between ImGui::NewFrame() and drawing: window size in window pixels.
   void update(double now_seconds, int window_width, int window_height);
+  // Compiles the image shader's variants before the first frame (see GlImage::warm_up).
+  void warm_up(int window_width, int window_height) { image_.warm_up(window_width, window_height); }
   // Draws the image; call before rendering ImGui's draw data.
   void draw(int window_width, int window_height);
   // After the frame is drawn, before the swap: takes a pending screenshot.
   void after_draw(int framebuffer_width, int framebuffer_height);
   // Set once the viewer should close: 0 after `quit`, 2 after a script or scene error.
   std::optional<int> exit_code() const { return exit_code_; }
+  // True while something will change without user input (loading, a script, a fresh
+  // snapshot, a file being written): the loop keeps drawing frames.
+  bool wants_frame() const;
+  // Waits for the files still being written (their errors count as script errors) and
+  // returns the exit code.
+  int finish();
 
   std::string set_parameter(const std::string& key, double value) override;
   std::string set_view(const std::string& name) override;
   std::string click(int x, int y) override;
   bool passes_reached(int passes) override;
   std::string screenshot(const std::string& path, int line) override;
-  std::string export_exr(const std::string& path) override;
+  std::string export_exr(const std::string& path, int line) override;
   void quit() override { exit_code_ = 0; }
 
  private:
@@ -72,6 +83,11 @@ class ViewerApp final : public ScriptHost {
   std::string save_png(const std::string& path);
   DrawSettings draw_settings() const;
   PanelStatus panel_status() const;
+  // Writes a file on a background thread so PNG and EXR encoding never stalls a frame.
+  // script_line > 0: a failure ends the script run.
+  void start_write(const std::string& path, int script_line, std::function<void()> write);
+  void poll_writes(bool wait);
+  void upload_current_layer();
   void report(const std::string& message, bool error);
   void fail(const std::string& message, int code);
 
@@ -88,7 +104,16 @@ class ViewerApp final : public ScriptHost {
   PanelText text_;
   std::optional<RenderKey> started_;  // what the current generation renders
   int started_max_spp_ = 0;
-  std::optional<Snapshot> shown_;
+  // Shared with background writers, which export it without copying.
+  std::shared_ptr<const Snapshot> shown_;
+  uint64_t shown_serial_ = 0;                     // counts snapshots taken
+  std::map<std::string, uint64_t> uploaded_;      // layer -> serial of the snapshot on the GPU
+  struct Write {
+    std::string path;
+    int script_line = 0;
+    std::future<std::string> error;  // "" = written
+  };
+  std::vector<Write> writes_;
   std::optional<HoverInfo> hover_;
   ImageViewport viewport_;
   std::optional<ScriptRunner> script_;
@@ -97,7 +122,6 @@ class ViewerApp final : public ScriptHost {
   std::optional<int> exit_code_;
   std::string message_;
   bool message_is_error_ = false;
-  int window_width_ = 0, window_height_ = 0;
 };
 
 }  // namespace fdof::view

@@ -1,0 +1,215 @@
+#include <gtest/gtest.h>
+#include "app/viewer/script.h"
+#include "app/viewer/render_session.h"
+#include "app/viewer/views.h"
+
+using namespace fdof::view;
+
+TEST(Script, ParsesEveryCommand) {
+  auto p = parse_script_line("set focus 2.5", 3);
+  ASSERT_TRUE(p.command); EXPECT_EQ(p.command->op, ScriptOp::set); EXPECT_EQ(p.command->key, "focus");
+  EXPECT_DOUBLE_EQ(p.command->value, 2.5); EXPECT_EQ(p.command->line, 3);
+  p = parse_script_line("  set blades 6  # hexagon");
+  ASSERT_TRUE(p.command); EXPECT_EQ(p.command->value, 6);
+  p = parse_script_line("view depth"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->op, ScriptOp::view);
+  p = parse_script_line("click 320 240"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->x, 320); EXPECT_EQ(p.command->y, 240);
+  p = parse_script_line("wait passes 4"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->op, ScriptOp::wait_passes); EXPECT_EQ(p.command->value, 4);
+  p = parse_script_line("wait seconds 0.5"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->op, ScriptOp::wait_seconds);
+  p = parse_script_line("screenshot out/a.PNG"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->path, "out/a.PNG");
+  p = parse_script_line("export x.exr"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->op, ScriptOp::export_exr);
+  p = parse_script_line("quit"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->op, ScriptOp::quit);
+  p = parse_script_line("set aperture 0"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->value, 0);
+}
+
+TEST(Script, BlankAndCommentLinesAreNothing) {
+  for (const char* l : {"", "   ", "# comment", "  # x y z", "\t"}) {
+    auto p = parse_script_line(l);
+    EXPECT_FALSE(p.command) << l;
+    EXPECT_TRUE(p.error.empty()) << l;
+  }
+}
+
+TEST(Script, RejectsBadLines) {
+  for (const char* l : {"jump", "set focus", "set focus -1", "set focus 0", "set focus 2x", "set fstop 0",
+                        "set blades 2", "set blades 13", "set blades 4.5", "set aperture -0.1", "set zoom 2",
+                        "view normals", "view", "click 1", "click -1 3", "click 1.5 2", "wait passes 0",
+                        "wait passes", "wait minutes 3", "wait seconds -1", "screenshot a.jpg", "export a.png",
+                        "export", "quit now", "set focus nan", "set focus inf"}) {
+    auto p = parse_script_line(l);
+    EXPECT_FALSE(p.command) << l;
+    EXPECT_FALSE(p.error.empty()) << l;
+  }
+}
+
+TEST(Script, FileErrorsNameFileAndLine) {
+  try {
+    parse_script("set focus 1\n\n# c\nbogus 3\n", "s.txt");
+    FAIL();
+  } catch (const ScriptError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("script s.txt:4: error: ", 0), 0u) << e.what();
+  }
+  auto cmds = parse_script("set focus 1\r\n\nwait passes 2\nquit", "s");
+  ASSERT_EQ(cmds.size(), 3u);
+  EXPECT_EQ(cmds[1].line, 3);
+  EXPECT_EQ(cmds[2].line, 4);
+}
+
+struct FakeHost : ScriptHost {
+  std::vector<std::string> log;
+  int passes = 0;
+  std::string set_parameter(const std::string& k, double v) override { log.push_back("set " + k + " " + std::to_string(int(v))); return ""; }
+  std::string set_view(const std::string& n) override { log.push_back("view " + n); return ""; }
+  std::string click(int x, int y) override { log.push_back("click"); return x > 10 ? "no surface" : ""; (void)y; }
+  bool passes_reached(int n) override { return passes >= n; }
+  std::string screenshot(const std::string& p, int) override { log.push_back("shot " + p); return ""; }
+  std::string export_exr(const std::string& p, int) override { log.push_back("export " + p); return ""; }
+  void quit() override { log.push_back("quit"); }
+};
+
+TEST(Script, RunnerAdvancesOneCommandPerStepAndWaits) {
+  ScriptRunner r("f", parse_script("set focus 2\nwait passes 3\nwait seconds 1\nscreenshot a.png\nclick 20 0\nquit\n", "f"));
+  FakeHost h;
+  EXPECT_EQ(r.step(h, 0.0), ""); EXPECT_EQ(h.log.size(), 1u);
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(r.step(h, 0.1), "");  // waiting for passes
+  EXPECT_EQ(h.log.size(), 1u);
+  h.passes = 3;
+  EXPECT_EQ(r.step(h, 0.2), "");  // wait passes done
+  EXPECT_EQ(r.step(h, 0.3), "");  // wait seconds starts at 0.3
+  EXPECT_EQ(r.step(h, 1.2), "");
+  EXPECT_EQ(h.log.size(), 1u);
+  EXPECT_EQ(r.step(h, 1.31), "");  // 1.01 s elapsed -> done
+  EXPECT_EQ(r.step(h, 1.4), "");
+  EXPECT_EQ(h.log.back(), "shot a.png");
+  EXPECT_EQ(r.step(h, 1.5), "script f:5: error: no surface");
+  EXPECT_FALSE(r.done());
+  EXPECT_EQ(r.step(h, 1.6), "");
+  EXPECT_EQ(h.log.back(), "quit");
+  EXPECT_TRUE(r.done());
+}
+
+TEST(RenderSession, PassScheduleDoublesAndCaps) {
+  std::vector<int> passes;
+  for (int done = 0, n; (n = next_pass_samples(done, 1024)) > 0; done += n) passes.push_back(n);
+  EXPECT_EQ(passes, (std::vector<int>{1, 1, 2, 4, 8, 16, 32, 64, 128, 256, 512}));
+  passes.clear();
+  for (int done = 0, n; (n = next_pass_samples(done, 10)) > 0; done += n) passes.push_back(n);
+  EXPECT_EQ(passes, (std::vector<int>{1, 1, 2, 4, 2}));
+  EXPECT_EQ(next_pass_samples(20, 10), 0);
+}
+
+TEST(Views, ZoomAboutKeepsAnchorFixed) {
+  ImageViewport v;
+  v.fit({340, 0}, {940, 720}, {640, 480});
+  EXPECT_FLOAT_EQ(v.zoom, 940.0f / 640.0f);
+  const glm::vec2 anchor(700, 300);
+  const glm::vec2 before = v.to_image(anchor);
+  v.zoom_about(anchor, 2.5f);
+  const glm::vec2 after = v.to_image(anchor);
+  EXPECT_NEAR(before.x, after.x, 1e-3); EXPECT_NEAR(before.y, after.y, 1e-3);
+  v.one_to_one({340, 0}, {940, 720}, {640, 480});
+  EXPECT_EQ(v.to_image({340 + 150, 120}), glm::vec2(0, 0));
+  EXPECT_EQ(find_view("depth"), 1); EXPECT_EQ(find_view("x"), -1);
+}
+
+#include <chrono>
+#include <thread>
+#include "core/setup.h"
+
+namespace {
+struct CornellFixture {
+  fdof::Scene scene = fdof::load_scene(FDOF_SHARED_DIR "/scenes/cornell-glb/cornell-box.glb");
+  std::unique_ptr<fdof::SceneContext> context = fdof::make_scene_context(scene);
+  fdof::ResolvedCamera cam = fdof::resolve_camera(scene, *context, fdof::CameraSettings{.width = 96, .height = 72});
+  RenderRequest request(int spp, float focus) {
+    RenderRequest r;
+    fdof::LensSettings lens = cam.lens;
+    lens.focus_distance = focus;
+    r.camera = fdof::make_camera(cam.scene_camera, 96, 72, lens);
+    r.params.width = 96; r.params.height = 72; r.params.spp = spp;
+    r.params.threads = std::getenv("ONE_THREAD") ? 1 : 0;
+    r.metadata.focus_distance = focus;
+    return r;
+  }
+};
+template <class Pred> std::optional<Snapshot> wait_for(RenderSession& s, Pred pred, double seconds = 20) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::optional<Snapshot> last;
+  while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < seconds) {
+    if (auto snap = s.take_snapshot()) { last = std::move(snap); if (pred(*last)) return last; }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return std::nullopt;
+}
+}  // namespace
+
+TEST(RenderSession, ProgressivePassesMatchOneShotRender) {
+  CornellFixture f;
+  RenderSession session(*f.context);
+  const uint64_t g = session.restart(f.request(8, 1.0f));
+  auto snap = wait_for(session, [&](const Snapshot& s) { return s.generation == g && s.finished; });
+  ASSERT_TRUE(snap);
+  EXPECT_EQ(snap->passes, 4);  // 1 + 1 + 2 + 4
+  EXPECT_EQ(snap->spp, 8);
+  EXPECT_EQ(snap->metadata.focus_distance, 1.0f);
+  fdof::RenderParams p = f.request(8, 1.0f).params;
+  const fdof::RenderResult ref = fdof::render_stratified(*f.context, f.request(8, 1.0f).camera, p);
+  double maxdiff = 0;
+  for (size_t i = 0; i < ref.beauty.pixels.size(); ++i)
+    maxdiff = std::max(maxdiff, double(std::fabs(ref.beauty.pixels[i] - snap->result.beauty.pixels[i])));
+  EXPECT_LT(maxdiff, 1e-5);
+  EXPECT_EQ(snap->primary_rays, ref.stats.rays.camera);
+}
+
+TEST(RenderSession, RapidRestartsEndOnTheLastGeneration) {
+  CornellFixture f;
+  RenderSession session(*f.context);
+  uint64_t g = 0;
+  for (int i = 0; i < 50; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    g = session.restart(f.request(1 << 16, 0.5f + 0.01f * float(i)));
+    // restart never waits for the worker
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 0.01);
+    session.take_snapshot();
+    std::this_thread::sleep_for(std::chrono::milliseconds(i % 7));
+  }
+  auto snap = wait_for(session, [&](const Snapshot& s) { return s.generation == g && s.passes >= 3; });
+  ASSERT_TRUE(snap);
+  EXPECT_FLOAT_EQ(snap->metadata.focus_distance, 0.5f + 0.01f * 49);
+  EXPECT_EQ(session.generation(), g);
+  EXPECT_EQ(session.error(), "");
+}
+
+TEST(RenderSession, RaisingTheBudgetContinuesWithoutRestart) {
+  CornellFixture f;
+  RenderSession session(*f.context);
+  const uint64_t g = session.restart(f.request(4, 1.0f));
+  auto a = wait_for(session, [&](const Snapshot& s) { return s.finished; });
+  ASSERT_TRUE(a);
+  EXPECT_EQ(a->spp, 4);
+  EXPECT_EQ(a->passes, 3);
+  session.set_max_spp(16);
+  auto b = wait_for(session, [&](const Snapshot& s) { return s.finished; });
+  ASSERT_TRUE(b);
+  EXPECT_EQ(b->generation, g);
+  EXPECT_EQ(b->spp, 16);
+  EXPECT_EQ(b->passes, 5);  // 4 + 4 + 8
+}
+
+TEST(RenderSession, DestroyingMidPassIsQuick) {
+  CornellFixture f;
+  auto session = std::make_unique<RenderSession>(*f.context);
+  session->restart(f.request(1 << 16, 1.0f));
+  ASSERT_TRUE(wait_for(*session, [](const Snapshot& s) { return s.passes >= 6; }));  // a 16+ spp pass in flight
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const auto t0 = std::chrono::steady_clock::now();
+  session.reset();
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 0.5);
+}
+
+TEST(RenderSession, DepthRangeIgnoresMisses) {
+  fdof::Image d(3, 1, 1);
+  d.pixels = {2.0f, fdof::kMissDepth, 0.5f};
+  EXPECT_EQ(depth_range(d), std::make_pair(0.5f, 2.0f));
+  d.pixels = {fdof::kMissDepth, fdof::kMissDepth, fdof::kMissDepth};
+  EXPECT_EQ(depth_range(d), std::make_pair(0.0f, 0.0f));
+}

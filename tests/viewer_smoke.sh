@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# The viewer under Xvfb (Mesa llvmpipe), driven by a script: it opens the default scene, renders
+# progressively, refocuses by a click, takes screenshots and exports an EXR with every layer.
+set -euo pipefail
+viewer=$1
+source_dir=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cat > "$work/script.txt" <<SCRIPT
+set focus 1.0
+wait passes 3
+screenshot $work/near.png
+click 80 50
+wait passes 3
+view depth
+screenshot $work/depth.png
+view beauty
+export $work/view.exr
+quit
+SCRIPT
+xvfb-run -a -s '-screen 0 1280x720x24' sh -c "\"$viewer\" \"$source_dir/assets/scenes/default/default.gltf\" --width 160 --height 120 --script \"$work/script.txt\" --frame-log \"$work/frames.txt\" > \"$work/log.txt\" 2>&1; echo \$? > \"$work/rc\""
+cat "$work/log.txt"
+rc=$(cat "$work/rc")
+[ "$rc" = 0 ] || { echo "viewer exited with $rc"; exit 1; }
+for f in near.png depth.png view.exr frames.txt; do [ -s "$work/$f" ] || { echo "missing $f"; exit 1; }; done
+header=$(exrheader "$work/view.exr")
+for layer in R G B A Z N.X albedo.R; do
+  echo "$header" | grep -q "^ *$layer," || { echo "exported EXR lacks layer $layer"; exit 1; }
+done
+echo "$header" | grep -q "focusDistance" || { echo "exported EXR lacks focusDistance"; exit 1; }
+# The click refocused: the exported focus is no longer the scripted 1.0 m.
+focus=$(echo "$header" | sed -n 's/^focusDistance (type float): //p')
+awk -v f="$focus" 'BEGIN { exit !(f > 1.05 || f < 0.95) }' || { echo "click did not refocus (focus $focus)"; exit 1; }
+# The near and depth screenshots differ (the view switch took effect).
+cmp -s "$work/near.png" "$work/depth.png" && { echo "depth view identical to beauty"; exit 1; }
+echo "viewer smoke test passed: focus after click $focus m, $(wc -l < "$work/frames.txt") frames"
