@@ -90,3 +90,10 @@ if(FDOF_BUILD_VIEWER)
   add_test(NAME viewer_smoke COMMAND bash ${CMAKE_SOURCE_DIR}/tests/viewer_smoke.sh $<TARGET_FILE:fdof-view> ${CMAKE_SOURCE_DIR})
   set_tests_properties(viewer_smoke PROPERTIES TIMEOUT 300)
 endif()
+
+# The built-in scenes are the generator's output, byte for byte.
+find_program(PYTHON3 python3)
+if(PYTHON3)
+  add_test(NAME scenes_match_generator COMMAND ${PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/make_scenes.py --check)
+  set_tests_properties(scenes_match_generator PROPERTIES TIMEOUT 300)
+endif()

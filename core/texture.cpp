@@ -103,6 +103,10 @@ glm::vec4 eval_texture(const Texture& texture, glm::vec2 uv) {
   return top + (bottom - top) * ft;
 }
 
+glm::vec4 texture_texel(const Texture& texture, int x, int y) {
+  return texture.texels[size_t(y) * size_t(texture.width) + size_t(x)];
+}
+
 float srgb_to_linear(float encoded) {
   if (encoded <= 0.04045f) return encoded / 12.92f;
   return std::pow((encoded + 0.055f) / 1.055f, 2.4f);

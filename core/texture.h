@@ -24,6 +24,10 @@ struct Texture {
 // Bilinear or nearest by mag_filter, wrap modes applied per axis.
 glm::vec4 eval_texture(const Texture& texture, glm::vec2 uv);
 
+// Texel (x, y) in linear RGBA, x and y already in range: code outside texture.cpp reads texels
+// through this, so their storage may change.
+glm::vec4 texture_texel(const Texture& texture, int x, int y);
+
 // sRGB transfer function (IEC 61966-2-1), exact piecewise form.
 float srgb_to_linear(float encoded);
 float linear_to_srgb(float linear);
