@@ -3,12 +3,72 @@
 #include <pmmintrin.h>
 #include <xmmintrin.h>
 
+#include <sys/mman.h>
+
 #include <cmath>
+#include <cstdlib>
+#include <new>
+#include <stdexcept>
+#include <vector>
 
 #include "core/material.h"
 #include "core/sampling.h"
 
 namespace fdof {
+
+// One triangle's hit data, copied out of its mesh's arrays (two cache lines instead of an index
+// fetch followed by up to nine scattered vertex reads). Every field holds exactly the value the
+// shading code would otherwise compute from the mesh, so results do not change.
+struct alignas(64) TriangleRecord {
+  glm::vec3 p0{0.0f}, e1{0.0f}, e2{0.0f};  // p = p0 + b1 e1 + b2 e2
+  glm::vec3 ng{0.0f};                      // unit geometric normal (valid only if ng_valid)
+  glm::vec3 n0{0.0f}, n1{0.0f}, n2{0.0f};  // vertex shading normals
+  glm::vec2 uv0{0.0f}, duv1{0.0f}, duv2{0.0f};
+  glm::vec3 tangent{0.0f};  // dp/du, zero without uvs or for a degenerate uv mapping
+  uint32_t ng_valid = 0;    // the triangle has a nonzero area
+};
+static_assert(sizeof(TriangleRecord) == 128);
+
+// A mesh's material facts, looked up once per scene instead of once per hit.
+struct MeshShading {
+  const Material* material = nullptr;
+  const TriangleRecord* triangles = nullptr;
+  const Texture* base_color = nullptr;
+  const Texture* metallic_roughness = nullptr;
+  const Texture* normal = nullptr;  // only with uvs: the map needs the uv tangent frame
+  int first_emitter = -1;           // index of triangle 0 in LightSet::triangles; -1 = does not emit
+  bool has_uvs = false;
+};
+
+// Storage for large read-mostly tables, on 2 MiB pages where the kernel allows it (transparent
+// huge pages in madvise mode): lookups at random hits over tens of MB would otherwise miss the
+// TLB nearly every time.
+template <class T>
+struct HugePageAllocator {
+  using value_type = T;
+  HugePageAllocator() = default;
+  template <class U>
+  HugePageAllocator(const HugePageAllocator<U>&) {}
+  T* allocate(size_t n) {
+    constexpr size_t kHugePage = size_t(2) << 20;
+    const size_t bytes = n * sizeof(T);
+    const size_t align = bytes >= kHugePage ? kHugePage : std::max<size_t>(alignof(T), 64);
+    const size_t rounded = (bytes + align - 1) / align * align;
+    void* p = std::aligned_alloc(align, rounded);
+    if (!p) throw std::bad_alloc();
+    if (align == kHugePage) madvise(p, rounded, MADV_HUGEPAGE);  // a hint: failure is harmless
+    return static_cast<T*>(p);
+  }
+  void deallocate(T* p, size_t) { std::free(p); }
+  template <class U>
+  bool operator==(const HugePageAllocator<U>&) const { return true; }
+};
+
+struct ShadingTables {
+  std::vector<TriangleRecord, HugePageAllocator<TriangleRecord>> triangles;  // all meshes', mesh after mesh
+  std::vector<MeshShading> meshes;
+};
+
 namespace {
 
 constexpr float kInfinity = 3.0e38f;
@@ -18,7 +78,6 @@ struct SurfacePoint {
   glm::vec3 ng;  // geometric normal, unit, facing the incoming ray
   ShadingFrame frame;
   glm::vec2 uv;
-  const Material* material;
 };
 
 float power_heuristic(float pdf_a, float pdf_b) {
@@ -29,175 +88,284 @@ float power_heuristic(float pdf_a, float pdf_b) {
 
 bool finite(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
-SurfacePoint make_surface_point(const Scene& scene, const Hit& hit, glm::vec3 origin, glm::vec3 direction) {
-  const Mesh& mesh = scene.meshes[hit.mesh];
-  const glm::uvec3 tri = mesh.triangles[hit.triangle];
+std::shared_ptr<const ShadingTables> make_shading_tables(const Scene& scene, const LightSet& lights) {
+  auto tables = std::make_shared<ShadingTables>();
+  size_t total = 0;
+  for (const Mesh& mesh : scene.meshes) total += mesh.triangles.size();
+  tables->triangles.resize(total);
+  tables->meshes.resize(scene.meshes.size());
+  size_t next = 0;
+  for (size_t m = 0; m < scene.meshes.size(); ++m) {
+    const Mesh& mesh = scene.meshes[m];
+    const Material& material = scene.materials[mesh.material];
+    MeshShading& ms = tables->meshes[m];
+    ms.material = &material;
+    ms.triangles = tables->triangles.data() + next;
+    ms.has_uvs = !mesh.uvs.empty();
+    if (material.base_color_texture >= 0) ms.base_color = &scene.textures[material.base_color_texture];
+    if (material.metallic_roughness_texture >= 0)
+      ms.metallic_roughness = &scene.textures[material.metallic_roughness_texture];
+    if (material.normal_texture >= 0 && ms.has_uvs) ms.normal = &scene.textures[material.normal_texture];
+    if (material_is_emissive(scene, material) && m < lights.first_emitter_of_mesh.size())
+      ms.first_emitter = lights.first_emitter_of_mesh[m];
+    for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+      const glm::uvec3 tri = mesh.triangles[t];
+      TriangleRecord& r = tables->triangles[next + t];
+      r.p0 = mesh.positions[tri.x];
+      r.e1 = mesh.positions[tri.y] - r.p0;
+      r.e2 = mesh.positions[tri.z] - r.p0;
+      const glm::vec3 ng = glm::cross(r.e1, r.e2);
+      const float ng_len = glm::length(ng);
+      r.ng_valid = ng_len > 0.0f ? 1u : 0u;
+      if (r.ng_valid) r.ng = ng / ng_len;
+      r.n0 = mesh.normals[tri.x];
+      r.n1 = mesh.normals[tri.y];
+      r.n2 = mesh.normals[tri.z];
+      if (ms.has_uvs) {
+        r.uv0 = mesh.uvs[tri.x];
+        r.duv1 = mesh.uvs[tri.y] - r.uv0;
+        r.duv2 = mesh.uvs[tri.z] - r.uv0;
+        const float det = r.duv1.x * r.duv2.y - r.duv1.y * r.duv2.x;
+        if (std::abs(det) > 1e-20f) r.tangent = (r.e1 * r.duv2.y - r.e2 * r.duv1.y) / det;
+      }
+    }
+    next += mesh.triangles.size();
+  }
+  return tables;
+}
+
+SurfacePoint make_surface_point(const MeshShading& ms, const Hit& hit, glm::vec3 direction) {
+  const TriangleRecord& r = ms.triangles[hit.triangle];
   const float b0 = 1.0f - hit.b1 - hit.b2;
-  const glm::vec3 p0 = mesh.positions[tri.x];
-  const glm::vec3 e1 = mesh.positions[tri.y] - p0;
-  const glm::vec3 e2 = mesh.positions[tri.z] - p0;
   SurfacePoint sp;
   // Barycentric interpolation is more accurate than origin + t * direction far from the origin.
-  sp.p = p0 + hit.b1 * e1 + hit.b2 * e2;
-  (void)origin;
-  glm::vec3 ng = glm::cross(e1, e2);
-  const float ng_len = glm::length(ng);
-  ng = ng_len > 0.0f ? ng / ng_len : -direction;
+  sp.p = r.p0 + hit.b1 * r.e1 + hit.b2 * r.e2;
+  glm::vec3 ng = r.ng_valid ? r.ng : -direction;
   if (glm::dot(ng, direction) > 0.0f) ng = -ng;
   sp.ng = ng;
-  glm::vec3 ns = b0 * mesh.normals[tri.x] + hit.b1 * mesh.normals[tri.y] + hit.b2 * mesh.normals[tri.z];
-  sp.uv = glm::vec2(0.0f);
-  glm::vec3 tangent(0.0f);
-  if (!mesh.uvs.empty()) {
-    const glm::vec2 uv0 = mesh.uvs[tri.x];
-    const glm::vec2 duv1 = mesh.uvs[tri.y] - uv0;
-    const glm::vec2 duv2 = mesh.uvs[tri.z] - uv0;
-    sp.uv = uv0 + hit.b1 * duv1 + hit.b2 * duv2;
-    const float det = duv1.x * duv2.y - duv1.y * duv2.x;
-    if (std::abs(det) > 1e-20f) tangent = (e1 * duv2.y - e2 * duv1.y) / det;
-  }
-  sp.material = &scene.materials[mesh.material];
+  glm::vec3 ns = b0 * r.n0 + hit.b1 * r.n1 + hit.b2 * r.n2;
+  sp.uv = ms.has_uvs ? r.uv0 + hit.b1 * r.duv1 + hit.b2 * r.duv2 : glm::vec2(0.0f);
   const float ns_len = glm::length(ns);
   ns = ns_len > 0.0f && std::isfinite(ns_len) ? ns / ns_len : ng;
   if (glm::dot(ns, ng) < 0.0f) ns = -ns;  // two-sided shading: the shading normal faces the viewer
-  if (sp.material->normal_texture >= 0 && !mesh.uvs.empty()) {
-    const ShadingFrame f = make_frame(ns, tangent);
-    const glm::vec4 t = eval_texture(scene.textures[sp.material->normal_texture], sp.uv);
+  if (ms.normal) {
+    const Material& m = *ms.material;
+    const ShadingFrame f = make_frame(ns, r.tangent);
+    const glm::vec4 t = eval_texture(*ms.normal, sp.uv);
     glm::vec3 local(2.0f * t.x - 1.0f, 2.0f * t.y - 1.0f, 2.0f * t.z - 1.0f);
-    local.x *= sp.material->normal_scale;
-    local.y *= sp.material->normal_scale;
+    local.x *= m.normal_scale;
+    local.y *= m.normal_scale;
     const glm::vec3 mapped = local.x * f.t + local.y * f.b + local.z * f.n;
     const float len = glm::length(mapped);
     if (len > 1e-6f && std::isfinite(len)) {
       glm::vec3 n = mapped / len;
       // Keep the mapped normal on the viewer's side so that neither side of the shading
       // hemisphere test loses the whole lobe.
-      if (glm::dot(n, ng) > 0.05f) ns = n;
+      if (glm::dot(n, ng) > 0.05f) {
+        sp.frame = make_frame(n, r.tangent);
+        return sp;
+      }
     }
+    sp.frame = f;  // the unperturbed frame, already built
+    return sp;
   }
-  sp.frame = make_frame(ns, tangent);
+  sp.frame = make_frame(ns, r.tangent);
   return sp;
 }
 
-Bsdf eval_material(const Scene& scene, const Material& m, glm::vec2 uv) {
+// The uv of a hit, for the vertices that need nothing else.
+inline glm::vec2 hit_uv(const MeshShading& ms, const Hit& hit) {
+  if (!ms.has_uvs) return glm::vec2(0.0f);
+  const TriangleRecord& r = ms.triangles[hit.triangle];
+  return r.uv0 + hit.b1 * r.duv1 + hit.b2 * r.duv2;
+}
+
+Bsdf eval_material(const MeshShading& ms, glm::vec2 uv) {
+  const Material& m = *ms.material;
   glm::vec3 base = m.base_color;
-  if (m.base_color_texture >= 0) base *= glm::vec3(eval_texture(scene.textures[m.base_color_texture], uv));
+  if (ms.base_color) base *= glm::vec3(eval_texture(*ms.base_color, uv));
   float metallic = m.metallic;
   float roughness = m.roughness;
-  if (m.metallic_roughness_texture >= 0) {
-    const glm::vec4 t = eval_texture(scene.textures[m.metallic_roughness_texture], uv);
+  if (ms.metallic_roughness) {
+    const glm::vec4 t = eval_texture(*ms.metallic_roughness, uv);
     roughness *= t.y;
     metallic *= t.z;
   }
   return make_bsdf(m, base, metallic, roughness);
 }
 
-// Emission seen from direction -wo at a surface point, zero from the back of an emitter.
-glm::vec3 emitted(const Scene& scene, const LightSet& lights, const Hit& hit, const SurfacePoint& sp, glm::vec3 wo,
-                  float* cos_light) {
-  *cos_light = 0.0f;
-  if (!material_is_emissive(scene, *sp.material)) return glm::vec3(0.0f);
-  const int first = lights.first_emitter_of_mesh[hit.mesh];
-  if (first < 0) return glm::vec3(0.0f);
-  const glm::vec3 front = lights.triangles[size_t(first) + hit.triangle].front;
-  const float c = glm::dot(front, wo);
-  if (c <= 0.0f) return glm::vec3(0.0f);
-  *cos_light = c;
-  return eval_emission(scene, *sp.material, sp.uv);
+// Adds the emission seen from direction -wo at a hit (zero from the back of an emitter), with
+// its MIS weight against light sampling. `uv_of_hit` is only called for textured emission.
+template <class UvFn>
+inline void add_emission(const SceneContext& ctx, const MeshShading& ms, const Hit& hit, glm::vec3 wo,
+                         glm::vec3 beta, float prev_bsdf_pdf, UvFn&& uv_of_hit, glm::vec3& radiance) {
+  if (ms.first_emitter < 0) return;
+  const LightSet& lights = ctx.lights;
+  const glm::vec3 front = lights.triangles[size_t(ms.first_emitter) + hit.triangle].front;
+  const float cos_light = glm::dot(front, wo);
+  if (cos_light <= 0.0f) return;
+  const glm::vec2 uv = ms.material->emissive_texture >= 0 ? uv_of_hit() : glm::vec2(0.0f);
+  const glm::vec3 le = eval_emission(*ctx.scene, *ms.material, uv);
+  if (le.x > 0.0f || le.y > 0.0f || le.z > 0.0f) {
+    float w = 1.0f;
+    if (prev_bsdf_pdf > 0.0f) {
+      w = power_heuristic(prev_bsdf_pdf, pdf_emissive_triangle(lights, hit.mesh, hit.triangle, hit.t, cos_light));
+    }
+    radiance += beta * le * w;
+  }
 }
 
-struct PathState {
+// One path of a packet. The paths of a packet advance together, one vertex at a time: all
+// their shading, then all their continuation rays, then all their shadow rays. Each path still
+// does exactly what it would alone (same random numbers in the same order, same arithmetic,
+// same order of additions to its radiance); batching lets the loads of the next hits' data
+// overlap other paths' work, and runs each stage's code many times in a row.
+struct PathLane {
+  glm::vec3 origin{0.0f}, direction{0.0f};  // the ray that found `hit`
+  Hit hit;
+  glm::vec3 beta{1.0f};
+  float prev_bsdf_pdf = 0.0f;  // 0 for the camera ray: emission seen directly takes full weight
+  Rng rng;
+  bool alive = true;   // the path goes on to its next vertex
+  bool traced = false; // a continuation ray was issued at this vertex
+  // Next-event estimation query of this vertex, traced after the continuation rays.
+  bool shadow_pending = false;
+  glm::vec3 shadow_origin{0.0f}, shadow_direction{0.0f};
+  float shadow_tmax = 0.0f;
+  glm::vec3 shadow_contribution{0.0f};  // added to the radiance if the segment is unoccluded
+  // Results.
   glm::vec3 radiance{0.0f};
   glm::vec3 normal{0.0f};
   glm::vec3 albedo{0.0f};
   float coverage = 0.0f;
 };
 
-// Continues a path whose camera ray (origin, direction) hit `hit` (or missed).
-PathState trace_path(const SceneContext& ctx, const TraceSettings& settings, glm::vec3 origin, glm::vec3 direction,
-                     Hit hit, Rng& rng, RayCounts& rays) {
-  const Scene& scene = *ctx.scene;
+// Shades `lane`'s current hit as vertex number `vertex`, queues its shadow ray and prepares its
+// continuation ray (or ends it).
+void shade_vertex(const SceneContext& ctx, int vertex, int max_vertices, float min_offset, PathLane& lane) {
   const LightSet& lights = ctx.lights;
-  const RayTracer& tracer = *ctx.tracer;
-  const float min_offset = tracer.min_offset();
-  PathState out;
-  glm::vec3 beta(1.0f);
-  float prev_bsdf_pdf = 0.0f;  // 0 for the camera ray: emission seen directly takes full weight
-  const int max_vertices = settings.bounces + 1;
-
-  for (int vertex = 1;; ++vertex) {
-    if (!hit.valid()) {
-      if (lights.has_environment()) {
-        const float w = prev_bsdf_pdf > 0.0f ? power_heuristic(prev_bsdf_pdf, pdf_environment(lights)) : 1.0f;
-        out.radiance += beta * lights.environment * w;
-      }
-      break;
+  const Hit& hit = lane.hit;
+  lane.traced = false;
+  if (!hit.valid()) {
+    if (lights.has_environment()) {
+      const float w = lane.prev_bsdf_pdf > 0.0f ? power_heuristic(lane.prev_bsdf_pdf, pdf_environment(lights)) : 1.0f;
+      lane.radiance += lane.beta * lights.environment * w;
     }
-    const glm::vec3 wo = -direction;
-    const SurfacePoint sp = make_surface_point(scene, hit, origin, direction);
-    float cos_light = 0.0f;
-    const glm::vec3 le = emitted(scene, lights, hit, sp, wo, &cos_light);
-    if (le.x > 0.0f || le.y > 0.0f || le.z > 0.0f) {
-      float w = 1.0f;
-      if (prev_bsdf_pdf > 0.0f) {
-        w = power_heuristic(prev_bsdf_pdf, pdf_emissive_triangle(lights, hit.mesh, hit.triangle, hit.t, cos_light));
-      }
-      out.radiance += beta * le * w;
-    }
-    if (vertex > max_vertices) break;
-
-    const Bsdf bsdf = eval_material(scene, *sp.material, sp.uv);
-    if (vertex == 1) {
-      out.normal = sp.frame.n;
-      out.albedo = bsdf.diffuse + bsdf.f0 * (1.0f - glm::vec3(bsdf.diffuse));
-      out.coverage = 1.0f;
-    }
-
-    // Next-event estimation.
-    if (!lights.empty()) {
-      const float u_select = rng.next_float();
-      const glm::vec2 u(rng.next_float(), rng.next_float());
-      const LightSample ls = sample_light(lights, scene, sp.p, u_select, u);
-      if (ls.pdf > 0.0f && glm::dot(ls.wi, sp.ng) > 0.0f) {
-        const BsdfEval be = eval_bsdf(bsdf, sp.frame, wo, ls.wi);
-        const glm::vec3 f = be.f_cos;
-        if (f.x > 0.0f || f.y > 0.0f || f.z > 0.0f) {
-          const glm::vec3 o = offset_ray_origin(sp.p, sp.ng, ls.wi, min_offset);
-          // Stop short of the emitter's own surface.
-          const float tmax = ls.distance >= kInfinity ? kInfinity : ls.distance * (1.0f - 1e-4f);
-          ++rays.shadow;
-          if (!tracer.occluded(o, ls.wi, 0.0f, tmax)) {
-            if (ls.delta) {
-              out.radiance += beta * f * ls.radiance / ls.pdf;
-            } else {
-              const float w = power_heuristic(ls.pdf, be.pdf);
-              out.radiance += beta * f * ls.radiance * (w / ls.pdf);
-            }
-          }
-        }
-      }
-    }
-
-    // BSDF sampling: finds emitters for MIS at this vertex and continues the path.
-    const glm::vec2 u(rng.next_float(), rng.next_float());
-    const BsdfSample bs = sample_bsdf(bsdf, sp.frame, wo, u, rng.next_float());
-    if (!bs.valid() || glm::dot(bs.wi, sp.ng) <= 0.0f) break;
-    beta *= bs.weight;
-    if (!finite(beta) || (beta.x <= 0.0f && beta.y <= 0.0f && beta.z <= 0.0f)) break;
-    // Russian roulette after the third vertex keeps long paths affordable.
-    if (vertex >= 3) {
-      const float q = std::min(std::max(std::max(beta.x, beta.y), beta.z), 0.95f);
-      if (rng.next_float() >= q) break;
-      beta /= q;
-    }
-    prev_bsdf_pdf = bs.pdf;
-    origin = offset_ray_origin(sp.p, sp.ng, bs.wi, min_offset);
-    direction = bs.wi;
-    ++rays.bounce;
-    hit = tracer.intersect(origin, direction, 0.0f);
+    lane.alive = false;
+    return;
   }
-  if (!finite(out.radiance)) out.radiance = glm::vec3(0.0f);
-  return out;
+  const glm::vec3 wo = -lane.direction;
+  const MeshShading& ms = ctx.shading->meshes[hit.mesh];
+  if (vertex > max_vertices) {
+    // The path ends here: only emission counts, and most surfaces have none.
+    add_emission(ctx, ms, hit, wo, lane.beta, lane.prev_bsdf_pdf, [&] { return hit_uv(ms, hit); }, lane.radiance);
+    lane.alive = false;
+    return;
+  }
+  const SurfacePoint sp = make_surface_point(ms, hit, lane.direction);
+  add_emission(ctx, ms, hit, wo, lane.beta, lane.prev_bsdf_pdf, [&] { return sp.uv; }, lane.radiance);
+
+  const Bsdf bsdf = eval_material(ms, sp.uv);
+  if (vertex == 1) {
+    lane.normal = sp.frame.n;
+    lane.albedo = bsdf.diffuse + bsdf.f0 * (1.0f - glm::vec3(bsdf.diffuse));
+    lane.coverage = 1.0f;
+  }
+
+  Rng& rng = lane.rng;
+  // Next-event estimation.
+  if (!lights.empty()) {
+    const float u_select = rng.next_float();
+    const glm::vec2 u(rng.next_float(), rng.next_float());
+    const LightSample ls = sample_light(lights, *ctx.scene, sp.p, u_select, u);
+    if (ls.pdf > 0.0f && glm::dot(ls.wi, sp.ng) > 0.0f) {
+      const BsdfEval be = eval_bsdf(bsdf, sp.frame, wo, ls.wi);
+      const glm::vec3 f = be.f_cos;
+      if (f.x > 0.0f || f.y > 0.0f || f.z > 0.0f) {
+        lane.shadow_origin = offset_ray_origin(sp.p, sp.ng, ls.wi, min_offset);
+        lane.shadow_direction = ls.wi;
+        // Stop short of the emitter's own surface.
+        lane.shadow_tmax = ls.distance >= kInfinity ? kInfinity : ls.distance * (1.0f - 1e-4f);
+        if (ls.delta) {
+          lane.shadow_contribution = lane.beta * f * ls.radiance / ls.pdf;
+        } else {
+          const float w = power_heuristic(ls.pdf, be.pdf);
+          lane.shadow_contribution = lane.beta * f * ls.radiance * (w / ls.pdf);
+        }
+        lane.shadow_pending = true;
+      }
+    }
+  }
+
+  // BSDF sampling: finds emitters for MIS at this vertex and continues the path.
+  lane.alive = false;
+  const glm::vec2 u(rng.next_float(), rng.next_float());
+  const BsdfSample bs = sample_bsdf(bsdf, sp.frame, wo, u, rng.next_float());
+  if (!bs.valid() || glm::dot(bs.wi, sp.ng) <= 0.0f) return;
+  glm::vec3& beta = lane.beta;
+  beta *= bs.weight;
+  if (!finite(beta) || (beta.x <= 0.0f && beta.y <= 0.0f && beta.z <= 0.0f)) return;
+  // Russian roulette after the third vertex keeps long paths affordable.
+  if (vertex >= 3) {
+    const float q = std::min(std::max(std::max(beta.x, beta.y), beta.z), 0.95f);
+    if (rng.next_float() >= q) return;
+    beta /= q;
+  }
+  lane.prev_bsdf_pdf = bs.pdf;
+  lane.origin = offset_ray_origin(sp.p, sp.ng, bs.wi, min_offset);
+  lane.direction = bs.wi;
+  lane.alive = true;
+  lane.traced = true;
+}
+
+// Starts loading what shading `hit` as a full vertex reads: its record, then (once the record
+// is there) the texels at its uv.
+inline void prefetch_hit_record(const ShadingTables& tables, const Hit& hit) {
+  const TriangleRecord* r = tables.meshes[hit.mesh].triangles + hit.triangle;
+  __builtin_prefetch(r);
+  __builtin_prefetch(reinterpret_cast<const char*>(r) + 64);
+}
+
+inline void prefetch_hit_texels(const ShadingTables& tables, const Hit& hit) {
+  const MeshShading& ms = tables.meshes[hit.mesh];
+  if (!ms.base_color && !ms.metallic_roughness) return;
+  const glm::vec2 uv = hit_uv(ms, hit);
+  if (ms.base_color) prefetch_texture(*ms.base_color, uv);
+  if (ms.metallic_roughness) prefetch_texture(*ms.metallic_roughness, uv);
+}
+
+// Traces the paths of `lanes` from their first hits to their ends.
+void trace_paths(const SceneContext& ctx, const TraceSettings& settings, std::span<PathLane> lanes, RayCounts& rays) {
+  const RayTracer& tracer = *ctx.tracer;
+  const ShadingTables& tables = *ctx.shading;
+  const float min_offset = tracer.min_offset();
+  const int max_vertices = settings.bounces + 1;
+  for (int vertex = 1;; ++vertex) {
+    bool any_alive = false;
+    for (PathLane& lane : lanes)
+      if (lane.alive) shade_vertex(ctx, vertex, max_vertices, min_offset, lane);
+    const bool next_is_full = vertex + 1 <= max_vertices;
+    for (PathLane& lane : lanes) {
+      if (!lane.traced) continue;
+      ++rays.bounce;
+      lane.hit = tracer.intersect(lane.origin, lane.direction, 0.0f);
+      if (lane.hit.valid() && next_is_full) prefetch_hit_record(tables, lane.hit);
+      any_alive = true;
+    }
+    if (next_is_full)
+      for (const PathLane& lane : lanes)
+        if (lane.traced && lane.hit.valid()) prefetch_hit_texels(tables, lane.hit);
+    for (PathLane& lane : lanes) {
+      if (!lane.shadow_pending) continue;
+      lane.shadow_pending = false;
+      ++rays.shadow;
+      if (!tracer.occluded(lane.shadow_origin, lane.shadow_direction, 0.0f, lane.shadow_tmax))
+        lane.radiance += lane.shadow_contribution;
+    }
+    if (!any_alive) break;
+  }
+  for (PathLane& lane : lanes)
+    if (!finite(lane.radiance)) lane.radiance = glm::vec3(0.0f);
 }
 
 }  // namespace
@@ -212,11 +380,14 @@ std::unique_ptr<SceneContext> make_scene_context(const Scene& scene) {
   ctx->scene = &scene;
   ctx->tracer = std::make_unique<RayTracer>(scene);
   ctx->lights = make_light_set(scene);
+  ctx->shading = make_shading_tables(scene, ctx->lights);
   return ctx;
 }
 
 RadianceEstimate estimate_radiance(const SceneContext& context, const Camera& camera, const TraceSettings& settings,
                                    std::span<const CameraSample> samples, uint64_t rng_key, uint32_t first_index) {
+  if (!context.shading || context.shading->meshes.size() != context.scene->meshes.size())
+    throw std::invalid_argument("estimate_radiance: SceneContext not built by make_scene_context");
   RadianceEstimate est;
   // Welford's running mean and variance: stable for many samples of very different sizes.
   glm::dvec3 mean(0.0), m2(0.0);
@@ -225,6 +396,7 @@ RadianceEstimate estimate_radiance(const SceneContext& context, const Camera& ca
   int n = 0;
   RayPacket16 packet;
   Hit hits[16];
+  PathLane lanes[16];
   for (size_t start = 0; start < samples.size(); start += 16) {
     const int count = int(std::min<size_t>(16, samples.size() - start));
     packet.active = count;
@@ -237,8 +409,17 @@ RadianceEstimate estimate_radiance(const SceneContext& context, const Camera& ca
     context.tracer->intersect16(packet, hits);
     est.rays.camera += uint64_t(count);
     for (int i = 0; i < count; ++i) {
-      Rng rng(hash_keys(rng_key, uint64_t(first_index) + start + size_t(i)), 0);
-      const PathState path = trace_path(context, settings, packet.origin[i], packet.direction[i], hits[i], rng, est.rays);
+      if (settings.bounces >= 0 && hits[i].valid()) prefetch_hit_record(*context.shading, hits[i]);
+      PathLane& lane = lanes[i];
+      lane = PathLane{};
+      lane.origin = packet.origin[i];
+      lane.direction = packet.direction[i];
+      lane.hit = hits[i];
+      lane.rng = Rng(hash_keys(rng_key, uint64_t(first_index) + start + size_t(i)), 0);
+    }
+    trace_paths(context, settings, std::span<PathLane>(lanes, size_t(count)), est.rays);
+    for (int i = 0; i < count; ++i) {
+      const PathLane& path = lanes[i];
       ++n;
       const glm::dvec3 x(path.radiance);
       const glm::dvec3 delta = x - mean;

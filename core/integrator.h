@@ -28,12 +28,20 @@ struct RayCounts {
   uint64_t total() const { return camera + shadow + bounce; }
 };
 
+// Per-hit shading data laid out for the path tracer (defined in integrator.cpp).
+struct ShadingTables;
+
 // Everything needed to trace: the scene, its BVH and its lights. Build once per scene; the
 // camera changes freely (the viewer drags focus and aperture without rebuilding this).
+// The scene must stay unchanged while a context built from it is in use.
 struct SceneContext {
   const Scene* scene = nullptr;
   std::unique_ptr<RayTracer> tracer;
   LightSet lights;
+  // Built by make_scene_context: each triangle's hit data in one record and each mesh's
+  // material facts, so that shading a hit reads one record instead of the scattered
+  // index, position, normal and uv arrays.
+  std::shared_ptr<const ShadingTables> shading;
 };
 std::unique_ptr<SceneContext> make_scene_context(const Scene& scene);
 

@@ -12,9 +12,10 @@ namespace {
 constexpr float kPi = 3.14159265358979f;
 
 glm::vec3 mean_texture_value(const Texture& texture) {
+  const size_t count = texture_texel_count(texture);
   glm::dvec3 sum(0.0);
-  for (const glm::vec4& t : texture.texels) sum += glm::dvec3(t);
-  return texture.texels.empty() ? glm::vec3(1.0f) : glm::vec3(sum / double(texture.texels.size()));
+  for (size_t i = 0; i < count; ++i) sum += glm::dvec3(texture_texel_at(texture, i));
+  return count == 0 ? glm::vec3(1.0f) : glm::vec3(sum / double(count));
 }
 
 float spot_falloff(const PunctualLight& light, glm::vec3 to_surface_dir) {

@@ -504,12 +504,12 @@ TEST(LoadGltf, SameImageSrgbAndLinearAreTwoTextures) {
   const Texture& lin = s.textures[size_t(m.metallic_roughness_texture)];
   ASSERT_EQ(srgb.width, 2);
   ASSERT_EQ(srgb.height, 1);
-  EXPECT_NEAR(srgb.texels[0].x, srgb_to_linear(128 / 255.0f), 1e-6f);
-  EXPECT_NEAR(srgb.texels[0].y, srgb_to_linear(64 / 255.0f), 1e-6f);
-  EXPECT_NEAR(srgb.texels[1].y, srgb_to_linear(200 / 255.0f), 1e-6f);
-  EXPECT_EQ(srgb.texels[0].w, 1.0f);
-  EXPECT_NEAR(lin.texels[0].x, 128 / 255.0f, 1e-6f);
-  EXPECT_NEAR(lin.texels[1].z, 10 / 255.0f, 1e-6f);
+  EXPECT_NEAR(texture_texel_at(srgb, 0).x, srgb_to_linear(128 / 255.0f), 1e-6f);
+  EXPECT_NEAR(texture_texel_at(srgb, 0).y, srgb_to_linear(64 / 255.0f), 1e-6f);
+  EXPECT_NEAR(texture_texel_at(srgb, 1).y, srgb_to_linear(200 / 255.0f), 1e-6f);
+  EXPECT_EQ(texture_texel_at(srgb, 0).w, 1.0f);
+  EXPECT_NEAR(texture_texel_at(lin, 0).x, 128 / 255.0f, 1e-6f);
+  EXPECT_NEAR(texture_texel_at(lin, 1).z, 10 / 255.0f, 1e-6f);
   EXPECT_EQ(srgb.wrap_s, TextureWrap::clamp_to_edge);
   EXPECT_EQ(srgb.wrap_t, TextureWrap::mirrored_repeat);
   EXPECT_EQ(srgb.mag_filter, TextureFilter::nearest);
@@ -581,10 +581,10 @@ TEST(LoadGltf, SixteenBitGreyImage) {
   g.scene_with({g.push("nodes", {{"mesh", g.triangle_mesh(0)}})});
   const Scene s = load_scene(g.write("grey16"));
   const Texture& t = s.textures.at(size_t(s.materials[0].metallic_roughness_texture));
-  ASSERT_EQ(t.texels.size(), 2u);
-  EXPECT_NEAR(t.texels[0].x, 1.0f, 1e-6f);
-  EXPECT_NEAR(t.texels[1].x, 32768 / 65535.0f, 1e-6f);
-  EXPECT_EQ(t.texels[1].x, t.texels[1].z);  // grey replicated
+  ASSERT_EQ(texture_texel_count(t), 2u);
+  EXPECT_NEAR(texture_texel_at(t, 0).x, 1.0f, 1e-6f);
+  EXPECT_NEAR(texture_texel_at(t, 1).x, 32768 / 65535.0f, 1e-6f);
+  EXPECT_EQ(texture_texel_at(t, 1).x, texture_texel_at(t, 1).z);  // grey replicated
 }
 
 TEST(LoadGltf, MissingTextureWarnsAndFallsBack) {
@@ -599,7 +599,7 @@ TEST(LoadGltf, MissingTextureWarnsAndFallsBack) {
   ASSERT_GE(s.materials[0].base_color_texture, 0);
   const Texture& t = s.textures[size_t(s.materials[0].base_color_texture)];
   EXPECT_EQ(t.width, 8);
-  EXPECT_EQ(t.texels[0], glm::vec4(1, 0, 1, 1));
+  EXPECT_EQ(texture_texel_at(t, 0), glm::vec4(1, 0, 1, 1));
   // One of our warnings names both the glTF file and the image.
   bool named = false;
   for (const std::string& w : g_warnings) named |= w.find(path) != std::string::npos && w.find("no_such_image.png") != std::string::npos && w.find("fallback") != std::string::npos;
@@ -639,7 +639,7 @@ TEST(LoadGltf, ImagesInBufferViews) {
   const Texture& a = s.textures.at(size_t(s.materials[0].base_color_texture));
   const Texture& b = s.textures.at(size_t(s.materials[0].metallic_roughness_texture));
   ASSERT_EQ(a.width, 2);
-  EXPECT_NEAR(a.texels[1].y, srgb_to_linear(200 / 255.0f), 1e-6f);
+  EXPECT_NEAR(texture_texel_at(a, 1).y, srgb_to_linear(200 / 255.0f), 1e-6f);
   EXPECT_EQ(b.width, 8);  // fallback
   EXPECT_GE(capture.count_containing("images[1]"), 1u) << capture.all();
 }

@@ -125,11 +125,11 @@ TEST(LoadObj, MtlValuesAndDiffuseMap) {
   ASSERT_EQ(t.width, 2);
   ASSERT_EQ(t.height, 2);
   // Row 0 is the top of the image; 8-bit values sRGB-decoded.
-  EXPECT_EQ(t.texels[0], glm::vec4(1, 0, 0, 1));
-  EXPECT_EQ(t.texels[1], glm::vec4(0, 1, 0, 1));
-  EXPECT_EQ(t.texels[2], glm::vec4(0, 0, 1, 1));
-  EXPECT_NEAR(t.texels[3].x, srgb_to_linear(128 / 255.0f), 1e-6f);
-  EXPECT_NEAR(t.texels[3].x, 0.2158605f, 1e-5f);
+  EXPECT_EQ(texture_texel_at(t, 0), glm::vec4(1, 0, 0, 1));
+  EXPECT_EQ(texture_texel_at(t, 1), glm::vec4(0, 1, 0, 1));
+  EXPECT_EQ(texture_texel_at(t, 2), glm::vec4(0, 0, 1, 1));
+  EXPECT_NEAR(texture_texel_at(t, 3).x, srgb_to_linear(128 / 255.0f), 1e-6f);
+  EXPECT_NEAR(texture_texel_at(t, 3).x, 0.2158605f, 1e-5f);
 }
 
 TEST(LoadObj, MissingMtlWarnsAndUsesDefaultMaterial) {
@@ -150,7 +150,7 @@ TEST(LoadObj, MissingTextureWarnsAndFallsBack) {
   ASSERT_GE(s.materials[0].base_color_texture, 0);
   const Texture& t = s.textures[size_t(s.materials[0].base_color_texture)];
   EXPECT_EQ(t.width, 8);
-  EXPECT_EQ(t.texels[0], glm::vec4(1, 0, 1, 1));
+  EXPECT_EQ(texture_texel_at(t, 0), glm::vec4(1, 0, 1, 1));
   EXPECT_EQ(capture.count_containing("not_here.png"), 1u) << capture.all();
   EXPECT_NE(t.name.find(kData + "/textures/not_here.png"), std::string::npos) << t.name;  // resolved against the MTL folder
 }

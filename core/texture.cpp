@@ -69,20 +69,40 @@ const std::array<float, 256>& linear8_table() {
 
 }  // namespace
 
-glm::vec4 eval_texture(const Texture& texture, glm::vec2 uv) {
+namespace {
+
+// Texel readers for the two storage forms, so that one filtering body serves both.
+struct FloatTexels {
+  const glm::vec4* texels;
+  glm::vec4 operator()(size_t i) const { return texels[i]; }
+};
+
+struct ByteTexels {
+  const glm::u8vec4* texels;
+  const float* colour;  // srgb8_table or linear8_table
+  const float* alpha;   // linear8_table
+  glm::vec4 operator()(size_t i) const {
+    const glm::u8vec4 t = texels[i];
+    return glm::vec4(colour[t.x], colour[t.y], colour[t.z], alpha[t.w]);
+  }
+};
+
+ByteTexels byte_texels(const Texture& texture) {
+  return ByteTexels{texture.texels8.data(), texture.srgb8 ? srgb8_table().data() : linear8_table().data(),
+                    linear8_table().data()};
+}
+
+template <class Texels>
+glm::vec4 filter(const Texture& texture, glm::vec2 uv, Texels texels) {
   const int w = texture.width;
   const int h = texture.height;
-  if (w <= 0 || h <= 0 || texture.texels.size() < size_t(w) * size_t(h)) {
-    return glm::vec4(1.0f, 0.0f, 1.0f, 1.0f);  // same magenta as the fallback: visibly wrong
-  }
   const float u = reduce_coordinate(uv.x, texture.wrap_s);
   const float v = reduce_coordinate(uv.y, texture.wrap_t);
-  const glm::vec4* texels = texture.texels.data();
 
   if (texture.mag_filter == TextureFilter::nearest) {
     const int x = wrap_index(int(std::floor(u * float(w))), w, texture.wrap_s);
     const int y = wrap_index(int(std::floor(v * float(h))), h, texture.wrap_t);
-    return texels[size_t(y) * size_t(w) + size_t(x)];
+    return texels(size_t(y) * size_t(w) + size_t(x));
   }
 
   // Texel centres sit at (i + 0.5) / size.
@@ -96,15 +116,59 @@ glm::vec4 eval_texture(const Texture& texture, glm::vec2 uv) {
   const int x1 = wrap_index(int(s0) + 1, w, texture.wrap_s);
   const int y0 = wrap_index(int(t0), h, texture.wrap_t);
   const int y1 = wrap_index(int(t0) + 1, h, texture.wrap_t);
-  const glm::vec4* row0 = texels + size_t(y0) * size_t(w);
-  const glm::vec4* row1 = texels + size_t(y1) * size_t(w);
-  const glm::vec4 top = row0[x0] + (row0[x1] - row0[x0]) * fs;
-  const glm::vec4 bottom = row1[x0] + (row1[x1] - row1[x0]) * fs;
+  const size_t row0 = size_t(y0) * size_t(w);
+  const size_t row1 = size_t(y1) * size_t(w);
+  const glm::vec4 a = texels(row0 + size_t(x0)), b = texels(row0 + size_t(x1));
+  const glm::vec4 c = texels(row1 + size_t(x0)), d = texels(row1 + size_t(x1));
+  const glm::vec4 top = a + (b - a) * fs;
+  const glm::vec4 bottom = c + (d - c) * fs;
   return top + (bottom - top) * ft;
 }
 
+}  // namespace
+
+glm::vec4 eval_texture(const Texture& texture, glm::vec2 uv) {
+  const int w = texture.width;
+  const int h = texture.height;
+  if (w <= 0 || h <= 0 || texture_texel_count(texture) < size_t(w) * size_t(h)) {
+    return glm::vec4(1.0f, 0.0f, 1.0f, 1.0f);  // same magenta as the fallback: visibly wrong
+  }
+  if (!texture.texels8.empty()) return filter(texture, uv, byte_texels(texture));
+  return filter(texture, uv, FloatTexels{texture.texels.data()});
+}
+
+void prefetch_texture(const Texture& texture, glm::vec2 uv) {
+  const int w = texture.width;
+  const int h = texture.height;
+  if (w <= 0 || h <= 0 || texture_texel_count(texture) < size_t(w) * size_t(h)) return;
+  const char* base = texture.texels8.empty() ? reinterpret_cast<const char*>(texture.texels.data())
+                                             : reinterpret_cast<const char*>(texture.texels8.data());
+  const size_t texel_bytes = texture.texels8.empty() ? sizeof(glm::vec4) : sizeof(glm::u8vec4);
+  // Where filter() reads, less the exact wrap of the far neighbour: the texel pair of each
+  // row shares a cache line but at line ends, and one missed line costs nothing but a miss.
+  const float u = reduce_coordinate(uv.x, texture.wrap_s);
+  const float v = reduce_coordinate(uv.y, texture.wrap_t);
+  const bool nearest = texture.mag_filter == TextureFilter::nearest;
+  const float half = nearest ? 0.0f : 0.5f;
+  const int x = wrap_index(int(std::floor(u * float(w) - half)), w, texture.wrap_s);
+  const int y0 = wrap_index(int(std::floor(v * float(h) - half)), h, texture.wrap_t);
+  __builtin_prefetch(base + (size_t(y0) * size_t(w) + size_t(x)) * texel_bytes);
+  if (nearest) return;
+  const int y1 = wrap_index(int(std::floor(v * float(h) - half)) + 1, h, texture.wrap_t);
+  __builtin_prefetch(base + (size_t(y1) * size_t(w) + size_t(x)) * texel_bytes);
+}
+
 glm::vec4 texture_texel(const Texture& texture, int x, int y) {
-  return texture.texels[size_t(y) * size_t(texture.width) + size_t(x)];
+  return texture_texel_at(texture, size_t(y) * size_t(texture.width) + size_t(x));
+}
+
+size_t texture_texel_count(const Texture& texture) {
+  return texture.texels8.empty() ? texture.texels.size() : texture.texels8.size();
+}
+
+glm::vec4 texture_texel_at(const Texture& texture, size_t index) {
+  if (!texture.texels8.empty()) return byte_texels(texture)(index);
+  return texture.texels[index];
 }
 
 float srgb_to_linear(float encoded) {
@@ -149,26 +213,26 @@ bool texture_from_pixels(const std::string& name, int width_px, int height_px, i
   t.name = name;
   t.width = width_px;
   t.height = height_px;
-  // Filled by push_back into reserved storage: one pass over the (often 64 MB) texel array
-  // instead of zero-filling it first.
-  t.texels.reserve(count);
   const int colour_channels = components >= 3 ? 3 : 1;
   const bool has_alpha = components == 2 || components == 4;
   const size_t nc = size_t(components);
 
+  // Filled by push_back into reserved storage: one pass over the texel array instead of
+  // zero-filling it first.
   if (bits_per_channel == 8) {
-    const float* colour = srgb ? srgb8_table().data() : linear8_table().data();
-    const float* linear = linear8_table().data();
+    // Kept as bytes; an absent alpha is 255, which decodes to exactly 1.
+    t.srgb8 = srgb;
+    t.texels8.reserve(count);
     const std::uint8_t* p = pixels;
     for (size_t i = 0; i < count; ++i, p += nc) {
       if (colour_channels == 3) {
-        t.texels.emplace_back(colour[p[0]], colour[p[1]], colour[p[2]], has_alpha ? linear[p[3]] : 1.0f);
+        t.texels8.emplace_back(p[0], p[1], p[2], has_alpha ? p[3] : std::uint8_t(255));
       } else {
-        const float g = colour[p[0]];
-        t.texels.emplace_back(g, g, g, has_alpha ? linear[p[1]] : 1.0f);
+        t.texels8.emplace_back(p[0], p[0], p[0], has_alpha ? p[1] : std::uint8_t(255));
       }
     }
   } else {
+    t.texels.reserve(count);
     auto channel = [&](size_t i, int k) {
       std::uint16_t s;
       std::memcpy(&s, pixels + (i * nc + size_t(k)) * 2, 2);  // native order, as stb_image stores it

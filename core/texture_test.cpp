@@ -203,27 +203,27 @@ TEST(Texture, PixelsToLinearRgba) {
   const std::uint8_t rgb[] = {128, 0, 255, 10, 20, 30};
   Texture t;
   ASSERT_TRUE(texture_from_pixels("rgb", 2, 1, 3, 8, rgb, sizeof rgb, true, t));
-  ASSERT_EQ(t.texels.size(), 2u);
-  EXPECT_NEAR(t.texels[0].x, srgb_to_linear(128 / 255.0f), 1e-6f);
-  EXPECT_EQ(t.texels[0].y, 0.0f);
-  EXPECT_NEAR(t.texels[0].z, 1.0f, 1e-6f);
-  EXPECT_EQ(t.texels[0].w, 1.0f);
-  EXPECT_NEAR(t.texels[1].z, srgb_to_linear(30 / 255.0f), 1e-6f);
+  ASSERT_EQ(texture_texel_count(t), 2u);
+  EXPECT_NEAR(texture_texel_at(t, 0).x, srgb_to_linear(128 / 255.0f), 1e-6f);
+  EXPECT_EQ(texture_texel_at(t, 0).y, 0.0f);
+  EXPECT_NEAR(texture_texel_at(t, 0).z, 1.0f, 1e-6f);
+  EXPECT_EQ(texture_texel_at(t, 0).w, 1.0f);
+  EXPECT_NEAR(texture_texel_at(t, 1).z, srgb_to_linear(30 / 255.0f), 1e-6f);
   // Same bytes as linear data.
   ASSERT_TRUE(texture_from_pixels("rgb", 2, 1, 3, 8, rgb, sizeof rgb, false, t));
-  EXPECT_NEAR(t.texels[0].x, 128 / 255.0f, 1e-6f);
+  EXPECT_NEAR(texture_texel_at(t, 0).x, 128 / 255.0f, 1e-6f);
   // Grey + alpha: grey replicated, alpha never sRGB-decoded.
   const std::uint8_t ga[] = {128, 128};
   ASSERT_TRUE(texture_from_pixels("ga", 1, 1, 2, 8, ga, sizeof ga, true, t));
-  EXPECT_NEAR(t.texels[0].x, srgb_to_linear(128 / 255.0f), 1e-6f);
-  EXPECT_EQ(t.texels[0].x, t.texels[0].z);
-  EXPECT_NEAR(t.texels[0].w, 128 / 255.0f, 1e-6f);
+  EXPECT_NEAR(texture_texel_at(t, 0).x, srgb_to_linear(128 / 255.0f), 1e-6f);
+  EXPECT_EQ(texture_texel_at(t, 0).x, texture_texel_at(t, 0).z);
+  EXPECT_NEAR(texture_texel_at(t, 0).w, 128 / 255.0f, 1e-6f);
   // 16-bit RGBA.
   const std::uint16_t rgba16[] = {65535, 32768, 0, 16384};
   ASSERT_TRUE(texture_from_pixels("16", 1, 1, 4, 16, reinterpret_cast<const std::uint8_t*>(rgba16), sizeof rgba16, true, t));
-  EXPECT_NEAR(t.texels[0].x, 1.0f, 1e-6f);
-  EXPECT_NEAR(t.texels[0].y, srgb_to_linear(32768 / 65535.0f), 1e-6f);
-  EXPECT_NEAR(t.texels[0].w, 16384 / 65535.0f, 1e-6f);
+  EXPECT_NEAR(texture_texel_at(t, 0).x, 1.0f, 1e-6f);
+  EXPECT_NEAR(texture_texel_at(t, 0).y, srgb_to_linear(32768 / 65535.0f), 1e-6f);
+  EXPECT_NEAR(texture_texel_at(t, 0).w, 16384 / 65535.0f, 1e-6f);
   // Invalid descriptions are refused, never read past the buffer.
   EXPECT_FALSE(texture_from_pixels("bad", 2, 1, 5, 8, rgb, sizeof rgb, true, t));
   EXPECT_FALSE(texture_from_pixels("bad", 3, 1, 3, 8, rgb, sizeof rgb, true, t));

@@ -7,6 +7,9 @@
 #include <mutex>
 
 #include "app/cli/options.h"
+#include <nlohmann/json.hpp>
+
+#include "core/analysis.h"
 #include "core/error.h"
 #include "core/exr_io.h"
 #include "core/metrics.h"
@@ -156,6 +159,70 @@ int run_render(const std::vector<std::string>& args) {
   return 0;
 }
 
+std::string analysis_stats_json(const AnalysisMaps& maps) {
+  nlohmann::ordered_json j;
+  nlohmann::ordered_json seconds;
+  seconds["total"] = maps.total_seconds;
+  seconds["analysis"] = maps.total_seconds;
+  for (const StageTime& s : maps.stages) seconds[s.name] = s.seconds;
+  j["seconds"] = seconds;
+  nlohmann::ordered_json stages = nlohmann::ordered_json::array();
+  for (const StageTime& s : maps.stages) stages.push_back(s.name);
+  j["stages"] = stages;
+  j["width"] = maps.width;
+  j["height"] = maps.height;
+  j["image_samples"] = maps.image_samples;
+  j["primary_rays"] = maps.primary_rays;
+  j["analysis_rays"] = maps.analysis_rays;
+  return j.dump(2) + "\n";
+}
+
+int run_analyze(const std::vector<std::string>& args) {
+  const ParsedArgs parsed = parse_flags("analyze", args, analyze_flags());
+  if (parsed.has("--help")) {
+    std::printf("%s", command_help("analyze", "SCENE [flags] -o MAPS.exr", analyze_flags()).c_str());
+    return 0;
+  }
+  const AnalyzeOptions o = parse_analyze_options(parsed);
+  check_output_path("--outfile", o.output, ".exr");
+  if (!o.stats_path.empty()) check_output_path("--stats", o.stats_path, ".json");
+  const Scene scene = load_scene(o.scene);
+  const auto context = make_scene_context(scene);
+  const ResolvedCamera cam = resolve_camera(scene, *context, o.camera);
+  const AnalysisMaps maps = analyze(*context, cam.camera, o.params);
+
+  ExrFile file;
+  file.width = maps.width;
+  file.height = maps.height;
+  for (const auto& [name, image] : analysis_layers(maps)) file.add_image(*image, {name});
+  file.attributes["method"] = std::string("analysis");
+  file.attributes["scene"] = o.scene;
+  file.attributes["focusDistance"] = cam.lens.focus_distance;
+  file.attributes["apertureDiameter"] = cam.lens.aperture_diameter;
+  file.attributes["fstop"] = cam.fstop;
+  file.attributes["grid"] = o.params.grid;
+  file.attributes["targetError"] = o.params.target_error;
+  file.attributes["maxImageSpp"] = o.params.max_image_spp;
+  file.attributes["maxLensSpp"] = o.params.max_lens_spp;
+  file.attributes["imageSamples"] = maps.image_samples;
+  file.attributes["primaryRays"] = maps.primary_rays;
+  file.attributes["analysisSeconds"] = maps.total_seconds;
+  write_exr(o.output, file);
+  if (o.png) write_analysis_pngs(o.output, maps);
+  if (!o.stats_path.empty()) write_text_file(o.stats_path, analysis_stats_json(maps));
+  if (!o.quiet) {
+    std::printf("analysis of %s at %dx%d, focus %.4g m, aperture %.4g m (f/%.3g), grid %d:\n", o.scene.c_str(), maps.width,
+                maps.height, double(cam.lens.focus_distance), double(cam.lens.aperture_diameter), double(cam.fstop), o.params.grid);
+    std::printf("  image samples the adaptive render will use: %.0f (%.3f per pixel)\n", maps.image_samples,
+                maps.image_samples / double(maps.width * maps.height));
+    std::printf("  primary rays: %.0f (%.2f per pixel)\n", maps.primary_rays, maps.primary_rays / double(maps.width * maps.height));
+    std::printf("  stages:");
+    for (const StageTime& s : maps.stages) std::printf(" %s %.2f ms,", s.name.c_str(), s.seconds * 1e3);
+    std::printf(" total %.2f ms\n", maps.total_seconds * 1e3);
+  }
+  return 0;
+}
+
 int run_info(const std::vector<std::string>& args) {
   const ParsedArgs parsed = parse_flags("info", args, info_flags());
   if (parsed.has("--help")) {
@@ -227,6 +294,7 @@ int run_command_line(const std::vector<std::string>& argv) {
     const std::vector<std::string> args(argv.begin() + 2, argv.end());
     if (command == "render") return run_render(args);
     if (command == "info") return run_info(args);
+    if (command == "analyze") return run_analyze(args);
     throw InputError("fdof", command, "unknown command (see fdof --help)");
   } catch (const InputError& e) {
     std::fprintf(stderr, "fdof: error: %s\n", e.what());

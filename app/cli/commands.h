@@ -2,11 +2,19 @@
 #include <string>
 #include <vector>
 
+namespace fdof {
+struct AnalysisMaps;
+}
+
 namespace fdof::cli {
+
+// One false-colour PNG per map beside the EXR (maps.exr -> maps.bandwidth.png, ...).
+void write_analysis_pngs(const std::string& exr_path, const AnalysisMaps& maps);
 
 // Each returns the process exit code; InputError propagates to main (exit code 2).
 int run_render(const std::vector<std::string>& args);
 int run_info(const std::vector<std::string>& args);
+int run_analyze(const std::vector<std::string>& args);
 
 // Runs a command by name with its arguments, mapping errors to exit codes and messages on stderr.
 int run_command_line(const std::vector<std::string>& argv);

@@ -1,5 +1,6 @@
 #include "app/cli/options.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -150,6 +151,62 @@ const std::vector<FlagSpec>& render_flags() {
   return flags;
 }
 
+const std::vector<FlagSpec>& analysis_flags() {
+  static const std::vector<FlagSpec> flags = {
+      {"--grid", "G", "one analysis ray per GxG pixels, 2..10 (default 4)"},
+      {"--max-image-spp", "Ns", "image samples per pixel at most, N_s (default 4)"},
+      {"--max-lens-spp", "Nl", "lens samples per image sample at most, N_l (default 256)"},
+      {"--target-error", "E", "target relative standard error per pixel; k = E^(-4/3) (default 0.05)"},
+  };
+  return flags;
+}
+
+AnalysisParams parse_analysis_params(const ParsedArgs& a) {
+  AnalysisParams p;
+  if (auto g = get_int(a, "--grid", 1, 64)) p.grid = *g;
+  if (auto n = get_double(a, "--max-image-spp")) {
+    if (!(*n > 0.0 && *n <= 1e6)) throw InputError("--max-image-spp", *a.value("--max-image-spp"), "must be in (0, 1e6] samples per pixel");
+    p.max_image_spp = float(*n);
+    p.min_image_spp = std::min(p.min_image_spp, p.max_image_spp);
+  }
+  if (auto n = get_int(a, "--max-lens-spp", 1, 1 << 24)) p.max_lens_spp = *n;
+  if (auto e = get_double(a, "--target-error")) {
+    if (!(*e > 0.0)) throw InputError("--target-error", *a.value("--target-error"), "must be a relative error > 0");
+    p.target_error = float(*e);
+  }
+  if (auto s = get_u64(a, "--seed")) p.seed = *s;
+  if (auto t = get_int(a, "--threads", 0, 1024)) p.threads = *t;
+  return p;
+}
+
+const std::vector<FlagSpec>& analyze_flags() {
+  static const std::vector<FlagSpec> flags = [] {
+    std::vector<FlagSpec> own = analysis_flags();
+    own.push_back({"--seed", "S", "seed of the spectrum samples (default 0)"});
+    own.push_back({"--threads", "T", "worker threads, 0 = all cores (default 0)"});
+    own.push_back({"--outfile", "maps.exr", "output OpenEXR file of the maps (also -o); required"});
+    own.push_back({"--png", nullptr, "also write a false-colour PNG per layer, with a legend in real units"});
+    own.push_back({"--quiet", nullptr, "print nothing but errors"});
+    own.push_back({"--stats", "FILE.json", "write the stages that ran, their seconds and the totals as JSON"});
+    return with_camera(own);
+  }();
+  return flags;
+}
+
+AnalyzeOptions parse_analyze_options(const ParsedArgs& a) {
+  AnalyzeOptions o;
+  if (a.positional.size() != 1) throw InputError("fdof analyze", "", "needs exactly one SCENE file");
+  o.scene = a.positional[0];
+  if (const std::string* v = a.value("--outfile")) o.output = *v;
+  if (o.output.empty()) throw InputError("--outfile", "", "an output file is required (-o maps.exr)");
+  o.camera = parse_camera_settings(a);
+  o.params = parse_analysis_params(a);
+  o.png = a.has("--png");
+  o.quiet = a.has("--quiet");
+  if (const std::string* v = a.value("--stats")) o.stats_path = *v;
+  return o;
+}
+
 const std::vector<FlagSpec>& info_flags() {
   static const std::vector<FlagSpec> flags = with_camera({});
   return flags;
@@ -224,6 +281,7 @@ std::string usage() {
          "usage: fdof COMMAND [flags]\n\n"
          "commands:\n"
          "  render SCENE -o OUT.exr   render a scene (glTF 2.0 .gltf/.glb or OBJ) to a multi-layer EXR\n"
+         "  analyze SCENE -o MAPS.exr the Fourier analysis: depth, circle of confusion, bandwidth, densities\n"
          "  info SCENE                counts, bounds, lights, cameras and the depth range seen by the camera\n\n"
          "fdof COMMAND --help lists a command's flags. Exit codes: 0 success, 2 bad input, 1 internal error.\n";
 }

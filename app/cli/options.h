@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "core/analysis.h"
 #include "core/render.h"
 #include "core/setup.h"
 
@@ -49,6 +50,23 @@ struct RenderOptions {
   std::string reference_path;   // --reference REF.exr
   std::string report_path;      // --report FILE.csv
 };
+
+// The options of `fdof analyze`.
+struct AnalyzeOptions {
+  std::string scene;
+  std::string output;
+  CameraSettings camera;
+  AnalysisParams params;
+  bool png = false;
+  bool quiet = false;
+  std::string stats_path;
+};
+
+// The analysis flags shared by analyze, render --method fourier and validate.
+const std::vector<FlagSpec>& analysis_flags();
+AnalysisParams parse_analysis_params(const ParsedArgs& a);
+const std::vector<FlagSpec>& analyze_flags();
+AnalyzeOptions parse_analyze_options(const ParsedArgs& a);
 
 const std::vector<FlagSpec>& camera_flags();
 const std::vector<FlagSpec>& render_flags();

@@ -1,0 +1,480 @@
+#include "app/cli/validate_command.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <mutex>
+#include <nlohmann/json.hpp>
+
+#include "core/analysis.h"
+#include "core/error.h"
+#include "core/exr_io.h"
+#include "core/false_color.h"
+#include "core/render_output.h"
+#include "core/validation.h"
+
+namespace fdof::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Windows measured at most before --fft-stride defaults to more than 1. A window takes about
+// 50 us on one core, so 640x480 (576 x 416 interior pixels) at stride 1 takes about 12 s on one
+// core; larger images get the smallest stride that keeps them below that.
+constexpr size_t kDefaultMaxWindows = 262144;
+
+struct ValidateOptions {
+  std::string scene;
+  std::string output_dir;
+  CameraSettings camera;
+  AnalysisParams params;
+  std::string reference_path;
+  int reference_spp = 1024;
+  int lens_samples = 256;
+  int fft_stride = 0;  // 0 = automatic
+  int bounces = 0;
+  bool noise_floor = false;
+  bool quiet = false;
+};
+
+ValidateOptions parse_validate_options(const ParsedArgs& a) {
+  ValidateOptions o;
+  if (a.positional.size() != 1)
+    throw InputError("fdof validate", "",
+                     a.positional.empty() ? "needs a SCENE file" : "takes one SCENE file, got " + std::to_string(a.positional.size()));
+  o.scene = a.positional[0];
+  if (const std::string* v = a.value("--outfile")) o.output_dir = *v;
+  if (o.output_dir.empty()) throw InputError("--outfile", "", "an output directory is required (-o DIR)");
+  o.camera = parse_camera_settings(a);
+  o.params = parse_analysis_params(a);
+  if (const std::string* v = a.value("--reference")) o.reference_path = *v;
+  if (auto n = get_int(a, "--reference-spp", 1, 1 << 20)) o.reference_spp = *n;
+  if (!o.reference_path.empty() && a.has("--reference-spp"))
+    warn("--reference-spp is ignored: the reference is read from " + o.reference_path);
+  if (auto n = get_int(a, "--lens-samples", 256, 1 << 20)) o.lens_samples = *n;
+  if (auto n = get_int(a, "--fft-stride", 1, 4096)) o.fft_stride = *n;
+  if (auto n = get_int(a, "--bounces", 0, 64)) o.bounces = *n;
+  o.noise_floor = a.has("--noise-floor");
+  o.quiet = a.has("--quiet");
+  return o;
+}
+
+// A progress bar on stderr, shown only once the work has run for a second.
+class ProgressBar {
+ public:
+  ProgressBar(bool quiet, std::string label) : quiet_(quiet), label_(std::move(label)), start_(Clock::now()) {}
+  ~ProgressBar() { finish(); }
+  void update(float fraction) {
+    if (quiet_) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    const double elapsed = seconds_since(start_);
+    if (elapsed < 1.0) return;
+    const int percent = std::clamp(int(fraction * 100.0f), 0, 100);
+    if (percent == last_percent_) return;
+    last_percent_ = percent;
+    const int width = 30, filled = percent * width / 100;
+    std::fprintf(stderr, "\r%-10s [%.*s%*s] %3d%% %6.1fs", label_.c_str(), filled, "==============================",
+                 width - filled, "", percent, elapsed);
+    std::fflush(stderr);
+    shown_ = true;
+  }
+  void finish() {
+    if (shown_) std::fprintf(stderr, "\n");
+    shown_ = false;
+  }
+
+ private:
+  bool quiet_;
+  std::string label_;
+  Clock::time_point start_;
+  std::mutex mutex_;
+  int last_percent_ = -1;
+  bool shown_ = false;
+};
+
+Image read_reference(const std::string& path, int width, int height) {
+  ExrFile ref;
+  try {
+    ref = read_exr(path);
+  } catch (const InputError& e) {
+    throw InputError("--reference", "", e.what());
+  }
+  const ExrChannel* r = ref.find("R");
+  const ExrChannel* g = ref.find("G");
+  const ExrChannel* b = ref.find("B");
+  if (!r || !g || !b) throw InputError("--reference", path, "has no R, G, B channels");
+  if (ref.width != width || ref.height != height)
+    throw InputError("--reference", path,
+                     "is " + std::to_string(ref.width) + "x" + std::to_string(ref.height) + ", the validation image is " +
+                         std::to_string(width) + "x" + std::to_string(height) + " (set --width/--height to match)");
+  Image img(width, height, 3);
+  for (size_t p = 0; p < img.pixel_count(); ++p) {
+    img.pixels[p * 3 + 0] = r->values[p];
+    img.pixels[p * 3 + 1] = g->values[p];
+    img.pixels[p * 3 + 2] = b->values[p];
+  }
+  return img;
+}
+
+void check_map(const Image& map, int width, int height, const char* name) {
+  if (map.width != width || map.height != height || map.channels < 1 ||
+      map.pixels.size() != size_t(width) * size_t(height) * size_t(map.channels))
+    throw std::runtime_error(std::string("analyze returned a ") + name + " map of " + std::to_string(map.width) + "x" +
+                             std::to_string(map.height) + ", expected " + std::to_string(width) + "x" +
+                             std::to_string(height));
+}
+
+Image first_channel(const Image& img) {
+  Image out(img.width, img.height, 1);
+  for (size_t p = 0; p < img.pixel_count(); ++p) out.pixels[p] = img.pixels[p * size_t(img.channels)];
+  return out;
+}
+
+// ---- pictures (core/false_color.h: viridis, legend in real units, one scale per pair) -------
+
+// Measured bandwidth is known at the strided interior pixels: each stands for the stride x stride
+// block it starts; the border band stays -1 (no data).
+Image fill_strided(const BandwidthMap& measured) {
+  Image out = measured.bandwidth;
+  const int s = measured.stride, half = kBandwidthWindow / 2;
+  if (s == 1) return out;
+  for (int y = half; y < out.height; ++y)
+    for (int x = half; x < out.width; ++x) {
+      if (!bandwidth_interior(out, x, y)) continue;
+      const int mx = half + (x - half) / s * s, my = half + (y - half) / s * s;
+      out.at(x, y, 0) = measured.bandwidth.at(mx, my, 0);
+    }
+  return out;
+}
+
+Image occluded_or_not(const Image& counts) {
+  Image out(counts.width, counts.height, 1);
+  for (size_t p = 0; p < counts.pixel_count(); ++p) out.pixels[p] = counts.pixels[p * size_t(counts.channels)] > 0.0f ? 1.0f : 0.0f;
+  return out;
+}
+
+void write_pictures(const std::string& dir, const BandwidthMap& measured_bandwidth, const Image& predicted_bandwidth,
+                    const Image& measured_variance, const Image& predicted_variance, const Image& truth_map,
+                    const Image& predicted_occlusion, bool pinhole) {
+  const fs::path d(dir);
+  const Image filled = fill_strided(measured_bandwidth);
+  // -1 marks the pixels too close to a border for a window: no data, outside the scale.
+  FalseColorScale bw = auto_scale({&filled, &predicted_bandwidth}, false, "cycles/px",
+                                  "image bandwidth, 98th percentile", -0.5f);
+  bw.lo = std::min(bw.lo, 0.0f);
+  write_side_by_side_png((d / "bandwidth.png").string(), filled, predicted_bandwidth, bw);
+  const FalseColorScale lv = auto_scale({&measured_variance, &predicted_variance}, true, "var / (L^2 + 0.01)",
+                                        "lens variance, relative");
+  write_side_by_side_png((d / "lens_variance.png").string(), measured_variance, predicted_variance, lv);
+  FalseColorScale oc;
+  oc.lo = 0.0f;
+  oc.hi = 1.0f;
+  oc.unit = "1 = yes";
+  oc.title = "partially occluded";
+  Image truth = truth_map;
+  if (pinhole) std::fill(truth.pixels.begin(), truth.pixels.end(), kFalseColorNoData);  // nothing to measure
+  write_side_by_side_png((d / "occlusion.png").string(), truth, occluded_or_not(predicted_occlusion), oc,
+                         pinhole ? "measured (pinhole: none)" : "measured (brute force)", "predicted (occluders > 0)");
+}
+
+nlohmann::ordered_json rays_json(const RayCounts& r) {
+  nlohmann::ordered_json j;
+  j["camera"] = r.camera;
+  j["shadow"] = r.shadow;
+  j["bounce"] = r.bounce;
+  return j;
+}
+
+}  // namespace
+
+const std::vector<FlagSpec>& validate_flags() {
+  static const std::vector<FlagSpec> flags = [] {
+    std::vector<FlagSpec> all = camera_flags();
+    for (const FlagSpec& f : analysis_flags()) all.push_back(f);
+    const std::vector<FlagSpec> own = {
+        {"--reference", "REF.exr", "reference image (R, G, B at the validation size); default: a stratified render"},
+        {"--reference-spp", "N", "samples per pixel of the rendered reference (default 1024)"},
+        {"--lens-samples", "N", "stratified lens samples per pixel centre for the lens variance and occlusion truth, >= 256 (default 256)"},
+        {"--fft-stride", "S", "measure the 64x64 FFT bandwidth every S pixels (default: 1, or the smallest S that keeps it to 262144 windows: 1 up to 640x480)"},
+        {"--noise-floor", nullptr, "also measure the path tracer's own variance at the lens centre and compare the excess over it (doubles the lens paths)"},
+        {"--bounces", "N", "indirect bounces of the reference and lens paths (default 0: direct light, as the paper's figures; match a --reference's)"},
+        {"--seed", "S", "seed of the reference, the analysis and the lens samples (default 0)"},
+        {"--threads", "T", "worker threads, 0 = all cores (default 0)"},
+        {"--quiet", nullptr, "no progress and no summary"},
+        {"--outfile", "DIR", "output directory (also -o), created if needed; required"},
+        {"--help", nullptr, "print this help"},
+    };
+    all.insert(all.end(), own.begin(), own.end());
+    return all;
+  }();
+  return flags;
+}
+
+int run_validate(const std::vector<std::string>& args) {
+  const ParsedArgs parsed = parse_flags("validate", args, validate_flags());
+  if (parsed.has("--help")) {
+    std::printf("%s", command_help("validate", "SCENE [flags] -o DIR", validate_flags()).c_str());
+    return 0;
+  }
+  const auto t_start = Clock::now();
+  const ValidateOptions o = parse_validate_options(parsed);
+  auto say = [&](const std::string& line) {
+    if (!o.quiet) std::fprintf(stderr, "fdof validate: %s\n", line.c_str());
+  };
+
+  const Scene scene = load_scene(o.scene);
+  const auto context = make_scene_context(scene);
+  const ResolvedCamera cam = resolve_camera(scene, *context, o.camera);
+  const Camera& camera = cam.camera;
+  const int w = camera.width, h = camera.height;
+
+  // Check the cheap inputs before any expensive work.
+  Image reference_rgb;
+  if (!o.reference_path.empty()) reference_rgb = read_reference(o.reference_path, w, h);
+  const fs::path dir(o.output_dir);
+  {
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec || !fs::is_directory(dir))
+      throw InputError("--outfile", o.output_dir, ec ? "cannot create the directory: " + ec.message() : "is not a directory");
+  }
+  const auto out = [&](const std::string& name) { return (dir / name).string(); };
+  std::vector<std::string> files;
+
+  nlohmann::ordered_json seconds;
+  nlohmann::ordered_json samples;
+
+  // 1. Reference.
+  auto t0 = Clock::now();
+  if (reference_rgb.pixels.empty()) {
+    say("reference " + std::to_string(w) + "x" + std::to_string(h) + ", " + std::to_string(o.reference_spp) + " spp");
+    RenderParams rp;
+    rp.width = w;
+    rp.height = h;
+    rp.spp = o.reference_spp;
+    rp.bounces = o.bounces;
+    rp.seed = o.params.seed;
+    rp.threads = o.params.threads;
+    ProgressBar bar(o.quiet, "reference");
+    const RenderResult r = render_stratified(*context, camera, rp, [&](float f) { bar.update(f); });
+    bar.finish();
+    reference_rgb = beauty_rgb(r.beauty);
+    RenderMetadata meta;
+    meta.scene = o.scene;
+    meta.method = "stratified";
+    meta.focus_distance = cam.lens.focus_distance;
+    meta.aperture_diameter = cam.lens.aperture_diameter;
+    meta.fstop = cam.fstop;
+    meta.blades = cam.lens.blades;
+    meta.blade_rotation = cam.lens.blade_rotation;
+    meta.seed = rp.seed;
+    meta.bounces = rp.bounces;
+    write_exr(out("reference.exr"), make_render_exr(r, meta));
+    files.push_back("reference.exr");
+    samples["reference_spp"] = o.reference_spp;
+    samples["reference_rays"] = rays_json(r.stats.rays);
+  } else {
+    samples["reference_spp"] = nullptr;
+  }
+  seconds["reference"] = seconds_since(t0);
+  const Image reference_lum = luminance_image(reference_rgb);
+
+  // 2. Predictions.
+  say("analysis, grid " + std::to_string(o.params.grid));
+  t0 = Clock::now();
+  const AnalysisMaps maps = analyze(*context, camera, o.params);
+  seconds["analysis"] = seconds_since(t0);
+  check_map(maps.bandwidth, w, h, "bandwidth");
+  check_map(maps.lens_variance, w, h, "lens_variance");
+  check_map(maps.occlusion, w, h, "occlusion");
+  const Image predicted_bandwidth = first_channel(maps.bandwidth);
+  const Image predicted_variance = first_channel(maps.lens_variance);
+  const Image predicted_occlusion = first_channel(maps.occlusion);
+
+  // 3. Image bandwidth.
+  const int stride = o.fft_stride > 0 ? o.fft_stride : auto_bandwidth_stride(w, h, kDefaultMaxWindows);
+  say("64x64 windowed FFTs every " + std::to_string(stride) + " pixels");
+  t0 = Clock::now();
+  const BandwidthMap measured_bandwidth = measure_bandwidth_map(reference_lum, stride, o.params.threads);
+  seconds["bandwidth_measurement"] = seconds_since(t0);
+  const BandwidthComparison bw = compare_bandwidth(measured_bandwidth.bandwidth, predicted_bandwidth);
+  if (bw.pixels == 0)
+    warn("the image has no interior pixel (at least 32 pixels from every border): no bandwidth measured");
+
+  // 4 and 5. Lens variance and the occlusion truth, from the same lens rays.
+  say(std::to_string(o.lens_samples) + " lens samples per pixel");
+  t0 = Clock::now();
+  LensMaps lens;
+  {
+    ProgressBar bar(o.quiet, "lens");
+    LensMeasureParams lp;
+    lp.samples = o.lens_samples;
+    lp.seed = o.params.seed;
+    lp.threads = o.params.threads;
+    lp.noise_floor = o.noise_floor;
+    lens = measure_lens_maps(*context, camera, TraceSettings{o.bounces}, reference_lum, lp, [&](float f) { bar.update(f); });
+  }
+  seconds["lens_measurement"] = seconds_since(t0);
+  const LensVarianceComparison lv = compare_lens_variance(lens.variance, predicted_variance);
+  // The variance over the lens beyond the path tracer's own noise, floored at 0.
+  Image excess;
+  LensVarianceComparison lx;
+  double floor_median = 0.0;
+  if (o.noise_floor) {
+    excess = lens.variance;
+    std::vector<double> floors;
+    for (size_t p = 0; p < excess.pixel_count(); ++p) {
+      excess.pixels[p] = std::max(0.0f, lens.variance.pixels[p] - lens.noise_floor.pixels[p]);
+      floors.push_back(lens.noise_floor.pixels[p]);
+    }
+    std::nth_element(floors.begin(), floors.begin() + long(floors.size() / 2), floors.end());
+    floor_median = floors.empty() ? 0.0 : floors[floors.size() / 2];
+    lx = compare_lens_variance(excess, predicted_variance);
+  }
+  const bool pinhole = !(camera.aperture_radius > 0.0f);
+  const OcclusionComparison oc = compare_occlusion(lens.occluded, predicted_occlusion);
+
+  // 6. Pictures, maps and the summary.
+  t0 = Clock::now();
+  write_png_tonemapped(out("reference.png"), reference_rgb);
+  write_pictures(o.output_dir, measured_bandwidth, predicted_bandwidth, lens.variance, predicted_variance, lens.occluded,
+                 predicted_occlusion, pinhole);
+  if (o.noise_floor) {
+    const FalseColorScale scale = auto_scale({&excess, &predicted_variance}, true, "var / (L^2 + 0.01)",
+                                             "lens variance above the noise floor, relative");
+    write_side_by_side_png(out("lens_variance_excess.png"), excess, predicted_variance, scale, "measured - noise floor",
+                           "predicted");
+    files.push_back("lens_variance_excess.png");
+  }
+  ExrFile exr;
+  exr.width = w;
+  exr.height = h;
+  exr.add_image(measured_bandwidth.bandwidth, {"bandwidth_measured.Y"});
+  exr.add_image(predicted_bandwidth, {"bandwidth_predicted.Y"});
+  exr.add_image(lens.variance, {"lens_variance_measured.Y"});
+  exr.add_image(predicted_variance, {"lens_variance_predicted.Y"});
+  exr.add_image(lens.occluded, {"occlusion_measured.Y"});
+  exr.add_image(predicted_occlusion, {"occlusion_predicted.Y"});
+  if (o.noise_floor) exr.add_image(lens.noise_floor, {"lens_noise_floor_measured.Y"});
+  exr.add_image(reference_lum, {"reference_luminance.Y"});
+  exr.attributes["scene"] = o.scene;
+  write_exr(out("maps.exr"), exr);
+  for (const char* f : {"reference.png", "bandwidth.png", "lens_variance.png", "occlusion.png", "maps.exr"}) files.push_back(f);
+  seconds["output"] = seconds_since(t0);
+  seconds["total"] = seconds_since(t_start);
+
+  samples["lens_samples_per_pixel"] = lens.samples;
+  samples["lens_paths"] = uint64_t(w) * uint64_t(h) * uint64_t(lens.samples) * (o.noise_floor ? 2u : 1u);
+  samples["lens_rays"] = rays_json(lens.rays);
+  samples["occlusion_rays"] = lens.occlusion_rays;
+  samples["fft_windows"] = measured_bandwidth.measured;
+  samples["analysis_image_samples"] = maps.image_samples;
+  samples["analysis_primary_rays"] = maps.primary_rays;
+  samples["analysis_rays"] = maps.analysis_rays;
+
+  nlohmann::ordered_json j;
+  j["scene"] = o.scene;
+  j["width"] = w;
+  j["height"] = h;
+  j["bandwidth_conservative_fraction"] = bw.conservative_fraction;
+  j["bandwidth_median_ratio"] = bw.median_ratio;
+  j["lens_variance_spearman"] = lv.spearman;
+  j["lens_variance_conservative_fraction"] = lv.conservative_fraction;
+  if (o.noise_floor) {
+    j["lens_variance_noise_floor_median"] = floor_median;
+    j["lens_variance_excess_spearman"] = lx.spearman;
+    j["lens_variance_excess_conservative_fraction"] = lx.conservative_fraction;
+  }
+  j["occlusion_recall"] = oc.recall;
+  j["occlusion_precision"] = oc.precision;
+  nlohmann::ordered_json counts;
+  counts["bandwidth_pixels"] = bw.pixels;
+  counts["bandwidth_pixels_measured_positive"] = bw.positive;
+  counts["lens_variance_pixels"] = lv.pixels;
+  counts["occlusion_pixels"] = oc.pixels;
+  counts["occlusion_true"] = oc.truth;
+  counts["occlusion_predicted"] = oc.predicted;
+  counts["occlusion_true_positive"] = oc.true_positive;
+  j["pixels"] = counts;
+  nlohmann::ordered_json notes = nlohmann::ordered_json::array();
+  notes.push_back(
+      "bandwidth: radial 98th percentile of the non-DC power of a 64x64 Hann-windowed FFT of the reference luminance, "
+      "cycles per pixel, at interior pixels (>= 32 from every border) every fft_stride pixels; Hann leakage puts a "
+      "pure tone on bin (k, 0) at |(k+1, 1)|/64, about one bin high");
+  notes.push_back("lens variance: unbiased sample variance of the path luminance over the lens samples through the pixel "
+                  "centre (path-tracing noise included), divided by (L^2 + 0.01), L the reference luminance");
+  notes.push_back("occlusion truth: the same lens rays' first hits are not all on the centre ray's mesh within 10% of its "
+                  "view depth (misses count as another surface)");
+  if (pinhole)
+    notes.push_back("the aperture is 0: no pixel is partially occluded, so occlusion_recall = 1 by convention "
+                    "(precision = 1 only if nothing is predicted)");
+  if (oc.truth == 0 && !pinhole) notes.push_back("no pixel is partially occluded: occlusion_recall = 1 by convention");
+  if (oc.predicted == 0) notes.push_back("no pixel is predicted occluded: occlusion_precision = 1 by convention");
+  j["notes"] = notes;
+
+  nlohmann::ordered_json cj;
+  cj["name"] = cam.scene_camera.name;
+  cj["focus_distance"] = cam.lens.focus_distance;
+  cj["autofocused"] = cam.autofocused;
+  cj["aperture_diameter"] = cam.lens.aperture_diameter;
+  cj["fstop"] = cam.fstop;
+  cj["blades"] = cam.lens.blades;
+  cj["blade_rotation"] = cam.lens.blade_rotation;
+  cj["yfov"] = camera.yfov;
+  j["camera"] = cj;
+
+  nlohmann::ordered_json pj;
+  pj["grid"] = o.params.grid;
+  pj["max_image_spp"] = o.params.max_image_spp;
+  pj["min_image_spp"] = o.params.min_image_spp;
+  pj["max_lens_spp"] = o.params.max_lens_spp;
+  pj["target_error"] = o.params.target_error;
+  pj["spectrum_samples"] = o.params.spectrum_samples;
+  pj["seed"] = o.params.seed;
+  pj["threads"] = o.params.threads;
+  pj["reference"] = o.reference_path.empty() ? nlohmann::ordered_json("rendered") : nlohmann::ordered_json(o.reference_path);
+  pj["reference_spp"] = o.reference_path.empty() ? nlohmann::ordered_json(o.reference_spp) : nlohmann::ordered_json(nullptr);
+  pj["lens_samples"] = o.lens_samples;
+  pj["bounces"] = o.bounces;
+  pj["noise_floor"] = o.noise_floor;
+  pj["fft_window"] = kBandwidthWindow;
+  pj["fft_stride"] = stride;
+  pj["bandwidth_percentile"] = kBandwidthPercentile;
+  pj["occlusion_depth_tolerance"] = 0.1;
+  j["parameters"] = pj;
+  j["samples"] = samples;
+  j["seconds"] = seconds;
+  nlohmann::ordered_json stages;
+  for (const StageTime& s : maps.stages) stages[s.name] = s.seconds;
+  j["analysis_stages"] = stages;
+  files.push_back("validation.json");
+  j["files"] = files;
+  write_text_file(out("validation.json"), j.dump(2) + "\n");
+
+  if (!o.quiet) {
+    std::printf("validation of %s, %dx%d, focus %.4g m, aperture %.4g m (f/%.3g), written to %s\n", o.scene.c_str(), w, h,
+                double(cam.lens.focus_distance), double(cam.lens.aperture_diameter), double(cam.fstop),
+                o.output_dir.c_str());
+    std::printf("  bandwidth:     prediction >= measurement at %.1f%% of %zu interior pixels (stride %d); median "
+                "predicted/measured %.3g over %zu\n",
+                100.0 * bw.conservative_fraction, bw.pixels, stride, bw.median_ratio, bw.positive);
+    std::printf("  lens variance: Spearman %.3f; prediction >= measurement at %.1f%% of %zu pixels (%d lens samples)\n",
+                lv.spearman, 100.0 * lv.conservative_fraction, lv.pixels, lens.samples);
+    if (o.noise_floor)
+      std::printf("  above noise:   Spearman %.3f; prediction >= measured - noise floor at %.1f%% (median noise floor %.3g)\n",
+                  lx.spearman, 100.0 * lx.conservative_fraction, floor_median);
+    std::printf("  occlusion:     recall %.3f, precision %.3f (%zu truly occluded, %zu predicted, %zu both)%s\n", oc.recall,
+                oc.precision, oc.truth, oc.predicted, oc.true_positive, pinhole ? " - pinhole: recall 1 by convention" : "");
+    std::printf("  seconds:       reference %.2f, analysis %.2f, FFT %.2f, lens %.2f, total %.2f\n",
+                seconds["reference"].get<double>(), seconds["analysis"].get<double>(),
+                seconds["bandwidth_measurement"].get<double>(), seconds["lens_measurement"].get<double>(),
+                seconds["total"].get<double>());
+  }
+  return 0;
+}
+
+}  // namespace fdof::cli

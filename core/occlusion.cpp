@@ -1,0 +1,98 @@
+#include "core/occlusion.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/integrator.h"
+
+namespace fdof {
+
+OcclusionGrid find_occluders(const Image& depth, const Camera& camera, int grid, int threads) {
+  OcclusionGrid out;
+  const int w = depth.width, h = depth.height;
+  out.grid = grid;
+  out.cells_x = (w + grid - 1) / grid;
+  out.cells_y = (h + grid - 1) / grid;
+  const size_t cells = size_t(out.cells_x) * size_t(out.cells_y);
+  out.count.assign(cells, 0);
+  out.widest.assign(cells, OccluderRef{});
+  out.sharpest.assign(cells, OccluderRef{});
+  if (camera.aperture_radius <= 0.0f) return out;
+
+  // Per cell: the discontinuity with the widest and the sharpest circle, and the farthest depth
+  // in the cell (a target is behind an occluder if any of its pixels is).
+  std::vector<OccluderRef> src_wide(cells), src_sharp(cells);
+  std::vector<float> cell_far(cells, 0.0f);
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(0, out.cells_y, [&](int cy) {
+      for (int cx = 0; cx < out.cells_x; ++cx) {
+        const size_t c = size_t(cy) * out.cells_x + cx;
+        OccluderRef wide, sharp;
+        sharp.radius = 3e38f;
+        float far = 0.0f;
+        for (int y = cy * grid; y < std::min(h, (cy + 1) * grid); ++y)
+          for (int x = cx * grid; x < std::min(w, (cx + 1) * grid); ++x) {
+            const float z = depth.at(x, y, 0);
+            far = std::max(far, z);
+            if (z >= kMissDepth) continue;
+            const float threshold = z * (1.0f + kDepthJump);
+            const bool edge = (x > 0 && depth.at(x - 1, y, 0) > threshold) || (x + 1 < w && depth.at(x + 1, y, 0) > threshold) ||
+                              (y > 0 && depth.at(x, y - 1, 0) > threshold) || (y + 1 < h && depth.at(x, y + 1, 0) > threshold);
+            if (!edge) continue;
+            const float r = 0.5f * coc_diameter_pixels(camera, z);
+            if (r > wide.radius || wide.source_cell < 0) wide = {z, r, int(c)};
+            if (r < sharp.radius) sharp = {z, r, int(c)};
+          }
+        cell_far[c] = far;
+        src_wide[c] = wide;
+        src_sharp[c] = sharp.source_cell >= 0 ? sharp : OccluderRef{};
+      }
+    });
+  });
+  std::vector<int> sources;
+  for (size_t c = 0; c < cells; ++c)
+    if (src_wide[c].source_cell >= 0) sources.push_back(int(c));
+  out.discontinuity_cells = sources.size();
+  if (sources.empty()) return out;
+
+  // Scatter each source over its circle, in parallel over bands of target rows (each band
+  // writes only its own rows, so no two threads touch the same cell).
+  const float slack = 0.7071f * float(grid);  // half the cell diagonal: the edge may be anywhere in its cell
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, out.cells_y, 4), [&](const tbb::blocked_range<int>& band) {
+      for (int s : sources) {
+        const int sx = s % out.cells_x, sy = s / out.cells_x;
+        const OccluderRef& wide = src_wide[size_t(s)];
+        const OccluderRef& sharp = src_sharp[size_t(s)];
+        const float reach = wide.radius + slack;  // pixels
+        const int r_cells = int(std::ceil(reach / float(grid)));
+        const int y0 = std::max(band.begin(), sy - r_cells), y1 = std::min(band.end() - 1, sy + r_cells);
+        for (int ty = y0; ty <= y1; ++ty) {
+          const float dy = float(ty - sy) * float(grid);
+          const float span2 = reach * reach - dy * dy;
+          if (span2 < 0.0f) continue;
+          const int half = int(std::floor(std::sqrt(span2) / float(grid)));
+          for (int tx = std::max(0, sx - half); tx <= std::min(out.cells_x - 1, sx + half); ++tx) {
+            const size_t t = size_t(ty) * out.cells_x + tx;
+            // The target must not lie in front of the occluder.
+            if (cell_far[t] < wide.depth * (1.0f - kDepthJump)) continue;
+            if (out.count[t] < 0xffff) ++out.count[t];
+            if (out.widest[t].source_cell < 0 || wide.radius > out.widest[t].radius) out.widest[t] = wide;
+            const float d2 = float(tx - sx) * float(tx - sx) * float(grid * grid) + dy * dy;
+            if (d2 <= (sharp.radius + slack) * (sharp.radius + slack) &&
+                (out.sharpest[t].source_cell < 0 || sharp.radius < out.sharpest[t].radius))
+              out.sharpest[t] = sharp;
+          }
+        }
+      }
+    });
+  });
+  return out;
+}
+
+}  // namespace fdof

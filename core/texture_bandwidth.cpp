@@ -1,0 +1,294 @@
+#include "core/texture_bandwidth.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <string>
+
+#include "core/error.h"
+
+namespace fdof {
+namespace {
+
+// Squares of luminances up to this stay finite in float, and so do sums of a few of them.
+constexpr float kMaxLuminance = 1e15f;
+constexpr size_t kMaxTexels = size_t(1) << 28;
+
+float texel_luminance(const Texture& texture, int x, int y) {
+  const glm::vec4 c = texture_texel(texture, x, y);
+  const float l = 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z;
+  if (!std::isfinite(l)) return 0.0f;
+  return std::clamp(l, -kMaxLuminance, kMaxLuminance);
+}
+
+// Number of level-0 texels that texel i of a level with n texels (along one axis) covers.
+inline int texel_extent(int size0, int n, int level, int i) {
+  return i == n - 1 ? size0 - (i << level) : (1 << level);
+}
+
+// Children of texel p of the coarser level, along one axis: [first, end).
+inline void children(int p, int n_coarse, int n_fine, int& first, int& end) {
+  first = 2 * p;
+  end = p == n_coarse - 1 ? n_fine : first + 2;
+}
+
+struct LevelGeometry {
+  int size0_x, size0_y;  // level 0
+  int nx, ny;            // this level (the finer one of a reduction)
+  int px, py;            // the next coarser level
+  int level;
+};
+
+// One reduction of level g.level to the next: for each parent, the area-weighted mean and
+// variance of its children, and the children's detail energy (their variance about the parent).
+// lum(x, y) and var(x, y) read the children.
+template <class Lum, class Var>
+void reduce_level(const LevelGeometry& g, const Lum& lum, const Var& var, std::vector<float>& parent_mean,
+                  std::vector<float>& parent_variance, std::vector<float>& child_energy,
+                  std::vector<float>& parent_energy) {
+  parent_mean.assign(size_t(g.px) * size_t(g.py), 0.0f);
+  parent_variance.assign(size_t(g.px) * size_t(g.py), 0.0f);
+  child_energy.assign(size_t(g.nx) * size_t(g.ny), 0.0f);
+  parent_energy.assign(size_t(g.px) * size_t(g.py), 0.0f);
+  // Each parent row is independent; small levels run inline (one chunk).
+  const size_t grain = std::max<size_t>(1, size_t(16384) / size_t(std::max(1, g.nx)));
+  tbb::parallel_for(tbb::blocked_range<int>(0, g.py, grain), [&](const tbb::blocked_range<int>& rows) {
+    for (int py = rows.begin(); py < rows.end(); ++py) {
+      int y0, y1;
+      children(py, g.py, g.ny, y0, y1);
+      for (int px = 0; px < g.px; ++px) {
+        int x0, x1;
+        children(px, g.px, g.nx, x0, x1);
+        double l[9] = {}, v[9] = {}, a[9] = {};
+        int k = 0;
+        double area = 0.0;
+        for (int y = y0; y < y1; ++y) {
+          const double ay = texel_extent(g.size0_y, g.ny, g.level, y);
+          for (int x = x0; x < x1; ++x, ++k) {
+            l[k] = lum(x, y);
+            v[k] = var(x, y);
+            a[k] = ay * double(texel_extent(g.size0_x, g.nx, g.level, x));
+            area += a[k];
+          }
+        }
+        // Offsets from the first child: equal children give exactly that child's value and
+        // exactly zero variance, and large means do not swamp small variations.
+        const double ref = l[0];
+        double shift = 0.0;
+        for (int i = 0; i < k; ++i) shift += a[i] * (l[i] - ref);
+        const double mean = ref + shift / area;
+        double energy = 0.0, inner = 0.0;
+        for (int i = 0; i < k; ++i) {
+          const double d = l[i] - mean;
+          energy += a[i] * d * d;
+          inner += a[i] * v[i];
+        }
+        energy /= area;
+        inner /= area;
+        const size_t p = size_t(py) * size_t(g.px) + size_t(px);
+        parent_mean[p] = float(mean);
+        parent_variance[p] = float(inner + energy);
+        parent_energy[p] = float(energy);
+        for (int y = y0; y < y1; ++y) {
+          float* row = child_energy.data() + size_t(y) * size_t(g.nx);
+          for (int x = x0; x < x1; ++x) row[x] = float(energy);
+        }
+      }
+    }
+  });
+}
+
+// Max of `fine` (level with nx x ny texels) over each texel of the next coarser level.
+std::vector<float> reduce_max(const std::vector<float>& fine, int nx, int ny, int px, int py) {
+  std::vector<float> coarse(size_t(px) * size_t(py), 0.0f);
+  for (int cy = 0; cy < py; ++cy) {
+    int y0, y1;
+    children(cy, py, ny, y0, y1);
+    for (int cx = 0; cx < px; ++cx) {
+      int x0, x1;
+      children(cx, px, nx, x0, x1);
+      float m = 0.0f;
+      for (int y = y0; y < y1; ++y) {
+        for (int x = x0; x < x1; ++x) m = std::max(m, fine[size_t(y) * size_t(nx) + size_t(x)]);
+      }
+      coarse[size_t(cy) * size_t(px) + size_t(cx)] = m;
+    }
+  }
+  return coarse;
+}
+
+// Level `m`'s texels that the footprint touches along one axis: 1 or 2 distinct indices.
+struct Span {
+  int index[2] = {0, 0};
+  int count = 1;
+};
+
+// coordinate: uv component; footprint_texels: side of the footprint (>= 0, and <= 2^m unless
+// the level has a single texel along the axis).
+Span footprint_span(float coordinate, float footprint_texels, int size0, int n, int m) {
+  Span span;
+  if (n <= 1) return span;
+  const double u = std::isfinite(coordinate) ? double(coordinate) : 0.0;
+  const double centre = (u - std::floor(u)) * double(size0);
+  const double half = 0.5 * double(footprint_texels);
+  // Level-0 texels the square overlaps with positive length; a point still touches its texel.
+  const double first = std::floor(centre - half);
+  const double last = std::max(first, std::ceil(centre + half) - 1.0);
+  auto level_index = [&](double texel) {
+    const double wrapped = texel - double(size0) * std::floor(texel / double(size0));
+    const int x = std::clamp(int(wrapped), 0, size0 - 1);
+    return std::min(x >> m, n - 1);
+  };
+  span.index[0] = level_index(first);
+  span.index[1] = level_index(last);
+  span.count = span.index[0] == span.index[1] ? 1 : 2;
+  return span;
+}
+
+// Finest level whose texels span the footprint, capped at the top level.
+int footprint_level(int levels, float footprint_texels) {
+  int m = 0;
+  while (m < levels - 1 && double(1 << m) < double(footprint_texels)) ++m;
+  return m;
+}
+
+float sanitized_footprint(float footprint_texels) {
+  return footprint_texels > 0.0f ? footprint_texels : 0.0f;  // NaN and negatives: a point
+}
+
+}  // namespace
+
+float detail_level_bandwidth(int level) { return std::ldexp(0.5f, -level); }
+
+TextureBandwidth make_texture_bandwidth(const Texture& texture) {
+  TextureBandwidth bw;
+  if (texture.width <= 0 || texture.height <= 0) return bw;
+  if (size_t(texture.width) * size_t(texture.height) > kMaxTexels) {
+    throw InputError(texture.name, "texture bandwidth",
+                     "texture of " + std::to_string(texture.width) + "x" + std::to_string(texture.height) +
+                         " texels is larger than 2^28 texels");
+  }
+  const int w = texture.width, h = texture.height;
+  bw.width = w;
+  bw.height = h;
+  for (int l = 0;; ++l) {
+    const int lw = std::max(1, w >> l), lh = std::max(1, h >> l);
+    bw.level_width.push_back(lw);
+    bw.level_height.push_back(lh);
+    if (lw == 1 && lh == 1) break;
+  }
+  const int levels = int(bw.level_width.size());
+  bw.detail_energy.resize(size_t(levels));
+  bw.level_mean.resize(size_t(levels));
+  bw.level_variance.resize(size_t(levels));
+  bw.max_energy.resize(size_t(levels));
+  bw.detail_energy[size_t(levels - 1)].assign(1, 0.0f);
+
+  if (levels == 1) {
+    bw.mean_luminance = texel_luminance(texture, 0, 0);
+    return bw;
+  }
+
+  std::vector<std::vector<float>> parent_energy(static_cast<size_t>(levels));  // per l: at level l + 1
+  for (int l = 0; l + 1 < levels; ++l) {
+    const LevelGeometry g{w, h, bw.level_width[l], bw.level_height[l], bw.level_width[l + 1],
+                          bw.level_height[l + 1], l};
+    if (l == 0) {
+      reduce_level(
+          g, [&](int x, int y) { return double(texel_luminance(texture, x, y)); },
+          [](int, int) { return 0.0; }, bw.level_mean[1], bw.level_variance[1], bw.detail_energy[0],
+          parent_energy[0]);
+    } else {
+      const float* mean = bw.level_mean[size_t(l)].data();
+      const float* variance = bw.level_variance[size_t(l)].data();
+      const size_t nx = size_t(g.nx);
+      reduce_level(
+          g, [&](int x, int y) { return double(mean[size_t(y) * nx + size_t(x)]); },
+          [&](int x, int y) { return double(variance[size_t(y) * nx + size_t(x)]); },
+          bw.level_mean[size_t(l + 1)], bw.level_variance[size_t(l + 1)], bw.detail_energy[size_t(l)],
+          parent_energy[size_t(l)]);
+    }
+  }
+  bw.mean_luminance = bw.level_mean[size_t(levels - 1)][0];
+
+  // Max pyramids, one per detail level, from level l + 2 up; the levels are independent.
+  tbb::parallel_for(0, levels - 1, [&](int l) {
+    const std::vector<float>* fine = &parent_energy[size_t(l)];
+    for (int m = l + 1; m + 1 < levels; ++m) {
+      bw.max_energy[size_t(l)].push_back(
+          reduce_max(*fine, bw.level_width[m], bw.level_height[m], bw.level_width[m + 1], bw.level_height[m + 1]));
+      fine = &bw.max_energy[size_t(l)].back();
+    }
+  });
+  return bw;
+}
+
+float local_texture_bandwidth(const TextureBandwidth& bw, glm::vec2 uv, float footprint_texels,
+                              float relative_threshold) {
+  const int levels = int(bw.detail_energy.size());
+  if (bw.width <= 0 || bw.height <= 0 || levels == 0) return 0.0f;
+  const float footprint = sanitized_footprint(footprint_texels);
+  const int m = footprint_level(levels, footprint);
+  const int nx = bw.level_width[m], ny = bw.level_height[m];
+  const Span sx = footprint_span(uv.x, footprint, bw.width, nx, m);
+  const Span sy = footprint_span(uv.y, footprint, bw.height, ny, m);
+  const float relative = relative_threshold > 0.0f ? relative_threshold : 0.0f;
+  const float threshold = relative * bw.mean_luminance * bw.mean_luminance;
+
+  for (int l = 0; l <= m; ++l) {
+    for (int j = 0; j < sy.count; ++j) {
+      for (int i = 0; i < sx.count; ++i) {
+        const size_t x = size_t(sx.index[i]), y = size_t(sy.index[j]);
+        float energy;
+        if (l == m) {
+          energy = bw.detail_energy[size_t(m)][y * size_t(nx) + x];
+        } else if (l + 1 == m) {
+          // Constant over each parent: its first child holds the parent's value.
+          energy = bw.detail_energy[size_t(l)][2 * y * size_t(bw.level_width[l]) + 2 * x];
+        } else {
+          energy = bw.max_energy[size_t(l)][size_t(m - l - 2)][y * size_t(nx) + x];
+        }
+        if (energy > threshold) return detail_level_bandwidth(l);
+      }
+    }
+  }
+  return 0.0f;
+}
+
+float local_texture_contrast(const TextureBandwidth& bw, glm::vec2 uv, float footprint_texels) {
+  const int levels = int(bw.detail_energy.size());
+  if (bw.width <= 0 || bw.height <= 0 || levels < 2) return 0.0f;
+  const float footprint = sanitized_footprint(footprint_texels);
+  const int m = std::max(1, footprint_level(levels, footprint));
+  const int nx = bw.level_width[m], ny = bw.level_height[m];
+  const Span sx = footprint_span(uv.x, footprint, bw.width, nx, m);
+  const Span sy = footprint_span(uv.y, footprint, bw.height, ny, m);
+  const std::vector<float>& means = bw.level_mean[size_t(m)];
+  const std::vector<float>& variances = bw.level_variance[size_t(m)];
+
+  double l[4] = {}, v[4] = {}, a[4] = {};
+  int k = 0;
+  double area = 0.0;
+  for (int j = 0; j < sy.count; ++j) {
+    for (int i = 0; i < sx.count; ++i, ++k) {
+      const size_t p = size_t(sy.index[j]) * size_t(nx) + size_t(sx.index[i]);
+      l[k] = means[p];
+      v[k] = variances[p];
+      a[k] = double(texel_extent(bw.width, nx, m, sx.index[i])) * double(texel_extent(bw.height, ny, m, sy.index[j]));
+      area += a[k];
+    }
+  }
+  const double ref = l[0];
+  double shift = 0.0;
+  for (int i = 0; i < k; ++i) shift += a[i] * (l[i] - ref);
+  const double mean = ref + shift / area;
+  double variance = 0.0;
+  for (int i = 0; i < k; ++i) variance += a[i] * (v[i] + (l[i] - mean) * (l[i] - mean));
+  variance = std::max(0.0, variance / area);
+  return float(std::sqrt(variance) / (std::max(mean, 0.0) + 1e-4));
+}
+
+}  // namespace fdof

@@ -1,0 +1,222 @@
+// The Fourier analysis on scenes with known answers: what runs, what it predicts where the
+// answer is analytic, and that nothing goes non-finite at the extremes.
+#include "core/analysis.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "tests/test_scenes.h"
+
+namespace fdof {
+namespace {
+
+using testing::make_checker_texture;
+using testing::make_emitter;
+using testing::make_facing_rect;
+using testing::make_origin_camera;
+
+bool ran(const AnalysisMaps& m, const std::string& stage) {
+  return std::any_of(m.stages.begin(), m.stages.end(), [&](const StageTime& s) { return s.name == stage; });
+}
+
+void expect_finite_and_clamped(const AnalysisMaps& m, const AnalysisParams& p) {
+  for (const auto& [name, img] : analysis_layers(m)) {
+    ASSERT_EQ(img->width, m.width) << name;
+    for (float v : img->pixels) ASSERT_TRUE(std::isfinite(v)) << name;
+  }
+  for (float v : m.density.pixels) {
+    ASSERT_GE(v, p.min_image_spp * 0.999f);
+    ASSERT_LE(v, p.max_image_spp * 1.001f);
+  }
+  for (float v : m.lens_spp.pixels) {
+    ASSERT_GE(v, 1.0f);
+    ASSERT_LE(v, float(p.max_lens_spp));
+  }
+  ASSERT_TRUE(std::isfinite(m.image_samples) && std::isfinite(m.primary_rays));
+}
+
+// A lit diffuse plane at `depth` with a checker of `cells` squares across 4 m, under a point light.
+Scene make_plane_scene(float depth, int cells, bool textured) {
+  Scene scene;
+  if (textured) scene.textures.push_back(make_checker_texture(2));
+  Material m;
+  m.base_color = glm::vec3(0.8f);
+  m.base_color_texture = textured ? 0 : -1;
+  m.model = MaterialModel::specular_glossy;
+  scene.materials.push_back(m);
+  Mesh plane = make_facing_rect(-2.0f, 2.0f, -2.0f, 2.0f, depth, 0);
+  for (glm::vec2& uv : plane.uvs) uv *= float(cells) / 2.0f;
+  scene.meshes.push_back(plane);
+  PunctualLight light;
+  light.position = glm::vec3(0.0f, 0.0f, 0.0f);
+  light.intensity = depth * depth;
+  scene.lights.push_back(light);
+  finalize_scene(scene);
+  return scene;
+}
+
+AnalysisMaps run(const Scene& scene, float tan_half, int w, int h, float focus, float aperture, AnalysisParams p = {}) {
+  const auto ctx = make_scene_context(scene);
+  const Camera cam = make_camera(make_origin_camera(2.0f * std::atan(tan_half)), w, h, LensSettings{focus, aperture, 0, 0.0f});
+  return analyze(*ctx, cam, p);
+}
+
+double mean(const Image& img, int x0, int y0, int x1, int y1) {
+  double s = 0.0;
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x) s += img.at(x, y, 0);
+  return s / double((x1 - x0) * (y1 - y0));
+}
+
+TEST(Analysis, PinholeRunsNoLensStagesAndUsesOneLensSample) {
+  const Scene scene = make_plane_scene(3.0f, 40, true);
+  const AnalysisParams p;
+  const AnalysisMaps m = run(scene, 0.3f, 80, 60, 3.0f, 0.0f, p);
+  expect_finite_and_clamped(m, p);
+  EXPECT_TRUE(ran(m, "depth"));
+  EXPECT_TRUE(ran(m, "texture"));
+  EXPECT_FALSE(ran(m, "coc"));
+  EXPECT_FALSE(ran(m, "occlusion"));
+  EXPECT_FALSE(ran(m, "spectra+aperture"));
+  for (float v : m.lens_spp.pixels) ASSERT_EQ(v, 1.0f);
+  for (float v : m.lens_variance.pixels) ASSERT_EQ(v, 0.0f);
+}
+
+TEST(Analysis, UntexturedScenesSkipTheTextureStage) {
+  const AnalysisMaps m = run(make_plane_scene(3.0f, 40, false), 0.3f, 80, 60, 2.0f, 0.05f);
+  EXPECT_FALSE(ran(m, "texture"));
+  EXPECT_TRUE(ran(m, "occlusion"));
+  EXPECT_TRUE(ran(m, "spectra+aperture"));
+  // A flat, untextured, evenly lit plane: nothing varies, one lens sample does, no occluder anywhere.
+  for (float v : m.occlusion.pixels) ASSERT_EQ(v, 0.0f);
+}
+
+TEST(Analysis, InFocusCheckerBandwidthIsConservativeAndNotWasteful) {
+  // 40 squares across 4 m at 3 m, 80 px across: tan_half_x = 0.3 * 80/60 = 0.4 -> the plane spans
+  // 2 * 0.4 * 3 = 2.4 m = 80 px: a square of 0.1 m is 3.33 px, the checker's fundamental period is 2
+  // squares: 1 / 6.67 = 0.15 cycles per pixel, and its edges reach the pixel Nyquist 0.5.
+  const AnalysisMaps m = run(make_plane_scene(3.0f, 40, true), 0.3f, 80, 60, 3.0f, 0.05f);
+  const double b = mean(m.bandwidth, 20, 15, 60, 45);
+  std::printf("in-focus checker: predicted bandwidth %.3f cycles/px (fundamental 0.15)\n", b);
+  EXPECT_GE(b, 0.15);
+  EXPECT_LE(b, 3.0 * 0.5);
+}
+
+TEST(Analysis, DefocusLowersBandwidthAndRaisesLensVariance) {
+  const Scene scene = make_plane_scene(3.0f, 40, true);
+  const AnalysisMaps focused = run(scene, 0.3f, 80, 60, 3.0f, 0.1f);
+  // Focus at 0.5 m: the circle of confusion at 3 m is 0.1 * 2.5 / 1.5 * 100 px/rad = 16.7 px, two
+  // and a half checker periods, past the jinc's first zero (pi * 16.7 * 0.15 = 7.9 > 3.83).
+  const AnalysisMaps blurred = run(scene, 0.3f, 80, 60, 0.5f, 0.1f);
+  const double bf = mean(focused.bandwidth, 20, 15, 60, 45), bb = mean(blurred.bandwidth, 20, 15, 60, 45);
+  const double vf = mean(focused.lens_variance, 20, 15, 60, 45), vb = mean(blurred.lens_variance, 20, 15, 60, 45);
+  const double nf = mean(focused.lens_spp, 20, 15, 60, 45), nb = mean(blurred.lens_spp, 20, 15, 60, 45);
+  std::printf("focused: bandwidth %.3f, variance %.4g, n_l %.2f; defocused: %.3f, %.4g, %.2f\n", bf, vf, nf, bb, vb, nb);
+  // Past the main lobe of the disk's transfer the spectrum is gone: the bandwidth falls below the
+  // jinc's first zero, 1.22 / coc cycles per pixel (with room for its side lobes).
+  EXPECT_LT(bb, 1.5 * 1.22 / 16.7);
+  EXPECT_LT(bb, 0.7 * bf);
+  EXPECT_GT(vb, 10.0 * vf + 1e-6);
+  EXPECT_GT(nb, nf);
+  EXPECT_LT(nf, 2.0);  // an in-focus diffuse region needs few lens samples
+}
+
+TEST(Analysis, TargetErrorScalesLensSamplesByTheFourThirdsLaw) {
+  const Scene scene = make_plane_scene(3.0f, 40, true);
+  AnalysisParams p;
+  p.target_error = 0.02f;
+  p.max_lens_spp = 1 << 20;
+  const AnalysisMaps a = run(scene, 0.3f, 80, 60, 1.0f, 0.1f, p);
+  p.target_error = 0.01f;
+  const AnalysisMaps b = run(scene, 0.3f, 80, 60, 1.0f, 0.1f, p);
+  int checked = 0;
+  for (size_t i = 0; i < a.lens_spp.pixels.size(); ++i) {
+    if (a.lens_spp.pixels[i] <= 2.0f) continue;  // clamped at 1
+    EXPECT_NEAR(b.lens_spp.pixels[i] / a.lens_spp.pixels[i], std::pow(2.0f, 4.0f / 3.0f), 1e-3f);
+    ++checked;
+  }
+  EXPECT_GT(checked, 100);
+}
+
+TEST(Analysis, OcclusionBufferCoversTheEdgeBandWithinTheCircleOfConfusion) {
+  // An emissive half-plane x < 0 at 2 m in front of a background at 6 m, focus on the background:
+  // at the edge the circle of confusion at 2 m is 0.06 * 4 / 12 * ppr.
+  Scene scene;
+  scene.materials.push_back(make_emitter(glm::vec3(1.0f)));
+  scene.materials.push_back(make_emitter(glm::vec3(0.25f)));
+  scene.meshes.push_back(make_facing_rect(-50.0f, 0.0f, -50.0f, 50.0f, 2.0f, 0));
+  scene.meshes.push_back(make_facing_rect(-100.0f, 100.0f, -100.0f, 100.0f, 6.0f, 1));
+  finalize_scene(scene);
+  const int w = 160, h = 40;
+  const float tan_half = 0.1f;
+  const AnalysisMaps m = run(scene, tan_half, w, h, 6.0f, 0.06f);
+  const float ppr = 0.5f * float(h) / tan_half;
+  const float radius = 0.5f * 0.06f * 4.0f / 12.0f * ppr;  // 2 px
+  // The edge is at the image centre column.
+  for (int x = 0; x < w; ++x) {
+    const float d = std::abs(float(x) + 0.5f - 0.5f * float(w));
+    const float occ = m.occlusion.at(x, h / 2, 0);
+    if (d < radius) EXPECT_GT(occ, 0.0f) << "x " << x;            // inside the circle: found
+    if (d > radius + 2.0f * 4.0f + 2.0f) EXPECT_EQ(occ, 0.0f) << "x " << x;  // beyond circle + cell slack: none
+  }
+  // The lens variance is highest at the edge.
+  EXPECT_GT(m.lens_variance.at(w / 2, h / 2, 0), 10.0f * m.lens_variance.at(10, h / 2, 0) + 1e-6f);
+}
+
+TEST(Analysis, DeterministicAndIndependentOfThreads) {
+  const Scene scene = make_plane_scene(3.0f, 40, true);
+  AnalysisParams p;
+  p.threads = 1;
+  const AnalysisMaps a = run(scene, 0.3f, 80, 60, 1.5f, 0.05f, p);
+  p.threads = 2;
+  const AnalysisMaps b = run(scene, 0.3f, 80, 60, 1.5f, 0.05f, p);
+  for (const auto& [name, img] : analysis_layers(a)) {
+    const Image* other = nullptr;
+    for (const auto& [n2, i2] : analysis_layers(b))
+      if (n2 == name) other = i2;
+    EXPECT_EQ(img->pixels, other->pixels) << name;
+  }
+}
+
+TEST(Analysis, ExtremeSettingsStayFiniteAndWithinClamps) {
+  const Scene scene = make_plane_scene(3.0f, 40, true);
+  // Mirror and near-mirror materials, grazing planes and a zero-area triangle, in a second scene.
+  Scene hard = scene;
+  Material mirror;
+  mirror.base_color = glm::vec3(1.0f);
+  mirror.metallic = 1.0f;
+  mirror.roughness = 0.0f;
+  hard.materials.push_back(mirror);
+  Mesh grazing = make_facing_rect(-1.0f, 1.0f, -1.0f, 1.0f, 2.0f, 1);
+  for (glm::vec3& q : grazing.positions) q.z = -2.0f - 50.0f * (q.x + 1.0f);  // nearly edge-on
+  hard.meshes.push_back(grazing);
+  finalize_scene(hard);
+  struct Case {
+    float focus, aperture;
+    AnalysisParams p;
+  };
+  std::vector<Case> cases;
+  for (float focus : {1e-6f, 0.05f, 3.0f, 1e9f})
+    for (float aperture : {0.0f, 1e-9f, 0.05f, 100.0f}) cases.push_back({focus, aperture, AnalysisParams{}});
+  AnalysisParams extreme;
+  extreme.target_error = 1e-6f;
+  extreme.max_lens_spp = 1 << 20;
+  extreme.max_image_spp = 1e6f;
+  cases.push_back({1.0f, 0.05f, extreme});
+  extreme.target_error = 1e9f;
+  extreme.max_lens_spp = 1;
+  extreme.max_image_spp = 1e-3f;
+  extreme.min_image_spp = 1e-4f;
+  cases.push_back({1.0f, 0.05f, extreme});
+  for (const Case& c : cases)
+    for (const Scene* s : std::initializer_list<const Scene*>{&scene, &hard}) {
+      SCOPED_TRACE(::testing::Message() << "focus " << c.focus << " aperture " << c.aperture);
+      const AnalysisMaps m = run(*s, 0.3f, 40, 30, c.focus, c.aperture, c.p);
+      expect_finite_and_clamped(m, c.p);
+    }
+}
+
+}  // namespace
+}  // namespace fdof
