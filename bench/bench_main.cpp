@@ -113,11 +113,16 @@ void bench_ray_rate(const std::string& scene_path) {
 
 }  // namespace
 
+namespace fdof::bench {
+void bench_analysis(const std::string& scene_path);
+}
+
 int main(int argc, char** argv) {
   const std::string root = FDOF_SOURCE_DIR;
   const std::string scene = argc > 1 ? argv[1] : root + "/assets/scenes/kitchen/kitchen.gltf";
   try {
     bench_ray_rate(scene);
+    fdof::bench::bench_analysis(scene);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fdof_bench: %s\n", e.what());
     return 1;

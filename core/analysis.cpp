@@ -223,19 +223,12 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
     stage("coc", t0);
   }
 
-  // Stage: occluders from the depth map's discontinuities (a lens only; skipped where none).
-  OcclusionGrid occ;
-  if (lens) {
-    t0 = Clock::now();
-    occ = find_occluders(maps.depth, camera, grid, params.threads);
-    stage("occlusion", t0);
-  } else {
-    occ.cells_x = (w + grid - 1) / grid;
-    occ.cells_y = (h + grid - 1) / grid;
-    occ.count.assign(size_t(occ.cells_x) * occ.cells_y, 0);
-    occ.widest.assign(occ.count.size(), OccluderRef{});
-    occ.sharpest = occ.widest;
-  }
+  // Stage: occluders from the depth map's discontinuities (skipped where none). With a pinhole
+  // no ray is partly blocked, but the discontinuities still are silhouettes: edges that raise
+  // the image bandwidth of their own cell (their circle of confusion is 0).
+  t0 = Clock::now();
+  OcclusionGrid occ = find_occluders(maps.depth, camera, grid, params.threads);
+  stage(lens ? "occlusion" : "edges", t0);
   const int cx_n = occ.cells_x, cy_n = occ.cells_y;
   const size_t cells = size_t(cx_n) * size_t(cy_n);
 
@@ -571,7 +564,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         de[x] = o.density;
         va[x] = o.variance;
         nl[x] = o.lens_spp;
-        oc[x] = float(occ.count[c]);
+        oc[x] = lens ? float(occ.count[c]) : 0.0f;
         samples += o.density;
         rays += double(o.density) * double(o.lens_spp);
       }

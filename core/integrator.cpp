@@ -3,11 +3,7 @@
 #include <pmmintrin.h>
 #include <xmmintrin.h>
 
-#include <sys/mman.h>
-
 #include <cmath>
-#include <cstdlib>
-#include <new>
 #include <stdexcept>
 #include <vector>
 
@@ -40,32 +36,8 @@ struct MeshShading {
   bool has_uvs = false;
 };
 
-// Storage for large read-mostly tables, on 2 MiB pages where the kernel allows it (transparent
-// huge pages in madvise mode): lookups at random hits over tens of MB would otherwise miss the
-// TLB nearly every time.
-template <class T>
-struct HugePageAllocator {
-  using value_type = T;
-  HugePageAllocator() = default;
-  template <class U>
-  HugePageAllocator(const HugePageAllocator<U>&) {}
-  T* allocate(size_t n) {
-    constexpr size_t kHugePage = size_t(2) << 20;
-    const size_t bytes = n * sizeof(T);
-    const size_t align = bytes >= kHugePage ? kHugePage : std::max<size_t>(alignof(T), 64);
-    const size_t rounded = (bytes + align - 1) / align * align;
-    void* p = std::aligned_alloc(align, rounded);
-    if (!p) throw std::bad_alloc();
-    if (align == kHugePage) madvise(p, rounded, MADV_HUGEPAGE);  // a hint: failure is harmless
-    return static_cast<T*>(p);
-  }
-  void deallocate(T* p, size_t) { std::free(p); }
-  template <class U>
-  bool operator==(const HugePageAllocator<U>&) const { return true; }
-};
-
 struct ShadingTables {
-  std::vector<TriangleRecord, HugePageAllocator<TriangleRecord>> triangles;  // all meshes', mesh after mesh
+  std::vector<TriangleRecord> triangles;  // all meshes' triangles, mesh after mesh
   std::vector<MeshShading> meshes;
 };
 

@@ -21,7 +21,6 @@ OcclusionGrid find_occluders(const Image& depth, const Camera& camera, int grid,
   out.count.assign(cells, 0);
   out.widest.assign(cells, OccluderRef{});
   out.sharpest.assign(cells, OccluderRef{});
-  if (camera.aperture_radius <= 0.0f) return out;
 
   // Per cell: the discontinuity with the widest and the sharpest circle, and the farthest depth
   // in the cell (a target is behind an occluder if any of its pixels is).

@@ -160,64 +160,127 @@ bool bandwidth_interior(const Image& luminance, int x, int y) {
   return x >= h && y >= h && x <= luminance.width - 1 - h && y <= luminance.height - 1 - h;
 }
 
-float measure_bandwidth(const Image& luminance, int x, int y) {
-  if (!bandwidth_interior(luminance, x, y))
-    throw std::invalid_argument("measure_bandwidth: pixel (" + std::to_string(x) + ", " + std::to_string(y) +
-                                ") is closer than 32 pixels to a border");
-  constexpr int N = Window64::N, H = Window64::H;
-  const Window64& w = window64();
-  const int x0 = x - N / 2, y0 = y - N / 2;
-  const int stride = luminance.channels;
-  auto lum = [&](int i, int j) { return double(luminance.pixels[(size_t(y0 + j) * luminance.width + size_t(x0 + i)) * stride]); };
+namespace {
 
-  // Hann-weighted mean, removed before windowing so that the DC bin holds (almost) nothing and
-  // the window's own spectrum around DC does not count as image detail.
+constexpr int kN = Window64::N, kH = Window64::H;
+using WindowArray = std::array<double, kN * kN>;
+using HalfSpectrum = std::array<std::complex<double>, kH * kN>;
+
+void check_interior(const Image& luminance, int x, int y, const char* who) {
+  if (!bandwidth_interior(luminance, x, y))
+    throw std::invalid_argument(std::string(who) + ": pixel (" + std::to_string(x) + ", " + std::to_string(y) +
+                                ") is closer than 32 pixels to a border");
+}
+
+struct WindowData {
+  double energy = 0.0;       // sum of the windowed, mean-removed values squared
+  double mean_square = 0.0;  // sum of the windowed luminance squared
+};
+
+// The window of pixel (x, y): luminance minus its Hann-weighted mean, times the Hann window.
+// The mean is removed before windowing so that the DC bin holds (almost) nothing and the
+// window's own spectrum around DC does not count as image detail.
+WindowData fill_window(const Image& luminance, int x, int y, WindowArray& f) {
+  const Window64& w = window64();
+  const int x0 = x - kN / 2, y0 = y - kN / 2;
+  const int stride = luminance.channels;
+  auto lum = [&](int i, int j) {
+    return double(luminance.pixels[(size_t(y0 + j) * luminance.width + size_t(x0 + i)) * stride]);
+  };
   double sum_w = 0.0, sum_wl = 0.0;
-  for (int j = 0; j < N; ++j)
-    for (int i = 0; i < N; ++i) {
+  for (int j = 0; j < kN; ++j)
+    for (int i = 0; i < kN; ++i) {
       const double wij = w.hann[size_t(i)] * w.hann[size_t(j)];
       sum_w += wij;
       sum_wl += wij * lum(i, j);
     }
   const double mean = sum_wl / sum_w;
-  std::array<double, N * N> f;
-  double energy = 0.0, mean_square = 0.0;
-  for (int j = 0; j < N; ++j)
-    for (int i = 0; i < N; ++i) {
+  WindowData d;
+  for (int j = 0; j < kN; ++j)
+    for (int i = 0; i < kN; ++i) {
       const double wij = w.hann[size_t(i)] * w.hann[size_t(j)];
       const double l = lum(i, j);
       const double v = wij * (l - mean);
-      f[size_t(j * N + i)] = v;
-      energy += v * v;
-      mean_square += (wij * l) * (wij * l);
+      f[size_t(j * kN + i)] = v;
+      d.energy += v * v;
+      d.mean_square += (wij * l) * (wij * l);
     }
-  if (!(energy > kNegligibleEnergy * mean_square)) return 0.0f;
+  return d;
+}
 
-  // Rows 2r and 2r+1 as the real and imaginary parts of one transform, then split by symmetry:
-  // A_k = (Z_k + conj Z_-k) / 2, B_k = (Z_k - conj Z_-k) / 2i. Column kx of row y goes to half[kx][y].
-  std::array<std::complex<double>, H * N> half;
-  std::array<std::complex<double>, N> z;
-  for (int r = 0; r < N / 2; ++r) {
-    for (int i = 0; i < N; ++i) z[size_t(i)] = {f[size_t(2 * r * N + i)], f[size_t((2 * r + 1) * N + i)]};
+// Columns kx = 0..32 of the 2D transform of a real window, column kx at half[kx * N ...].
+// Rows 2r and 2r+1 as the real and imaginary parts of one transform, then split by symmetry:
+// A_k = (Z_k + conj Z_-k) / 2, B_k = (Z_k - conj Z_-k) / 2i.
+void half_spectrum(const WindowArray& f, HalfSpectrum& half) {
+  const Window64& w = window64();
+  std::array<std::complex<double>, kN> z;
+  for (int r = 0; r < kN / 2; ++r) {
+    for (int i = 0; i < kN; ++i) z[size_t(i)] = {f[size_t(2 * r * kN + i)], f[size_t((2 * r + 1) * kN + i)]};
     w.transform(z.data());
-    for (int kx = 0; kx < H; ++kx) {
-      const std::complex<double> zk = z[size_t(kx)], zm = std::conj(z[size_t((N - kx) % N)]);
-      half[size_t(kx * N + 2 * r)] = 0.5 * (zk + zm);
-      half[size_t(kx * N + 2 * r + 1)] = std::complex<double>(0.0, -0.5) * (zk - zm);
+    for (int kx = 0; kx < kH; ++kx) {
+      const std::complex<double> zk = z[size_t(kx)], zm = std::conj(z[size_t((kN - kx) % kN)]);
+      half[size_t(kx * kN + 2 * r)] = 0.5 * (zk + zm);
+      half[size_t(kx * kN + 2 * r + 1)] = std::complex<double>(0.0, -0.5) * (zk - zm);
     }
   }
-  for (int kx = 0; kx < H; ++kx) w.transform(&half[size_t(kx * N)]);
+  for (int kx = 0; kx < kH; ++kx) w.transform(&half[size_t(kx * kN)]);
+}
 
+// The radius below which kBandwidthPercentile of sum(weight * power(bin)) lies, bins by radius.
+template <class Power>
+float percentile_radius(Power&& power) {
+  const Window64& w = window64();
   double total = 0.0;
-  for (const Window64::Bin& b : w.bins) total += b.weight * std::norm(half[size_t(b.index)]);
+  for (const Window64::Bin& b : w.bins) total += b.weight * power(b.index);
   if (!(total > 0.0)) return 0.0f;
   const double target = kBandwidthPercentile * total;
   double cumulative = 0.0;
   for (const Window64::Bin& b : w.bins) {
-    cumulative += b.weight * std::norm(half[size_t(b.index)]);
+    cumulative += b.weight * power(b.index);
     if (cumulative >= target) return float(b.radius);
   }
   return float(w.bins.back().radius);  // rounding: the last bin holds the remainder
+}
+
+}  // namespace
+
+float measure_bandwidth(const Image& luminance, int x, int y) {
+  check_interior(luminance, x, y, "measure_bandwidth");
+  WindowArray f;
+  const WindowData d = fill_window(luminance, x, y, f);
+  if (!(d.energy > kNegligibleEnergy * d.mean_square)) return 0.0f;
+  HalfSpectrum half;
+  half_spectrum(f, half);
+  return percentile_radius([&](int i) { return std::norm(half[size_t(i)]); });
+}
+
+CrossBandwidth measure_cross_bandwidth_detail(const Image& a, const Image& b, int x, int y) {
+  check_interior(a, x, y, "measure_cross_bandwidth");
+  if (a.width != b.width || a.height != b.height)
+    throw std::invalid_argument("measure_cross_bandwidth: the two images differ in size");
+  WindowArray fa, fb;
+  const WindowData da = fill_window(a, x, y, fa), db = fill_window(b, x, y, fb);
+  HalfSpectrum ha, hb;
+  half_spectrum(fa, ha);
+  half_spectrum(fb, hb);
+  CrossBandwidth out;
+  const Window64& w = window64();
+  for (const Window64::Bin& bin : w.bins) {
+    const double c = (ha[size_t(bin.index)] * std::conj(hb[size_t(bin.index)])).real();
+    (c > 0.0 ? out.positive : out.negative) += bin.weight * std::abs(c);
+  }
+  // Parseval: the bins' sum of |X|^2 is N^2 times the window's sum of squares.
+  out.mean_square = 0.5 * (da.mean_square + db.mean_square) * double(kN * kN);
+  if (!(out.positive > kNegligibleCrossEnergy * out.mean_square) || !(out.positive > kCrossNoiseFactor * out.negative))
+    return out;  // bandwidth 0: no signal above the noise
+  out.bandwidth = percentile_radius([&](int i) {
+    return std::max(0.0, (ha[size_t(i)] * std::conj(hb[size_t(i)])).real());
+  });
+  return out;
+}
+
+float measure_cross_bandwidth(const Image& a, const Image& b, int x, int y) {
+  return measure_cross_bandwidth_detail(a, b, x, y).bandwidth;
 }
 
 int auto_bandwidth_stride(int width, int height, size_t max_windows) {
@@ -229,7 +292,10 @@ int auto_bandwidth_stride(int width, int height, size_t max_windows) {
   }
 }
 
-BandwidthMap measure_bandwidth_map(const Image& luminance, int stride_pixels, int threads) {
+namespace {
+
+template <class Measure>
+BandwidthMap bandwidth_map(const Image& luminance, int stride_pixels, int threads, Measure&& measure) {
   if (stride_pixels < 1) throw std::invalid_argument("measure_bandwidth_map: stride must be >= 1");
   BandwidthMap out;
   out.stride = stride_pixels;
@@ -240,10 +306,22 @@ BandwidthMap measure_bandwidth_map(const Image& luminance, int stride_pixels, in
   const int rows = (last_y - h) / stride_pixels + 1;
   parallel_rows(0, rows, threads, [&](int row) {
     const int y = h + row * stride_pixels;
-    for (int x = h; x <= last_x; x += stride_pixels) out.bandwidth.at(x, y, 0) = measure_bandwidth(luminance, x, y);
+    for (int x = h; x <= last_x; x += stride_pixels) out.bandwidth.at(x, y, 0) = measure(x, y);
   });
   out.measured = size_t(rows) * size_t((last_x - h) / stride_pixels + 1);
   return out;
+}
+
+}  // namespace
+
+BandwidthMap measure_bandwidth_map(const Image& luminance, int stride_pixels, int threads) {
+  return bandwidth_map(luminance, stride_pixels, threads, [&](int x, int y) { return measure_bandwidth(luminance, x, y); });
+}
+
+BandwidthMap measure_cross_bandwidth_map(const Image& a, const Image& b, int stride_pixels, int threads) {
+  if (a.width != b.width || a.height != b.height)
+    throw std::invalid_argument("measure_cross_bandwidth_map: the two images differ in size");
+  return bandwidth_map(a, stride_pixels, threads, [&](int x, int y) { return measure_cross_bandwidth(a, b, x, y); });
 }
 
 BandwidthComparison compare_bandwidth(const Image& measured, const Image& predicted) {

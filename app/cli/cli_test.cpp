@@ -202,4 +202,34 @@ TEST_F(CommandLine, ReportLogsErrorAgainstTimeAtEachPass) {
   EXPECT_FALSE(fs::exists(out("r2.exr")));
 }
 
+TEST_F(CommandLine, AnalyzeWritesEveryMapAndTheStagesThatRan) {
+  const CliRun r = run_fdof("analyze " + scene + " --width 32 --height 24 --fstop 2 --focus 1 --png --stats " + out("a.json") +
+                            " -o " + out("maps.exr"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("image samples"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("primary rays"), std::string::npos) << r.output;
+  const fdof::ExrFile exr = fdof::read_exr(out("maps.exr"));
+  for (const char* c : {"Z", "coc.Y", "bandwidth.Y", "density.Y", "lens_variance.Y", "lens_spp.Y", "occlusion.Y"}) {
+    ASSERT_NE(exr.find(c), nullptr) << c;
+    for (float v : exr.find(c)->values) ASSERT_TRUE(std::isfinite(v)) << c;
+  }
+  for (const char* png : {"maps.Z.png", "maps.coc.png", "maps.bandwidth.png", "maps.density.png", "maps.lens_variance.png",
+                          "maps.lens_spp.png", "maps.occlusion.png"})
+    EXPECT_TRUE(fs::exists(out(png))) << png;
+  std::ifstream stats(out("a.json"));
+  std::stringstream ss;
+  ss << stats.rdbuf();
+  for (const char* key : {"\"stages\"", "\"seconds\"", "\"analysis\"", "\"depth\"", "\"occlusion\"", "\"image_samples\""})
+    EXPECT_NE(ss.str().find(key), std::string::npos) << key << "\n" << ss.str();
+  // The quad has no texture: the texture stage did not run.
+  EXPECT_EQ(ss.str().find("\"texture\""), std::string::npos) << ss.str();
+  const CliRun bad = run_fdof("analyze " + scene + " --grid 0 -o " + out("bad.exr"));
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("--grid"), std::string::npos);
+  EXPECT_FALSE(fs::exists(out("bad.exr")));
+  const CliRun bad2 = run_fdof("analyze " + scene + " --target-error 0 -o " + out("bad.exr"));
+  EXPECT_EQ(bad2.exit_code, 2);
+  EXPECT_NE(bad2.output.find("--target-error"), std::string::npos);
+}
+
 }  // namespace

@@ -7,6 +7,7 @@
 #include <mutex>
 
 #include "app/cli/options.h"
+#include "app/cli/validate_command.h"
 #include <nlohmann/json.hpp>
 
 #include "core/analysis.h"
@@ -295,6 +296,7 @@ int run_command_line(const std::vector<std::string>& argv) {
     if (command == "render") return run_render(args);
     if (command == "info") return run_info(args);
     if (command == "analyze") return run_analyze(args);
+    if (command == "validate") return run_validate(args);
     throw InputError("fdof", command, "unknown command (see fdof --help)");
   } catch (const InputError& e) {
     std::fprintf(stderr, "fdof: error: %s\n", e.what());

@@ -282,6 +282,7 @@ std::string usage() {
          "commands:\n"
          "  render SCENE -o OUT.exr   render a scene (glTF 2.0 .gltf/.glb or OBJ) to a multi-layer EXR\n"
          "  analyze SCENE -o MAPS.exr the Fourier analysis: depth, circle of confusion, bandwidth, densities\n"
+         "  validate SCENE -o DIR     the analysis against measurement (the paper's Figs. 6 and 7, and occlusion)\n"
          "  info SCENE                counts, bounds, lights, cameras and the depth range seen by the camera\n\n"
          "fdof COMMAND --help lists a command's flags. Exit codes: 0 success, 2 bad input, 1 internal error.\n";
 }
