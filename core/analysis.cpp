@@ -497,8 +497,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         float xi = 0.0f;
         if (kept > 0.0) {
           std::sort(surviving.begin(), surviving.end(), [](const auto& x, const auto& y) { return x.first > y.first; });
-          const double per_sample = total_energy / double(n_s);
-          const double tail = std::max(0.02 * kept, target * target / per_sample);
+          const double tail = 0.02 * kept;
           double acc = 0.0;
           for (const auto& [freq, weight] : surviving) {
             acc += weight;

@@ -1,5 +1,6 @@
 #include "core/texture.h"
 
+#include <emmintrin.h>
 #include <stb/stb_image.h>
 
 #include <algorithm>
@@ -49,47 +50,70 @@ inline int wrap_index(int i, int n, TextureWrap wrap) {
   return std::clamp(i, 0, n - 1);
 }
 
-const std::array<float, 256>& srgb8_table() {
-  static const std::array<float, 256> table = [] {
-    std::array<float, 256> t{};
-    for (int i = 0; i < 256; ++i) t[i] = srgb_to_linear(float(i) / 255.0f);
-    return t;
-  }();
-  return table;
+// wrap_index of i and i + 1, with one dispatch on the mode.
+template <TextureWrap kWrap>
+inline void wrap_pair(int i, int n, int& i0, int& i1) {
+  i0 = wrap_index(i, n, kWrap);
+  i1 = wrap_index(i + 1, n, kWrap);
 }
 
-const std::array<float, 256>& linear8_table() {
-  static const std::array<float, 256> table = [] {
-    std::array<float, 256> t{};
-    for (int i = 0; i < 256; ++i) t[i] = float(i) / 255.0f;
-    return t;
-  }();
-  return table;
+inline void wrap_pair(int i, int n, TextureWrap wrap, int& i0, int& i1) {
+  switch (wrap) {
+    case TextureWrap::repeat:
+      return wrap_pair<TextureWrap::repeat>(i, n, i0, i1);
+    case TextureWrap::mirrored_repeat:
+      return wrap_pair<TextureWrap::mirrored_repeat>(i, n, i0, i1);
+    case TextureWrap::clamp_to_edge:
+    default:
+      return wrap_pair<TextureWrap::clamp_to_edge>(i, n, i0, i1);
+  }
 }
 
-}  // namespace
+// Byte to linear float, the same values for 8-bit texels whether decoded at load or per lookup.
+struct DecodeTables {
+  std::array<float, 256> srgb{};    // srgb_to_linear(i / 255)
+  std::array<float, 256> linear{};  // i / 255
+};
 
-namespace {
+inline const DecodeTables& decode_tables() {
+  static const DecodeTables tables = [] {
+    DecodeTables t;
+    for (int i = 0; i < 256; ++i) {
+      t.srgb[size_t(i)] = srgb_to_linear(float(i) / 255.0f);
+      t.linear[size_t(i)] = float(i) / 255.0f;
+    }
+    return t;
+  }();
+  return tables;
+}
 
-// Texel readers for the two storage forms, so that one filtering body serves both.
+// Texel readers for the two storage forms, so that one filtering body serves both. The
+// filtering runs on SSE vectors: lane by lane the same float operations as on glm::vec4.
 struct FloatTexels {
   const glm::vec4* texels;
-  glm::vec4 operator()(size_t i) const { return texels[i]; }
+  __m128 operator()(size_t i) const { return _mm_loadu_ps(&texels[i].x); }
 };
 
 struct ByteTexels {
   const glm::u8vec4* texels;
-  const float* colour;  // srgb8_table or linear8_table
-  const float* alpha;   // linear8_table
-  glm::vec4 operator()(size_t i) const {
+  const float* colour;  // DecodeTables::srgb or ::linear
+  const float* alpha;   // DecodeTables::linear
+  __m128 operator()(size_t i) const {
     const glm::u8vec4 t = texels[i];
-    return glm::vec4(colour[t.x], colour[t.y], colour[t.z], alpha[t.w]);
+    return _mm_setr_ps(colour[t.x], colour[t.y], colour[t.z], alpha[t.w]);
   }
 };
 
-ByteTexels byte_texels(const Texture& texture) {
-  return ByteTexels{texture.texels8.data(), texture.srgb8 ? srgb8_table().data() : linear8_table().data(),
-                    linear8_table().data()};
+inline ByteTexels byte_texels(const Texture& texture) {
+  const DecodeTables& tables = decode_tables();
+  return ByteTexels{texture.texels8.data(), texture.srgb8 ? tables.srgb.data() : tables.linear.data(),
+                    tables.linear.data()};
+}
+
+inline glm::vec4 to_vec4(__m128 v) {
+  glm::vec4 out;
+  _mm_storeu_ps(&out.x, v);
+  return out;
 }
 
 template <class Texels>
@@ -102,7 +126,7 @@ glm::vec4 filter(const Texture& texture, glm::vec2 uv, Texels texels) {
   if (texture.mag_filter == TextureFilter::nearest) {
     const int x = wrap_index(int(std::floor(u * float(w))), w, texture.wrap_s);
     const int y = wrap_index(int(std::floor(v * float(h))), h, texture.wrap_t);
-    return texels(size_t(y) * size_t(w) + size_t(x));
+    return to_vec4(texels(size_t(y) * size_t(w) + size_t(x)));
   }
 
   // Texel centres sit at (i + 0.5) / size.
@@ -112,17 +136,18 @@ glm::vec4 filter(const Texture& texture, glm::vec2 uv, Texels texels) {
   const float t0 = std::floor(t);
   const float fs = s - s0;
   const float ft = t - t0;
-  const int x0 = wrap_index(int(s0), w, texture.wrap_s);
-  const int x1 = wrap_index(int(s0) + 1, w, texture.wrap_s);
-  const int y0 = wrap_index(int(t0), h, texture.wrap_t);
-  const int y1 = wrap_index(int(t0) + 1, h, texture.wrap_t);
+  int x0, x1, y0, y1;
+  wrap_pair(int(s0), w, texture.wrap_s, x0, x1);
+  wrap_pair(int(t0), h, texture.wrap_t, y0, y1);
   const size_t row0 = size_t(y0) * size_t(w);
   const size_t row1 = size_t(y1) * size_t(w);
-  const glm::vec4 a = texels(row0 + size_t(x0)), b = texels(row0 + size_t(x1));
-  const glm::vec4 c = texels(row1 + size_t(x0)), d = texels(row1 + size_t(x1));
-  const glm::vec4 top = a + (b - a) * fs;
-  const glm::vec4 bottom = c + (d - c) * fs;
-  return top + (bottom - top) * ft;
+  const __m128 a = texels(row0 + size_t(x0)), b = texels(row0 + size_t(x1));
+  const __m128 c = texels(row1 + size_t(x0)), d = texels(row1 + size_t(x1));
+  const __m128 vfs = _mm_set1_ps(fs);
+  // top = a + (b - a) * fs, bottom likewise, result = top + (bottom - top) * ft.
+  const __m128 top = _mm_add_ps(a, _mm_mul_ps(_mm_sub_ps(b, a), vfs));
+  const __m128 bottom = _mm_add_ps(c, _mm_mul_ps(_mm_sub_ps(d, c), vfs));
+  return to_vec4(_mm_add_ps(top, _mm_mul_ps(_mm_sub_ps(bottom, top), _mm_set1_ps(ft))));
 }
 
 }  // namespace
@@ -167,7 +192,7 @@ size_t texture_texel_count(const Texture& texture) {
 }
 
 glm::vec4 texture_texel_at(const Texture& texture, size_t index) {
-  if (!texture.texels8.empty()) return byte_texels(texture)(index);
+  if (!texture.texels8.empty()) return to_vec4(byte_texels(texture)(index));
   return texture.texels[index];
 }
 

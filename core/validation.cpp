@@ -368,27 +368,25 @@ bool occlusion_truth(const SceneContext& context, const Camera& camera, glm::vec
   if (!(camera.aperture_radius > 0.0f) || lens.empty()) return false;
   Camera pinhole = camera;
   pinhole.aperture_radius = 0.0f;
-  const Ray centre = generate_camera_ray(pinhole, film_pixels, glm::vec2(0.5f));
-  const Hit centre_hit = context.tracer->intersect(centre.origin, centre.direction, centre.tmin);
+  // A miss is infinitely far: a lens ray that misses sees past the centre's point, one that
+  // hits where the centre ray misses is a blocker.
+  constexpr float kFar = std::numeric_limits<float>::infinity();
+  auto first_depth = [&](const Ray& ray) {
+    const Hit hit = context.tracer->intersect(ray.origin, ray.direction, ray.tmin);
+    return hit.valid() ? view_depth(camera, ray.origin + hit.t * ray.direction) : kFar;
+  };
+  const float centre_depth = first_depth(generate_camera_ray(pinhole, film_pixels, glm::vec2(0.5f)));
   uint64_t traced = 1;
-  const float centre_depth =
-      centre_hit.valid() ? view_depth(camera, centre.origin + centre_hit.t * centre.direction) : 0.0f;
   bool occluded = false;
   for (const glm::vec2& l : lens) {
-    const Ray ray = generate_camera_ray(camera, film_pixels, l);
-    const Hit hit = context.tracer->intersect(ray.origin, ray.direction, ray.tmin);
+    const float depth = first_depth(generate_camera_ray(camera, film_pixels, l));
     ++traced;
-    if (hit.valid() != centre_hit.valid()) {
-      occluded = true;
-      break;
-    }
-    if (!hit.valid()) continue;
-    if (hit.mesh != centre_hit.mesh) {
-      occluded = true;
-      break;
-    }
-    const float depth = view_depth(camera, ray.origin + hit.t * ray.direction);
-    if (std::abs(depth - centre_depth) > depth_tolerance * centre_depth) {
+    if (depth == kFar && centre_depth == kFar) continue;
+    // Which mesh is hit does not matter: surfaces in contact (a box on a floor) meet at one
+    // depth, and only a depth step means that part of the lens sees something else.
+    const bool blocker = depth < (1.0f - depth_tolerance) * centre_depth;
+    const bool past_edge = centre_depth < depth && depth - centre_depth > depth_tolerance * centre_depth;
+    if (blocker || past_edge) {
       occluded = true;
       break;
     }
@@ -398,40 +396,50 @@ bool occlusion_truth(const SceneContext& context, const Camera& camera, glm::vec
 }
 
 LensPixel measure_lens_pixel(const SceneContext& context, const Camera& camera, const TraceSettings& settings,
-                             glm::vec2 film_pixels, std::span<const glm::vec2> lens, uint64_t rng_key) {
+                             glm::vec2 film_pixels, std::span<const glm::vec2> lens, uint64_t rng_key,
+                             LensRandom random, int streams) {
+  if (streams < 1) throw std::invalid_argument("measure_lens_pixel: streams must be >= 1");
   LensPixel out;
-  double mean = 0.0, m2 = 0.0;
-  int n = 0;
-  for (size_t i = 0; i < lens.size(); ++i) {
-    // One sample per call: the luminance of each path is needed, and estimate_radiance only
-    // returns per-channel variances (the luminance's variance also needs their covariances).
-    const CameraSample sample{film_pixels, lens[i]};
-    const RadianceEstimate est =
-        estimate_radiance(context, camera, settings, std::span<const CameraSample>(&sample, 1), rng_key, uint32_t(i));
-    out.rays += est.rays;
-    const double l = luminance(est.mean);
-    ++n;
-    const double delta = l - mean;
-    mean += delta / n;
-    m2 += delta * (l - mean);
+  out.streams = streams;
+  const size_t n = lens.size();
+  double total = 0.0, pooled_m2 = 0.0;
+  size_t pooled_dof = 0;
+  for (int s = 0; s < streams; ++s) {
+    const size_t begin = n * size_t(s) / size_t(streams), end = n * size_t(s + 1) / size_t(streams);
+    const uint64_t stream_key = hash_keys(rng_key, uint64_t(s), 0xc0117a0ULL);
+    double mean = 0.0, m2 = 0.0;
+    int count = 0;
+    for (size_t i = begin; i < end; ++i) {
+      // One sample per call: the luminance of each path is needed, and estimate_radiance only
+      // returns per-channel variances (the luminance's variance also needs their covariances).
+      // Common: every lens sample of the stream replays the same path random numbers (key
+      // (stream_key, 0)), so light sampling and bounces are the same across the lens.
+      const CameraSample sample{film_pixels, lens[i]};
+      const RadianceEstimate est =
+          random == LensRandom::common
+              ? estimate_radiance(context, camera, settings, std::span<const CameraSample>(&sample, 1), stream_key, 0)
+              : estimate_radiance(context, camera, settings, std::span<const CameraSample>(&sample, 1), rng_key,
+                                  uint32_t(i));
+      out.rays += est.rays;
+      const double l = luminance(est.mean);
+      ++count;
+      const double delta = l - mean;
+      mean += delta / count;
+      m2 += delta * (l - mean);
+    }
+    total += mean * count;
+    if (count > 1) {
+      pooled_m2 += m2;
+      pooled_dof += size_t(count - 1);
+    }
   }
-  out.count = n;
-  out.mean = mean;
-  out.variance = n > 1 ? m2 / (n - 1) : 0.0;
+  out.count = int(n);
+  out.mean = n ? total / double(n) : 0.0;
+  out.variance = pooled_dof ? pooled_m2 / double(pooled_dof) : 0.0;
   RayCounts truth_rays;
   out.occluded = occlusion_truth(context, camera, film_pixels, lens, 0.1f, &truth_rays);
   out.occlusion_rays = truth_rays.camera;
   return out;
-}
-
-double noise_floor_variance(const SceneContext& context, const Camera& camera, const TraceSettings& settings,
-                            glm::vec2 film_pixels, int samples, uint64_t rng_key, RayCounts* rays) {
-  Camera pinhole = camera;
-  pinhole.aperture_radius = 0.0f;
-  const std::vector<glm::vec2> centre(static_cast<size_t>(std::max(samples, 0)), glm::vec2(0.5f));
-  const LensPixel p = measure_lens_pixel(context, pinhole, settings, film_pixels, centre, hash_keys(rng_key, 0x4015eULL));
-  if (rays) *rays += p.rays;
-  return p.variance;
 }
 
 LensMaps measure_lens_maps(const SceneContext& context, const Camera& camera, const TraceSettings& settings,
@@ -441,9 +449,9 @@ LensMaps measure_lens_maps(const SceneContext& context, const Camera& camera, co
     throw std::invalid_argument("measure_lens_maps: the reference luminance is not the camera's size");
   LensMaps out;
   out.samples = params.samples;
+  out.streams = params.streams;
   out.variance = Image(camera.width, camera.height, 1);
   out.occluded = Image(camera.width, camera.height, 1);
-  if (params.noise_floor) out.noise_floor = Image(camera.width, camera.height, 1);
   std::mutex mutex;
   int rows_done = 0;
   parallel_rows(0, camera.height, params.threads, [&](int y) {
@@ -453,13 +461,10 @@ LensMaps measure_lens_maps(const SceneContext& context, const Camera& camera, co
       const uint64_t s = lens_pixel_seed(params.seed, x, y);
       const std::vector<glm::vec2> lens = lens_points(params.samples, s);
       const glm::vec2 film(x + 0.5f, y + 0.5f);
-      const LensPixel p = measure_lens_pixel(context, camera, settings, film, lens, s);
+      const LensPixel p = measure_lens_pixel(context, camera, settings, film, lens, s, params.random, params.streams);
       const double l = reference_luminance.at(x, y, 0);
       out.variance.at(x, y, 0) = float(relative_lens_variance(p.variance, l));
       out.occluded.at(x, y, 0) = p.occluded ? 1.0f : 0.0f;
-      if (params.noise_floor)
-        out.noise_floor.at(x, y, 0) =
-            float(relative_lens_variance(noise_floor_variance(context, camera, settings, film, params.samples, s, &rays), l));
       rays += p.rays;
       occlusion_rays += p.occlusion_rays;
     }

@@ -1,10 +1,16 @@
 // Measurements that check the analysis' predictions against the rendered image, as in the
 // paper's Figs. 6 and 7 (Soler et al. 2009, Sec. 4.1) plus an occlusion ground truth:
 // - image bandwidth: the radial 98th percentile of the energy of a 64x64 Hann-windowed FFT of
-//   the reference luminance around each pixel, in cycles per pixel;
+//   the reference luminance around each pixel, in cycles per pixel. On a rendered reference the
+//   cross-power spectrum of two independent renders is used: the residual Monte Carlo noise is
+//   white, so in one image's power spectrum it reads as high-frequency detail everywhere, while
+//   Re(X1 conj X2) has the signal's power as its expectation and independent noise averages out;
 // - lens variance: the sample variance of the luminance over stratified lens samples through the
-//   pixel centre, relative (divided by L^2 + 0.01, the relMSE normalisation);
-// - partial occlusion: the same lens rays do not all reach the same surface.
+//   pixel centre, relative (divided by L^2 + 0.01, the relMSE normalisation), with common random
+//   numbers: every lens sample replays the same path random stream, so the path tracer's light
+//   sampling is the same across the lens and the variance is the lens' own;
+// - partial occlusion: some lens ray's first hit is more than 10% nearer or farther in view depth
+//   than the centre ray's (a blocker, or a view past an edge).
 // Plus the statistics that compare each measurement with its prediction.
 #pragma once
 #include <complex>
@@ -33,6 +39,11 @@ void fft2d(std::span<std::complex<double>> data, int width, int height, bool inv
 constexpr int kBandwidthWindow = 64;            // pixels; FFT bin k is k / 64 cycles per pixel
 constexpr double kBandwidthPercentile = 0.98;   // fraction of the non-DC energy below the radius
 constexpr double kNegligibleEnergy = 1e-8;      // relative to the mean squared luminance
+constexpr double kNegligibleCrossEnergy = 1e-6; // positive cross power, relative to the mean squared luminance
+// The positive cross power must exceed the negative part's magnitude by this factor: pure
+// independent noise has a symmetric cross power, so its positive and negative sums are equal on
+// average (within about 10% over a 64x64 window), and a signal must stand clearly above that.
+constexpr double kCrossNoiseFactor = 2.0;
 
 // Luminance (Rec. 709 weights, core/material.h) of the first three channels.
 Image luminance_image(const Image& rgb);
@@ -51,6 +62,24 @@ bool bandwidth_interior(const Image& luminance, int x, int y);
 // Throws std::invalid_argument for a non-interior pixel.
 float measure_bandwidth(const Image& luminance, int x, int y);
 
+// Bandwidth of the signal common to two images with independent noise (two renders of one
+// image with different seeds), at interior pixel (x, y), cycles per pixel: both windows as in
+// measure_bandwidth, the cross power Re(X1 conj X2) per non-DC bin, its negative bins clamped
+// to 0 (noise: the signal's power is >= 0), and the radius below which kBandwidthPercentile of
+// the positive cross power lies. 0 when the positive sum is below kNegligibleCrossEnergy times
+// the mean squared luminance (Hann^2-weighted, in the bins' units) or not above
+// kCrossNoiseFactor times the sum of |negative bins| (the noise's share, as its cross power is
+// symmetric). On two identical images it equals measure_bandwidth unless that is between 0 and
+// the 1e-6 threshold. Throws std::invalid_argument for a non-interior pixel or unequal sizes.
+float measure_cross_bandwidth(const Image& a, const Image& b, int x, int y);
+struct CrossBandwidth {
+  float bandwidth = 0.0f;   // measure_cross_bandwidth
+  double positive = 0.0;    // sum of the positive cross power (both half-spectra), |X|^2 units
+  double negative = 0.0;    // sum of |negative cross power|
+  double mean_square = 0.0; // Hann^2-weighted squared luminance, mean of the two, in the same units
+};
+CrossBandwidth measure_cross_bandwidth_detail(const Image& a, const Image& b, int x, int y);
+
 struct BandwidthMap {
   Image bandwidth;   // bandwidth.Y: cycles per pixel where measured; -1 elsewhere
   int stride = 1;    // pixels between measured windows along each axis
@@ -59,6 +88,8 @@ struct BandwidthMap {
 // measure_bandwidth at every interior pixel (x, y) with (x - 32) and (y - 32) multiples of
 // `stride_pixels`. Parallel over rows; `threads` 0 = all cores.
 BandwidthMap measure_bandwidth_map(const Image& luminance, int stride_pixels, int threads = 0);
+// The same with measure_cross_bandwidth of two images of one size.
+BandwidthMap measure_cross_bandwidth_map(const Image& a, const Image& b, int stride_pixels, int threads = 0);
 // The smallest stride that measures at most `max_windows` windows (1 for small images).
 int auto_bandwidth_stride(int width, int height, size_t max_windows);
 
@@ -81,51 +112,66 @@ uint64_t lens_pixel_seed(uint64_t seed, int x, int y);
 
 struct LensPixel {
   double mean = 0.0;       // mean luminance of the samples
-  double variance = 0.0;   // unbiased sample variance of one sample's luminance (0 if < 2 samples)
+  double variance = 0.0;   // unbiased sample variance of one sample's luminance within a stream,
+                           // pooled over the streams (0 if no stream has 2 samples)
   int count = 0;
+  int streams = 1;
   bool occluded = false;   // occlusion_truth of the same lens rays
   RayCounts rays;          // the paths' rays
-  uint64_t occlusion_rays = 0;  // first-hit rays of the truth test (it stops at the first other surface)
+  uint64_t occlusion_rays = 0;  // first-hit rays of the truth test (it stops at the first occluded ray)
+};
+
+// How the path random numbers of a pixel's lens samples relate.
+enum class LensRandom {
+  // Common random numbers: all lens samples of a stream replay one path random stream, so
+  // the light-sampling (and bounce) choices are the same for every lens point and the
+  // variance across them is the lens variation; what remains of the path tracer's noise is
+  // only how its error changes with the shading point.
+  common,
+  // Each lens sample its own stream (rng_key, index): the variance includes the path
+  // tracer's noise, as the paper's measurement over "the rays converging to each pixel".
+  independent,
 };
 
 // Luminance of one path per lens point, all through film point `film_pixels` (continuous pixel
-// coordinates; a pixel centre is x + 0.5), path random numbers keyed by (rng_key, index) as in
-// estimate_radiance. The variance includes the path tracer's own noise (light sampling,
-// bounces), as the paper's measurement over "the rays converging to each pixel" does.
+// coordinates; a pixel centre is x + 0.5). The lens points are split into `streams`
+// consecutive blocks of (nearly) equal size; with LensRandom::common block s traces every
+// sample with the stream (hash_keys(rng_key, s, ...), index 0), and the variance is pooled over
+// the blocks (sum of squared deviations from each block's mean / sum of (block size - 1)),
+// which averages the residual of the common stream over independent streams. Consecutive
+// power-of-two blocks of lens_points are (0,2)-nets themselves: each is stratified.
+// LensRandom::independent keys sample i by (rng_key, i) (the streams only split the pooling).
 LensPixel measure_lens_pixel(const SceneContext& context, const Camera& camera, const TraceSettings& settings,
-                             glm::vec2 film_pixels, std::span<const glm::vec2> lens, uint64_t rng_key);
+                             glm::vec2 film_pixels, std::span<const glm::vec2> lens, uint64_t rng_key,
+                             LensRandom random = LensRandom::common, int streams = 1);
 
 // The prediction's units: variance / (L^2 + 0.01), L the pixel's reference luminance.
 double relative_lens_variance(double variance, double reference_luminance);
 
-// Partial occlusion by brute force: the first hits of the lens rays through `film_pixels` are
-// not all on one surface, i.e. some ray hits another mesh than the ray through the lens centre,
-// or misses while it hits (or hits while it misses), or hits at a view depth that differs from
-// the centre ray's by more than `depth_tolerance` times it. Pinhole cameras: always false.
-// A tilted surface that spans more than 10% in depth within the ray cone counts as occluded.
+// Partial occlusion by brute force: some lens ray through `film_pixels` sees a blocker (its
+// first hit's view depth is more than `depth_tolerance` times the centre ray's nearer than the
+// centre ray's, or it hits where the centre ray misses) or sees past the centre ray's point (a
+// view depth more than `depth_tolerance` times the centre's farther, or a miss where the centre
+// hits). Which mesh is hit is irrelevant: meshes in contact meet at one depth. Pinhole
+// cameras: always false. A tilted surface spanning more than 10% in depth within the ray cone
+// still counts as occluded.
 bool occlusion_truth(const SceneContext& context, const Camera& camera, glm::vec2 film_pixels,
                      std::span<const glm::vec2> lens, float depth_tolerance = 0.1f, RayCounts* rays = nullptr);
 
-// The variance of the path tracer alone at a pixel: `samples` paths through the pixel centre
-// and the lens centre (a pinhole camera), keyed by a stream distinct from measure_lens_pixel's.
-// measured - noise floor estimates the variance due to the lens alone (the noise at the lens
-// centre standing for its mean over the lens). Exactly 0 where only emitters are seen directly.
-double noise_floor_variance(const SceneContext& context, const Camera& camera, const TraceSettings& settings,
-                            glm::vec2 film_pixels, int samples, uint64_t rng_key, RayCounts* rays = nullptr);
-
 struct LensMeasureParams {
-  int samples = 256;         // lens samples per pixel
+  int samples = 256;         // lens samples per pixel (all of them for the occlusion truth)
+  int streams = 4;           // independent path streams the samples are split over
+  LensRandom random = LensRandom::common;
   uint64_t seed = 0;         // per-pixel seeds: lens_pixel_seed(seed, x, y)
   int threads = 0;           // 0 = all cores
-  bool noise_floor = false;  // also measure noise_floor_variance (doubles the paths)
 };
 
 struct LensMaps {
   Image variance;       // variance.Y: relative measured variance, as relative_lens_variance
   Image occluded;       // occluded.Y: 1 = partially occluded, 0 = not
-  Image noise_floor;    // noise_floor.Y: relative noise_floor_variance; empty unless asked for
   int samples = 0;      // lens samples per pixel
-  RayCounts rays;       // the paths' rays (noise floor included)
+  int streams = 0;
+  RayCounts rays;       // the paths' rays
   uint64_t occlusion_rays = 0;
 };
 // Both measurements at every pixel centre with lens points seeded by lens_pixel_seed.

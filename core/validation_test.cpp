@@ -1,6 +1,8 @@
 // The validation measurements against direct computation and analytic answers: the FFT against
-// a direct DFT, the windowed-FFT bandwidth of pure tones, rank correlation on hand-worked
-// examples, and the brute-force occlusion and lens variance at a half-plane's defocused edge.
+// a direct DFT, the windowed-FFT bandwidth of pure tones, the cross-spectrum bandwidth of noisy
+// copies against the clean image's, rank correlation on hand-worked examples, the brute-force
+// occlusion and lens variance at a half-plane's defocused edge, and common random numbers
+// against independent streams on a uniformly lit plane.
 #include "core/validation.h"
 
 #include <gtest/gtest.h>
@@ -187,6 +189,83 @@ TEST(Validation, BandwidthEqualsThePercentileOfTheFull2dSpectrum) {
   }
 }
 
+// Gaussian white noise of standard deviation sigma added to a copy of `img`.
+Image add_noise(const Image& img, double sigma, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0.0, sigma);
+  Image out = img;
+  for (float& v : out.pixels) v = float(v + g(rng));
+  return out;
+}
+
+TEST(Validation, CrossBandwidthOfTwoNoisyCopiesOfAToneIsTheCleanTones) {
+  for (double f : {0.125, 0.25}) {
+    const double k = f * kBandwidthWindow;
+    const Image clean = make_image(96, 96, [&](double x, double) { return 0.5 + 0.4 * std::cos(2.0 * kPi * f * x + 0.3); });
+    // sigma 0.05: the noise holds 3% of one noisy copy's windowed energy, enough to push its
+    // single-image 98% radius far into the noise (above the tone).
+    const Image a = add_noise(clean, 0.05, 11), b = add_noise(clean, 0.05, 12);
+    for (auto [x, y] : {std::pair{48, 48}, std::pair{40, 56}, std::pair{60, 33}}) {
+      const float clean_bw = measure_bandwidth(clean, x, y);
+      const float single = measure_bandwidth(a, x, y);
+      const float cross = measure_cross_bandwidth(a, b, x, y);
+      std::printf("tone %.3f at (%d, %d): clean %.4f, one noisy copy %.4f, cross of two %.4f\n", f, x, y, clean_bw,
+                  single, cross);
+      EXPECT_NEAR(clean_bw, tone_on_bin_measure(k, 0.0), 1e-6);
+      EXPECT_NEAR(cross, clean_bw, 1e-6) << x << "," << y;
+      EXPECT_GT(single, clean_bw + 0.05);  // the failure the cross spectrum removes
+    }
+  }
+}
+
+TEST(Validation, CrossBandwidthOfIndependentNoiseIsZero) {
+  // A flat grey image plus independent noise in each copy: no common signal at all. Its cross
+  // power is symmetric, positive and negative sums equal within the fluctuation of ~2000 bins.
+  const Image grey = make_image(128, 128, [](double, double) { return 0.5; });
+  for (double sigma : {0.01, 0.1}) {
+    const Image a = add_noise(grey, sigma, 21), b = add_noise(grey, sigma, 22);
+    int windows = 0;
+    for (int y = 32; y <= 95; y += 9)
+      for (int x = 32; x <= 95; x += 9) {
+        const CrossBandwidth c = measure_cross_bandwidth_detail(a, b, x, y);
+        EXPECT_EQ(c.bandwidth, 0.0f) << x << "," << y;
+        EXPECT_NEAR(c.positive / c.negative, 1.0, 0.5) << x << "," << y;
+        EXPECT_EQ(measure_cross_bandwidth(a, b, x, y), 0.0f);
+        EXPECT_GT(measure_bandwidth(a, x, y), 0.5f);  // a single noisy image reads as white detail
+        ++windows;
+      }
+    EXPECT_EQ(windows, 64);
+  }
+  // The same noise in both images is common signal: white, so the 98% radius is high.
+  const Image a = add_noise(grey, 0.1, 23);
+  EXPECT_GT(measure_cross_bandwidth(a, a, 64, 64), 0.5f);
+}
+
+TEST(Validation, CrossBandwidthOfAnImageWithItselfIsItsBandwidth) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Image img(70, 66, 1);
+  for (float& v : img.pixels) v = float(u(rng));
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) img.at(x, y, 0) += 3.0f * float(std::cos(0.3 * x + 0.1 * y));
+  for (auto [cx, cy] : {std::pair{32, 32}, std::pair{37, 33}, std::pair{35, 33}}) {
+    const CrossBandwidth c = measure_cross_bandwidth_detail(img, img, cx, cy);
+    EXPECT_NEAR(c.bandwidth, measure_bandwidth(img, cx, cy), 1e-6);
+    EXPECT_EQ(c.negative, 0.0);
+  }
+  const Image grey = make_image(80, 70, [](double, double) { return 0.7; });
+  EXPECT_EQ(measure_cross_bandwidth(grey, grey, 40, 35), 0.0f);
+  EXPECT_THROW(measure_cross_bandwidth(grey, grey, 31, 35), std::invalid_argument);
+  EXPECT_THROW(measure_cross_bandwidth(grey, Image(80, 71, 1), 40, 35), std::invalid_argument);
+  // The map: every strided interior pixel, the tone's value.
+  const Image tone = make_image(70, 67, [](double x, double) { return std::cos(2.0 * kPi * x / 8); });
+  const BandwidthMap m = measure_cross_bandwidth_map(tone, add_noise(tone, 0.02, 3), 2, 1);
+  EXPECT_EQ(m.measured, 6u);
+  for (int y = 32; y <= 34; y += 2)
+    for (int x = 32; x <= 37; x += 2) EXPECT_NEAR(m.bandwidth.at(x, y, 0), tone_on_bin_measure(8, 0), 1e-6);
+  EXPECT_EQ(m.bandwidth.at(33, 32, 0), -1.0f);
+}
+
 TEST(Validation, BandwidthMapMeasuresOnlyInteriorPixelsOnTheStride) {
   EXPECT_THROW(measure_bandwidth(Image(96, 96, 1), 31, 40), std::invalid_argument);
   EXPECT_THROW(measure_bandwidth(Image(96, 96, 1), 40, 64), std::invalid_argument);
@@ -310,7 +389,8 @@ TEST(Validation, LensVarianceAtTheEdgeIsTheTwoLevelVarianceOfTheBlockedFraction)
   for (int x : {44, 46, 47, 48, 49, 52}) {
     const uint64_t seed = lens_pixel_seed(9, x, 3);
     const std::vector<glm::vec2> lens = lens_points(256, seed);
-    const LensPixel p = measure_lens_pixel(*hp.context, hp.camera, direct, glm::vec2(x + 0.5f, 3.5f), lens, seed);
+    const LensPixel p =
+        measure_lens_pixel(*hp.context, hp.camera, direct, glm::vec2(x + 0.5f, 3.5f), lens, seed, LensRandom::common, 1);
     const double b = hp.blocked_fraction(x + 0.5);
     const double var = b * (1.0 - b) * 0.75 * 0.75;
     const double mean = b * 1.0 + (1.0 - b) * 0.25;
@@ -325,6 +405,13 @@ TEST(Validation, LensVarianceAtTheEdgeIsTheTwoLevelVarianceOfTheBlockedFraction)
     const double q = (p.mean - 0.25) / 0.75;
     EXPECT_NEAR(p.variance, 256.0 / 255.0 * q * (1.0 - q) * 0.5625, 1e-6);
     EXPECT_EQ(p.occluded, b > 0.0 && b < 1.0);
+    // Split over 4 streams of 64 (each block a stratified net): the pooled variance still
+    // estimates p (1 - p) 0.75^2, a little less precisely.
+    const LensPixel p4 =
+        measure_lens_pixel(*hp.context, hp.camera, direct, glm::vec2(x + 0.5f, 3.5f), lens, seed, LensRandom::common, 4);
+    EXPECT_EQ(p4.streams, 4);
+    EXPECT_DOUBLE_EQ(p4.mean, p.mean);  // emitters: the random numbers change nothing
+    EXPECT_NEAR(p4.variance, var, 0.01);
   }
   EXPECT_DOUBLE_EQ(relative_lens_variance(0.5, 1.0), 0.5 / 1.01);
   EXPECT_DOUBLE_EQ(relative_lens_variance(0.5, 0.0), 50.0);
@@ -337,7 +424,7 @@ TEST(Validation, LensMapsAgreeWithThePerPixelMeasurement) {
   params.samples = 32;
   params.seed = 4;
   params.threads = 2;
-  params.noise_floor = true;
+  params.streams = 4;
   const LensMaps maps = measure_lens_maps(*hp.context, hp.camera, TraceSettings{0}, ref, params);
   EXPECT_EQ(maps.samples, 32);
   for (int y = 0; y < HalfPlane::h; ++y)
@@ -347,49 +434,69 @@ TEST(Validation, LensMapsAgreeWithThePerPixelMeasurement) {
       if (!band) {
         EXPECT_LT(maps.variance.at(x, y, 0), 1e-6f) << x << "," << y;
       }
-      // Emitters seen directly: the path tracer adds no noise of its own.
-      EXPECT_EQ(maps.noise_floor.at(x, y, 0), 0.0f) << x << "," << y;
     }
   const uint64_t seed = lens_pixel_seed(4, 47, 2);
-  const LensPixel p =
-      measure_lens_pixel(*hp.context, hp.camera, TraceSettings{0}, glm::vec2(47.5f, 2.5f), lens_points(32, seed), seed);
+  const LensPixel p = measure_lens_pixel(*hp.context, hp.camera, TraceSettings{0}, glm::vec2(47.5f, 2.5f),
+                                         lens_points(32, seed), seed, LensRandom::common, 4);
   EXPECT_FLOAT_EQ(maps.variance.at(47, 2, 0), float(p.variance / (0.25 + 0.01)));
   EXPECT_GT(maps.variance.at(47, 2, 0), 0.1f);
-  // One camera ray per path (lens and noise floor); the truth test traces the centre ray and at
-  // most 32 lens rays, all 33 where nothing is occluded (92 of the 96 columns).
-  EXPECT_EQ(maps.rays.camera, uint64_t(HalfPlane::w * HalfPlane::h) * 64);
+  // One camera ray per path; the truth test traces the centre ray and at most 32 lens rays, all
+  // 33 where nothing is occluded (92 of the 96 columns).
+  EXPECT_EQ(maps.streams, 4);
+  EXPECT_EQ(maps.rays.camera, uint64_t(HalfPlane::w * HalfPlane::h) * 32);
   EXPECT_GE(maps.occlusion_rays, uint64_t(92 * HalfPlane::h) * 33);
   EXPECT_LE(maps.occlusion_rays, uint64_t(HalfPlane::w * HalfPlane::h) * 33);
 }
 
-TEST(Validation, OnAUniformPlaneTheLensVarianceIsThePathTracersNoise) {
-  // A Lambertian plane under the uniform default environment: radiance is the same from every
-  // lens point, so all the variance over the lens is the light-sampling noise, which the noise
-  // floor (the lens centre only) measures too. Both are pooled over 16 pixels of 256 paths.
+// An infinite Lambertian plane at 3 m under the uniform default environment: its radiance is
+// the same from every lens point, so the lens variation is exactly 0; all the variance across
+// independent streams is the light-sampling noise.
+struct UniformPlane {
   Scene scene;
-  Material m;
-  m.base_color = glm::vec3(0.5f);
-  m.model = MaterialModel::specular_glossy;
-  scene.materials.push_back(m);
-  scene.meshes.push_back(make_facing_rect(-1e4f, 1e4f, -1e4f, 1e4f, 3.0f, 0));
-  finalize_scene(scene);
-  ASSERT_TRUE(scene.default_environment);
-  const auto context = make_scene_context(scene);
-  const Camera camera = make_camera(make_origin_camera(0.5f), 16, 12, LensSettings{1.0f, 0.05f, 0, 0.0f});
-  double lens_sum = 0.0, floor_sum = 0.0;
-  for (int x = 4; x < 12; ++x)
-    for (int y : {5, 6}) {
-      const uint64_t seed = lens_pixel_seed(2, x, y);
-      const glm::vec2 film(x + 0.5f, y + 0.5f);
-      const LensPixel p = measure_lens_pixel(*context, camera, TraceSettings{0}, film, lens_points(256, seed), seed);
-      EXPECT_FALSE(p.occluded);
-      EXPECT_NEAR(p.mean, 0.5, 0.02);
-      lens_sum += p.variance;
-      floor_sum += noise_floor_variance(*context, camera, TraceSettings{0}, film, 256, seed);
-    }
-  std::printf("uniform plane: lens variance %.5f, noise floor %.5f (means over 16 pixels)\n", lens_sum / 16, floor_sum / 16);
-  EXPECT_GT(floor_sum, 0.0);
-  EXPECT_NEAR(lens_sum / floor_sum, 1.0, 0.15);
+  std::unique_ptr<SceneContext> context;
+  UniformPlane() {
+    Material m;
+    m.base_color = glm::vec3(0.5f);
+    m.model = MaterialModel::specular_glossy;
+    scene.materials.push_back(m);
+    scene.meshes.push_back(make_facing_rect(-1e4f, 1e4f, -1e4f, 1e4f, 3.0f, 0));
+    finalize_scene(scene);
+    context = make_scene_context(scene);
+  }
+};
+
+TEST(Validation, CommonRandomNumbersRemoveThePathTracersNoiseFromTheLensVariance) {
+  const UniformPlane plane;
+  ASSERT_TRUE(plane.scene.default_environment);
+  // In focus (focus 3 m): every lens ray reaches the same point, and with one path stream all
+  // of them trace the same path. Defocused (focus 1 m): the points differ but the Lambertian
+  // plane's every light-sampling choice gives the same radiance for the same random numbers.
+  for (float focus : {3.0f, 1.0f}) {
+    const Camera camera = make_camera(make_origin_camera(0.5f), 16, 12, LensSettings{focus, 0.05f, 0, 0.0f});
+    double common = 0.0, independent = 0.0, common_mean = 0.0;
+    for (int x = 4; x < 12; ++x)
+      for (int y : {5, 6}) {
+        const uint64_t seed = lens_pixel_seed(2, x, y);
+        const glm::vec2 film(x + 0.5f, y + 0.5f);
+        const std::vector<glm::vec2> lens = lens_points(256, seed);
+        const LensPixel c = measure_lens_pixel(*plane.context, camera, TraceSettings{0}, film, lens, seed, LensRandom::common, 4);
+        const LensPixel i =
+            measure_lens_pixel(*plane.context, camera, TraceSettings{0}, film, lens, seed, LensRandom::independent, 4);
+        EXPECT_FALSE(c.occluded);
+        // The mean radiance of a Lambertian albedo-0.5 plane under a unit environment is 0.5
+        // (one path's standard deviation 0.125: 256 independent paths give it to 0.008).
+        EXPECT_NEAR(i.mean, 0.5, 0.03);
+        common_mean += c.mean;
+        common += c.variance;
+        independent += i.variance;
+      }
+    std::printf("uniform plane, focus %.0f m: lens variance with common numbers %.3g, independent streams %.3g\n", focus,
+                common / 16, independent / 16);
+    // With common numbers a pixel's mean is that of 4 independent paths: over 16 pixels, 64.
+    EXPECT_NEAR(common_mean / 16, 0.5, 0.06);
+    EXPECT_GT(independent / 16, 1e-3);  // the light-sampling noise
+    EXPECT_LT(common / 16, 1e-9);
+  }
 }
 
 TEST(Validation, LensVarianceAndOcclusionComparisons) {

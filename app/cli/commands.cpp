@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <mutex>
 
+#include <unistd.h>
+
 #include "app/cli/options.h"
 #include "app/cli/validate_command.h"
 #include <nlohmann/json.hpp>
@@ -24,7 +26,8 @@ using Clock = std::chrono::steady_clock;
 // A progress bar on stderr, shown only once the work has run for a second.
 class ProgressBar {
  public:
-  explicit ProgressBar(bool quiet) : quiet_(quiet), start_(Clock::now()) {}
+  // Only on a terminal: a log file gets no carriage-return spam.
+  explicit ProgressBar(bool quiet) : quiet_(quiet || !isatty(fileno(stderr))), start_(Clock::now()) {}
   ~ProgressBar() { finish(); }
   void update(float fraction) {
     if (quiet_) return;

@@ -32,12 +32,12 @@ struct ValidateOptions {
   std::string output_dir;
   CameraSettings camera;
   AnalysisParams params;
-  std::string reference_path;
-  int reference_spp = 1024;
+  std::string reference_path, reference2_path;
+  int reference_spp = 512;  // each of the two references
   int lens_samples = 256;
+  int lens_streams = 4;
   int fft_stride = 0;  // 0 = automatic
   int bounces = 0;
-  bool noise_floor = false;
   bool quiet = false;
 };
 
@@ -52,13 +52,22 @@ ValidateOptions parse_validate_options(const ParsedArgs& a) {
   o.camera = parse_camera_settings(a);
   o.params = parse_analysis_params(a);
   if (const std::string* v = a.value("--reference")) o.reference_path = *v;
+  if (const std::string* v = a.value("--reference2")) o.reference2_path = *v;
+  if (o.reference_path.empty() != o.reference2_path.empty())
+    throw InputError(o.reference_path.empty() ? "--reference2" : "--reference", "",
+                     "the bandwidth is measured on the cross spectrum of two independent references: give both "
+                     "--reference A.exr and --reference2 B.exr (renders with different seeds), or neither");
+  if (!o.reference_path.empty() && o.reference_path == o.reference2_path)
+    throw InputError("--reference2", o.reference2_path, "is the same file as --reference: the two references must have independent noise");
   if (auto n = get_int(a, "--reference-spp", 1, 1 << 20)) o.reference_spp = *n;
   if (!o.reference_path.empty() && a.has("--reference-spp"))
-    warn("--reference-spp is ignored: the reference is read from " + o.reference_path);
+    warn("--reference-spp is ignored: the references are read from " + o.reference_path + " and " + o.reference2_path);
   if (auto n = get_int(a, "--lens-samples", 256, 1 << 20)) o.lens_samples = *n;
+  if (auto n = get_int(a, "--lens-streams", 1, 64)) o.lens_streams = *n;
+  if (o.lens_samples / o.lens_streams < 2)
+    throw InputError("--lens-streams", std::to_string(o.lens_streams), "leaves fewer than 2 lens samples per stream");
   if (auto n = get_int(a, "--fft-stride", 1, 4096)) o.fft_stride = *n;
   if (auto n = get_int(a, "--bounces", 0, 64)) o.bounces = *n;
-  o.noise_floor = a.has("--noise-floor");
   o.quiet = a.has("--quiet");
   return o;
 }
@@ -96,19 +105,19 @@ class ProgressBar {
   bool shown_ = false;
 };
 
-Image read_reference(const std::string& path, int width, int height) {
+Image read_reference(const std::string& flag, const std::string& path, int width, int height) {
   ExrFile ref;
   try {
     ref = read_exr(path);
   } catch (const InputError& e) {
-    throw InputError("--reference", "", e.what());
+    throw InputError(flag, "", e.what());
   }
   const ExrChannel* r = ref.find("R");
   const ExrChannel* g = ref.find("G");
   const ExrChannel* b = ref.find("B");
-  if (!r || !g || !b) throw InputError("--reference", path, "has no R, G, B channels");
+  if (!r || !g || !b) throw InputError(flag, path, "has no R, G, B channels");
   if (ref.width != width || ref.height != height)
-    throw InputError("--reference", path,
+    throw InputError(flag, path,
                      "is " + std::to_string(ref.width) + "x" + std::to_string(ref.height) + ", the validation image is " +
                          std::to_string(width) + "x" + std::to_string(height) + " (set --width/--height to match)");
   Image img(width, height, 3);
@@ -196,11 +205,12 @@ const std::vector<FlagSpec>& validate_flags() {
     std::vector<FlagSpec> all = camera_flags();
     for (const FlagSpec& f : analysis_flags()) all.push_back(f);
     const std::vector<FlagSpec> own = {
-        {"--reference", "REF.exr", "reference image (R, G, B at the validation size); default: a stratified render"},
-        {"--reference-spp", "N", "samples per pixel of the rendered reference (default 1024)"},
+        {"--reference", "A.exr", "first reference image (R, G, B at the validation size); needs --reference2; default: two stratified renders, seeds S+1 and S+2"},
+        {"--reference2", "B.exr", "second reference, rendered with another seed than --reference (independent noise): the bandwidth is measured on their cross spectrum"},
+        {"--reference-spp", "N", "samples per pixel of each of the two rendered references (default 512)"},
         {"--lens-samples", "N", "stratified lens samples per pixel centre for the lens variance and occlusion truth, >= 256 (default 256)"},
+        {"--lens-streams", "K", "independent path random streams the lens samples are split over; within a stream every lens sample replays the same path random numbers (default 4)"},
         {"--fft-stride", "S", "measure the 64x64 FFT bandwidth every S pixels (default: 1, or the smallest S that keeps it to 262144 windows: 1 up to 640x480)"},
-        {"--noise-floor", nullptr, "also measure the path tracer's own variance at the lens centre and compare the excess over it (doubles the lens paths)"},
         {"--bounces", "N", "indirect bounces of the reference and lens paths (default 0: direct light, as the paper's figures; match a --reference's)"},
         {"--seed", "S", "seed of the reference, the analysis and the lens samples (default 0)"},
         {"--threads", "T", "worker threads, 0 = all cores (default 0)"},
@@ -233,8 +243,11 @@ int run_validate(const std::vector<std::string>& args) {
   const int w = camera.width, h = camera.height;
 
   // Check the cheap inputs before any expensive work.
-  Image reference_rgb;
-  if (!o.reference_path.empty()) reference_rgb = read_reference(o.reference_path, w, h);
+  Image reference_rgb[2];
+  if (!o.reference_path.empty()) {
+    reference_rgb[0] = read_reference("--reference", o.reference_path, w, h);
+    reference_rgb[1] = read_reference("--reference2", o.reference2_path, w, h);
+  }
   const fs::path dir(o.output_dir);
   {
     std::error_code ec;
@@ -248,40 +261,56 @@ int run_validate(const std::vector<std::string>& args) {
   nlohmann::ordered_json seconds;
   nlohmann::ordered_json samples;
 
-  // 1. Reference.
+  // 1. Two references with independent noise (seeds S+1 and S+2).
   auto t0 = Clock::now();
-  if (reference_rgb.pixels.empty()) {
-    say("reference " + std::to_string(w) + "x" + std::to_string(h) + ", " + std::to_string(o.reference_spp) + " spp");
-    RenderParams rp;
-    rp.width = w;
-    rp.height = h;
-    rp.spp = o.reference_spp;
-    rp.bounces = o.bounces;
-    rp.seed = o.params.seed;
-    rp.threads = o.params.threads;
-    ProgressBar bar(o.quiet, "reference");
-    const RenderResult r = render_stratified(*context, camera, rp, [&](float f) { bar.update(f); });
-    bar.finish();
-    reference_rgb = beauty_rgb(r.beauty);
-    RenderMetadata meta;
-    meta.scene = o.scene;
-    meta.method = "stratified";
-    meta.focus_distance = cam.lens.focus_distance;
-    meta.aperture_diameter = cam.lens.aperture_diameter;
-    meta.fstop = cam.fstop;
-    meta.blades = cam.lens.blades;
-    meta.blade_rotation = cam.lens.blade_rotation;
-    meta.seed = rp.seed;
-    meta.bounces = rp.bounces;
-    write_exr(out("reference.exr"), make_render_exr(r, meta));
-    files.push_back("reference.exr");
+  if (reference_rgb[0].pixels.empty()) {
+    say("two references " + std::to_string(w) + "x" + std::to_string(h) + ", " + std::to_string(o.reference_spp) +
+        " spp each");
+    RayCounts reference_rays;
+    for (int k = 0; k < 2; ++k) {
+      RenderParams rp;
+      rp.width = w;
+      rp.height = h;
+      rp.spp = o.reference_spp;
+      rp.bounces = o.bounces;
+      rp.seed = o.params.seed + 1 + uint64_t(k);
+      rp.threads = o.params.threads;
+      ProgressBar bar(o.quiet, k == 0 ? "reference" : "reference2");
+      const RenderResult r = render_stratified(*context, camera, rp, [&](float f) { bar.update(f); });
+      bar.finish();
+      reference_rgb[k] = beauty_rgb(r.beauty);
+      RenderMetadata meta;
+      meta.scene = o.scene;
+      meta.method = "stratified";
+      meta.focus_distance = cam.lens.focus_distance;
+      meta.aperture_diameter = cam.lens.aperture_diameter;
+      meta.fstop = cam.fstop;
+      meta.blades = cam.lens.blades;
+      meta.blade_rotation = cam.lens.blade_rotation;
+      meta.seed = rp.seed;
+      meta.bounces = rp.bounces;
+      const std::string name = k == 0 ? "reference.exr" : "reference2.exr";
+      write_exr(out(name), make_render_exr(r, meta));
+      files.push_back(name);
+      reference_rays += r.stats.rays;
+    }
     samples["reference_spp"] = o.reference_spp;
-    samples["reference_rays"] = rays_json(r.stats.rays);
+    samples["references"] = 2;
+    samples["reference_rays"] = rays_json(reference_rays);
   } else {
     samples["reference_spp"] = nullptr;
+    samples["references"] = 2;
   }
   seconds["reference"] = seconds_since(t0);
-  const Image reference_lum = luminance_image(reference_rgb);
+  const Image reference_lum1 = luminance_image(reference_rgb[0]);
+  const Image reference_lum2 = luminance_image(reference_rgb[1]);
+  // The normalisation's L: the mean of the two references, the best estimate at hand.
+  Image reference_lum = reference_lum1;
+  for (size_t p = 0; p < reference_lum.pixel_count(); ++p)
+    reference_lum.pixels[p] = 0.5f * (reference_lum1.pixels[p] + reference_lum2.pixels[p]);
+  Image reference_mean_rgb = reference_rgb[0];
+  for (size_t i = 0; i < reference_mean_rgb.pixels.size(); ++i)
+    reference_mean_rgb.pixels[i] = 0.5f * (reference_rgb[0].pixels[i] + reference_rgb[1].pixels[i]);
 
   // 2. Predictions.
   say("analysis, grid " + std::to_string(o.params.grid));
@@ -297,59 +326,39 @@ int run_validate(const std::vector<std::string>& args) {
 
   // 3. Image bandwidth.
   const int stride = o.fft_stride > 0 ? o.fft_stride : auto_bandwidth_stride(w, h, kDefaultMaxWindows);
-  say("64x64 windowed FFTs every " + std::to_string(stride) + " pixels");
+  say("64x64 windowed cross spectra every " + std::to_string(stride) + " pixels");
   t0 = Clock::now();
-  const BandwidthMap measured_bandwidth = measure_bandwidth_map(reference_lum, stride, o.params.threads);
+  const BandwidthMap measured_bandwidth = measure_cross_bandwidth_map(reference_lum1, reference_lum2, stride, o.params.threads);
   seconds["bandwidth_measurement"] = seconds_since(t0);
   const BandwidthComparison bw = compare_bandwidth(measured_bandwidth.bandwidth, predicted_bandwidth);
   if (bw.pixels == 0)
     warn("the image has no interior pixel (at least 32 pixels from every border): no bandwidth measured");
 
   // 4 and 5. Lens variance and the occlusion truth, from the same lens rays.
-  say(std::to_string(o.lens_samples) + " lens samples per pixel");
+  say(std::to_string(o.lens_samples) + " lens samples per pixel in " + std::to_string(o.lens_streams) +
+      " common-random-number streams");
   t0 = Clock::now();
   LensMaps lens;
   {
     ProgressBar bar(o.quiet, "lens");
     LensMeasureParams lp;
     lp.samples = o.lens_samples;
+    lp.streams = o.lens_streams;
+    lp.random = LensRandom::common;
     lp.seed = o.params.seed;
     lp.threads = o.params.threads;
-    lp.noise_floor = o.noise_floor;
     lens = measure_lens_maps(*context, camera, TraceSettings{o.bounces}, reference_lum, lp, [&](float f) { bar.update(f); });
   }
   seconds["lens_measurement"] = seconds_since(t0);
   const LensVarianceComparison lv = compare_lens_variance(lens.variance, predicted_variance);
-  // The variance over the lens beyond the path tracer's own noise, floored at 0.
-  Image excess;
-  LensVarianceComparison lx;
-  double floor_median = 0.0;
-  if (o.noise_floor) {
-    excess = lens.variance;
-    std::vector<double> floors;
-    for (size_t p = 0; p < excess.pixel_count(); ++p) {
-      excess.pixels[p] = std::max(0.0f, lens.variance.pixels[p] - lens.noise_floor.pixels[p]);
-      floors.push_back(lens.noise_floor.pixels[p]);
-    }
-    std::nth_element(floors.begin(), floors.begin() + long(floors.size() / 2), floors.end());
-    floor_median = floors.empty() ? 0.0 : floors[floors.size() / 2];
-    lx = compare_lens_variance(excess, predicted_variance);
-  }
   const bool pinhole = !(camera.aperture_radius > 0.0f);
   const OcclusionComparison oc = compare_occlusion(lens.occluded, predicted_occlusion);
 
   // 6. Pictures, maps and the summary.
   t0 = Clock::now();
-  write_png_tonemapped(out("reference.png"), reference_rgb);
+  write_png_tonemapped(out("reference.png"), reference_mean_rgb);
   write_pictures(o.output_dir, measured_bandwidth, predicted_bandwidth, lens.variance, predicted_variance, lens.occluded,
                  predicted_occlusion, pinhole);
-  if (o.noise_floor) {
-    const FalseColorScale scale = auto_scale({&excess, &predicted_variance}, true, "var / (L^2 + 0.01)",
-                                             "lens variance above the noise floor, relative");
-    write_side_by_side_png(out("lens_variance_excess.png"), excess, predicted_variance, scale, "measured - noise floor",
-                           "predicted");
-    files.push_back("lens_variance_excess.png");
-  }
   ExrFile exr;
   exr.width = w;
   exr.height = h;
@@ -359,8 +368,8 @@ int run_validate(const std::vector<std::string>& args) {
   exr.add_image(predicted_variance, {"lens_variance_predicted.Y"});
   exr.add_image(lens.occluded, {"occlusion_measured.Y"});
   exr.add_image(predicted_occlusion, {"occlusion_predicted.Y"});
-  if (o.noise_floor) exr.add_image(lens.noise_floor, {"lens_noise_floor_measured.Y"});
-  exr.add_image(reference_lum, {"reference_luminance.Y"});
+  exr.add_image(reference_lum1, {"reference_luminance.Y"});
+  exr.add_image(reference_lum2, {"reference2_luminance.Y"});
   exr.attributes["scene"] = o.scene;
   write_exr(out("maps.exr"), exr);
   for (const char* f : {"reference.png", "bandwidth.png", "lens_variance.png", "occlusion.png", "maps.exr"}) files.push_back(f);
@@ -368,7 +377,8 @@ int run_validate(const std::vector<std::string>& args) {
   seconds["total"] = seconds_since(t_start);
 
   samples["lens_samples_per_pixel"] = lens.samples;
-  samples["lens_paths"] = uint64_t(w) * uint64_t(h) * uint64_t(lens.samples) * (o.noise_floor ? 2u : 1u);
+  samples["lens_streams_per_pixel"] = lens.streams;
+  samples["lens_paths"] = uint64_t(w) * uint64_t(h) * uint64_t(lens.samples);
   samples["lens_rays"] = rays_json(lens.rays);
   samples["occlusion_rays"] = lens.occlusion_rays;
   samples["fft_windows"] = measured_bandwidth.measured;
@@ -384,11 +394,6 @@ int run_validate(const std::vector<std::string>& args) {
   j["bandwidth_median_ratio"] = bw.median_ratio;
   j["lens_variance_spearman"] = lv.spearman;
   j["lens_variance_conservative_fraction"] = lv.conservative_fraction;
-  if (o.noise_floor) {
-    j["lens_variance_noise_floor_median"] = floor_median;
-    j["lens_variance_excess_spearman"] = lx.spearman;
-    j["lens_variance_excess_conservative_fraction"] = lx.conservative_fraction;
-  }
   j["occlusion_recall"] = oc.recall;
   j["occlusion_precision"] = oc.precision;
   nlohmann::ordered_json counts;
@@ -402,13 +407,22 @@ int run_validate(const std::vector<std::string>& args) {
   j["pixels"] = counts;
   nlohmann::ordered_json notes = nlohmann::ordered_json::array();
   notes.push_back(
-      "bandwidth: radial 98th percentile of the non-DC power of a 64x64 Hann-windowed FFT of the reference luminance, "
-      "cycles per pixel, at interior pixels (>= 32 from every border) every fft_stride pixels; Hann leakage puts a "
-      "pure tone on bin (k, 0) at |(k+1, 1)|/64, about one bin high");
-  notes.push_back("lens variance: unbiased sample variance of the path luminance over the lens samples through the pixel "
-                  "centre (path-tracing noise included), divided by (L^2 + 0.01), L the reference luminance");
-  notes.push_back("occlusion truth: the same lens rays' first hits are not all on the centre ray's mesh within 10% of its "
-                  "view depth (misses count as another surface)");
+      "bandwidth: radial 98th percentile of the positive cross-power spectrum Re(X1 conj X2) of 64x64 Hann-windowed "
+      "FFTs of two independent references (different seeds), non-DC, cycles per pixel, at interior pixels (>= 32 from "
+      "every border) every fft_stride pixels. The cross power's expectation is the signal's power while independent "
+      "Monte Carlo noise averages out (a single image's power spectrum reads the residual noise as white "
+      "high-frequency detail): negative bins, noise only, are clamped to 0, and a window measures 0 when its positive "
+      "cross power is below 1e-6 of the mean squared luminance or not above 2 times the sum of |negative bins| (the "
+      "noise's symmetric share). Hann leakage puts a pure tone on bin (k, 0) at |(k+1, 1)|/64, about one bin high");
+  notes.push_back(
+      "lens variance: pooled sample variance of the path luminance over the lens samples through the pixel centre, with "
+      "common random numbers: the lens samples are split into lens_streams_per_pixel blocks and every sample of a block "
+      "replays the same path random stream, so the light-sampling choices are the same across the lens and the variance "
+      "is the lens variation, not the path tracer's noise; divided by (L^2 + 0.01), L the mean of the two references' "
+      "luminance");
+  notes.push_back("occlusion truth: some lens ray's first hit is more than 10% nearer in view depth than the centre ray's "
+                  "(a blocker) or more than 10% farther (the centre's point is in front: seeing past an edge); a miss is "
+                  "infinitely far; which mesh is hit is irrelevant, so contact lines do not count");
   if (pinhole)
     notes.push_back("the aperture is 0: no pixel is partially occluded, so occlusion_recall = 1 by convention "
                     "(precision = 1 only if nothing is predicted)");
@@ -437,13 +451,20 @@ int run_validate(const std::vector<std::string>& args) {
   pj["seed"] = o.params.seed;
   pj["threads"] = o.params.threads;
   pj["reference"] = o.reference_path.empty() ? nlohmann::ordered_json("rendered") : nlohmann::ordered_json(o.reference_path);
+  pj["reference2"] = o.reference_path.empty() ? nlohmann::ordered_json("rendered") : nlohmann::ordered_json(o.reference2_path);
+  pj["reference_seeds"] = o.reference_path.empty()
+                              ? nlohmann::ordered_json::array({o.params.seed + 1, o.params.seed + 2})
+                              : nlohmann::ordered_json(nullptr);
   pj["reference_spp"] = o.reference_path.empty() ? nlohmann::ordered_json(o.reference_spp) : nlohmann::ordered_json(nullptr);
   pj["lens_samples"] = o.lens_samples;
+  pj["lens_streams"] = o.lens_streams;
+  pj["lens_random"] = "common";
   pj["bounces"] = o.bounces;
-  pj["noise_floor"] = o.noise_floor;
   pj["fft_window"] = kBandwidthWindow;
   pj["fft_stride"] = stride;
   pj["bandwidth_percentile"] = kBandwidthPercentile;
+  pj["bandwidth_cross_negligible"] = kNegligibleCrossEnergy;
+  pj["bandwidth_cross_noise_factor"] = kCrossNoiseFactor;
   pj["occlusion_depth_tolerance"] = 0.1;
   j["parameters"] = pj;
   j["samples"] = samples;
@@ -464,9 +485,6 @@ int run_validate(const std::vector<std::string>& args) {
                 100.0 * bw.conservative_fraction, bw.pixels, stride, bw.median_ratio, bw.positive);
     std::printf("  lens variance: Spearman %.3f; prediction >= measurement at %.1f%% of %zu pixels (%d lens samples)\n",
                 lv.spearman, 100.0 * lv.conservative_fraction, lv.pixels, lens.samples);
-    if (o.noise_floor)
-      std::printf("  above noise:   Spearman %.3f; prediction >= measured - noise floor at %.1f%% (median noise floor %.3g)\n",
-                  lx.spearman, 100.0 * lx.conservative_fraction, floor_median);
     std::printf("  occlusion:     recall %.3f, precision %.3f (%zu truly occluded, %zu predicted, %zu both)%s\n", oc.recall,
                 oc.precision, oc.truth, oc.predicted, oc.true_positive, pinhole ? " - pinhole: recall 1 by convention" : "");
     std::printf("  seconds:       reference %.2f, analysis %.2f, FFT %.2f, lens %.2f, total %.2f\n",
