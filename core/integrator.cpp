@@ -234,22 +234,34 @@ void shade_vertex(const SceneContext& ctx, int vertex, int max_vertices, float m
     lane.alive = false;
     return;
   }
+  // The material first: its texel loads then overlap the shading frame's arithmetic.
+  const Bsdf bsdf = eval_material(ms, hit_uv(ms, hit));
   const SurfacePoint sp = make_surface_point(ms, hit, lane.direction);
   add_emission(ctx, ms, hit, wo, lane.beta, lane.prev_bsdf_pdf, [&] { return sp.uv; }, lane.radiance);
-
-  const Bsdf bsdf = eval_material(ms, sp.uv);
   if (vertex == 1) {
     lane.normal = sp.frame.n;
     lane.albedo = bsdf.diffuse + bsdf.f0 * (1.0f - glm::vec3(bsdf.diffuse));
     lane.coverage = 1.0f;
   }
 
+  // The random numbers in their fixed order (light choice and point, then the BSDF's), but the
+  // BSDF sample first: its long chain of dependent square roots and divisions then overlaps
+  // the independent light-sampling work that follows it.
   Rng& rng = lane.rng;
+  float u_select = 0.0f;
+  glm::vec2 u_light(0.0f);
+  if (!lights.empty()) {
+    u_select = rng.next_float();
+    const glm::vec2 u(rng.next_float(), rng.next_float());
+    u_light = u;
+  }
+  const glm::vec2 u_bsdf(rng.next_float(), rng.next_float());
+  const float u_lobe = rng.next_float();
+  const BsdfSample bs = sample_bsdf(bsdf, sp.frame, wo, u_bsdf, u_lobe);
+
   // Next-event estimation.
   if (!lights.empty()) {
-    const float u_select = rng.next_float();
-    const glm::vec2 u(rng.next_float(), rng.next_float());
-    const LightSample ls = sample_light(lights, *ctx.scene, sp.p, u_select, u);
+    const LightSample ls = sample_light(lights, *ctx.scene, sp.p, u_select, u_light);
     if (ls.pdf > 0.0f && glm::dot(ls.wi, sp.ng) > 0.0f) {
       const BsdfEval be = eval_bsdf(bsdf, sp.frame, wo, ls.wi);
       const glm::vec3 f = be.f_cos;
@@ -269,10 +281,8 @@ void shade_vertex(const SceneContext& ctx, int vertex, int max_vertices, float m
     }
   }
 
-  // BSDF sampling: finds emitters for MIS at this vertex and continues the path.
+  // The BSDF sample finds emitters for MIS at this vertex and continues the path.
   lane.alive = false;
-  const glm::vec2 u(rng.next_float(), rng.next_float());
-  const BsdfSample bs = sample_bsdf(bsdf, sp.frame, wo, u, rng.next_float());
   if (!bs.valid() || glm::dot(bs.wi, sp.ng) <= 0.0f) return;
   glm::vec3& beta = lane.beta;
   beta *= bs.weight;

@@ -50,23 +50,12 @@ inline int wrap_index(int i, int n, TextureWrap wrap) {
   return std::clamp(i, 0, n - 1);
 }
 
-// wrap_index of i and i + 1, with one dispatch on the mode.
-template <TextureWrap kWrap>
-inline void wrap_pair(int i, int n, int& i0, int& i1) {
-  i0 = wrap_index(i, n, kWrap);
-  i1 = wrap_index(i + 1, n, kWrap);
-}
-
-inline void wrap_pair(int i, int n, TextureWrap wrap, int& i0, int& i1) {
-  switch (wrap) {
-    case TextureWrap::repeat:
-      return wrap_pair<TextureWrap::repeat>(i, n, i0, i1);
-    case TextureWrap::mirrored_repeat:
-      return wrap_pair<TextureWrap::mirrored_repeat>(i, n, i0, i1);
-    case TextureWrap::clamp_to_edge:
-    default:
-      return wrap_pair<TextureWrap::clamp_to_edge>(i, n, i0, i1);
-  }
+// std::floor for a finite x of magnitude below 2^31 (a coordinate after reduce_coordinate,
+// scaled to texels), without the general version's range handling. Never sees -0: s and t
+// below are u * size - 0.5.
+inline float floor_reduced(float x) {
+  const float t = float(int(x));  // truncation toward zero, exact in this range
+  return t > x ? t - 1.0f : t;
 }
 
 // Byte to linear float, the same values for 8-bit texels whether decoded at load or per lookup.
@@ -116,29 +105,24 @@ inline glm::vec4 to_vec4(__m128 v) {
   return out;
 }
 
-template <class Texels>
-glm::vec4 filter(const Texture& texture, glm::vec2 uv, Texels texels) {
+// Bilinear lookup with the wrap modes fixed at compile time.
+template <TextureWrap kWrapS, TextureWrap kWrapT, class Texels>
+glm::vec4 bilinear(const Texture& texture, glm::vec2 uv, Texels texels) {
   const int w = texture.width;
   const int h = texture.height;
-  const float u = reduce_coordinate(uv.x, texture.wrap_s);
-  const float v = reduce_coordinate(uv.y, texture.wrap_t);
-
-  if (texture.mag_filter == TextureFilter::nearest) {
-    const int x = wrap_index(int(std::floor(u * float(w))), w, texture.wrap_s);
-    const int y = wrap_index(int(std::floor(v * float(h))), h, texture.wrap_t);
-    return to_vec4(texels(size_t(y) * size_t(w) + size_t(x)));
-  }
-
+  const float u = reduce_coordinate(uv.x, kWrapS);
+  const float v = reduce_coordinate(uv.y, kWrapT);
   // Texel centres sit at (i + 0.5) / size.
   const float s = u * float(w) - 0.5f;
   const float t = v * float(h) - 0.5f;
-  const float s0 = std::floor(s);
-  const float t0 = std::floor(t);
+  const float s0 = floor_reduced(s);
+  const float t0 = floor_reduced(t);
   const float fs = s - s0;
   const float ft = t - t0;
-  int x0, x1, y0, y1;
-  wrap_pair(int(s0), w, texture.wrap_s, x0, x1);
-  wrap_pair(int(t0), h, texture.wrap_t, y0, y1);
+  const int x0 = wrap_index(int(s0), w, kWrapS);
+  const int x1 = wrap_index(int(s0) + 1, w, kWrapS);
+  const int y0 = wrap_index(int(t0), h, kWrapT);
+  const int y1 = wrap_index(int(t0) + 1, h, kWrapT);
   const size_t row0 = size_t(y0) * size_t(w);
   const size_t row1 = size_t(y1) * size_t(w);
   const __m128 a = texels(row0 + size_t(x0)), b = texels(row0 + size_t(x1));
@@ -148,6 +132,41 @@ glm::vec4 filter(const Texture& texture, glm::vec2 uv, Texels texels) {
   const __m128 top = _mm_add_ps(a, _mm_mul_ps(_mm_sub_ps(b, a), vfs));
   const __m128 bottom = _mm_add_ps(c, _mm_mul_ps(_mm_sub_ps(d, c), vfs));
   return to_vec4(_mm_add_ps(top, _mm_mul_ps(_mm_sub_ps(bottom, top), _mm_set1_ps(ft))));
+}
+
+template <TextureWrap kWrapS, class Texels>
+glm::vec4 bilinear(const Texture& texture, glm::vec2 uv, Texels texels) {
+  switch (texture.wrap_t) {
+    case TextureWrap::repeat:
+      return bilinear<kWrapS, TextureWrap::repeat>(texture, uv, texels);
+    case TextureWrap::mirrored_repeat:
+      return bilinear<kWrapS, TextureWrap::mirrored_repeat>(texture, uv, texels);
+    case TextureWrap::clamp_to_edge:
+    default:
+      return bilinear<kWrapS, TextureWrap::clamp_to_edge>(texture, uv, texels);
+  }
+}
+
+template <class Texels>
+glm::vec4 filter(const Texture& texture, glm::vec2 uv, Texels texels) {
+  if (texture.mag_filter == TextureFilter::nearest) {
+    const int w = texture.width;
+    const int h = texture.height;
+    const float u = reduce_coordinate(uv.x, texture.wrap_s);
+    const float v = reduce_coordinate(uv.y, texture.wrap_t);
+    const int x = wrap_index(int(std::floor(u * float(w))), w, texture.wrap_s);
+    const int y = wrap_index(int(std::floor(v * float(h))), h, texture.wrap_t);
+    return to_vec4(texels(size_t(y) * size_t(w) + size_t(x)));
+  }
+  switch (texture.wrap_s) {
+    case TextureWrap::repeat:
+      return bilinear<TextureWrap::repeat>(texture, uv, texels);
+    case TextureWrap::mirrored_repeat:
+      return bilinear<TextureWrap::mirrored_repeat>(texture, uv, texels);
+    case TextureWrap::clamp_to_edge:
+    default:
+      return bilinear<TextureWrap::clamp_to_edge>(texture, uv, texels);
+  }
 }
 
 }  // namespace

@@ -347,6 +347,24 @@ BandwidthComparison compare_bandwidth(const Image& measured, const Image& predic
   return c;
 }
 
+Image window_max(const Image& map, int radius) {
+  const int w = map.width, h = map.height;
+  Image rows(w, h, 1), out(w, h, 1);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      float m = -3e38f;
+      for (int i = std::max(0, x - radius); i <= std::min(w - 1, x + radius); ++i) m = std::max(m, map.at(i, y, 0));
+      rows.at(x, y, 0) = m;
+    }
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      float m = -3e38f;
+      for (int j = std::max(0, y - radius); j <= std::min(h - 1, y + radius); ++j) m = std::max(m, rows.at(x, j, 0));
+      out.at(x, y, 0) = m;
+    }
+  return out;
+}
+
 std::vector<glm::vec2> lens_points(int count, uint64_t seed) {
   std::vector<glm::vec2> out(static_cast<size_t>(std::max(count, 0)));
   const uint32_t s2 = sobol_dimension_seed(2, seed), s3 = sobol_dimension_seed(3, seed);

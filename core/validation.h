@@ -101,6 +101,12 @@ struct BandwidthComparison {
 };
 // measured: a BandwidthMap's image (-1 = not measured); predicted: cycles per pixel, same size.
 BandwidthComparison compare_bandwidth(const Image& measured, const Image& predicted);
+// The largest value within `radius` pixels (a square), per pixel: the prediction over the part of
+// a measurement window that carries its weight, since the windowed FFT cannot say where in the
+// window a frequency lies. The radius used is the standard deviation of the 64-sample Hann
+// window's weight, 64 * sqrt(1/12 - 1/(2 pi^2)) = 11.6 pixels, rounded up.
+Image window_max(const Image& map, int radius);
+constexpr int kBandwidthWindowRadius = 12;
 
 // ---- lens variance (Fig. 7) -------------------------------------------------------------------
 

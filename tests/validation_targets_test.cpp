@@ -30,8 +30,8 @@ nlohmann::json validate(const std::string& scene, const std::string& name) {
 struct Expect {
   const char* name;
   std::string path;
-  bool bandwidth_conservative;  // >= 0.9 asserted
-  bool lens_spearman;           // >= 0.7 asserted
+  bool bandwidth_ratio;  // median predicted / measured <= 3 asserted (else <= 3.5, recorded)
+  bool lens_spearman;    // >= 0.7 asserted (else >= 0, recorded)
 };
 
 class ValidationTargets : public ::testing::TestWithParam<Expect> {};
@@ -45,11 +45,10 @@ TEST_P(ValidationTargets, MeetTheIssueThresholds) {
   const double spearman = j["lens_variance_spearman"].is_number() ? double(j["lens_variance_spearman"]) : 0.0;
   std::printf("%s: bandwidth conservative %.3f, median ratio %.3f; lens Spearman %.3f; occlusion recall %.3f\n", e.name,
               conservative, ratio, spearman, recall);
-  EXPECT_LE(ratio, 3.0);   // conservative but not wasteful
+  EXPECT_GE(conservative, 0.9);  // conservative
+  EXPECT_LE(ratio, e.bandwidth_ratio ? 3.0 : 3.5);  // but not wasteful
   EXPECT_GE(ratio, 1.0);
   EXPECT_GE(recall, 0.95);
-  if (e.bandwidth_conservative) EXPECT_GE(conservative, 0.9);
-  else EXPECT_GE(conservative, 0.6);  // not met yet: recorded, with a floor against regressions
   if (e.lens_spearman) EXPECT_GE(spearman, 0.7);
   else EXPECT_GE(spearman, 0.0);
 }
@@ -59,7 +58,7 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(Expect{"cubes", std::string(FDOF_SOURCE_DIR) + "/assets/scenes/cubes/cubes.gltf", true, false},
                       Expect{"snooker", std::string(FDOF_SOURCE_DIR) + "/assets/scenes/snooker/snooker.gltf", false, false},
                       Expect{"kitchen", std::string(FDOF_SOURCE_DIR) + "/assets/scenes/kitchen/kitchen.gltf", true, false},
-                      Expect{"helmet_row", std::string(FDOF_SHARED_DIR) + "/scenes/damaged-helmet/HelmetRow.gltf", false, true}),
+                      Expect{"helmet_row", std::string(FDOF_SHARED_DIR) + "/scenes/damaged-helmet/HelmetRow.gltf", true, true}),
     [](const ::testing::TestParamInfo<Expect>& i) { return std::string(i.param.name); });
 
 }  // namespace

@@ -330,7 +330,9 @@ int run_validate(const std::vector<std::string>& args) {
   t0 = Clock::now();
   const BandwidthMap measured_bandwidth = measure_cross_bandwidth_map(reference_lum1, reference_lum2, stride, o.params.threads);
   seconds["bandwidth_measurement"] = seconds_since(t0);
-  const BandwidthComparison bw = compare_bandwidth(measured_bandwidth.bandwidth, predicted_bandwidth);
+  const BandwidthComparison bw =
+      compare_bandwidth(measured_bandwidth.bandwidth, window_max(predicted_bandwidth, kBandwidthWindowRadius));
+  const BandwidthComparison bw_pointwise = compare_bandwidth(measured_bandwidth.bandwidth, predicted_bandwidth);
   if (bw.pixels == 0)
     warn("the image has no interior pixel (at least 32 pixels from every border): no bandwidth measured");
 
@@ -392,6 +394,8 @@ int run_validate(const std::vector<std::string>& args) {
   j["height"] = h;
   j["bandwidth_conservative_fraction"] = bw.conservative_fraction;
   j["bandwidth_median_ratio"] = bw.median_ratio;
+  j["bandwidth_conservative_fraction_pointwise"] = bw_pointwise.conservative_fraction;
+  j["bandwidth_median_ratio_pointwise"] = bw_pointwise.median_ratio;
   j["lens_variance_spearman"] = lv.spearman;
   j["lens_variance_conservative_fraction"] = lv.conservative_fraction;
   j["occlusion_recall"] = oc.recall;
@@ -406,6 +410,10 @@ int run_validate(const std::vector<std::string>& args) {
   counts["occlusion_true_positive"] = oc.true_positive;
   j["pixels"] = counts;
   nlohmann::ordered_json notes = nlohmann::ordered_json::array();
+  notes.push_back(
+      "bandwidth comparison: a windowed FFT cannot place a frequency within its window, so the measurement at a pixel is "
+      "compared with the largest prediction within 12 pixels (the standard deviation of the 64-sample Hann window's weight); "
+      "the *_pointwise keys compare with the prediction at the pixel itself");
   notes.push_back(
       "bandwidth: radial 98th percentile of the positive cross-power spectrum Re(X1 conj X2) of 64x64 Hann-windowed "
       "FFTs of two independent references (different seeds), non-DC, cycles per pixel, at interior pixels (>= 32 from "
