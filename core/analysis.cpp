@@ -85,6 +85,11 @@ struct CellPoint {
   float curvature = 0.0f;    // 1/m, from the variation of the vertex normals
   float texture_bandwidth = 0.0f;  // cycles per metre on the surface
   float texture_contrast = 0.0f;   // std / mean
+  // The texture's local spectrum by octave: relative detail energy (over the mean luminance
+  // squared) and the octave's top frequency in cycles per metre; octave l spans [hi/2, hi].
+  static constexpr int kOctaves = 10;
+  float octave_energy[kOctaves] = {};
+  float octave_top[kOctaves] = {};
   float specular_share = 0.0f;     // of the reflectance
   float alpha = 1.0f;              // GGX alpha
   float radiance = 0.0f;           // luminance of a direct-light estimate
@@ -92,6 +97,23 @@ struct CellPoint {
   uint8_t visible = 0;             // bit j: light point j visible
   float shadow_distance[kMaxLightPoints] = {};  // distance from the surface to what blocks light j
 };
+
+// Detail energy of each pyramid level at the texel of that level containing uv (repeat wrap).
+void add_texture_octaves(const TextureBandwidth& tb, glm::vec2 uv, float texels_per_metre, float* energy, float* top) {
+  const float mean = std::max(tb.mean_luminance, 1e-4f);
+  const float u = uv.x - std::floor(uv.x), v = uv.y - std::floor(uv.y);
+  const int levels = std::min<int>(CellPoint::kOctaves, int(tb.detail_energy.size()));
+  for (int l = 0; l < levels; ++l) {
+    const int lw = tb.level_width[size_t(l)], lh = tb.level_height[size_t(l)];
+    if (lw <= 0 || lh <= 0 || tb.detail_energy[size_t(l)].empty()) continue;
+    const int x = std::min(int(u * float(lw)), lw - 1), y = std::min(int(v * float(lh)), lh - 1);
+    const float e = tb.detail_energy[size_t(l)][size_t(y) * size_t(lw) + size_t(x)] / (mean * mean);
+    if (!(e > 0.0f) || !std::isfinite(e)) continue;
+    // Octave l holds frequencies up to 0.5 / 2^l cycles per texel.
+    energy[l] = std::max(energy[l], e);
+    top[l] = std::max(top[l], 0.5f / float(1 << l) * texels_per_metre);
+  }
+}
 
 // Texels per metre on a triangle: sqrt(uv area * texels / world area).
 float texels_per_metre(const Mesh& mesh, glm::uvec3 tri, const Texture& tex) {
@@ -310,6 +332,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
               const float footprint_texels = std::max(footprint_m * tpm, 1.0f);
               cp.texture_bandwidth = std::max(cp.texture_bandwidth, local_texture_bandwidth(tb, uv, footprint_texels) * tpm);
               cp.texture_contrast = std::max(cp.texture_contrast, local_texture_contrast(tb, uv, footprint_texels));
+              add_texture_octaves(tb, uv, tpm, cp.octave_energy, cp.octave_top);
             }
             if (mat.base_color_texture >= 0) base *= glm::vec3(eval_texture(scene.textures[size_t(mat.base_color_texture)], uv));
             if (mat.metallic_roughness_texture >= 0) {
@@ -403,11 +426,21 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           float bound;   // spatial bound (kinds 1,3,4,5) or angular bound (kind 2), natural units
           float depth;   // occluders: their depth
         };
-        Component comps[8];
+        Component comps[24];
         int nc = 0;
         comps[nc++] = {0, kShadingContrast2 * rel, 0.0f, 0.0f};
-        if (cp.texture_bandwidth > 0.0f && cp.texture_contrast > 0.0f)
-          comps[nc++] = {1, cp.texture_contrast * cp.texture_contrast * rel, std::min(cp.texture_bandwidth, nu_max), 0.0f};
+        // Texture: the finest octave with significant detail over the cell (the local bandwidth)
+        // bounds the spectrum; below it, each octave carries the detail energy the pyramid holds
+        // at P, so a texture whose energy sits at low frequencies keeps it through mild defocus.
+        if (cp.texture_bandwidth > 0.0f) {
+          for (int l = 0; l < CellPoint::kOctaves; ++l) {
+            if (cp.octave_energy[l] <= 0.0f || cp.octave_top[l] > 1.001f * cp.texture_bandwidth) continue;
+            comps[nc++] = {1, cp.octave_energy[l] * rel, std::min(cp.octave_top[l], nu_max), 0.0f};
+          }
+          // The local bandwidth's own octave, so that it is never lost to a texel-sized sample.
+          comps[nc++] = {6, std::max(cp.texture_contrast * cp.texture_contrast * 0.1f, 0.001f) * rel,
+                         std::min(cp.texture_bandwidth, nu_max), 0.0f};
+        }
         if (cp.specular_share > 0.0f && omega_spec > kDiffuseAngularBandwidth)
           comps[nc++] = {2, cp.specular_share * cp.specular_share * std::min(0.1f / cp.alpha, 10.0f) * rel, omega_spec, 0.0f};
         // Shadow edges: a light whose visibility differs from a neighbouring cell's.
@@ -459,7 +492,12 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           float omega_a = rng.symmetric(kDiffuseAngularBandwidth);   // cycles per radian
           float nu = 0.0f, nu_depth = 0.0f;                          // an occluder's spatial sample
           switch (comp.kind) {
-            case 1: omega_s = rng.symmetric(comp.bound); break;
+            case 1: {  // an octave [bound / 2, bound]
+              const float m = comp.bound * (0.5f + 0.5f * rng.uniform());
+              omega_s = rng.uniform() < 0.5f ? -m : m;
+              break;
+            }
+            case 6: omega_s = rng.symmetric(comp.bound); break;
             case 2: omega_a = rng.symmetric(comp.bound); break;
             case 3: omega_s = rng.edge(comp.bound * 1e-3f, comp.bound); break;
             case 4:

@@ -106,6 +106,13 @@ std::shared_ptr<const ShadingTables> make_shading_tables(const Scene& scene, con
   return tables;
 }
 
+// Brings a hit's record toward the cache ahead of its shading.
+inline void prefetch_record(const ShadingTables& tables, const Hit& hit) {
+  const TriangleRecord* r = tables.meshes[hit.mesh].triangles + hit.triangle;
+  __builtin_prefetch(r);
+  __builtin_prefetch(reinterpret_cast<const char*>(r) + 64);
+}
+
 SurfacePoint make_surface_point(const MeshShading& ms, const Hit& hit, glm::vec3 direction) {
   const TriangleRecord& r = ms.triangles[hit.triangle];
   const float b0 = 1.0f - hit.b1 - hit.b2;
@@ -187,167 +194,115 @@ inline void add_emission(const SceneContext& ctx, const MeshShading& ms, const H
   }
 }
 
-// One path of a packet. The paths of a packet advance together, one vertex at a time: all
-// their shading, then all their continuation rays, then all their shadow rays. Each path still
-// does exactly what it would alone (same random numbers in the same order, same arithmetic,
-// same order of additions to its radiance); batching lets the loads of the next hits' data
-// overlap other paths' work, and runs each stage's code many times in a row.
-struct PathLane {
-  glm::vec3 origin{0.0f}, direction{0.0f};  // the ray that found `hit`
-  Hit hit;
-  glm::vec3 beta{1.0f};
-  float prev_bsdf_pdf = 0.0f;  // 0 for the camera ray: emission seen directly takes full weight
-  Rng rng;
-  bool alive = true;   // the path goes on to its next vertex
-  bool traced = false; // a continuation ray was issued at this vertex
-  // Next-event estimation query of this vertex, traced after the continuation rays.
-  bool shadow_pending = false;
-  glm::vec3 shadow_origin{0.0f}, shadow_direction{0.0f};
-  float shadow_tmax = 0.0f;
-  glm::vec3 shadow_contribution{0.0f};  // added to the radiance if the segment is unoccluded
-  // Results.
+struct PathState {
   glm::vec3 radiance{0.0f};
   glm::vec3 normal{0.0f};
   glm::vec3 albedo{0.0f};
   float coverage = 0.0f;
 };
 
-// Shades `lane`'s current hit as vertex number `vertex`, queues its shadow ray and prepares its
-// continuation ray (or ends it).
-void shade_vertex(const SceneContext& ctx, int vertex, int max_vertices, float min_offset, PathLane& lane) {
+// A next-event-estimation query held back until the continuation ray has been issued, so that
+// the next hit's record loads while the shadow ray traverses.
+struct PendingShadow {
+  glm::vec3 origin{0.0f};
+  glm::vec3 direction{0.0f};
+  float tmax = 0.0f;
+  glm::vec3 contribution{0.0f};  // added to the radiance if the segment is unoccluded
+  bool active = false;
+};
+
+// Continues a path whose camera ray (origin, direction) hit `hit` (or missed).
+PathState trace_path(const SceneContext& ctx, const TraceSettings& settings, glm::vec3 origin, glm::vec3 direction,
+                     Hit hit, Rng& rng, RayCounts& rays) {
+  const Scene& scene = *ctx.scene;
   const LightSet& lights = ctx.lights;
-  const Hit& hit = lane.hit;
-  lane.traced = false;
-  if (!hit.valid()) {
-    if (lights.has_environment()) {
-      const float w = lane.prev_bsdf_pdf > 0.0f ? power_heuristic(lane.prev_bsdf_pdf, pdf_environment(lights)) : 1.0f;
-      lane.radiance += lane.beta * lights.environment * w;
-    }
-    lane.alive = false;
-    return;
-  }
-  const glm::vec3 wo = -lane.direction;
-  const MeshShading& ms = ctx.shading->meshes[hit.mesh];
-  if (vertex > max_vertices) {
-    // The path ends here: only emission counts, and most surfaces have none.
-    add_emission(ctx, ms, hit, wo, lane.beta, lane.prev_bsdf_pdf, [&] { return hit_uv(ms, hit); }, lane.radiance);
-    lane.alive = false;
-    return;
-  }
-  // The material first: its texel loads then overlap the shading frame's arithmetic.
-  const Bsdf bsdf = eval_material(ms, hit_uv(ms, hit));
-  const SurfacePoint sp = make_surface_point(ms, hit, lane.direction);
-  add_emission(ctx, ms, hit, wo, lane.beta, lane.prev_bsdf_pdf, [&] { return sp.uv; }, lane.radiance);
-  if (vertex == 1) {
-    lane.normal = sp.frame.n;
-    lane.albedo = bsdf.diffuse + bsdf.f0 * (1.0f - glm::vec3(bsdf.diffuse));
-    lane.coverage = 1.0f;
-  }
-
-  // The random numbers in their fixed order (light choice and point, then the BSDF's), but the
-  // BSDF sample first: its long chain of dependent square roots and divisions then overlaps
-  // the independent light-sampling work that follows it.
-  Rng& rng = lane.rng;
-  float u_select = 0.0f;
-  glm::vec2 u_light(0.0f);
-  if (!lights.empty()) {
-    u_select = rng.next_float();
-    const glm::vec2 u(rng.next_float(), rng.next_float());
-    u_light = u;
-  }
-  const glm::vec2 u_bsdf(rng.next_float(), rng.next_float());
-  const float u_lobe = rng.next_float();
-  const BsdfSample bs = sample_bsdf(bsdf, sp.frame, wo, u_bsdf, u_lobe);
-
-  // Next-event estimation.
-  if (!lights.empty()) {
-    const LightSample ls = sample_light(lights, *ctx.scene, sp.p, u_select, u_light);
-    if (ls.pdf > 0.0f && glm::dot(ls.wi, sp.ng) > 0.0f) {
-      const BsdfEval be = eval_bsdf(bsdf, sp.frame, wo, ls.wi);
-      const glm::vec3 f = be.f_cos;
-      if (f.x > 0.0f || f.y > 0.0f || f.z > 0.0f) {
-        lane.shadow_origin = offset_ray_origin(sp.p, sp.ng, ls.wi, min_offset);
-        lane.shadow_direction = ls.wi;
-        // Stop short of the emitter's own surface.
-        lane.shadow_tmax = ls.distance >= kInfinity ? kInfinity : ls.distance * (1.0f - 1e-4f);
-        if (ls.delta) {
-          lane.shadow_contribution = lane.beta * f * ls.radiance / ls.pdf;
-        } else {
-          const float w = power_heuristic(ls.pdf, be.pdf);
-          lane.shadow_contribution = lane.beta * f * ls.radiance * (w / ls.pdf);
-        }
-        lane.shadow_pending = true;
-      }
-    }
-  }
-
-  // The BSDF sample finds emitters for MIS at this vertex and continues the path.
-  lane.alive = false;
-  if (!bs.valid() || glm::dot(bs.wi, sp.ng) <= 0.0f) return;
-  glm::vec3& beta = lane.beta;
-  beta *= bs.weight;
-  if (!finite(beta) || (beta.x <= 0.0f && beta.y <= 0.0f && beta.z <= 0.0f)) return;
-  // Russian roulette after the third vertex keeps long paths affordable.
-  if (vertex >= 3) {
-    const float q = std::min(std::max(std::max(beta.x, beta.y), beta.z), 0.95f);
-    if (rng.next_float() >= q) return;
-    beta /= q;
-  }
-  lane.prev_bsdf_pdf = bs.pdf;
-  lane.origin = offset_ray_origin(sp.p, sp.ng, bs.wi, min_offset);
-  lane.direction = bs.wi;
-  lane.alive = true;
-  lane.traced = true;
-}
-
-// Starts loading what shading `hit` as a full vertex reads: its record, then (once the record
-// is there) the texels at its uv.
-inline void prefetch_hit_record(const ShadingTables& tables, const Hit& hit) {
-  const TriangleRecord* r = tables.meshes[hit.mesh].triangles + hit.triangle;
-  __builtin_prefetch(r);
-  __builtin_prefetch(reinterpret_cast<const char*>(r) + 64);
-}
-
-inline void prefetch_hit_texels(const ShadingTables& tables, const Hit& hit) {
-  const MeshShading& ms = tables.meshes[hit.mesh];
-  if (!ms.base_color && !ms.metallic_roughness) return;
-  const glm::vec2 uv = hit_uv(ms, hit);
-  if (ms.base_color) prefetch_texture(*ms.base_color, uv);
-  if (ms.metallic_roughness) prefetch_texture(*ms.metallic_roughness, uv);
-}
-
-// Traces the paths of `lanes` from their first hits to their ends.
-void trace_paths(const SceneContext& ctx, const TraceSettings& settings, std::span<PathLane> lanes, RayCounts& rays) {
   const RayTracer& tracer = *ctx.tracer;
   const ShadingTables& tables = *ctx.shading;
   const float min_offset = tracer.min_offset();
+  PathState out;
+  glm::vec3 beta(1.0f);
+  float prev_bsdf_pdf = 0.0f;  // 0 for the camera ray: emission seen directly takes full weight
   const int max_vertices = settings.bounces + 1;
+  PendingShadow shadow;
+  const auto flush_shadow = [&] {
+    if (!shadow.active) return;
+    shadow.active = false;
+    ++rays.shadow;
+    if (!tracer.occluded(shadow.origin, shadow.direction, 0.0f, shadow.tmax)) out.radiance += shadow.contribution;
+  };
+
   for (int vertex = 1;; ++vertex) {
-    bool any_alive = false;
-    for (PathLane& lane : lanes)
-      if (lane.alive) shade_vertex(ctx, vertex, max_vertices, min_offset, lane);
-    const bool next_is_full = vertex + 1 <= max_vertices;
-    for (PathLane& lane : lanes) {
-      if (!lane.traced) continue;
-      ++rays.bounce;
-      lane.hit = tracer.intersect(lane.origin, lane.direction, 0.0f);
-      if (lane.hit.valid() && next_is_full) prefetch_hit_record(tables, lane.hit);
-      any_alive = true;
+    if (!hit.valid()) {
+      if (lights.has_environment()) {
+        const float w = prev_bsdf_pdf > 0.0f ? power_heuristic(prev_bsdf_pdf, pdf_environment(lights)) : 1.0f;
+        out.radiance += beta * lights.environment * w;
+      }
+      break;
     }
-    if (next_is_full)
-      for (const PathLane& lane : lanes)
-        if (lane.traced && lane.hit.valid()) prefetch_hit_texels(tables, lane.hit);
-    for (PathLane& lane : lanes) {
-      if (!lane.shadow_pending) continue;
-      lane.shadow_pending = false;
-      ++rays.shadow;
-      if (!tracer.occluded(lane.shadow_origin, lane.shadow_direction, 0.0f, lane.shadow_tmax))
-        lane.radiance += lane.shadow_contribution;
+    const glm::vec3 wo = -direction;
+    const MeshShading& ms = tables.meshes[hit.mesh];
+    if (vertex > max_vertices) {
+      // The path ends here: only emission counts, and most surfaces have none.
+      add_emission(ctx, ms, hit, wo, beta, prev_bsdf_pdf, [&] { return hit_uv(ms, hit); }, out.radiance);
+      break;
     }
-    if (!any_alive) break;
+    const SurfacePoint sp = make_surface_point(ms, hit, direction);
+    add_emission(ctx, ms, hit, wo, beta, prev_bsdf_pdf, [&] { return sp.uv; }, out.radiance);
+
+    const Bsdf bsdf = eval_material(ms, sp.uv);
+    if (vertex == 1) {
+      out.normal = sp.frame.n;
+      out.albedo = bsdf.diffuse + bsdf.f0 * (1.0f - glm::vec3(bsdf.diffuse));
+      out.coverage = 1.0f;
+    }
+
+    // Next-event estimation; its shadow ray is traced after the continuation ray.
+    if (!lights.empty()) {
+      const float u_select = rng.next_float();
+      const glm::vec2 u(rng.next_float(), rng.next_float());
+      const LightSample ls = sample_light(lights, scene, sp.p, u_select, u);
+      if (ls.pdf > 0.0f && glm::dot(ls.wi, sp.ng) > 0.0f) {
+        const BsdfEval be = eval_bsdf(bsdf, sp.frame, wo, ls.wi);
+        const glm::vec3 f = be.f_cos;
+        if (f.x > 0.0f || f.y > 0.0f || f.z > 0.0f) {
+          shadow.origin = offset_ray_origin(sp.p, sp.ng, ls.wi, min_offset);
+          shadow.direction = ls.wi;
+          // Stop short of the emitter's own surface.
+          shadow.tmax = ls.distance >= kInfinity ? kInfinity : ls.distance * (1.0f - 1e-4f);
+          if (ls.delta) {
+            shadow.contribution = beta * f * ls.radiance / ls.pdf;
+          } else {
+            const float w = power_heuristic(ls.pdf, be.pdf);
+            shadow.contribution = beta * f * ls.radiance * (w / ls.pdf);
+          }
+          shadow.active = true;
+        }
+      }
+    }
+
+    // BSDF sampling: finds emitters for MIS at this vertex and continues the path.
+    const glm::vec2 u(rng.next_float(), rng.next_float());
+    const BsdfSample bs = sample_bsdf(bsdf, sp.frame, wo, u, rng.next_float());
+    if (!bs.valid() || glm::dot(bs.wi, sp.ng) <= 0.0f) break;
+    beta *= bs.weight;
+    if (!finite(beta) || (beta.x <= 0.0f && beta.y <= 0.0f && beta.z <= 0.0f)) break;
+    // Russian roulette after the third vertex keeps long paths affordable.
+    if (vertex >= 3) {
+      const float q = std::min(std::max(std::max(beta.x, beta.y), beta.z), 0.95f);
+      if (rng.next_float() >= q) break;
+      beta /= q;
+    }
+    prev_bsdf_pdf = bs.pdf;
+    origin = offset_ray_origin(sp.p, sp.ng, bs.wi, min_offset);
+    direction = bs.wi;
+    ++rays.bounce;
+    hit = tracer.intersect(origin, direction, 0.0f);
+    if (hit.valid() && vertex + 1 <= max_vertices) prefetch_record(tables, hit);
+    flush_shadow();
   }
-  for (PathLane& lane : lanes)
-    if (!finite(lane.radiance)) lane.radiance = glm::vec3(0.0f);
+  flush_shadow();
+  if (!finite(out.radiance)) out.radiance = glm::vec3(0.0f);
+  return out;
 }
 
 }  // namespace
@@ -378,7 +333,6 @@ RadianceEstimate estimate_radiance(const SceneContext& context, const Camera& ca
   int n = 0;
   RayPacket16 packet;
   Hit hits[16];
-  PathLane lanes[16];
   for (size_t start = 0; start < samples.size(); start += 16) {
     const int count = int(std::min<size_t>(16, samples.size() - start));
     packet.active = count;
@@ -390,18 +344,12 @@ RadianceEstimate estimate_radiance(const SceneContext& context, const Camera& ca
     }
     context.tracer->intersect16(packet, hits);
     est.rays.camera += uint64_t(count);
+    if (settings.bounces >= 0)
+      for (int i = 0; i < count; ++i)
+        if (hits[i].valid()) prefetch_record(*context.shading, hits[i]);
     for (int i = 0; i < count; ++i) {
-      if (settings.bounces >= 0 && hits[i].valid()) prefetch_hit_record(*context.shading, hits[i]);
-      PathLane& lane = lanes[i];
-      lane = PathLane{};
-      lane.origin = packet.origin[i];
-      lane.direction = packet.direction[i];
-      lane.hit = hits[i];
-      lane.rng = Rng(hash_keys(rng_key, uint64_t(first_index) + start + size_t(i)), 0);
-    }
-    trace_paths(context, settings, std::span<PathLane>(lanes, size_t(count)), est.rays);
-    for (int i = 0; i < count; ++i) {
-      const PathLane& path = lanes[i];
+      Rng rng(hash_keys(rng_key, uint64_t(first_index) + start + size_t(i)), 0);
+      const PathState path = trace_path(context, settings, packet.origin[i], packet.direction[i], hits[i], rng, est.rays);
       ++n;
       const glm::dvec3 x(path.radiance);
       const glm::dvec3 delta = x - mean;

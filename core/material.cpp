@@ -63,40 +63,15 @@ inline glm::vec3 to_local(const ShadingFrame& frame, glm::vec3 w) {
   return glm::vec3(glm::dot(w, frame.t), glm::dot(w, frame.b), glm::dot(w, frame.n));
 }
 
-// What eval_local needs that depends on the outgoing direction only: computed once per
-// sample_bsdf call instead of twice.
-struct Outgoing {
-  glm::vec3 wo{0.0f};  // local
-  float alpha = 1.0f;  // usable_alpha(bsdf.alpha)
-  float a2 = 1.0f;
-  float f90 = 0.0f;
-  float root_o = 1.0f;  // smith_root(wo.z, a2)
-  float p_spec = 0.0f;  // specular_probability(bsdf, f90, wo.z)
-};
-
-// [[gnu::noinline]] here and on evaluate: every public entry point runs the one copy of each,
-// so identical machine code gives identical pdfs even under flags where inlined copies could
-// contract float operations differently.
-[[gnu::noinline]] Outgoing outgoing(const Bsdf& bsdf, const ShadingFrame& frame, glm::vec3 wo_world) {
-  Outgoing o;
-  o.wo = to_local(frame, wo_world);
-  o.alpha = usable_alpha(bsdf.alpha);
-  o.a2 = o.alpha * o.alpha;
-  o.f90 = grazing_reflectance(bsdf.f0);
-  o.root_o = smith_root(o.wo.z, o.a2);
-  o.p_spec = specular_probability(bsdf, o.f90, o.wo.z);
-  return o;
-}
-
 // f * cos_i and the sampling pdf for local directions (z along the shading normal). Both come
 // from one function so that sample_bsdf, eval_bsdf_cos and pdf_bsdf agree to the bit.
-inline BsdfEval eval_local(const Bsdf& bsdf, const Outgoing& out, glm::vec3 wi) {
-  const glm::vec3 wo = out.wo;
+inline BsdfEval eval_local(const Bsdf& bsdf, glm::vec3 wo, glm::vec3 wi) {
   const float co = wo.z;
   const float ci = wi.z;
   if (!(co > 0.0f && ci > 0.0f)) return BsdfEval{};  // also rejects NaN
-  const float a2 = out.a2;
-  const float f90 = out.f90;
+  const float alpha = usable_alpha(bsdf.alpha);
+  const float a2 = alpha * alpha;
+  const float f90 = grazing_reflectance(bsdf.f0);
 
   const glm::vec3 hv = wo + wi;
   const float hv_len2 = glm::dot(hv, hv);
@@ -114,7 +89,7 @@ inline BsdfEval eval_local(const Bsdf& bsdf, const Outgoing& out, glm::vec3 wi) 
   const float d = a2 / (kPi * std::max(d_term * d_term, 1e-30f));
 
   // Height-correlated Smith: G2 / (4 co ci) = 0.5 / (ci Lo + co Li); times ci, bounded by 0.5/alpha.
-  const float root_o = out.root_o;
+  const float root_o = smith_root(co, a2);
   const float root_i = smith_root(ci, a2);
   const float vis_cos = 0.5f * ci / std::max(ci * root_o + co * root_i, 1e-30f);
 
@@ -123,19 +98,17 @@ inline BsdfEval eval_local(const Bsdf& bsdf, const Outgoing& out, glm::vec3 wi) 
 
   // VNDF reflection pdf: G1(wo) D / (4 co) = D / (2 (co + Lo)).
   const float pdf_spec = has_half ? d / (2.0f * (co + root_o)) : 0.0f;
-  const float p_spec = out.p_spec;
-  BsdfEval result;
-  result.f_cos = spec + diff;
-  result.pdf = p_spec * pdf_spec + (1.0f - p_spec) * (ci * kInvPi);
-  return result;
+  const float p_spec = specular_probability(bsdf, f90, co);
+  BsdfEval out;
+  out.f_cos = spec + diff;
+  out.pdf = p_spec * pdf_spec + (1.0f - p_spec) * (ci * kInvPi);
+  return out;
 }
 
-[[gnu::noinline]] BsdfEval evaluate(const Bsdf& bsdf, const Outgoing& out, const ShadingFrame& frame, glm::vec3 wi) {
-  return eval_local(bsdf, out, to_local(frame, wi));
-}
-
-BsdfEval evaluate(const Bsdf& bsdf, const ShadingFrame& frame, glm::vec3 wo, glm::vec3 wi) {
-  return evaluate(bsdf, outgoing(bsdf, frame, wo), frame, wi);
+// The one copy every public entry point runs: identical machine code gives identical pdfs
+// even under flags where inlined copies could contract float operations differently.
+[[gnu::noinline]] BsdfEval evaluate(const Bsdf& bsdf, const ShadingFrame& frame, glm::vec3 wo, glm::vec3 wi) {
+  return eval_local(bsdf, to_local(frame, wo), to_local(frame, wi));
 }
 
 // Heitz 2018, "Sampling the GGX Distribution of Visible Normals" (isotropic alpha).
@@ -218,12 +191,12 @@ float pdf_bsdf(const Bsdf& bsdf, const ShadingFrame& frame, glm::vec3 wo, glm::v
 }
 
 BsdfSample sample_bsdf(const Bsdf& bsdf, const ShadingFrame& frame, glm::vec3 wo, glm::vec2 u, float u_lobe) {
-  const Outgoing out = outgoing(bsdf, frame, wo);
-  const glm::vec3 wo_local = out.wo;
+  const glm::vec3 wo_local = to_local(frame, wo);
   if (!(wo_local.z > 0.0f)) return BsdfSample{};
+  const float p_spec = specular_probability(bsdf, grazing_reflectance(bsdf.f0), wo_local.z);
   glm::vec3 wi_local;
-  if (u_lobe < out.p_spec) {
-    const glm::vec3 m = sample_vndf(wo_local, out.alpha, u);
+  if (u_lobe < p_spec) {
+    const glm::vec3 m = sample_vndf(wo_local, usable_alpha(bsdf.alpha), u);
     wi_local = 2.0f * glm::dot(wo_local, m) * m - wo_local;
   } else {
     wi_local = square_to_cosine_hemisphere(u);
@@ -232,7 +205,7 @@ BsdfSample sample_bsdf(const Bsdf& bsdf, const ShadingFrame& frame, glm::vec3 wo
   BsdfSample s;
   s.wi = glm::normalize(wi_local.x * frame.t + wi_local.y * frame.b + wi_local.z * frame.n);
   // Evaluated from the returned world direction, exactly as pdf_bsdf and eval_bsdf_cos will be.
-  const BsdfEval e = evaluate(bsdf, out, frame, s.wi);
+  const BsdfEval e = evaluate(bsdf, frame, wo, s.wi);
   if (!(e.pdf > 0.0f) || !std::isfinite(e.pdf)) return BsdfSample{};
   s.pdf = e.pdf;
   s.weight = e.f_cos / e.pdf;

@@ -79,12 +79,12 @@ constexpr Directions compose_with_index_matrix(const Directions& base) {
 constexpr std::array<Directions, kSobolDimensions> kDirections = {
     kDim0, kDim1, compose_with_index_matrix(kDim0), compose_with_index_matrix(kDim1)};
 
-// Byte swap, then the bits within each byte.
 inline uint32_t reverse_bits(uint32_t x) {
-  x = __builtin_bswap32(x);
   x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
   x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
-  return ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
+  x = ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
+  x = ((x >> 8) & 0x00ff00ffu) | ((x & 0x00ff00ffu) << 8);
+  return (x >> 16) | (x << 16);
 }
 
 // Laine-Karras style hash on the bit-reversed value: every step flips bit k by a function of

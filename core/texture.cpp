@@ -181,27 +181,6 @@ glm::vec4 eval_texture(const Texture& texture, glm::vec2 uv) {
   return filter(texture, uv, FloatTexels{texture.texels.data()});
 }
 
-void prefetch_texture(const Texture& texture, glm::vec2 uv) {
-  const int w = texture.width;
-  const int h = texture.height;
-  if (w <= 0 || h <= 0 || texture_texel_count(texture) < size_t(w) * size_t(h)) return;
-  const char* base = texture.texels8.empty() ? reinterpret_cast<const char*>(texture.texels.data())
-                                             : reinterpret_cast<const char*>(texture.texels8.data());
-  const size_t texel_bytes = texture.texels8.empty() ? sizeof(glm::vec4) : sizeof(glm::u8vec4);
-  // Where filter() reads, less the exact wrap of the far neighbour: the texel pair of each
-  // row shares a cache line but at line ends, and one missed line costs nothing but a miss.
-  const float u = reduce_coordinate(uv.x, texture.wrap_s);
-  const float v = reduce_coordinate(uv.y, texture.wrap_t);
-  const bool nearest = texture.mag_filter == TextureFilter::nearest;
-  const float half = nearest ? 0.0f : 0.5f;
-  const int x = wrap_index(int(std::floor(u * float(w) - half)), w, texture.wrap_s);
-  const int y0 = wrap_index(int(std::floor(v * float(h) - half)), h, texture.wrap_t);
-  __builtin_prefetch(base + (size_t(y0) * size_t(w) + size_t(x)) * texel_bytes);
-  if (nearest) return;
-  const int y1 = wrap_index(int(std::floor(v * float(h) - half)) + 1, h, texture.wrap_t);
-  __builtin_prefetch(base + (size_t(y1) * size_t(w) + size_t(x)) * texel_bytes);
-}
-
 glm::vec4 texture_texel(const Texture& texture, int x, int y) {
   return texture_texel_at(texture, size_t(y) * size_t(texture.width) + size_t(x));
 }

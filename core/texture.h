@@ -31,9 +31,6 @@ struct Texture {
 // glTF convention: uv (0,0) is the top-left of the image, u right, v down.
 // Bilinear or nearest by mag_filter, wrap modes applied per axis.
 glm::vec4 eval_texture(const Texture& texture, glm::vec2 uv);
-// Starts loading the texels eval_texture(texture, uv) reads, so that work done in between
-// hides the cache misses. Only a hint: no effect on any result.
-void prefetch_texture(const Texture& texture, glm::vec2 uv);
 
 // Texel (x, y) in linear RGBA, x and y already in range: code outside texture.cpp reads texels
 // through this, so their storage may change.
