@@ -231,6 +231,54 @@ TEST(Texture, PixelsToLinearRgba) {
   EXPECT_FALSE(texture_from_pixels("bad", 0, 1, 3, 8, rgb, sizeof rgb, true, t));
 }
 
+// 8-bit images keep their bytes and decode per lookup; every lookup must return exactly what
+// the same texture stored as floats (the load-time decoding of before) returns.
+TEST(Texture, EightBitTexelsLookUpExactlyAsTheirFloats) {
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> byte(0, 255);
+  std::uniform_real_distribution<float> coord(-3.0f, 4.0f);
+  const TextureWrap wraps[] = {TextureWrap::repeat, TextureWrap::clamp_to_edge, TextureWrap::mirrored_repeat};
+  for (const int components : {1, 2, 3, 4}) {
+    for (const bool srgb : {false, true}) {
+      const int w = 5, h = 3;
+      std::vector<std::uint8_t> pixels(size_t(w * h * components));
+      for (std::uint8_t& p : pixels) p = std::uint8_t(byte(rng));
+      Texture bytes;
+      ASSERT_TRUE(texture_from_pixels("b", w, h, components, 8, pixels.data(), pixels.size(), srgb, bytes));
+      ASSERT_EQ(bytes.texels8.size(), size_t(w * h));  // a quarter of the memory of floats
+      ASSERT_TRUE(bytes.texels.empty());
+      ASSERT_EQ(texture_texel_count(bytes), size_t(w * h));
+      Texture floats = bytes;
+      floats.texels8.clear();
+      for (size_t i = 0; i < size_t(w * h); ++i) {
+        // Each texel is the load-time decoding: the transfer function of byte / 255.
+        const std::uint8_t* p = &pixels[i * size_t(components)];
+        const auto decode = [&](std::uint8_t b) { return srgb ? srgb_to_linear(float(b) / 255.0f) : float(b) / 255.0f; };
+        const glm::vec4 t = texture_texel_at(bytes, i);
+        const float alpha = components == 2 ? float(p[1]) / 255.0f : components == 4 ? float(p[3]) / 255.0f : 1.0f;
+        EXPECT_EQ(t, components >= 3 ? glm::vec4(decode(p[0]), decode(p[1]), decode(p[2]), alpha)
+                                     : glm::vec4(decode(p[0]), decode(p[0]), decode(p[0]), alpha))
+            << components << " " << srgb << " " << i;
+        floats.texels.push_back(t);
+      }
+      for (const TextureWrap ws : wraps) {
+        for (const TextureWrap wt : wraps) {
+          for (const TextureFilter filter : {TextureFilter::nearest, TextureFilter::linear}) {
+            bytes.wrap_s = floats.wrap_s = ws;
+            bytes.wrap_t = floats.wrap_t = wt;
+            bytes.mag_filter = floats.mag_filter = filter;
+            for (int k = 0; k < 200; ++k) {
+              const glm::vec2 uv(coord(rng), coord(rng));
+              const glm::vec4 a = eval_texture(bytes, uv), b = eval_texture(floats, uv);
+              ASSERT_EQ(a, b) << uv.x << "," << uv.y;
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
 TEST(Texture, UndecodableBytesAreRefused) {
   const std::uint8_t junk[] = {1, 2, 3, 4, 5, 6, 7, 8};
   Texture t;

@@ -192,6 +192,17 @@ TEST(Analysis, ExtremeSettingsStayFiniteAndWithinClamps) {
   Mesh grazing = make_facing_rect(-1.0f, 1.0f, -1.0f, 1.0f, 2.0f, 1);
   for (glm::vec3& q : grazing.positions) q.z = -2.0f - 50.0f * (q.x + 1.0f);  // nearly edge-on
   hard.meshes.push_back(grazing);
+  // A 1024x1024 black texture with one white texel (a single-texel feature), magnified.
+  Texture speck;
+  speck.name = "speck";
+  speck.width = speck.height = 1024;
+  speck.texels.assign(size_t(1024) * 1024, glm::vec4(0.0f, 0.0f, 0.0f, 1.0f));
+  speck.texels[size_t(512) * 1024 + 512] = glm::vec4(1.0f);
+  hard.textures.push_back(speck);
+  Material specked;
+  specked.base_color_texture = int(hard.textures.size()) - 1;
+  hard.materials.push_back(specked);
+  hard.meshes.push_back(make_facing_rect(-0.2f, 0.2f, -0.2f, 0.2f, 1.0f, int(hard.materials.size()) - 1));
   finalize_scene(hard);
   struct Case {
     float focus, aperture;
