@@ -8,6 +8,7 @@
 
 #include <unistd.h>
 
+#include "app/cli/cli_util.h"
 #include "app/cli/options.h"
 #include "app/cli/validate_command.h"
 #include <nlohmann/json.hpp>
@@ -23,57 +24,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// A progress bar on stderr, shown only once the work has run for a second.
-class ProgressBar {
- public:
-  // Only on a terminal: a log file gets no carriage-return spam.
-  explicit ProgressBar(bool quiet) : quiet_(quiet || !isatty(fileno(stderr))), start_(Clock::now()) {}
-  ~ProgressBar() { finish(); }
-  void update(float fraction) {
-    if (quiet_) return;
-    std::lock_guard<std::mutex> lock(mutex_);
-    const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
-    if (elapsed < 1.0) return;
-    const int percent = std::clamp(int(fraction * 100.0f), 0, 100);
-    if (percent == last_percent_) return;
-    last_percent_ = percent;
-    const int width = 40, filled = percent * width / 100;
-    std::fprintf(stderr, "\r[%.*s%*s] %3d%% %6.1fs", filled, "========================================", width - filled,
-                 "", percent, elapsed);
-    std::fflush(stderr);
-    shown_ = true;
-  }
-  void finish() {
-    if (shown_) std::fprintf(stderr, "\n");
-    shown_ = false;
-  }
-
- private:
-  bool quiet_;
-  Clock::time_point start_;
-  std::mutex mutex_;
-  int last_percent_ = -1;
-  bool shown_ = false;
-};
-
-Image read_reference(const std::string& path, int width, int height) {
-  const ExrFile ref = read_exr(path);
-  const ExrChannel* r = ref.find("R");
-  const ExrChannel* g = ref.find("G");
-  const ExrChannel* b = ref.find("B");
-  if (!r || !g || !b) throw InputError("--reference", path, "has no R, G, B channels");
-  if (ref.width != width || ref.height != height)
-    throw InputError("--reference", path,
-                     "is " + std::to_string(ref.width) + "x" + std::to_string(ref.height) + ", the render is " +
-                         std::to_string(width) + "x" + std::to_string(height));
-  Image img(width, height, 3);
-  for (size_t p = 0; p < img.pixel_count(); ++p) {
-    img.pixels[p * 3 + 0] = r->values[p];
-    img.pixels[p * 3 + 1] = g->values[p];
-    img.pixels[p * 3 + 2] = b->values[p];
-  }
-  return img;
-}
 
 std::string png_path_for(const std::string& exr_path) {
   const size_t dot = exr_path.rfind('.');
@@ -110,7 +60,7 @@ int run_render(const std::vector<std::string>& args) {
   params.height = cam.camera.height;
 
   Image reference;
-  if (!o.reference_path.empty()) reference = read_reference(o.reference_path, params.width, params.height);
+  if (!o.reference_path.empty()) reference = read_reference_rgb("--reference", o.reference_path, params.width, params.height);
 
   ProgressBar bar(o.quiet);
   StratifiedRender render(*context, cam.camera, params);

@@ -8,6 +8,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 
+#include "app/cli/cli_util.h"
 #include "core/analysis.h"
 #include "core/error.h"
 #include "core/exr_io.h"
@@ -72,62 +73,6 @@ ValidateOptions parse_validate_options(const ParsedArgs& a) {
   return o;
 }
 
-// A progress bar on stderr, shown only once the work has run for a second.
-class ProgressBar {
- public:
-  ProgressBar(bool quiet, std::string label) : quiet_(quiet), label_(std::move(label)), start_(Clock::now()) {}
-  ~ProgressBar() { finish(); }
-  void update(float fraction) {
-    if (quiet_) return;
-    std::lock_guard<std::mutex> lock(mutex_);
-    const double elapsed = seconds_since(start_);
-    if (elapsed < 1.0) return;
-    const int percent = std::clamp(int(fraction * 100.0f), 0, 100);
-    if (percent == last_percent_) return;
-    last_percent_ = percent;
-    const int width = 30, filled = percent * width / 100;
-    std::fprintf(stderr, "\r%-10s [%.*s%*s] %3d%% %6.1fs", label_.c_str(), filled, "==============================",
-                 width - filled, "", percent, elapsed);
-    std::fflush(stderr);
-    shown_ = true;
-  }
-  void finish() {
-    if (shown_) std::fprintf(stderr, "\n");
-    shown_ = false;
-  }
-
- private:
-  bool quiet_;
-  std::string label_;
-  Clock::time_point start_;
-  std::mutex mutex_;
-  int last_percent_ = -1;
-  bool shown_ = false;
-};
-
-Image read_reference(const std::string& flag, const std::string& path, int width, int height) {
-  ExrFile ref;
-  try {
-    ref = read_exr(path);
-  } catch (const InputError& e) {
-    throw InputError(flag, "", e.what());
-  }
-  const ExrChannel* r = ref.find("R");
-  const ExrChannel* g = ref.find("G");
-  const ExrChannel* b = ref.find("B");
-  if (!r || !g || !b) throw InputError(flag, path, "has no R, G, B channels");
-  if (ref.width != width || ref.height != height)
-    throw InputError(flag, path,
-                     "is " + std::to_string(ref.width) + "x" + std::to_string(ref.height) + ", the validation image is " +
-                         std::to_string(width) + "x" + std::to_string(height) + " (set --width/--height to match)");
-  Image img(width, height, 3);
-  for (size_t p = 0; p < img.pixel_count(); ++p) {
-    img.pixels[p * 3 + 0] = r->values[p];
-    img.pixels[p * 3 + 1] = g->values[p];
-    img.pixels[p * 3 + 2] = b->values[p];
-  }
-  return img;
-}
 
 void check_map(const Image& map, int width, int height, const char* name) {
   if (map.width != width || map.height != height || map.channels < 1 ||
@@ -245,8 +190,8 @@ int run_validate(const std::vector<std::string>& args) {
   // Check the cheap inputs before any expensive work.
   Image reference_rgb[2];
   if (!o.reference_path.empty()) {
-    reference_rgb[0] = read_reference("--reference", o.reference_path, w, h);
-    reference_rgb[1] = read_reference("--reference2", o.reference2_path, w, h);
+    reference_rgb[0] = read_reference_rgb("--reference", o.reference_path, w, h);
+    reference_rgb[1] = read_reference_rgb("--reference2", o.reference2_path, w, h);
   }
   const fs::path dir(o.output_dir);
   {
