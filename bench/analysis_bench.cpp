@@ -22,7 +22,14 @@ double median(std::vector<double> v) {
 }
 }  // namespace
 
+void bench_analysis(const std::string& scene_path, int grid);
+
 void bench_analysis(const std::string& scene_path) {
+  bench_analysis(scene_path, 4);
+  bench_analysis(scene_path, 8);
+}
+
+void bench_analysis(const std::string& scene_path, int grid) {
   const Scene scene = load_scene(scene_path);
   const auto context = make_scene_context(scene);
   CameraSettings settings;
@@ -30,6 +37,7 @@ void bench_analysis(const std::string& scene_path) {
   settings.height = 720;
   const ResolvedCamera cam = resolve_camera(scene, *context, settings);
   AnalysisParams params;
+  params.grid = grid;
   AnalysisCache cache;
   const auto t_cold = Clock::now();
   AnalysisMaps maps = analyze(*context, cam.camera, params, cache);

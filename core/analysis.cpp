@@ -238,10 +238,15 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   maps.coc = Image(w, h, 1, 0.0f);
   if (lens) {
     t0 = Clock::now();
-    for (size_t p = 0; p < maps.depth.pixel_count(); ++p) {
-      const float z = maps.depth.pixels[p];
-      maps.coc.pixels[p] = z < kMissDepth ? coc_diameter_pixels(camera, z) : 0.5f * aperture / z_f * ppr;
-    }
+    arena.execute([&] {
+      tbb::parallel_for(0, h, [&](int y) {
+        for (size_t p = size_t(y) * w; p < size_t(y + 1) * w; ++p) {
+          const float z = maps.depth.pixels[p];
+          // Seen nothing: the blur of a point at infinity, A / z_f in radians.
+          maps.coc.pixels[p] = z < kMissDepth ? coc_diameter_pixels(camera, z) : aperture / z_f * ppr;
+        }
+      });
+    });
     stage("coc", t0);
   }
 

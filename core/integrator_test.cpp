@@ -1,0 +1,143 @@
+#include "core/integrator.h"
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+#include <vector>
+
+#include "core/sampling.h"
+
+namespace fdof {
+namespace {
+
+// A quad a-b-c-d with uvs (0,0), (1,0), (1,1), (0,1) and the vertex normal n.
+Mesh make_quad(glm::vec3 a, glm::vec3 b, glm::vec3 c, glm::vec3 d, glm::vec3 n, int material) {
+  Mesh m;
+  m.name = "quad";
+  m.positions = {a, b, c, d};
+  m.normals.assign(4, n);
+  m.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  m.triangles = {{0, 1, 2}, {0, 2, 3}};
+  m.material = material;
+  return m;
+}
+
+// Lambertian (OBJ model with Ks = 0: no specular lobe at all).
+Material lambertian(float albedo) {
+  Material m;
+  m.model = MaterialModel::specular_glossy;
+  m.base_color = glm::vec3(albedo);
+  m.specular_color = glm::vec3(0.0f);
+  return m;
+}
+
+// The box [-1, 1]^3: its z = -1 face a Lambertian floor of albedo 0.5 facing the camera at the
+// origin, the five other faces black emitters of radiance 2 * texture, facing inward.
+Scene make_emissive_box(const std::vector<float>& emission_texels_2x2) {
+  Scene scene;
+  scene.materials.push_back(lambertian(0.5f));
+  Material wall = lambertian(0.0f);
+  wall.emissive_factor = glm::vec3(2.0f);
+  wall.emissive_texture = 0;
+  scene.materials.push_back(wall);
+  Texture t;
+  t.name = "emission";
+  t.width = 2;
+  t.height = 2;
+  t.mag_filter = TextureFilter::nearest;
+  for (float v : emission_texels_2x2) t.texels.emplace_back(v, v, v, 1.0f);
+  scene.textures.push_back(t);
+  const float s = 1.0f;
+  scene.meshes.push_back(make_quad({-s, -s, -s}, {s, -s, -s}, {s, s, -s}, {-s, s, -s}, {0, 0, 1}, 0));   // floor
+  scene.meshes.push_back(make_quad({-s, -s, s}, {-s, s, s}, {s, s, s}, {s, -s, s}, {0, 0, -1}, 1));     // behind
+  scene.meshes.push_back(make_quad({-s, -s, -s}, {-s, s, -s}, {-s, s, s}, {-s, -s, s}, {1, 0, 0}, 1));  // left
+  scene.meshes.push_back(make_quad({s, -s, -s}, {s, -s, s}, {s, s, s}, {s, s, -s}, {-1, 0, 0}, 1));     // right
+  scene.meshes.push_back(make_quad({-s, -s, -s}, {-s, -s, s}, {s, -s, s}, {s, -s, -s}, {0, 1, 0}, 1));  // bottom
+  scene.meshes.push_back(make_quad({-s, s, -s}, {s, s, -s}, {s, s, s}, {-s, s, s}, {0, -1, 0}, 1));     // top
+  return scene;
+}
+
+Camera box_camera() {
+  SceneCamera sc;
+  sc.yfov = 0.5f;  // sees the floor only
+  return make_camera(sc, 16, 16, LensSettings{1.0f, 0.0f, 0, 0.0f});
+}
+
+RadianceEstimate estimate_box(const SceneContext& ctx, int bounces, int count) {
+  const Camera cam = box_camera();
+  std::vector<CameraSample> samples(static_cast<size_t>(count));
+  Rng rng(3, 0);
+  for (CameraSample& s : samples) {
+    s.film = glm::vec2(16.0f * rng.next_float(), 16.0f * rng.next_float());
+    s.lens = glm::vec2(0.5f);
+  }
+  return estimate_radiance(ctx, cam, TraceSettings{bounces}, samples, 11);
+}
+
+// A white furnace made of emitters: a Lambertian floor of albedo 0.5 under uniform radiance 2
+// from every direction reflects exactly 0.5 * 2 = 1 (light sampling and BSDF sampling combined
+// by MIS, the BSDF rays ending on the emitters as the paths' last vertices).
+TEST(Integrator, LambertianFloorInAnEmissiveBoxReflectsAlbedoTimesRadiance) {
+  const Scene scene = make_emissive_box({1.0f, 1.0f, 1.0f, 1.0f});
+  const auto ctx = make_scene_context(scene);
+  const RadianceEstimate est = estimate_box(*ctx, 0, 4096);
+  ASSERT_EQ(est.count, 4096);
+  const float sigma = std::sqrt(est.variance.x / float(est.count));
+  EXPECT_NEAR(est.mean.x, 1.0f, 4.0f * sigma + 1e-4f) << "sigma " << sigma;
+  EXPECT_NEAR(est.mean.x, 1.0f, 0.02f);
+  EXPECT_EQ(est.coverage, 1.0f);
+  EXPECT_NEAR(est.albedo.x, 0.5f, 1e-6f);
+  EXPECT_EQ(est.rays.camera, 4096u);
+  EXPECT_GT(est.rays.shadow, 0u);
+  EXPECT_GT(est.rays.bounce, 0u);
+}
+
+// With black walls a path ends at its first wall hit whatever the bounce limit: as the last
+// vertex of a 0-bounce path (emission only) or as a full vertex of a 1-bounce path that then
+// dies. Both must add the very same emission, textured by the hit's uv, with the same weight.
+TEST(Integrator, LastVertexEmissionMatchesFullVertexEmissionExactly) {
+  const Scene scene = make_emissive_box({0.5f, 1.0f, 1.5f, 2.0f});
+  const auto ctx = make_scene_context(scene);
+  const RadianceEstimate a = estimate_box(*ctx, 0, 512);
+  const RadianceEstimate b = estimate_box(*ctx, 1, 512);
+  EXPECT_EQ(a.mean, b.mean);
+  EXPECT_EQ(a.variance, b.variance);
+  EXPECT_EQ(a.rays.shadow, b.rays.shadow);  // black walls: no light sampling there
+  EXPECT_EQ(a.rays.bounce, b.rays.bounce);
+  // The texture varies, so the mean differs from the uniform case's 0.5 * 2 * 1.25.
+  EXPECT_GT(a.mean.x, 0.0f);
+}
+
+// The sample split must not matter (the rng streams are keyed by sample index).
+TEST(Integrator, SplittingSamplesIntoCallsGivesTheSameRadiance) {
+  const Scene scene = make_emissive_box({0.5f, 1.0f, 1.5f, 2.0f});
+  const auto ctx = make_scene_context(scene);
+  const Camera cam = box_camera();
+  std::vector<CameraSample> samples(40);
+  Rng rng(5, 0);
+  for (CameraSample& s : samples) {
+    s.film = glm::vec2(16.0f * rng.next_float(), 16.0f * rng.next_float());
+    s.lens = glm::vec2(rng.next_float(), rng.next_float());
+  }
+  const std::span<const CameraSample> all(samples);
+  const RadianceEstimate whole = estimate_radiance(*ctx, cam, TraceSettings{1}, all, 9);
+  double sum = 0.0;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const RadianceEstimate one = estimate_radiance(*ctx, cam, TraceSettings{1}, all.subspan(i, 1), 9, uint32_t(i));
+    sum += one.mean.x;
+  }
+  EXPECT_NEAR(whole.mean.x, sum / double(samples.size()), 1e-6 * std::abs(whole.mean.x) + 1e-7);
+}
+
+TEST(Integrator, ContextWithoutShadingTablesIsRefused) {
+  const Scene scene = make_emissive_box({1.0f, 1.0f, 1.0f, 1.0f});
+  SceneContext ctx;
+  ctx.scene = &scene;
+  ctx.tracer = std::make_unique<RayTracer>(scene);
+  ctx.lights = make_light_set(scene);
+  const std::vector<CameraSample> samples(1);
+  EXPECT_THROW(estimate_radiance(ctx, box_camera(), TraceSettings{}, samples, 0), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace fdof
