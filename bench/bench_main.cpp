@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <string>
 
@@ -17,6 +18,20 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// One-minute load average, -1 if unknown.
+double load_average() {
+  double load = -1.0;
+  if (std::FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf", &load) != 1) load = -1.0;
+    std::fclose(f);
+  }
+  return load;
+}
+
+// CPU seconds of the whole process (all threads): unlike wall time, barely affected by other
+// programs sharing the cores, so a second reading of the same ratio when the machine is busy.
+double process_cpu_seconds() { return double(std::clock()) / double(CLOCKS_PER_SEC); }
 
 // Replays the log in chunks on all cores; returns seconds. `sink` keeps the work observable.
 double replay(const RayTracer& tracer, const std::vector<LoggedRay>& rays, uint64_t& sink) {
@@ -81,7 +96,9 @@ void bench_ray_rate(const std::string& scene_path) {
   // 1. The renderer, timed: rate over the tracing pass only (the depth map is a separate stage).
   StratifiedRender timed(*context, cam.camera, params);
   const RayCounts before = timed.stats().rays;
+  const double render_cpu0 = process_cpu_seconds();
   timed.add_samples(spp);
+  const double render_cpu = process_cpu_seconds() - render_cpu0;
   RayCounts rays = timed.stats().rays;
   rays.camera -= before.camera;
   const double render_seconds = timed.stats().stage_seconds("trace");
@@ -96,7 +113,9 @@ void bench_ray_rate(const std::string& scene_path) {
   destroy_ray_log(log);
   uint64_t sink = 0;
   replay(*context->tracer, all, sink);  // warm-up
+  const double bare_cpu0 = process_cpu_seconds();
   const double bare_seconds = replay(*context->tracer, all, sink);
+  const double bare_cpu = process_cpu_seconds() - bare_cpu0;
 
   const double queries = double(rays.total());
   size_t triangles = 0;
@@ -109,6 +128,23 @@ void bench_ray_rate(const std::string& scene_path) {
               double(all.size()) / bare_seconds * 1e-6);
   std::printf("  renderer / bare rate: %.1f%% (target >= 60%%)   [checksum %llu]\n",
               100.0 * (queries / render_seconds) / (double(all.size()) / bare_seconds), (unsigned long long)sink);
+
+  // Detail, measured after the figures above: the same ratio in process CPU time, and the bare
+  // rate of each kind of query replayed on its own.
+  std::printf("  in process CPU time: renderer %.3f s, bare %.3f s: renderer / bare rate %.1f%% (load average %.2f)\n",
+              render_cpu, bare_cpu, 100.0 * (queries / render_cpu) / (double(all.size()) / bare_cpu), load_average());
+  const struct {
+    LoggedRay::Kind kind;
+    const char* name;
+  } kinds[] = {{LoggedRay::packet16, "camera (16-ray packets)"}, {LoggedRay::shadow, "shadow"}, {LoggedRay::closest, "bounce"}};
+  for (const auto& k : kinds) {
+    std::vector<LoggedRay> subset;
+    for (const LoggedRay& r : all)
+      if (r.kind == k.kind) subset.push_back(r);
+    const double t = replay(*context->tracer, subset, sink);
+    std::printf("  bare %s alone: %.3g in %.3f s: %.2f M queries/s\n", k.name, double(subset.size()), t,
+                double(subset.size()) / t * 1e-6);
+  }
 }
 
 }  // namespace

@@ -35,6 +35,7 @@ struct LightPoint {
   float size = 0.0f;          // metres across (0 = point)
   bool area = false;
   glm::vec3 normal{0.0f};     // area lights: emitting side
+  int mesh = -1;              // area lights: the emitting mesh (it does not light itself)
 };
 
 std::vector<LightPoint> collect_light_points(const Scene& scene, const LightSet& lights) {
@@ -65,6 +66,7 @@ std::vector<LightPoint> collect_light_points(const Scene& scene, const LightSet&
     const Material& mat = scene.materials[scene.meshes[m].material];
     LightPoint p;
     p.area = true;
+    p.mesh = int(m);
     p.position = centroid[m] / area[m];
     p.normal = glm::length(normal[m]) > 0.0f ? glm::normalize(normal[m]) : glm::vec3(0, 0, 1);
     p.radiant = mat.emissive_factor * mat.emissive_strength * area[m];
@@ -357,6 +359,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           const glm::vec3 origin = offset_ray_origin(p, ng, ng, tracer.min_offset());
           for (size_t j = 0; j < light_points.size(); ++j) {
             const LightPoint& lp = light_points[j];
+            if (lp.mesh == int(hit.mesh)) continue;
             glm::vec3 wi;
             float dist, scale;
             if (lp.directional) {

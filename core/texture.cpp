@@ -1,6 +1,5 @@
 #include "core/texture.h"
 
-#include <emmintrin.h>
 #include <stb/stb_image.h>
 
 #include <algorithm>
@@ -50,123 +49,76 @@ inline int wrap_index(int i, int n, TextureWrap wrap) {
   return std::clamp(i, 0, n - 1);
 }
 
-// std::floor for a finite x of magnitude below 2^31 (a coordinate after reduce_coordinate,
-// scaled to texels), without the general version's range handling. Never sees -0: s and t
-// below are u * size - 0.5.
-inline float floor_reduced(float x) {
-  const float t = float(int(x));  // truncation toward zero, exact in this range
-  return t > x ? t - 1.0f : t;
-}
-
-// Byte to linear float, the same values for 8-bit texels whether decoded at load or per lookup.
-struct DecodeTables {
-  std::array<float, 256> srgb{};    // srgb_to_linear(i / 255)
-  std::array<float, 256> linear{};  // i / 255
-};
-
-inline const DecodeTables& decode_tables() {
-  static const DecodeTables tables = [] {
-    DecodeTables t;
-    for (int i = 0; i < 256; ++i) {
-      t.srgb[size_t(i)] = srgb_to_linear(float(i) / 255.0f);
-      t.linear[size_t(i)] = float(i) / 255.0f;
-    }
+const std::array<float, 256>& srgb8_table() {
+  static const std::array<float, 256> table = [] {
+    std::array<float, 256> t{};
+    for (int i = 0; i < 256; ++i) t[i] = srgb_to_linear(float(i) / 255.0f);
     return t;
   }();
-  return tables;
+  return table;
 }
 
-// Texel readers for the two storage forms, so that one filtering body serves both. The
-// filtering runs on SSE vectors: lane by lane the same float operations as on glm::vec4.
+const std::array<float, 256>& linear8_table() {
+  static const std::array<float, 256> table = [] {
+    std::array<float, 256> t{};
+    for (int i = 0; i < 256; ++i) t[i] = float(i) / 255.0f;
+    return t;
+  }();
+  return table;
+}
+
+// Texel readers for the two storage forms, so that one filtering body serves both.
 struct FloatTexels {
   const glm::vec4* texels;
-  __m128 operator()(size_t i) const { return _mm_loadu_ps(&texels[i].x); }
+  glm::vec4 operator()(size_t i) const { return texels[i]; }
 };
 
 struct ByteTexels {
   const glm::u8vec4* texels;
-  const float* colour;  // DecodeTables::srgb or ::linear
-  const float* alpha;   // DecodeTables::linear
-  __m128 operator()(size_t i) const {
+  const float* colour;  // srgb8_table or linear8_table
+  const float* alpha;   // linear8_table
+  glm::vec4 operator()(size_t i) const {
     const glm::u8vec4 t = texels[i];
-    return _mm_setr_ps(colour[t.x], colour[t.y], colour[t.z], alpha[t.w]);
+    return glm::vec4(colour[t.x], colour[t.y], colour[t.z], alpha[t.w]);
   }
 };
 
-inline ByteTexels byte_texels(const Texture& texture) {
-  const DecodeTables& tables = decode_tables();
-  return ByteTexels{texture.texels8.data(), texture.srgb8 ? tables.srgb.data() : tables.linear.data(),
-                    tables.linear.data()};
-}
-
-inline glm::vec4 to_vec4(__m128 v) {
-  glm::vec4 out;
-  _mm_storeu_ps(&out.x, v);
-  return out;
-}
-
-// Bilinear lookup with the wrap modes fixed at compile time.
-template <TextureWrap kWrapS, TextureWrap kWrapT, class Texels>
-glm::vec4 bilinear(const Texture& texture, glm::vec2 uv, Texels texels) {
-  const int w = texture.width;
-  const int h = texture.height;
-  const float u = reduce_coordinate(uv.x, kWrapS);
-  const float v = reduce_coordinate(uv.y, kWrapT);
-  // Texel centres sit at (i + 0.5) / size.
-  const float s = u * float(w) - 0.5f;
-  const float t = v * float(h) - 0.5f;
-  const float s0 = floor_reduced(s);
-  const float t0 = floor_reduced(t);
-  const float fs = s - s0;
-  const float ft = t - t0;
-  const int x0 = wrap_index(int(s0), w, kWrapS);
-  const int x1 = wrap_index(int(s0) + 1, w, kWrapS);
-  const int y0 = wrap_index(int(t0), h, kWrapT);
-  const int y1 = wrap_index(int(t0) + 1, h, kWrapT);
-  const size_t row0 = size_t(y0) * size_t(w);
-  const size_t row1 = size_t(y1) * size_t(w);
-  const __m128 a = texels(row0 + size_t(x0)), b = texels(row0 + size_t(x1));
-  const __m128 c = texels(row1 + size_t(x0)), d = texels(row1 + size_t(x1));
-  const __m128 vfs = _mm_set1_ps(fs);
-  // top = a + (b - a) * fs, bottom likewise, result = top + (bottom - top) * ft.
-  const __m128 top = _mm_add_ps(a, _mm_mul_ps(_mm_sub_ps(b, a), vfs));
-  const __m128 bottom = _mm_add_ps(c, _mm_mul_ps(_mm_sub_ps(d, c), vfs));
-  return to_vec4(_mm_add_ps(top, _mm_mul_ps(_mm_sub_ps(bottom, top), _mm_set1_ps(ft))));
-}
-
-template <TextureWrap kWrapS, class Texels>
-glm::vec4 bilinear(const Texture& texture, glm::vec2 uv, Texels texels) {
-  switch (texture.wrap_t) {
-    case TextureWrap::repeat:
-      return bilinear<kWrapS, TextureWrap::repeat>(texture, uv, texels);
-    case TextureWrap::mirrored_repeat:
-      return bilinear<kWrapS, TextureWrap::mirrored_repeat>(texture, uv, texels);
-    case TextureWrap::clamp_to_edge:
-    default:
-      return bilinear<kWrapS, TextureWrap::clamp_to_edge>(texture, uv, texels);
-  }
+ByteTexels byte_texels(const Texture& texture) {
+  return ByteTexels{texture.texels8.data(), texture.srgb8 ? srgb8_table().data() : linear8_table().data(),
+                    linear8_table().data()};
 }
 
 template <class Texels>
 glm::vec4 filter(const Texture& texture, glm::vec2 uv, Texels texels) {
+  const int w = texture.width;
+  const int h = texture.height;
+  const float u = reduce_coordinate(uv.x, texture.wrap_s);
+  const float v = reduce_coordinate(uv.y, texture.wrap_t);
+
   if (texture.mag_filter == TextureFilter::nearest) {
-    const int w = texture.width;
-    const int h = texture.height;
-    const float u = reduce_coordinate(uv.x, texture.wrap_s);
-    const float v = reduce_coordinate(uv.y, texture.wrap_t);
     const int x = wrap_index(int(std::floor(u * float(w))), w, texture.wrap_s);
     const int y = wrap_index(int(std::floor(v * float(h))), h, texture.wrap_t);
-    return to_vec4(texels(size_t(y) * size_t(w) + size_t(x)));
+    return texels(size_t(y) * size_t(w) + size_t(x));
   }
-  switch (texture.wrap_s) {
-    case TextureWrap::repeat:
-      return bilinear<TextureWrap::repeat>(texture, uv, texels);
-    case TextureWrap::mirrored_repeat:
-      return bilinear<TextureWrap::mirrored_repeat>(texture, uv, texels);
-    case TextureWrap::clamp_to_edge:
-    default:
-      return bilinear<TextureWrap::clamp_to_edge>(texture, uv, texels);
-  }
+
+  // Texel centres sit at (i + 0.5) / size.
+  const float s = u * float(w) - 0.5f;
+  const float t = v * float(h) - 0.5f;
+  const float s0 = std::floor(s);
+  const float t0 = std::floor(t);
+  const float fs = s - s0;
+  const float ft = t - t0;
+  const int x0 = wrap_index(int(s0), w, texture.wrap_s);
+  const int x1 = wrap_index(int(s0) + 1, w, texture.wrap_s);
+  const int y0 = wrap_index(int(t0), h, texture.wrap_t);
+  const int y1 = wrap_index(int(t0) + 1, h, texture.wrap_t);
+  const size_t row0 = size_t(y0) * size_t(w);
+  const size_t row1 = size_t(y1) * size_t(w);
+  const glm::vec4 a = texels(row0 + size_t(x0)), b = texels(row0 + size_t(x1));
+  const glm::vec4 c = texels(row1 + size_t(x0)), d = texels(row1 + size_t(x1));
+  const glm::vec4 top = a + (b - a) * fs;
+  const glm::vec4 bottom = c + (d - c) * fs;
+  return top + (bottom - top) * ft;
 }
 
 }  // namespace
@@ -190,7 +142,7 @@ size_t texture_texel_count(const Texture& texture) {
 }
 
 glm::vec4 texture_texel_at(const Texture& texture, size_t index) {
-  if (!texture.texels8.empty()) return to_vec4(byte_texels(texture)(index));
+  if (!texture.texels8.empty()) return byte_texels(texture)(index);
   return texture.texels[index];
 }
 

@@ -229,5 +229,101 @@ TEST(Analysis, ExtremeSettingsStayFiniteAndWithinClamps) {
     }
 }
 
+// One stiff case per test: each builds the scene that isolates it.
+Scene lit(Scene scene) {
+  PunctualLight light;
+  light.position = glm::vec3(0.3f, 0.5f, 0.0f);
+  light.intensity = 5.0f;
+  scene.lights.push_back(light);
+  finalize_scene(scene);
+  return scene;
+}
+
+TEST(AnalysisStability, GrazingPlane) {
+  Scene scene;
+  scene.materials.push_back(Material{});
+  Mesh plane = make_facing_rect(-1.0f, 1.0f, -1.0f, 1.0f, 2.0f, 0);
+  for (glm::vec3& q : plane.positions) q.z = -2.0f - 1000.0f * (q.x + 1.0f);  // 0.06 degrees from edge-on
+  scene.meshes.push_back(plane);
+  const AnalysisParams p;
+  expect_finite_and_clamped(run(lit(scene), 0.3f, 40, 30, 2.0f, 0.05f, p), p);
+}
+
+TEST(AnalysisStability, SurfaceAndFocusNearZeroAndHuge) {
+  Scene scene;
+  scene.materials.push_back(Material{});
+  scene.meshes.push_back(make_facing_rect(-1e-4f, 1e-4f, -1e-4f, 1e-4f, 1e-4f, 0));  // 0.1 mm away
+  scene.meshes.push_back(make_facing_rect(-1e9f, 1e9f, -1e9f, 1e9f, 1e8f, 0));       // 1e8 m away
+  const Scene s = lit(scene);
+  const AnalysisParams p;
+  for (float focus : {1e-6f, 1e-4f, 1.0f, 1e8f, 1e9f}) {
+    SCOPED_TRACE(focus);
+    expect_finite_and_clamped(run(s, 0.3f, 40, 30, focus, 0.05f, p), p);
+  }
+}
+
+TEST(AnalysisStability, ZeroVarianceGivesOneLensSample) {
+  // A uniform emitter in focus: nothing varies over the lens, sigma^2 ~ 0, and n_l = 1 exactly.
+  Scene scene;
+  scene.materials.push_back(make_emitter(glm::vec3(1.0f)));
+  scene.meshes.push_back(make_facing_rect(-100.0f, 100.0f, -100.0f, 100.0f, 3.0f, 0));
+  finalize_scene(scene);
+  const AnalysisParams p;
+  const AnalysisMaps m = run(scene, 0.3f, 40, 30, 3.0f, 0.05f, p);
+  expect_finite_and_clamped(m, p);
+  for (float v : m.lens_variance.pixels) ASSERT_LT(v, 1e-3f);
+  for (float v : m.lens_spp.pixels) ASSERT_EQ(v, 1.0f);
+}
+
+TEST(AnalysisStability, MirrorBrdf) {
+  Scene scene;
+  Material mirror;
+  mirror.base_color = glm::vec3(1.0f);
+  mirror.metallic = 1.0f;
+  mirror.roughness = 0.0f;
+  scene.materials.push_back(mirror);
+  scene.meshes.push_back(make_facing_rect(-2.0f, 2.0f, -2.0f, 2.0f, 2.0f, 0));
+  AnalysisParams p;
+  p.max_lens_spp = 2500;
+  const AnalysisMaps m = run(lit(scene), 0.3f, 40, 30, 1.0f, 0.05f, p);
+  expect_finite_and_clamped(m, p);
+}
+
+TEST(AnalysisStability, SingleTexelFeatureRaisesTheBandwidthWhereItIs) {
+  Scene scene;
+  Texture speck;
+  speck.name = "speck";
+  speck.width = speck.height = 256;
+  speck.texels.assign(size_t(256) * 256, glm::vec4(0.2f, 0.2f, 0.2f, 1.0f));
+  speck.texels[size_t(128) * 256 + 128] = glm::vec4(1.0f);
+  scene.textures.push_back(speck);
+  Material m;
+  m.base_color = glm::vec3(1.0f);
+  m.base_color_texture = 0;
+  m.model = MaterialModel::specular_glossy;
+  scene.materials.push_back(m);
+  scene.meshes.push_back(make_facing_rect(-1.0f, 1.0f, -1.0f, 1.0f, 2.0f, 0));  // the plane fills the view
+  const AnalysisParams p;
+  const AnalysisMaps maps = run(lit(scene), 0.3f, 80, 60, 2.0f, 0.0f, p);
+  expect_finite_and_clamped(maps, p);
+  // The speck is at the image centre; a corner has only the constant part of the texture.
+  EXPECT_GT(maps.bandwidth.at(40, 30, 0), 2.0f * maps.bandwidth.at(4, 4, 0));
+}
+
+TEST(AnalysisStability, ZeroAreaTrianglesAreHarmless) {
+  Scene scene;
+  scene.materials.push_back(Material{});
+  Mesh m = make_facing_rect(-1.0f, 1.0f, -1.0f, 1.0f, 2.0f, 0);
+  m.positions.push_back(glm::vec3(0.0f, 0.0f, -1.0f));
+  m.normals.push_back(glm::vec3(0, 0, 1));
+  m.uvs.push_back(glm::vec2(0.5f));
+  const unsigned v = unsigned(m.positions.size() - 1);
+  m.triangles.push_back(glm::uvec3(v, v, v));  // a point
+  m.triangles.push_back(glm::uvec3(0, 1, 1));  // a segment
+  scene.meshes.push_back(m);
+  const AnalysisParams p;
+  expect_finite_and_clamped(run(lit(scene), 0.3f, 40, 30, 2.0f, 0.05f, p), p);
+}
+
 }  // namespace
 }  // namespace fdof
