@@ -15,6 +15,7 @@
 
 #include "core/error.h"
 #include "core/loaders.h"
+#include "tests/warning_capture.h"
 #include "core/scene.h"
 
 namespace fdof {
@@ -22,26 +23,7 @@ namespace {
 
 using nlohmann::json;
 
-std::vector<std::string> g_warnings;
-void collect_warning(const std::string& message) { g_warnings.push_back(message); }
-
-struct WarningCapture {
-  WarningCapture() {
-    g_warnings.clear();
-    set_warning_sink(&collect_warning);
-  }
-  ~WarningCapture() { set_warning_sink(nullptr); }
-  size_t count_containing(const std::string& text) const {
-    size_t n = 0;
-    for (const std::string& w : g_warnings) n += w.find(text) != std::string::npos;
-    return n;
-  }
-  std::string all() const {
-    std::string s;
-    for (const std::string& w : g_warnings) s += w + "\n";
-    return s;
-  }
-};
+using fdof::testing::WarningCapture;
 
 constexpr int kByte = 5121, kShort = 5123, kUint = 5125, kFloat = 5126;
 constexpr double kPi = 3.14159265358979323846;
@@ -490,7 +472,7 @@ TEST(LoadGltf, SameImageSrgbAndLinearAreTwoTextures) {
                        {"normalTexture", {{"index", 1}, {"scale", 0.5}}}});
   g.scene_with({g.push("nodes", {{"mesh", g.triangle_mesh(0)}})});
   const Scene s = load_scene(g.write("srgb_linear"));
-  EXPECT_TRUE(g_warnings.empty()) << capture.all();
+  EXPECT_TRUE(fdof::testing::captured_warnings().empty()) << capture.all();
   const Material& m = s.materials[0];
   ASSERT_GE(m.base_color_texture, 0);
   ASSERT_GE(m.metallic_roughness_texture, 0);
@@ -602,7 +584,7 @@ TEST(LoadGltf, MissingTextureWarnsAndFallsBack) {
   EXPECT_EQ(texture_texel_at(t, 0), glm::vec4(1, 0, 1, 1));
   // One of our warnings names both the glTF file and the image.
   bool named = false;
-  for (const std::string& w : g_warnings) named |= w.find(path) != std::string::npos && w.find("no_such_image.png") != std::string::npos && w.find("fallback") != std::string::npos;
+  for (const std::string& w : fdof::testing::captured_warnings()) named |= w.find(path) != std::string::npos && w.find("no_such_image.png") != std::string::npos && w.find("fallback") != std::string::npos;
   EXPECT_TRUE(named) << capture.all();
 }
 
@@ -759,7 +741,7 @@ TEST(LoadGltf, HostileHierarchyDoesNotHang) {
   g.scene_with({0});
   const Scene s = load_scene(g.write("cycle"));
   EXPECT_EQ(s.meshes.size(), 1u);
-  EXPECT_GE(g_warnings.size(), 2u);
+  EXPECT_GE(fdof::testing::captured_warnings().size(), 2u);
 }
 
 // --- the shared real scenes -----------------------------------------------------------------
@@ -792,7 +774,7 @@ TEST(RealScenes, DamagedHelmet) {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("DamagedHelmet.gltf loaded in %.3f s\n", seconds);
   EXPECT_LT(seconds, 3.0);  // loose: shared 2-core machine; typically about 0.5 s
-  EXPECT_TRUE(g_warnings.empty()) << capture.all();
+  EXPECT_TRUE(fdof::testing::captured_warnings().empty()) << capture.all();
   expect_finite_and_unit(s);
   ASSERT_EQ(s.meshes.size(), 1u);
   EXPECT_EQ(triangle_count(s), 46356u / 3);  // indices accessor count / 3

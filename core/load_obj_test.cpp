@@ -12,31 +12,13 @@
 
 #include "core/error.h"
 #include "core/loaders.h"
+#include "tests/warning_capture.h"
 #include "core/scene.h"
 
 namespace fdof {
 namespace {
 
-std::vector<std::string> g_warnings;
-void collect_warning(const std::string& message) { g_warnings.push_back(message); }
-
-struct WarningCapture {
-  WarningCapture() {
-    g_warnings.clear();
-    set_warning_sink(&collect_warning);
-  }
-  ~WarningCapture() { set_warning_sink(nullptr); }
-  size_t count_containing(const std::string& text) const {
-    size_t n = 0;
-    for (const std::string& w : g_warnings) n += w.find(text) != std::string::npos;
-    return n;
-  }
-  std::string all() const {
-    std::string s;
-    for (const std::string& w : g_warnings) s += w + "\n";
-    return s;
-  }
-};
+using fdof::testing::WarningCapture;
 
 const std::string kData = std::string(FDOF_SOURCE_DIR) + "/tests/data/obj";
 const std::string kScenes = std::string(FDOF_SHARED_DIR) + "/scenes";
@@ -79,7 +61,7 @@ std::string staged_quad_fixture() {
 TEST(LoadObj, QuadsPolygonsAndNegativeIndices) {
   WarningCapture capture;
   const Scene s = load_scene(staged_quad_fixture());
-  EXPECT_TRUE(g_warnings.empty()) << capture.all();
+  EXPECT_TRUE(fdof::testing::captured_warnings().empty()) << capture.all();
   ASSERT_EQ(s.meshes.size(), 2u);  // one per material
   const Mesh* quad = mesh_with_material(s, "red");
   const Mesh* pentagon = mesh_with_material(s, "textured");
@@ -292,7 +274,7 @@ TEST(RealScenes, StanfordBunny) {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("stanford-bunny.obj loaded in %.3f s\n", seconds);
   EXPECT_LT(seconds, 2.0);  // loose: shared 2-core machine; typically well under 0.1 s
-  EXPECT_TRUE(g_warnings.empty()) << capture.all();
+  EXPECT_TRUE(fdof::testing::captured_warnings().empty()) << capture.all();
   expect_finite_and_unit(s);
   EXPECT_EQ(triangle_count(s), 69451u);  // as the scenes README states
   ASSERT_EQ(s.meshes.size(), 1u);

@@ -10,26 +10,12 @@
 
 #include "core/error.h"
 #include "core/loaders.h"
+#include "tests/warning_capture.h"
 
 namespace fdof {
 namespace {
 
-std::vector<std::string> g_warnings;
-void collect_warning(const std::string& message) { g_warnings.push_back(message); }
-
-// Captures fdof::warn for the lifetime of a test.
-struct WarningCapture {
-  WarningCapture() {
-    g_warnings.clear();
-    set_warning_sink(&collect_warning);
-  }
-  ~WarningCapture() { set_warning_sink(nullptr); }
-  size_t count_containing(const std::string& text) const {
-    size_t n = 0;
-    for (const std::string& w : g_warnings) n += w.find(text) != std::string::npos;
-    return n;
-  }
-};
+using fdof::testing::WarningCapture;
 
 const float kNan = std::numeric_limits<float>::quiet_NaN();
 
@@ -153,8 +139,8 @@ TEST(FinalizeScene, BadTrianglesDroppedWithOneWarningPerMesh) {
   EXPECT_EQ(out.triangles[0], glm::uvec3(0, 1, 2));
   EXPECT_EQ(out.triangles[1], glm::uvec3(0, 3, 1));
   for (const glm::vec3& p : out.positions) EXPECT_TRUE(std::isfinite(p.x + p.y + p.z));
-  ASSERT_EQ(g_warnings.size(), 1u);
-  const std::string& w = g_warnings[0];
+  ASSERT_EQ(fdof::testing::captured_warnings().size(), 1u);
+  const std::string& w = fdof::testing::captured_warnings()[0];
   EXPECT_NE(w.find("mixed"), std::string::npos) << w;
   EXPECT_NE(w.find("dropped 4 of 6"), std::string::npos) << w;
   EXPECT_NE(w.find("1 with vertex indices out of range"), std::string::npos) << w;
@@ -189,7 +175,7 @@ TEST(FinalizeScene, MismatchedAttributeArraysAreRepaired) {
   ASSERT_EQ(out.normals.size(), 4u);
   expect_vec3_near(out.normals[0], {0, 0, 1});
   EXPECT_TRUE(out.uvs.empty());
-  EXPECT_EQ(g_warnings.size(), 2u);
+  EXPECT_EQ(fdof::testing::captured_warnings().size(), 2u);
 }
 
 TEST(FinalizeScene, DefaultEnvironmentOnlyWhenNothingLights) {
