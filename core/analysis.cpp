@@ -50,7 +50,6 @@ std::vector<LightPoint> collect_light_points(const Scene& scene, const LightSet&
   // Emissive meshes as one light each, at their area-weighted centroid.
   std::vector<glm::vec3> centroid(scene.meshes.size(), glm::vec3(0.0f)), normal(scene.meshes.size(), glm::vec3(0.0f));
   std::vector<float> area(scene.meshes.size(), 0.0f);
-  Bounds bounds_unused;
   std::vector<Bounds> extent(scene.meshes.size());
   for (const EmissiveTriangle& t : lights.triangles) {
     const glm::vec3 c = t.p0 + (t.e1 + t.e2) / 3.0f;
@@ -98,6 +97,7 @@ struct CellPoint {
   float light_contrib[kMaxLightPoints] = {};  // luminance each light point adds, unshadowed
   uint8_t visible = 0;             // bit j: light point j visible
   float shadow_distance[kMaxLightPoints] = {};  // distance from the surface to what blocks light j
+  float light_distance[kMaxLightPoints] = {};   // distance from the surface to light j
 };
 
 // Detail energy of each pyramid level at the texel of that level containing uv (repeat wrap).
@@ -374,6 +374,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
               scale = 1.0f / (dist * dist);
               if (lp.area) scale *= std::max(0.0f, -glm::dot(lp.normal, wi));
             }
+            cp.light_distance[j] = dist;
             const float contrib = luminance(eval_bsdf_cos(bsdf, frame, wo, wi) * lp.radiant) * scale;
             cp.light_contrib[j] = std::isfinite(contrib) ? contrib : 0.0f;
             if (glm::dot(wi, ng) <= 0.0f) continue;
@@ -466,10 +467,10 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           // Penumbra of an area light: size * (blocker distance) / (light-to-blocker distance).
           float bound = nu_max;
           const LightPoint& lp = light_points[j];
-          if (lp.size > 0.0f && cp.shadow_distance[j] > 0.0f) {
-            const float d_light = glm::length(lp.position) > 0.0f ? 1.0f : 1.0f;
-            (void)d_light;
-            bound = std::min(nu_max, 1.0f / std::max(lp.size * cp.shadow_distance[j] / std::max(z, 1e-6f), 1e-9f));
+          const float t = cp.shadow_distance[j], d_light = cp.light_distance[j];
+          if (lp.size > 0.0f && t > 0.0f && d_light > t) {
+            const float penumbra = lp.size * t / (d_light - t);  // metres on the surface
+            bound = std::min(nu_max, 1.0f / std::max(penumbra, 1e-9f));
           }
           if (nc < 6) comps[nc++] = {3, contrast * contrast, bound, 0.0f};
         }
