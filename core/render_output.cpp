@@ -36,6 +36,21 @@ ExrFile make_render_exr(const RenderResult& result, const RenderMetadata& meta, 
   return file;
 }
 
+RenderMetadata make_render_metadata(const std::string& scene_path, const std::string& method, const ResolvedCamera& camera,
+                                    const RenderParams& params) {
+  RenderMetadata meta;
+  meta.scene = scene_path;
+  meta.method = method;
+  meta.focus_distance = camera.lens.focus_distance;
+  meta.aperture_diameter = camera.lens.aperture_diameter;
+  meta.fstop = camera.fstop;
+  meta.blades = camera.lens.blades;
+  meta.blade_rotation = camera.lens.blade_rotation;
+  meta.seed = params.seed;
+  meta.bounces = params.bounces;
+  return meta;
+}
+
 std::string render_stats_json(const RenderStats& stats) {
   nlohmann::ordered_json j;
   j["method"] = stats.method;

@@ -7,6 +7,7 @@
 
 #include "core/exr_io.h"
 #include "core/render.h"
+#include "core/setup.h"
 
 namespace fdof {
 
@@ -21,6 +22,10 @@ struct RenderMetadata {
   uint64_t seed = 0;
   int bounces = 1;
 };
+
+// The metadata of a render of `scene_path` through a resolved camera with these parameters.
+RenderMetadata make_render_metadata(const std::string& scene_path, const std::string& method, const ResolvedCamera& camera,
+                                    const RenderParams& params);
 
 // Extra single-channel layers, e.g. {"coc.Y", image}.
 struct ExtraLayer {

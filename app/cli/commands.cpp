@@ -84,16 +84,7 @@ int run_render(const std::vector<std::string>& args) {
   bar.finish();
   const RenderResult result = render.result();
 
-  RenderMetadata meta;
-  meta.scene = o.scene;
-  meta.method = o.method;
-  meta.focus_distance = cam.lens.focus_distance;
-  meta.aperture_diameter = cam.lens.aperture_diameter;
-  meta.fstop = cam.fstop;
-  meta.blades = cam.lens.blades;
-  meta.blade_rotation = cam.lens.blade_rotation;
-  meta.seed = params.seed;
-  meta.bounces = params.bounces;
+  const RenderMetadata meta = make_render_metadata(o.scene, o.method, cam, params);
   write_exr(o.output, make_render_exr(result, meta));
   if (o.png) write_png_tonemapped(png_path_for(o.output), beauty_rgb(result.beauty));
   if (!o.stats_path.empty()) write_text_file(o.stats_path, render_stats_json(result.stats));

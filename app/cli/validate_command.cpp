@@ -224,16 +224,7 @@ int run_validate(const std::vector<std::string>& args) {
       const RenderResult r = render_stratified(*context, camera, rp, [&](float f) { bar.update(f); });
       bar.finish();
       reference_rgb[k] = beauty_rgb(r.beauty);
-      RenderMetadata meta;
-      meta.scene = o.scene;
-      meta.method = "stratified";
-      meta.focus_distance = cam.lens.focus_distance;
-      meta.aperture_diameter = cam.lens.aperture_diameter;
-      meta.fstop = cam.fstop;
-      meta.blades = cam.lens.blades;
-      meta.blade_rotation = cam.lens.blade_rotation;
-      meta.seed = rp.seed;
-      meta.bounces = rp.bounces;
+      const RenderMetadata meta = make_render_metadata(o.scene, "stratified", cam, rp);
       const std::string name = k == 0 ? "reference.exr" : "reference2.exr";
       write_exr(out(name), make_render_exr(r, meta));
       files.push_back(name);
