@@ -82,7 +82,8 @@ file(GLOB FDOF_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)
 if(FDOF_BENCH_SOURCES)
   add_executable(fdof_bench ${FDOF_BENCH_SOURCES})
   target_link_libraries(fdof_bench PRIVATE fdof_core)
-  target_compile_definitions(fdof_bench PRIVATE FDOF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  target_compile_definitions(fdof_bench PRIVATE FDOF_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                                                FDOF_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared")
 endif()
 
 # The viewer under Xvfb, scripted (needs xvfb-run, installed by scripts/install-deps.sh).

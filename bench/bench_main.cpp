@@ -151,14 +151,22 @@ void bench_ray_rate(const std::string& scene_path) {
 
 namespace fdof::bench {
 void bench_analysis(const std::string& scene_path);
+void bench_fourier(const std::string& root, const std::string& shared);
 }
 
 int main(int argc, char** argv) {
   const std::string root = FDOF_SOURCE_DIR;
-  const std::string scene = argc > 1 ? argv[1] : root + "/assets/scenes/kitchen/kitchen.gltf";
+  // `fdof_bench fourier` runs the method comparison alone.
+  const bool fourier_only = argc > 1 && std::string(argv[1]) == "fourier";
+  const std::string scene = argc > 1 && !fourier_only ? argv[1] : root + "/assets/scenes/kitchen/kitchen.gltf";
   try {
+    if (fourier_only) {
+      fdof::bench::bench_fourier(root, FDOF_SHARED_DIR);
+      return 0;
+    }
     bench_ray_rate(scene);
     fdof::bench::bench_analysis(scene);
+    fdof::bench::bench_fourier(root, FDOF_SHARED_DIR);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fdof_bench: %s\n", e.what());
     return 1;

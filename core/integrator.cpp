@@ -321,6 +321,36 @@ std::unique_ptr<SceneContext> make_scene_context(const Scene& scene) {
   return ctx;
 }
 
+void trace_camera_samples(const SceneContext& context, const Camera& camera, const TraceSettings& settings,
+                          std::span<const KeyedCameraSample> samples, std::span<PathRadiance> out, RayCounts& rays) {
+  if (!context.shading || context.shading->meshes.size() != context.scene->meshes.size())
+    throw std::invalid_argument("trace_camera_samples: SceneContext not built by make_scene_context");
+  if (out.size() < samples.size()) throw std::invalid_argument("trace_camera_samples: output span too short");
+  RayPacket16 packet;
+  Hit hits[16];
+  for (size_t start = 0; start < samples.size(); start += 16) {
+    const int count = int(std::min<size_t>(16, samples.size() - start));
+    packet.active = count;
+    for (int i = 0; i < count; ++i) {
+      const CameraSample& cs = samples[start + i].sample;
+      const Ray ray = generate_camera_ray(camera, cs.film, cs.lens);
+      packet.origin[i] = ray.origin;
+      packet.direction[i] = ray.direction;
+      packet.tmin[i] = ray.tmin;
+    }
+    context.tracer->intersect16(packet, hits);
+    rays.camera += uint64_t(count);
+    for (int i = 0; i < count; ++i)
+      if (hits[i].valid()) prefetch_record(*context.shading, hits[i]);
+    for (int i = 0; i < count; ++i) {
+      const KeyedCameraSample& ks = samples[start + i];
+      Rng rng(hash_keys(ks.rng_key, uint64_t(ks.index)), 0);
+      const PathState path = trace_path(context, settings, packet.origin[i], packet.direction[i], hits[i], rng, rays);
+      out[start + i] = {path.radiance, path.coverage, path.normal, path.albedo};
+    }
+  }
+}
+
 RadianceEstimate estimate_radiance(const SceneContext& context, const Camera& camera, const TraceSettings& settings,
                                    std::span<const CameraSample> samples, uint64_t rng_key, uint32_t first_index) {
   if (!context.shading || context.shading->meshes.size() != context.scene->meshes.size())

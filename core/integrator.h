@@ -75,6 +75,27 @@ RadianceEstimate estimate_radiance(const SceneContext& context, const Camera& ca
                                    const TraceSettings& settings, std::span<const CameraSample> samples,
                                    uint64_t rng_key, uint32_t first_index = 0);
 
+// A camera sample with the key of its path's random stream: its path draws from the stream
+// (rng_key, index), exactly as sample `index` of estimate_radiance(..., rng_key, 0) does.
+struct KeyedCameraSample {
+  CameraSample sample;
+  uint64_t rng_key = 0;
+  uint32_t index = 0;
+};
+
+// One path's radiance and its first hit's aovs (a miss: zero normal, albedo and coverage).
+struct PathRadiance {
+  glm::vec3 radiance{0.0f};
+  float coverage = 0.0f;
+  glm::vec3 normal{0.0f};
+  glm::vec3 albedo{0.0f};
+};
+
+// Traces one path per sample (camera rays in packets of 16) and writes each path's radiance:
+// for methods that keep samples apart, such as the adaptive renderer's image samples.
+void trace_camera_samples(const SceneContext& context, const Camera& camera, const TraceSettings& settings,
+                          std::span<const KeyedCameraSample> samples, std::span<PathRadiance> out, RayCounts& rays);
+
 // Depth written where a pixel's ray escapes the scene: finite, larger than any scene depth.
 constexpr float kMissDepth = 3.0e38f;
 

@@ -33,6 +33,9 @@ ExrFile make_render_exr(const RenderResult& result, const RenderMetadata& meta, 
   file.attributes["seed"] = std::to_string(meta.seed);
   file.attributes["bounces"] = meta.bounces;
   file.attributes["scene"] = meta.scene;
+  if (meta.target_error > 0) file.attributes["targetError"] = meta.target_error;
+  // Seconds per stage, e.g. analysisSeconds, traceSeconds, reconstructionSeconds.
+  for (const StageTime& stage : s.stages) file.attributes[stage.name + "Seconds"] = float(stage.seconds);
   return file;
 }
 

@@ -21,6 +21,7 @@ struct RenderMetadata {
   float blade_rotation = 0;  // degrees
   uint64_t seed = 0;
   int bounces = 1;
+  float target_error = 0;  // fourier: the final pass's target error (0 = not written)
 };
 
 // The metadata of a render of `scene_path` through a resolved camera with these parameters.

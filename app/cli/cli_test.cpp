@@ -117,6 +117,11 @@ TEST_F(CommandLine, BadValuesAreRefusedWithExitCode2AndNoOutput) {
       {"--focus-at 3", "--focus-at"},
       {"--camera 7", "--camera"},
       {"--method magic", "--method"},
+      {"--method fourier --target-error 0", "--target-error"},
+      {"--method fourier --time-budget -1", "--time-budget"},
+      {"--method fourier --ray-budget 0", "--ray-budget"},
+      {"--method fourier --spp 8", "--spp"},
+      {"--target-error 0.1", "--target-error"},
       {"--spp", "--spp"},
   };
   for (const Case& c : cases) {
@@ -230,6 +235,59 @@ TEST_F(CommandLine, AnalyzeWritesEveryMapAndTheStagesThatRan) {
   const CliRun bad2 = run_fdof("analyze " + scene + " --target-error 0 -o " + out("bad.exr"));
   EXPECT_EQ(bad2.exit_code, 2);
   EXPECT_NE(bad2.output.find("--target-error"), std::string::npos);
+}
+
+TEST_F(CommandLine, FourierRenderWritesTheMapsTheSamplesAndTheStageTimes) {
+  ASSERT_EQ(run_fdof("render " + scene + " --width 32 --height 24 --spp 64 --focus 2 --fstop 1 --quiet -o " + out("ref.exr")).exit_code, 0);
+  const CliRun r = run_fdof("render " + scene + " --width 32 --height 24 --method fourier --target-error 0.1 --focus 2 --fstop 1 " +
+                            "--stats " + out("f.json") + " --reference " + out("ref.exr") + " --report " + out("f.csv") +
+                            " -o " + out("f.exr"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("relMSE"), std::string::npos) << r.output;
+  const fdof::ExrFile exr = fdof::read_exr(out("f.exr"));
+  for (const char* c : {"R", "G", "B", "A", "Z", "N.X", "albedo.R", "coc.Y", "bandwidth.Y", "density.Y", "lens_variance.Y",
+                        "lens_spp.Y", "occlusion.Y", "samples.Y"}) {
+    ASSERT_NE(exr.find(c), nullptr) << c;
+    for (float v : exr.find(c)->values) ASSERT_TRUE(std::isfinite(v)) << c;
+  }
+  EXPECT_EQ(std::get<std::string>(exr.attributes.at("method")), "fourier");
+  for (const char* a : {"imageSamples", "primaryRays", "analysisSeconds", "traceSeconds", "reconstructionSeconds", "targetError"})
+    EXPECT_EQ(exr.attributes.count(a), 1u) << a;
+  // samples.Y counts the image samples of the header.
+  double counted = 0.0;
+  for (float v : exr.find("samples.Y")->values) counted += v;
+  EXPECT_EQ(counted, std::get<double>(exr.attributes.at("imageSamples")));
+  // One report row per pass (E = 0.8, 0.4, 0.2, 0.1), time and rays increasing.
+  std::ifstream csv(out("f.csv"));
+  std::string line;
+  std::getline(csv, line);
+  int rows = 0;
+  double last_seconds = -1.0, last_rays = -1.0;
+  while (std::getline(csv, line)) {
+    ++rows;
+    std::stringstream ss(line);
+    std::string method, seconds, rays;
+    std::getline(ss, method, ',');
+    std::getline(ss, seconds, ',');
+    std::getline(ss, rays, ',');
+    EXPECT_EQ(method, "fourier");
+    EXPECT_GT(std::stod(seconds), last_seconds);
+    EXPECT_GT(std::stod(rays), last_rays);
+    last_seconds = std::stod(seconds);
+    last_rays = std::stod(rays);
+  }
+  EXPECT_EQ(rows, 4);
+  EXPECT_EQ(last_rays, std::get<double>(exr.attributes.at("primaryRays")));
+  std::ifstream stats(out("f.json"));
+  std::stringstream ss;
+  ss << stats.rdbuf();
+  for (const char* key : {"\"analysis\"", "\"placement\"", "\"trace\"", "\"reconstruction\"", "\"image_samples\""})
+    EXPECT_NE(ss.str().find(key), std::string::npos) << key << "\n" << ss.str();
+  // A ray budget stops early.
+  const CliRun b = run_fdof("render " + scene + " --width 32 --height 24 --method fourier --ray-budget 3000 --focus 2 --fstop 1 " +
+                            "--quiet -o " + out("b.exr"));
+  ASSERT_EQ(b.exit_code, 0) << b.output;
+  EXPECT_LE(std::get<double>(fdof::read_exr(out("b.exr")).attributes.at("primaryRays")), 3000.0);
 }
 
 }  // namespace

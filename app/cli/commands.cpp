@@ -13,6 +13,7 @@
 #include "app/cli/validate_command.h"
 #include <nlohmann/json.hpp>
 
+#include "core/adaptive.h"
 #include "core/analysis.h"
 #include "core/error.h"
 #include "core/exr_io.h"
@@ -41,6 +42,67 @@ void check_output_path(const std::string& flag, const std::string& path, const s
 
 }  // namespace
 
+namespace {
+
+std::string report_line(const std::string& method, const RenderResult& r, const Image& reference) {
+  const Image rgb = beauty_rgb(r.beauty);
+  char line[256];
+  std::snprintf(line, sizeof line, "%s,%.6f,%llu,%.8g,%.8g,%.4f\n", method.c_str(), r.stats.total_seconds,
+                (unsigned long long)r.stats.rays.camera, relative_mse(rgb, reference), rmse(rgb, reference), psnr(rgb, reference));
+  return line;
+}
+
+// Stratified: passes double the sample count when a report is asked for, so that the error is
+// logged at 1, 2, 4, ... spp.
+RenderResult render_stratified_command(const RenderOptions& o, const SceneContext& context, const Camera& camera,
+                                       const RenderParams& params, const Image& reference, std::string& report) {
+  ProgressBar bar(o.quiet);
+  StratifiedRender render(context, camera, params);
+  int done = 0;
+  while (done < params.spp) {
+    const int pass = o.report_path.empty() ? params.spp : std::min(std::max(done, 1), params.spp - done);
+    render.add_samples(pass, nullptr, [&](float f) { bar.update((float(done) + f * float(pass)) / float(params.spp)); });
+    done = render.samples_done();
+    if (!o.report_path.empty()) report += report_line(o.method, render.result(), reference);
+  }
+  bar.finish();
+  return render.result();
+}
+
+// Fourier: the analysis, then progressive passes until the target error or a budget.
+RenderResult render_fourier_command(const RenderOptions& o, const SceneContext& context, const Camera& camera,
+                                    const RenderParams& params, const Image& reference, std::string& report,
+                                    std::vector<ExtraLayer>& layers) {
+  FourierParams fp;
+  fp.analysis = o.analysis;
+  fp.analysis.seed = params.seed;
+  fp.analysis.threads = params.threads;
+  fp.bounces = params.bounces;
+  fp.time_budget = o.time_budget;
+  fp.ray_budget = o.ray_budget;
+  // A budget alone renders as far as it allows; with a target error too, whichever comes first.
+  fp.stop_at_target = o.target_error_given || (o.time_budget <= 0.0 && o.ray_budget == 0);
+  ProgressBar bar(o.quiet);
+  FourierRender render(context, camera, fp);
+  while (!render.finished()) {
+    const size_t pass = render.passes().size();
+    render.run_pass(nullptr, [&](float f) { bar.update(std::min(1.0f, (float(pass) + f) / float(pass + 1))); });
+    if (!o.report_path.empty()) report += report_line(o.method, render.result(), reference);
+  }
+  bar.finish();
+  for (const auto& [name, image] : analysis_layers(render.maps()))
+    if (std::string(name) != "Z") layers.push_back({name, *image});
+  layers.push_back({"samples.Y", render.samples_per_pixel()});
+  if (!o.quiet) {
+    for (const FourierPass& p : render.passes())
+      std::fprintf(stderr, "fdof: pass E %.4g: %.3f s, %llu image samples, %llu primary rays\n", double(p.target_error),
+                   p.seconds, (unsigned long long)p.image_samples, (unsigned long long)p.primary_rays);
+  }
+  return render.result();
+}
+
+}  // namespace
+
 int run_render(const std::vector<std::string>& args) {
   const ParsedArgs parsed = parse_flags("render", args, render_flags());
   if (parsed.has("--help")) {
@@ -62,44 +124,30 @@ int run_render(const std::vector<std::string>& args) {
   Image reference;
   if (!o.reference_path.empty()) reference = read_reference_rgb("--reference", o.reference_path, params.width, params.height);
 
-  ProgressBar bar(o.quiet);
-  StratifiedRender render(*context, cam.camera, params);
   std::string report = "method,seconds,primary_rays,relmse,rmse,psnr\n";
-  // With a report, passes double the sample count so that the error is logged at 1, 2, 4, ... spp.
-  int done = 0;
-  while (done < params.spp) {
-    const int pass = o.report_path.empty() ? params.spp : std::min(std::max(done, 1), params.spp - done);
-    render.add_samples(pass, nullptr, [&](float f) { bar.update((float(done) + f * float(pass)) / float(params.spp)); });
-    done = render.samples_done();
-    if (!o.report_path.empty()) {
-      const RenderResult r = render.result();
-      const Image rgb = beauty_rgb(r.beauty);
-      char line[256];
-      std::snprintf(line, sizeof line, "%s,%.6f,%llu,%.8g,%.8g,%.4f\n", o.method.c_str(), r.stats.total_seconds,
-                    (unsigned long long)r.stats.rays.camera, relative_mse(rgb, reference), rmse(rgb, reference),
-                    psnr(rgb, reference));
-      report += line;
-    }
-  }
-  bar.finish();
-  const RenderResult result = render.result();
+  std::vector<ExtraLayer> layers;
+  const RenderResult result = o.method == "fourier"
+                                  ? render_fourier_command(o, *context, cam.camera, params, reference, report, layers)
+                                  : render_stratified_command(o, *context, cam.camera, params, reference, report);
 
-  const RenderMetadata meta = make_render_metadata(o.scene, o.method, cam, params);
-  write_exr(o.output, make_render_exr(result, meta));
+  RenderMetadata meta = make_render_metadata(o.scene, o.method, cam, params);
+  if (o.method == "fourier") meta.target_error = o.analysis.target_error;
+  write_exr(o.output, make_render_exr(result, meta, layers));
   if (o.png) write_png_tonemapped(png_path_for(o.output), beauty_rgb(result.beauty));
   if (!o.stats_path.empty()) write_text_file(o.stats_path, render_stats_json(result.stats));
   if (!o.report_path.empty()) write_text_file(o.report_path, report);
 
   if (!o.quiet) {
-    std::fprintf(stderr, "fdof: %s %dx%d, %d spp, focus %.4g m, aperture %.4g m (f/%.3g): %.2f s, %llu primary rays\n",
-                 o.method.c_str(), params.width, params.height, result.stats.spp, double(cam.lens.focus_distance),
-                 double(cam.lens.aperture_diameter), double(cam.fstop), result.stats.total_seconds,
-                 (unsigned long long)result.stats.rays.camera);
+    std::fprintf(stderr, "fdof: %s %dx%d, %llu image samples, focus %.4g m, aperture %.4g m (f/%.3g): %.2f s, %llu primary rays\n",
+                 o.method.c_str(), params.width, params.height, (unsigned long long)result.stats.image_samples,
+                 double(cam.lens.focus_distance), double(cam.lens.aperture_diameter), double(cam.fstop),
+                 result.stats.total_seconds, (unsigned long long)result.stats.rays.camera);
   }
   if (!reference.pixels.empty()) {
     const Image rgb = beauty_rgb(result.beauty);
-    std::printf("error against %s: relMSE %.6g, RMSE %.6g, PSNR %.2f dB, time %.3f s\n", o.reference_path.c_str(),
-                relative_mse(rgb, reference), rmse(rgb, reference), psnr(rgb, reference), result.stats.total_seconds);
+    std::printf("error against %s: relMSE %.6g, RMSE %.6g, PSNR %.2f dB, time %.3f s, %llu primary rays\n",
+                o.reference_path.c_str(), relative_mse(rgb, reference), rmse(rgb, reference), psnr(rgb, reference),
+                result.stats.total_seconds, (unsigned long long)result.stats.rays.camera);
   }
   return 0;
 }

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/method.h"
 
 namespace fdof::cli {
 
@@ -135,9 +136,10 @@ static std::vector<FlagSpec> with_camera(std::vector<FlagSpec> own) {
 }
 
 const std::vector<FlagSpec>& render_flags() {
-  static const std::vector<FlagSpec> flags = with_camera({
-      {"--method", "NAME", "rendering method: stratified (default)"},
-      {"--spp", "N", "samples per pixel, each a camera ray through its own lens point (default 64)"},
+  static const std::vector<FlagSpec> flags = [] {
+    std::vector<FlagSpec> own = {
+      {"--method", "NAME", "rendering method: stratified (default) or fourier"},
+      {"--spp", "N", "stratified: samples per pixel, each a camera ray through its own lens point (default 64)"},
       {"--bounces", "N", "indirect bounces: 0 = direct light only, as in the paper's figures (default 1)"},
       {"--seed", "S", "seed of every random choice (default 0)"},
       {"--threads", "T", "worker threads, 0 = all cores (default 0); the image does not depend on it"},
@@ -147,7 +149,12 @@ const std::vector<FlagSpec>& render_flags() {
       {"--stats", "FILE.json", "write timings, ray and sample counts as JSON"},
       {"--reference", "REF.exr", "report the error against this reference when the render ends"},
       {"--report", "FILE.csv", "log error against time at each progressive pass (needs --reference)"},
-  });
+      {"--time-budget", "S", "fourier: stop after the last progressive pass that fits in S seconds (analysis included)"},
+      {"--ray-budget", "N", "fourier: stop after the last progressive pass that fits in N primary rays"},
+    };
+    for (const FlagSpec& f : analysis_flags()) own.push_back(f);
+    return with_camera(own);
+  }();
   return flags;
 }
 
@@ -248,7 +255,22 @@ RenderOptions parse_render_options(const ParsedArgs& a) {
   if (o.output.empty()) throw InputError("--outfile", "", "an output file is required (-o OUT.exr)");
   o.camera = parse_camera_settings(a);
   if (const std::string* v = a.value("--method")) o.method = *v;
-  if (o.method != "stratified") throw InputError("--method", o.method, "unknown method; available: stratified");
+  if (!method_from_name(o.method)) throw InputError("--method", o.method, "unknown method; available: " + method_names());
+  o.analysis = parse_analysis_params(a);
+  o.target_error_given = a.value("--target-error") != nullptr;
+  if (auto t = get_double(a, "--time-budget")) {
+    if (!(*t > 0.0 && std::isfinite(*t))) throw InputError("--time-budget", *a.value("--time-budget"), "must be a number of seconds > 0");
+    o.time_budget = *t;
+  }
+  if (auto n = get_u64(a, "--ray-budget")) {
+    if (*n == 0) throw InputError("--ray-budget", *a.value("--ray-budget"), "must be a number of primary rays > 0");
+    o.ray_budget = *n;
+  }
+  if (o.method != "fourier")
+    for (const char* flag : {"--time-budget", "--ray-budget", "--target-error", "--grid", "--max-image-spp", "--max-lens-spp"})
+      if (a.value(flag)) throw InputError(flag, *a.value(flag), "applies to --method fourier only");
+  if (o.method == "fourier" && a.value("--spp"))
+    throw InputError("--spp", *a.value("--spp"), "applies to --method stratified; fourier takes --target-error, --time-budget or --ray-budget");
   if (auto n = get_int(a, "--spp", 1, 1 << 24)) o.params.spp = *n;
   if (auto n = get_int(a, "--bounces", 0, 64)) o.params.bounces = *n;
   if (auto s = get_u64(a, "--seed")) o.params.seed = *s;

@@ -49,6 +49,10 @@ struct RenderOptions {
   std::string stats_path;       // --stats FILE.json
   std::string reference_path;   // --reference REF.exr
   std::string report_path;      // --report FILE.csv
+  AnalysisParams analysis;      // fourier: grid, N_s, N_l, target error
+  bool target_error_given = false;
+  double time_budget = 0.0;     // fourier: seconds, 0 = none
+  uint64_t ray_budget = 0;      // fourier: primary rays, 0 = none
 };
 
 // The options of `fdof analyze`.

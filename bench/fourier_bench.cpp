@@ -1,0 +1,98 @@
+// The paper's Figs. 8 and 9 in wall-clock time: the adaptive renderer against stratified
+// sampling at the same error, at 640x480, direct lighting only (as in the paper's figures).
+// For each scene: fourier's image samples, primary rays and stage seconds; the stratified
+// rays and seconds needed to reach fourier's relMSE (log-log interpolation between doubling
+// sample counts), against one high-count stratified reference; the speedups.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/adaptive.h"
+#include "core/metrics.h"
+#include "core/render_output.h"
+#include "core/setup.h"
+
+namespace fdof::bench {
+namespace {
+
+struct Point {
+  double rays = 0, seconds = 0, relmse = 0;
+};
+
+// Rays and seconds at which the stratified curve reaches `target` relMSE, interpolating
+// log-log between its points; extrapolated from the last two when out of range.
+Point stratified_at(const std::vector<Point>& curve, double target) {
+  size_t i = 1;
+  while (i + 1 < curve.size() && curve[i].relmse > target) ++i;
+  const Point& a = curve[i - 1];
+  const Point& b = curve[i];
+  const double t = (std::log(target) - std::log(a.relmse)) / (std::log(b.relmse) - std::log(a.relmse));
+  Point p;
+  p.relmse = target;
+  p.rays = std::exp(std::log(a.rays) + t * (std::log(b.rays) - std::log(a.rays)));
+  p.seconds = std::exp(std::log(a.seconds) + t * (std::log(b.seconds) - std::log(a.seconds)));
+  return p;
+}
+
+void bench_scene(const std::string& path, int reference_spp, float target_error) {
+  const Scene scene = load_scene(path);
+  const auto context = make_scene_context(scene);
+  CameraSettings settings;
+  settings.width = 640;
+  settings.height = 480;
+  const Camera camera = resolve_camera(scene, *context, settings).camera;
+  RenderParams params;
+  params.width = camera.width;
+  params.height = camera.height;
+  params.bounces = 0;
+  params.seed = 977;
+  params.spp = reference_spp;
+  const Image reference = beauty_rgb(render_stratified(*context, camera, params).beauty);
+
+  FourierParams fp;
+  fp.analysis.target_error = target_error;
+  fp.bounces = 0;
+  FourierRender render(*context, camera, fp);
+  render.run();
+  const RenderResult f = render.result();
+  const double f_err = relative_mse(beauty_rgb(f.beauty), reference);
+  const RenderStats& fs = f.stats;
+
+  // Stratified at doubling counts, one progressive render.
+  params.seed = 5;
+  StratifiedRender strat(*context, camera, params);
+  std::vector<Point> curve;
+  for (int spp = 1; spp <= reference_spp / 4; spp *= 2) {
+    strat.add_samples(spp - strat.samples_done());
+    const RenderResult r = strat.result();
+    curve.push_back({double(r.stats.rays.camera), r.stats.total_seconds, relative_mse(beauty_rgb(r.beauty), reference)});
+    if (curve.back().relmse < f_err && curve.size() >= 2) break;
+  }
+  const Point s = stratified_at(curve, f_err);
+  const std::string name = std::filesystem::path(path).stem().string();
+  std::printf("%-10s fourier E %.3g: relMSE %.5f, %llu image samples, %.3g primary rays, %.2f s (analysis %.3f, placement %.3f, "
+              "trace %.2f, reconstruction %.3f)\n",
+              name.c_str(), double(target_error), f_err, (unsigned long long)fs.image_samples, double(fs.rays.camera),
+              fs.total_seconds, fs.stage_seconds("analysis"), fs.stage_seconds("placement"), fs.stage_seconds("trace"),
+              fs.stage_seconds("reconstruction"));
+  std::printf("%-10s stratified to the same relMSE: %.3g primary rays, %.2f s%s\n", name.c_str(), s.rays, s.seconds,
+              curve.back().relmse > f_err ? " (extrapolated)" : "");
+  std::printf("%-10s speedup: %.2fx in primary rays, %.2fx in wall-clock time (reference %d spp)\n", name.c_str(),
+              s.rays / double(fs.rays.camera), s.seconds / fs.total_seconds, reference_spp);
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+void bench_fourier(const std::string& root, const std::string& shared) {
+  std::printf("\n== adaptive (fourier) against stratified at equal relMSE, 640x480, direct lighting ==\n");
+  for (const char* scene : {"cubes", "snooker", "kitchen"})
+    bench_scene(root + "/assets/scenes/" + scene + "/" + scene + ".gltf", 512, 0.1f);
+  const std::string helmet = shared + "/scenes/damaged-helmet/HelmetRow.gltf";
+  if (std::filesystem::exists(helmet)) bench_scene(helmet, 512, 0.1f);
+}
+
+}  // namespace fdof::bench

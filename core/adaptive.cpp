@@ -1,0 +1,378 @@
+#include "core/adaptive.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "core/sample_placement.h"
+#include "core/material.h"
+#include "core/sampling.h"
+
+namespace fdof {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Camera samples per task: enough to amortise scheduling, few enough to balance two cores.
+constexpr uint64_t kRaysPerTask = 2048;
+// Pixels per side of the cells the measured variance is pooled in.
+constexpr int kNoiseCell = 8;
+// Lens samples every image sample of the first pass gets at least: two measure a variance.
+constexpr uint32_t kPilotLensSamples = 2;
+// Pooled degrees of freedom from which a measured variance caps the analysis' prediction, and
+// the margin it is allowed above the measurement.
+constexpr float kTrustedDegreesOfFreedom = 16.0f;
+constexpr float kMeasuredVarianceMargin = 4.0f;
+
+float clamp_error(float e) { return std::isfinite(e) ? std::clamp(e, 1e-6f, 1e9f) : 1e9f; }
+
+}  // namespace
+
+float lens_samples_for(float variance, float target_error, int max_lens_spp, bool has_lens) {
+  if (!has_lens) return 1.0f;
+  const float n_max = float(std::clamp(max_lens_spp, 1, 1 << 24));
+  const float k = std::pow(clamp_error(target_error), -4.0f / 3.0f);
+  const float n = k * std::pow(std::max(variance, 0.0f), 1.0f / 1.5f);
+  return std::isfinite(n) ? std::clamp(n, 1.0f, n_max) : n_max;
+}
+
+float noise_samples_for(float variance, float target_error, int max_lens_spp) {
+  const float n_max = float(std::clamp(max_lens_spp, 1, 1 << 24));
+  const float e = clamp_error(target_error);
+  const float n = std::max(variance, 0.0f) / (e * e);
+  return std::isfinite(n) ? std::clamp(n, 1.0f, n_max) : n_max;
+}
+
+FourierRender::FourierRender(const SceneContext& context, const Camera& camera, const FourierParams& params,
+                             AnalysisCache* cache)
+    : context_(context), camera_(camera), params_(params) {
+  stats_.method = "fourier";
+  params_.analysis.target_error = clamp_error(params_.analysis.target_error);
+  params_.first_pass_error = std::max(clamp_error(params_.first_pass_error), params_.analysis.target_error);
+  // Passes from the first pass's error down to the target, halving E each time.
+  passes_in_schedule_ =
+      1 + int(std::ceil(std::log2(params_.first_pass_error / params_.analysis.target_error) - 1e-4f));
+  passes_in_schedule_ = std::clamp(passes_in_schedule_, 1, 64);
+  const auto t0 = Clock::now();
+  if (cache) {
+    maps_ = analyze(context, camera, params_.analysis, *cache);
+  } else {
+    maps_ = analyze(context, camera, params_.analysis);
+  }
+  stats_.add_stage("analysis", seconds_since(t0));
+  stats_.total_seconds = seconds_since(t0);
+}
+
+float FourierRender::error_of_pass(int pass) const {
+  return params_.analysis.target_error * std::exp2(float(passes_in_schedule_ - 1 - pass));
+}
+
+float FourierRender::density_scale(float target_error) const {
+  const float s = kDensityReferenceError / clamp_error(target_error);
+  return std::isfinite(s) ? std::clamp(s, 1e-9f, 1e9f) : 1e9f;
+}
+
+uint32_t FourierRender::lens_count(const ImageSample& s, float target_error, const Image& density) const {
+  const int px = std::clamp(int(s.film.x), 0, maps_.width - 1), py = std::clamp(int(s.film.y), 0, maps_.height - 1);
+  // E is the pixel's error: a pixel averaging rho > 1 image samples lets each carry rho times
+  // the variance (Eq. 6 with sigma^2 / rho).
+  // Where enough lens samples have been measured, the prediction is capped by a few times the
+  // measured variance: the analysis bounds the lens variance from the spectra and can be far
+  // above it (dark, glossy, finely textured surfaces), and each of its excess rays is wasted.
+  float predicted = maps_.lens_variance.at(px, py, 0);
+  const glm::vec2 measured = measured_at(s.film);  // (variance, degrees of freedom)
+  if (measured.y >= kTrustedDegreesOfFreedom) predicted = std::min(predicted, kMeasuredVarianceMargin * measured.x);
+  const float per_sample_variance = predicted / std::max(1.0f, density.at(px, py, 0));
+  const float n_lens = lens_samples_for(per_sample_variance, target_error, params_.analysis.max_lens_spp,
+                                        camera_.aperture_radius > 0.0f);
+  // The reconstruction averages the noise of about K/3 samples (a Gaussian over K), or of the
+  // rho samples in the pixel where there are more.
+  const float averaged = std::max(density.at(px, py, 0), float(params_.reconstruction.neighbours) / 3.0f);
+  const float n_noise = noise_samples_for(measured.x / std::max(1.0f, averaged), target_error,
+                                          params_.analysis.max_lens_spp);
+  const float n = std::max(n_lens, n_noise);
+  // Rounded up with probability equal to the fraction: the expected count is n, and a smaller
+  // error never gives fewer samples.
+  const uint32_t floor_count = passes_.empty() ? std::min<uint32_t>(kPilotLensSamples, uint32_t(std::max(1, params_.analysis.max_lens_spp))) : 1u;
+  return std::max(floor_count, uint32_t(std::floor(n + s.round_u)));
+}
+
+FourierRender::ImageSample FourierRender::make_sample(const PlacedSample& p) const {
+  ImageSample s;
+  s.film = p.film;
+  s.id = p.id;
+  Rng rng(hash_keys(params_.analysis.seed, p.id, 0x0d0dULL), 0);
+  s.round_u = rng.next_float();
+  // The lens offset: a (0,2)-sequence over the tile's ranks, so that the image samples of a
+  // region, each with few lens samples, cover the lens evenly between them.
+  const uint64_t tile_seed = hash_keys(params_.analysis.seed, p.tile, 0x1e25ULL);
+  s.lens_offset = glm::vec2(sobol_owen(p.rank, 2, tile_seed), sobol_owen(p.rank, 3, tile_seed));
+  return s;
+}
+
+const FourierRender::PlanCache& FourierRender::planned() const {
+  const int pass = int(passes_.size());
+  if (plan_cache_.pass == pass) return plan_cache_;
+  PlanCache& c = plan_cache_;
+  c.pass = pass;
+  c.plan = PassPlan();
+  c.plan.target_error = error_of_pass(pass);
+  c.plan.density_scale = density_scale(c.plan.target_error);
+  c.density = reconstruction_safe_density(maps_.density, c.plan.density_scale, params_.reconstruction.neighbours);
+  c.added = place_image_samples(sampled_density_, c.density, params_.analysis.seed);
+  c.plan.new_image_samples = c.added.size();
+  uint64_t rays = 0;
+  for (const ImageSample& s : samples_) {
+    const uint32_t n = lens_count(s, c.plan.target_error, c.density);
+    rays += n - std::min(n, s.lens_done);
+  }
+  for (const PlacedSample& p : c.added) rays += lens_count(make_sample(p), c.plan.target_error, c.density);
+  c.plan.primary_rays = rays;
+  return c;
+}
+
+PassPlan FourierRender::plan_next_pass() const { return planned().plan; }
+
+bool FourierRender::finished() const {
+  const int pass = int(passes_.size());
+  if (params_.stop_at_target && pass >= passes_in_schedule_) return true;
+  if (pass >= 64) return true;
+  if (pass == 0) return false;  // the first pass always runs: a budget never leaves no image
+  const bool budgeted = params_.time_budget > 0.0 || params_.ray_budget > 0;
+  if (!params_.stop_at_target && !budgeted && pass >= passes_in_schedule_) return true;
+  const PassPlan plan = plan_next_pass();
+  // Every count at its clamp: another pass would add nothing.
+  if (plan.primary_rays == 0) return true;
+  if (!budgeted) return false;
+  if (params_.ray_budget > 0 && stats_.rays.camera + plan.primary_rays > params_.ray_budget) return true;
+  if (params_.time_budget > 0.0) {
+    // Predict the next pass's time from this render's own cost per primary ray.
+    const double trace = stats_.stage_seconds("trace") + stats_.stage_seconds("placement");
+    const double per_ray = trace / double(std::max<uint64_t>(stats_.rays.camera, 1));
+    // The final reconstruction too: about a microsecond per pixel until one has been timed.
+    const double reconstruction = image_pass_ >= 0 ? stats_.stage_seconds("reconstruction") / double(image_pass_ + 1)
+                                                   : 1e-6 * double(maps_.width) * double(maps_.height);
+    const double predicted = per_ray * double(plan.primary_rays) + reconstruction;
+    if (stats_.total_seconds + predicted > params_.time_budget) return true;
+  }
+  return false;
+}
+
+bool FourierRender::run_pass(const std::atomic<bool>* cancel, const ProgressFn& progress) {
+  const int pass = int(passes_.size());
+  const float target = error_of_pass(pass);
+  const float scale = density_scale(target);
+
+  auto t0 = Clock::now();
+  std::vector<ImageSample> samples = samples_;
+  const PlanCache& plan = planned();
+  Image density = plan.density;
+  for (const PlacedSample& p : plan.added) samples.push_back(make_sample(p));
+  // Work: every sample's missing lens samples, in list order (image order: coherent packets).
+  std::vector<uint32_t> wanted(samples.size());
+  std::vector<uint64_t> ray_start(samples.size() + 1, 0);
+  for (size_t i = 0; i < samples.size(); ++i) {
+    wanted[i] = std::max(lens_count(samples[i], target, density), samples[i].lens_done);
+    ray_start[i + 1] = ray_start[i] + (wanted[i] - samples[i].lens_done);
+  }
+  const uint64_t total_rays = ray_start.back();
+  // Tasks are runs of whole image samples holding about kRaysPerTask new rays each.
+  std::vector<size_t> task_start{0};
+  for (size_t i = 0; i < samples.size(); ++i)
+    if (ray_start[i + 1] - ray_start[task_start.back()] >= kRaysPerTask) task_start.push_back(i + 1);
+  if (task_start.back() != samples.size()) task_start.push_back(samples.size());
+  const double placement = seconds_since(t0);
+
+  t0 = Clock::now();
+  std::atomic<uint64_t> rays_done{0};
+  std::atomic<bool> cancelled{false};
+  std::vector<RayCounts> task_rays(task_start.size());
+  const uint32_t lens_seed_x = sobol_dimension_seed(2, hash_keys(params_.analysis.seed, 0x1e25eedULL));
+  const uint32_t lens_seed_y = sobol_dimension_seed(3, hash_keys(params_.analysis.seed, 0x1e25eedULL));
+  tbb::task_arena arena(params_.analysis.threads > 0 ? params_.analysis.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, task_start.size() - 1, 1), [&](const tbb::blocked_range<size_t>& r) {
+      set_ftz_daz();
+      std::vector<KeyedCameraSample> batch;
+      std::vector<PathRadiance> radiance;
+      for (size_t t = r.begin(); t != r.end(); ++t) {
+        if (cancelled.load(std::memory_order_relaxed) || (cancel && cancel->load(std::memory_order_relaxed))) {
+          cancelled = true;
+          return;
+        }
+        batch.clear();
+        for (size_t i = task_start[t]; i < task_start[t + 1]; ++i) {
+          const ImageSample& s = samples[i];
+          const uint64_t key = hash_keys(params_.analysis.seed, s.id, 0xf0c1ULL);
+          for (uint32_t l = s.lens_done; l < wanted[i]; ++l) {
+            KeyedCameraSample ks;
+            ks.sample.film = s.film;
+            // The sample's own stratified lens sequence (one scramble for all samples), shifted
+            // on the torus by the sample's offset.
+            const glm::vec2 u = glm::vec2(sobol_owen_seeded(l, 2, lens_seed_x), sobol_owen_seeded(l, 3, lens_seed_y)) + s.lens_offset;
+            ks.sample.lens = u - glm::floor(u);
+            ks.rng_key = key;
+            ks.index = l;
+            batch.push_back(ks);
+          }
+        }
+        radiance.resize(batch.size());
+        trace_camera_samples(context_, camera_, TraceSettings{params_.bounces}, batch, radiance, task_rays[t]);
+        size_t k = 0;
+        for (size_t i = task_start[t]; i < task_start[t + 1]; ++i) {
+          ImageSample& s = samples[i];
+          for (uint32_t l = s.lens_done; l < wanted[i]; ++l, ++k) {
+            s.radiance_sum += radiance[k].radiance;
+            s.coverage_sum += radiance[k].coverage;
+            s.normal_sum += radiance[k].normal;
+            s.albedo_sum += radiance[k].albedo;
+            const float y = luminance(radiance[k].radiance);
+            s.luminance_sum += y;
+            s.luminance_sq_sum += y * y;
+          }
+          s.lens_done = wanted[i];
+        }
+        const uint64_t done = rays_done.fetch_add(batch.size()) + batch.size();
+        if (progress && total_rays > 0) progress(float(double(done) / double(total_rays)));
+      }
+    });
+  });
+  if (cancelled) return false;
+  const double trace = seconds_since(t0);
+
+  samples_ = std::move(samples);
+  sampled_density_ = std::move(density);
+  update_measured_variance();
+  for (const RayCounts& r : task_rays) stats_.rays += r;
+  stats_.add_stage("placement", placement);
+  stats_.add_stage("trace", trace);
+  stats_.image_samples = samples_.size();
+  stats_.total_seconds += placement + trace;
+  plan_cache_ = PlanCache();
+  passes_.push_back({target, scale, stats_.total_seconds, stats_.rays.camera, uint64_t(samples_.size())});
+  return true;
+}
+
+void FourierRender::run(const std::atomic<bool>* cancel, const ProgressFn& progress) {
+  while (!finished())
+    if (!run_pass(cancel, progress)) return;
+}
+
+void FourierRender::update_measured_variance() {
+  const int cx_n = (maps_.width + kNoiseCell - 1) / kNoiseCell, cy_n = (maps_.height + kNoiseCell - 1) / kNoiseCell;
+  std::vector<double> sum(size_t(cx_n) * cy_n, 0.0), dof(size_t(cx_n) * cy_n, 0.0);
+  for (const ImageSample& s : samples_) {
+    if (s.lens_done < 2) continue;
+    const double n = s.lens_done, mean = s.luminance_sum / n;
+    const double var = std::max(0.0, (double(s.luminance_sq_sum) - n * mean * mean) / (n - 1.0));
+    const double relative = var / (mean * mean + 0.01);
+    if (!std::isfinite(relative)) continue;
+    const int cx = std::clamp(int(s.film.x) / kNoiseCell, 0, cx_n - 1), cy = std::clamp(int(s.film.y) / kNoiseCell, 0, cy_n - 1);
+    sum[size_t(cy) * cx_n + cx] += (n - 1.0) * relative;
+    dof[size_t(cy) * cx_n + cx] += n - 1.0;
+  }
+  measured_variance_ = Image(cx_n, cy_n, 2, 0.0f);
+  for (int cy = 0; cy < cy_n; ++cy)
+    for (int cx = 0; cx < cx_n; ++cx) {
+      double s = 0.0, d = 0.0;
+      for (int y = std::max(0, cy - 1); y <= std::min(cy_n - 1, cy + 1); ++y)
+        for (int x = std::max(0, cx - 1); x <= std::min(cx_n - 1, cx + 1); ++x) {
+          s += sum[size_t(y) * cx_n + x];
+          d += dof[size_t(y) * cx_n + x];
+        }
+      measured_variance_.at(cx, cy, 0) = d > 0.0 ? float(std::min(s / d, 1e9)) : 0.0f;
+      measured_variance_.at(cx, cy, 1) = float(std::min(d, 1e9));
+    }
+}
+
+glm::vec2 FourierRender::measured_at(glm::vec2 film) const {
+  if (measured_variance_.width == 0) return glm::vec2(0.0f);
+  const int cx = std::clamp(int(film.x) / kNoiseCell, 0, measured_variance_.width - 1);
+  const int cy = std::clamp(int(film.y) / kNoiseCell, 0, measured_variance_.height - 1);
+  return glm::vec2(measured_variance_.at(cx, cy, 0), measured_variance_.at(cx, cy, 1));
+}
+
+RenderResult FourierRender::result() const {
+  if (image_pass_ != int(passes_.size())) {
+    const auto t0 = Clock::now();
+    image_ = reconstruct();
+    image_pass_ = int(passes_.size());
+    const double seconds = seconds_since(t0);
+    stats_.add_stage("reconstruction", seconds);
+    stats_.total_seconds += seconds;
+  }
+  RenderResult out = image_;
+  out.stats = stats_;
+  return out;
+}
+
+RenderResult FourierRender::reconstruct() const {
+  RenderResult out;
+  const int w = maps_.width, h = maps_.height;
+  std::vector<glm::vec2> positions(samples_.size());
+  // Per sample: mean radiance (3), coverage, normal (3), albedo (3).
+  constexpr int kChannels = 10;
+  std::vector<float> values(samples_.size() * kChannels);
+  for (size_t i = 0; i < samples_.size(); ++i) {
+    const ImageSample& s = samples_[i];
+    positions[i] = s.film;
+    const float inv = s.lens_done > 0 ? 1.0f / float(s.lens_done) : 0.0f;
+    const glm::vec3 l = s.radiance_sum * inv, n = s.normal_sum * inv, a = s.albedo_sum * inv;
+    const float v[kChannels] = {l.x, l.y, l.z, s.coverage_sum * inv, n.x, n.y, n.z, a.x, a.y, a.z};
+    std::copy(v, v + kChannels, values.begin() + ptrdiff_t(i * kChannels));
+  }
+  const SampleIndex index(positions, w, h);
+  const Image all = reconstruct_image(index, values, kChannels, params_.reconstruction);
+  out.beauty = Image(w, h, 4);
+  out.normal = Image(w, h, 3);
+  out.albedo = Image(w, h, 3);
+  for (size_t p = 0; p < size_t(w) * size_t(h); ++p) {
+    for (int c = 0; c < 4; ++c) out.beauty.pixels[p * 4 + c] = all.pixels[p * kChannels + c];
+    glm::vec3 n(all.pixels[p * kChannels + 4], all.pixels[p * kChannels + 5], all.pixels[p * kChannels + 6]);
+    const float len = glm::length(n);
+    n = len > 1e-12f ? n / len : glm::vec3(0.0f);
+    for (int c = 0; c < 3; ++c) {
+      out.normal.pixels[p * 3 + c] = n[c];
+      out.albedo.pixels[p * 3 + c] = all.pixels[p * kChannels + 7 + c];
+    }
+  }
+  out.depth = maps_.depth;
+  return out;
+}
+
+Image FourierRender::samples_per_pixel() const {
+  Image out(maps_.width, maps_.height, 1, 0.0f);
+  for (const ImageSample& s : samples_) {
+    const int px = std::clamp(int(s.film.x), 0, maps_.width - 1), py = std::clamp(int(s.film.y), 0, maps_.height - 1);
+    out.at(px, py, 0) += 1.0f;
+  }
+  return out;
+}
+
+std::vector<glm::vec2> FourierRender::sample_positions() const {
+  std::vector<glm::vec2> out;
+  out.reserve(samples_.size());
+  for (const ImageSample& s : samples_) out.push_back(s.film);
+  return out;
+}
+
+std::vector<uint32_t> FourierRender::sample_lens_counts() const {
+  std::vector<uint32_t> out;
+  out.reserve(samples_.size());
+  for (const ImageSample& s : samples_) out.push_back(s.lens_done);
+  return out;
+}
+
+RenderResult render_fourier(const SceneContext& context, const Camera& camera, const FourierParams& params,
+                            const ProgressFn& progress) {
+  FourierRender render(context, camera, params);
+  render.run(nullptr, progress);
+  return render.result();
+}
+
+}  // namespace fdof

@@ -1,0 +1,141 @@
+// The adaptive renderer, method `fourier` (Soler et al. 2009, Sections 3.1 and 3.4): image
+// samples placed by the analysis' density rho, n_l lens samples at each through the shared
+// radiance estimator, and a reconstruction from the K nearest samples.
+//
+// Progressive: passes of decreasing target error E_p = E * 2^(P-1-p). Pass p keeps every image
+// sample of the passes before, adds those of its higher density, and gives every sample the
+// lens samples its E_p asks for, continuing each sample's stratified lens sequence. Below the
+// reference error the density grows as kDensityReferenceError / E so that the render keeps
+// converging (the paper's density alone leaves an interpolation floor); see docs/method.md.
+#pragma once
+#include <atomic>
+#include <cstdint>
+#include <vector>
+
+#include "core/analysis.h"
+#include "core/reconstruction.h"
+#include "core/sample_placement.h"
+#include "core/render.h"
+
+namespace fdof {
+
+// The target error at which the image density is the analysis' Eq. 5 density; at E the
+// density is scaled by kDensityReferenceError / E.
+constexpr float kDensityReferenceError = 0.05f;
+
+struct FourierParams {
+  AnalysisParams analysis;               // grid, N_s, N_l, final target error E, seed, threads
+  ReconstructionParams reconstruction;   // K and the Gaussian's width
+  int bounces = 1;                       // indirect bounces of the radiance estimator
+  float first_pass_error = 0.8f;         // E of the first pass: a coarse, fast preview
+  bool stop_at_target = true;            // false: passes go on below E until a budget stops them
+  double time_budget = 0.0;              // seconds, 0 = none: stop after the last pass that fits
+  uint64_t ray_budget = 0;               // primary rays, 0 = none: stop after the last pass that fits
+};
+
+// One finished pass; times and counts are totals since the render started (analysis included).
+struct FourierPass {
+  float target_error = 0.0f;
+  float density_scale = 0.0f;
+  double seconds = 0.0;
+  uint64_t primary_rays = 0;
+  uint64_t image_samples = 0;
+};
+
+// What a pass will cost before it runs.
+struct PassPlan {
+  float target_error = 0.0f;
+  float density_scale = 0.0f;
+  uint64_t new_image_samples = 0;
+  uint64_t primary_rays = 0;  // lens samples it adds, over old and new image samples
+};
+
+class FourierRender {
+ public:
+  // Runs the analysis (its time counts in the render's).
+  FourierRender(const SceneContext& context, const Camera& camera, const FourierParams& params,
+                AnalysisCache* cache = nullptr);
+
+  PassPlan plan_next_pass() const;
+  // Whether the schedule (target reached) or a budget says to stop before the next pass.
+  bool finished() const;
+  // Runs the next pass. Returns false when cancelled (the pass is discarded).
+  bool run_pass(const std::atomic<bool>* cancel = nullptr, const ProgressFn& progress = {});
+  // Runs passes until finished().
+  void run(const std::atomic<bool>* cancel = nullptr, const ProgressFn& progress = {});
+
+  // The reconstructed image and aovs; stats with stages analysis, placement, trace, reconstruction.
+  // Reconstructs on the first call after a pass (its time is added to the render's).
+  RenderResult result() const;
+  const AnalysisMaps& maps() const { return maps_; }
+  const std::vector<FourierPass>& passes() const { return passes_; }
+  const RenderStats& stats() const { return stats_; }
+  // samples.Y: image samples whose position lies in each pixel.
+  Image samples_per_pixel() const;
+  // Image-sample positions (pixels) and their lens sample counts, for overlays.
+  std::vector<glm::vec2> sample_positions() const;
+  std::vector<uint32_t> sample_lens_counts() const;
+
+ private:
+  struct ImageSample {
+    glm::vec2 film{0.0f};
+    uint64_t id = 0;
+    uint32_t lens_done = 0;
+    float round_u = 0.0f;  // fixes the rounding of its fractional lens count, pass after pass
+    glm::vec2 lens_offset{0.0f};  // toroidal shift of its lens sequence
+    glm::vec3 radiance_sum{0.0f};
+    float coverage_sum = 0.0f;
+    glm::vec3 normal_sum{0.0f};
+    glm::vec3 albedo_sum{0.0f};
+    float luminance_sum = 0.0f;     // of the lens samples' radiance, for the measured variance
+    float luminance_sq_sum = 0.0f;
+  };
+  // The measured relative variance of one path's radiance, pooled over the image samples of
+  // 3x3 cells of kNoiseCell pixels: light-sampling noise that the analysis does not model.
+  void update_measured_variance();
+  // (pooled variance, pooled degrees of freedom) at a film point; zeros before the first pass.
+  glm::vec2 measured_at(glm::vec2 film) const;
+  float error_of_pass(int pass) const;
+  float density_scale(float target_error) const;
+  uint32_t lens_count(const ImageSample& s, float target_error, const Image& density) const;
+  ImageSample make_sample(const PlacedSample& p) const;
+  RenderResult reconstruct() const;
+
+  const SceneContext& context_;
+  Camera camera_;
+  FourierParams params_;
+  AnalysisMaps maps_;
+  std::vector<ImageSample> samples_;
+  std::vector<FourierPass> passes_;
+  mutable RenderStats stats_;  // mutable: result() adds the reconstruction time
+  // The reconstruction, made when asked for (result()) and kept until the next pass; its time
+  // counts in the render's.
+  mutable RenderResult image_;
+  mutable int image_pass_ = -1;
+  // The next pass's plan, kept between plan_next_pass() and run_pass().
+  struct PlanCache {
+    int pass = -1;
+    PassPlan plan;
+    Image density;
+    std::vector<PlacedSample> added;
+  };
+  mutable PlanCache plan_cache_;
+  const PlanCache& planned() const;
+  Image sampled_density_;  // the density the samples so far were placed at (empty: none yet)
+  Image measured_variance_;  // per noise cell: variance, degrees of freedom; empty before the first pass
+  int passes_in_schedule_ = 1;  // passes down to the target error
+};
+
+// Renders with the parameters' schedule and budgets in one call.
+RenderResult render_fourier(const SceneContext& context, const Camera& camera, const FourierParams& params,
+                            const ProgressFn& progress = {});
+
+// Lens samples per image sample for a measured relative variance of one path's radiance:
+// paths are not stratified against light-sampling noise, so n = sigma^2 / (rho E^2).
+float noise_samples_for(float variance, float target_error, int max_lens_spp);
+
+// Lens samples per image sample for relative lens variance `variance` at target error E:
+// n_l = k (sigma^2)^(1/1.5), k = E^(-4/3), clamped to [1, max_lens_spp] (1 for a pinhole).
+float lens_samples_for(float variance, float target_error, int max_lens_spp, bool has_lens);
+
+}  // namespace fdof

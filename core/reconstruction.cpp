@@ -1,0 +1,248 @@
+#include "core/reconstruction.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace fdof {
+namespace {
+
+constexpr int kLevels = 9;             // cells of 1 to 256 pixels
+constexpr int kMaxNeighbours = 256;    // a pixel holding more samples than this fits its nearest 256
+
+// Mass of a Gaussian of standard deviation sigma centred at d over the interval [-0.5, 0.5]:
+// the pixel box convolved with the Gaussian, evaluated at offset d from the pixel centre.
+// erf to 1.5e-7 (Abramowitz and Stegun 7.1.26): the weights need no more, and std::erf is
+// most of the reconstruction's time.
+float fast_erf(float x) {
+  const float t = 1.0f / (1.0f + 0.3275911f * std::abs(x));
+  const float poly = t * (0.254829592f + t * (-0.284496736f + t * (1.421413741f + t * (-1.453152027f + t * 1.061405429f))));
+  const float y = 1.0f - poly * std::exp(-x * x);
+  return x < 0.0f ? -y : y;
+}
+
+float box_gaussian(float d, float sigma) {
+  const float s = 1.0f / (sigma * std::sqrt(2.0f));
+  return 0.5f * (fast_erf((d + 0.5f) * s) - fast_erf((d - 0.5f) * s));
+}
+
+}  // namespace
+
+SampleIndex::SampleIndex(std::span<const glm::vec2> positions, int width, int height)
+    : width_(width), height_(height), positions_(positions.begin(), positions.end()) {
+  for (glm::vec2& p : positions_) {
+    // Keep every sample inside the image so that cell lookups never leave the grid.
+    p.x = std::isfinite(p.x) ? std::clamp(p.x, 0.0f, std::nextafter(float(width), 0.0f)) : 0.0f;
+    p.y = std::isfinite(p.y) ? std::clamp(p.y, 0.0f, std::nextafter(float(height), 0.0f)) : 0.0f;
+  }
+  for (int l = 0; l < kLevels; ++l) {
+    Level level;
+    level.cell = 1 << l;
+    level.cells_x = (width + level.cell - 1) / level.cell;
+    level.cells_y = (height + level.cell - 1) / level.cell;
+    const size_t cells = size_t(level.cells_x) * size_t(level.cells_y);
+    level.start.assign(cells + 1, 0);
+    std::vector<uint32_t> cell_of(positions_.size());
+    for (size_t i = 0; i < positions_.size(); ++i) {
+      const int cx = std::min(level.cells_x - 1, int(positions_[i].x) / level.cell);
+      const int cy = std::min(level.cells_y - 1, int(positions_[i].y) / level.cell);
+      cell_of[i] = uint32_t(size_t(cy) * level.cells_x + cx);
+      ++level.start[cell_of[i] + 1];
+    }
+    for (size_t c = 0; c < cells; ++c) level.start[c + 1] += level.start[c];
+    level.order.resize(positions_.size());
+    std::vector<uint32_t> fill(level.start.begin(), level.start.end() - 1);
+    for (size_t i = 0; i < positions_.size(); ++i) level.order[fill[cell_of[i]]++] = uint32_t(i);
+    const bool whole_image = level.cells_x == 1 && level.cells_y == 1;
+    levels_.push_back(std::move(level));
+    if (whole_image) break;
+  }
+}
+
+int SampleIndex::cell_count(const Level& level, int cx, int cy) const {
+  if (cx < 0 || cy < 0 || cx >= level.cells_x || cy >= level.cells_y) return 0;
+  const size_t c = size_t(cy) * level.cells_x + cx;
+  return int(level.start[c + 1] - level.start[c]);
+}
+
+int SampleIndex::count_in_pixel(int x, int y) const {
+  if (levels_.empty()) return 0;
+  return cell_count(levels_[0], x, y);
+}
+
+void SampleIndex::nearest(glm::vec2 q, int k, std::vector<uint32_t>& indices, std::vector<float>& dist2) const {
+  indices.clear();
+  dist2.clear();
+  if (positions_.empty() || k <= 0) return;
+  k = std::min<int>(k, int(positions_.size()));
+  // The finest level whose 3x3 block of cells around q holds k samples: the k nearest are then
+  // within a few rings of cells.
+  size_t li = 0;
+  for (; li + 1 < levels_.size(); ++li) {
+    const Level& level = levels_[li];
+    const int cx = int(q.x) / level.cell, cy = int(q.y) / level.cell;
+    int count = 0;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) count += cell_count(level, cx + dx, cy + dy);
+    if (count >= k) break;
+  }
+  const Level& level = levels_[li];
+  const int cx = std::clamp(int(q.x) / level.cell, 0, level.cells_x - 1);
+  const int cy = std::clamp(int(q.y) / level.cell, 0, level.cells_y - 1);
+  const int max_ring = std::max(level.cells_x, level.cells_y);
+  // Sorted insertion into the k best so far.
+  const auto consider = [&](uint32_t i) {
+    const glm::vec2 d = positions_[i] - q;
+    const float d2 = glm::dot(d, d);
+    if (int(indices.size()) == k && d2 >= dist2.back()) return;
+    size_t pos = dist2.size();
+    if (int(indices.size()) < k) {
+      indices.push_back(i);
+      dist2.push_back(d2);
+    } else {
+      --pos;
+    }
+    while (pos > 0 && dist2[pos - 1] > d2) {
+      dist2[pos] = dist2[pos - 1];
+      indices[pos] = indices[pos - 1];
+      --pos;
+    }
+    dist2[pos] = d2;
+    indices[pos] = i;
+  };
+  for (int r = 0; r <= max_ring; ++r) {
+    for (int dy = -r; dy <= r; ++dy) {
+      const int y = cy + dy;
+      if (y < 0 || y >= level.cells_y) continue;
+      const int step = (dy == -r || dy == r) ? 1 : 2 * r;  // inner rows: only the ring's two ends
+      for (int dx = -r; dx <= r; dx += std::max(1, step)) {
+        const int x = cx + dx;
+        if (x < 0 || x >= level.cells_x) continue;
+        const size_t c = size_t(y) * level.cells_x + x;
+        for (uint32_t o = level.start[c]; o < level.start[c + 1]; ++o) consider(level.order[o]);
+      }
+    }
+    if (int(indices.size()) == k) {
+      // Samples in rings beyond r are at least this far from q.
+      const float lo_x = q.x - float(cx * level.cell), hi_x = float((cx + 1) * level.cell) - q.x;
+      const float lo_y = q.y - float(cy * level.cell), hi_y = float((cy + 1) * level.cell) - q.y;
+      const float bound = float(r * level.cell) + std::min(std::min(lo_x, hi_x), std::min(lo_y, hi_y));
+      if (bound * bound >= dist2.back()) break;
+    }
+  }
+}
+
+void reconstruction_filter(const SampleIndex& index, int x, int y, const ReconstructionParams& params, PixelFilter& filter,
+                           std::vector<float>& dist2) {
+  filter.samples.clear();
+  filter.weights.clear();
+  if (index.size() == 0) return;
+  const int k_base = std::clamp(params.neighbours, 1, kMaxNeighbours);
+  // A pixel holding many samples fits all of them and a margin, so that at high density the
+  // filter becomes the pixel box, as in the stratified reference.
+  const int k = std::clamp(std::max(k_base, 2 * index.count_in_pixel(x, y)), 1, kMaxNeighbours);
+  const glm::vec2 centre(float(x) + 0.5f, float(y) + 0.5f);
+  index.nearest(centre, k, filter.samples, dist2);
+  const int n = int(filter.samples.size());
+  filter.weights.assign(size_t(n), 0.0f);
+  if (n == 1) {
+    filter.weights[0] = 1.0f;
+    return;
+  }
+  // Mean spacing of n samples within radius r: sqrt(pi r^2 / n).
+  const float radius = std::sqrt(std::max(dist2.back(), 1e-12f));
+  const float spacing = radius * std::sqrt(3.14159265f / float(n));
+  const float sigma = std::max(1e-4f, std::max(params.width_in_spacings, 1e-3f) * spacing);
+  double sw = 0.0;
+  if (sigma >= 0.5f) {
+    // A Gaussian this wide convolved with the pixel box is, to within a percent, the Gaussian
+    // of variance sigma^2 + 1/12 (the box's): one exp per sample instead of four erf.
+    const float inv = -0.5f / (sigma * sigma + 1.0f / 12.0f);
+    for (int i = 0; i < n; ++i) {
+      filter.weights[size_t(i)] = std::exp(dist2[size_t(i)] * inv);
+      sw += filter.weights[size_t(i)];
+    }
+  } else {
+    for (int i = 0; i < n; ++i) {
+      const glm::vec2 d = index.position(filter.samples[size_t(i)]) - centre;
+      filter.weights[size_t(i)] = box_gaussian(d.x, sigma) * box_gaussian(d.y, sigma);
+      sw += filter.weights[size_t(i)];
+    }
+  }
+  if (!(sw > 1e-30)) {
+    // Every sample far in the Gaussian's tail: the nearest one.
+    std::fill(filter.weights.begin(), filter.weights.end(), 0.0f);
+    filter.weights[0] = 1.0f;
+    return;
+  }
+  // Weighted moments about the pixel centre for the local-linear fit v ~ a + b . (p - centre).
+  double m[3][3] = {};
+  for (int i = 0; i < n; ++i) {
+    const glm::vec2 d = index.position(filter.samples[size_t(i)]) - centre;
+    const double w = double(filter.weights[size_t(i)]) / sw;
+    const double f[3] = {1.0, d.x, d.y};
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) m[r][c] += w * f[r] * f[c];
+  }
+  // Covariance of the positions: the fit is well posed only if the samples span two directions.
+  const double cxx = m[1][1] - m[0][1] * m[0][1], cyy = m[2][2] - m[0][2] * m[0][2], cxy = m[1][2] - m[0][1] * m[0][2];
+  const double det_cov = cxx * cyy - cxy * cxy;
+  const double trace = cxx + cyy;
+  const bool linear = det_cov > 1e-3 * 0.25 * trace * trace && trace > 0.0;
+  if (!linear) {
+    for (float& w : filter.weights) w = float(double(w) / sw);
+    return;
+  }
+  // First row of M^-1 (cofactors): the fit's value at the centre is sum_i w_i (g . f_i) v_i.
+  const double c00 = m[1][1] * m[2][2] - m[1][2] * m[2][1];
+  const double c01 = -(m[1][0] * m[2][2] - m[1][2] * m[2][0]);
+  const double c02 = m[1][0] * m[2][1] - m[1][1] * m[2][0];
+  const double det = m[0][0] * c00 + m[0][1] * c01 + m[0][2] * c02;
+  const double g[3] = {c00 / det, c01 / det, c02 / det};
+  double total = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const glm::vec2 d = index.position(filter.samples[size_t(i)]) - centre;
+    const double w = double(filter.weights[size_t(i)]) / sw * (g[0] + g[1] * d.x + g[2] * d.y);
+    filter.weights[size_t(i)] = float(w);
+    total += w;
+  }
+  // The weights sum to one analytically; renormalise away the rounding.
+  if (std::abs(total) > 1e-6)
+    for (float& w : filter.weights) w = float(double(w) / total);
+}
+
+Image reconstruct_image(const SampleIndex& index, std::span<const float> values, int channels,
+                        const ReconstructionParams& params) {
+  const int w = index.width(), h = index.height();
+  Image out(w, h, std::max(channels, 1), 0.0f);
+  if (index.size() == 0 || channels <= 0 || values.size() < index.size() * size_t(channels)) return out;
+  tbb::parallel_for(tbb::blocked_range<int>(0, h, 4), [&](const tbb::blocked_range<int>& rows) {
+    PixelFilter filter;
+    std::vector<float> scratch;
+    std::vector<float> lo(static_cast<size_t>(channels)), hi(static_cast<size_t>(channels));
+    for (int y = rows.begin(); y != rows.end(); ++y)
+      for (int x = 0; x < w; ++x) {
+        reconstruction_filter(index, x, y, params, filter, scratch);
+        std::fill(lo.begin(), lo.end(), std::numeric_limits<float>::max());
+        std::fill(hi.begin(), hi.end(), std::numeric_limits<float>::lowest());
+        for (int c = 0; c < channels; ++c) {
+          double v = 0.0;
+          for (size_t i = 0; i < filter.samples.size(); ++i) {
+            const float s = values[size_t(filter.samples[i]) * channels + c];
+            v += double(filter.weights[i]) * double(s);
+            lo[size_t(c)] = std::min(lo[size_t(c)], s);
+            hi[size_t(c)] = std::max(hi[size_t(c)], s);
+          }
+          // The linear term may overshoot at an edge; the neighbours' range bounds the value.
+          const float value = std::clamp(float(v), lo[size_t(c)], hi[size_t(c)]);
+          out.at(x, y, c) = std::isfinite(value) ? value : 0.0f;
+        }
+      }
+  });
+  return out;
+}
+
+}  // namespace fdof

@@ -1,0 +1,71 @@
+// Reconstruction of an image from scattered samples (the adaptive renderer's image samples):
+// each pixel is a Gaussian-weighted local-linear fit of its K nearest samples, the Gaussian's
+// width set by the local sample spacing. See docs/method.md ("Reconstruction").
+//
+// Why local-linear rather than the plain weighted mean: where the density changes, a weighted
+// mean leans toward the denser side; the fit reproduces any linear function exactly, so a
+// ramp is exact and a density gradient does not shift edges. The result is clamped to the range
+// of the neighbours' values, which keeps it from overshooting (no negative radiance).
+// Reconstruction interpolates: it is consistent (the filter shrinks to the pixel box as the
+// density grows) but not unbiased at any finite density.
+#pragma once
+#include <cstdint>
+#include <glm/glm.hpp>
+#include <span>
+#include <vector>
+
+#include "core/image.h"
+
+namespace fdof {
+
+struct ReconstructionParams {
+  int neighbours = 12;            // K: samples per pixel fit (more are taken where a pixel holds more)
+  float width_in_spacings = 0.5f;  // Gaussian standard deviation, in units of the local spacing
+};
+
+// Samples bucketed in grids of 1, 2, 4, ... pixel cells, so that a K-nearest query scans a few
+// cells whatever the local density (densities here range over four decades).
+class SampleIndex {
+ public:
+  SampleIndex() = default;
+  SampleIndex(std::span<const glm::vec2> positions, int width, int height);
+  // The k nearest samples to q (fewer if there are fewer), nearest first; dist2 their squared
+  // distances in pixels^2.
+  void nearest(glm::vec2 q, int k, std::vector<uint32_t>& indices, std::vector<float>& dist2) const;
+  // Samples whose position lies in pixel (x, y).
+  int count_in_pixel(int x, int y) const;
+  int width() const { return width_; }
+  int height() const { return height_; }
+  size_t size() const { return positions_.size(); }
+  glm::vec2 position(uint32_t i) const { return positions_[i]; }
+
+ private:
+  struct Level {
+    int cell = 1;  // pixels per cell side
+    int cells_x = 0, cells_y = 0;
+    std::vector<uint32_t> start;  // CSR: samples of cell c are order[start[c] .. start[c+1])
+    std::vector<uint32_t> order;
+  };
+  int width_ = 0, height_ = 0;
+  std::vector<glm::vec2> positions_;
+  std::vector<Level> levels_;
+  int cell_count(const Level& level, int cx, int cy) const;
+};
+
+// The reconstruction filter of one pixel: sample indices and weights (summing to one; some may
+// be negative, from the linear term).
+struct PixelFilter {
+  std::vector<uint32_t> samples;
+  std::vector<float> weights;
+};
+
+// Fills `filter` for pixel (x, y); `scratch` is reused between calls.
+void reconstruction_filter(const SampleIndex& index, int x, int y, const ReconstructionParams& params, PixelFilter& filter,
+                           std::vector<float>& scratch);
+
+// Reconstructs an image with values.size() / index.size() channels per sample (values laid
+// out sample-major). Pixels with no sample in the whole image are zero.
+Image reconstruct_image(const SampleIndex& index, std::span<const float> values, int channels,
+                        const ReconstructionParams& params);
+
+}  // namespace fdof

@@ -1,0 +1,331 @@
+#include "core/reconstruction.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "core/sample_placement.h"
+#include "core/sampling.h"
+
+namespace fdof {
+namespace {
+
+std::vector<glm::vec2> blue_noise(int w, int h, float density, uint64_t seed) {
+  std::vector<glm::vec2> pos;
+  for (const PlacedSample& s : place_image_samples(Image(), Image(w, h, 1, density), seed)) pos.push_back(s.film);
+  return pos;
+}
+
+// The brute-force k smallest squared distances from q.
+std::vector<float> brute_nearest(const std::vector<glm::vec2>& pts, glm::vec2 q, int k) {
+  std::vector<float> d2;
+  d2.reserve(pts.size());
+  for (const glm::vec2& p : pts) {
+    const glm::vec2 d = p - q;
+    d2.push_back(glm::dot(d, d));
+  }
+  k = std::min<int>(k, int(d2.size()));
+  std::partial_sort(d2.begin(), d2.begin() + k, d2.end());
+  d2.resize(size_t(k));
+  return d2;
+}
+
+TEST(SampleIndex, NearestMatchesBruteForceOnUnevenDensity) {
+  // A cluster of 20000 samples in 3 x 3 pixels (2200 per pixel) plus 500 over the whole image
+  // (0.04 per pixel): five decades apart, which picks very different levels of the grid.
+  const int w = 128, h = 96;
+  std::vector<glm::vec2> pts;
+  Rng rng(1, 2);
+  for (int i = 0; i < 20000; ++i) pts.push_back({40.0f + 3.0f * rng.next_float(), 30.0f + 3.0f * rng.next_float()});
+  for (int i = 0; i < 500; ++i) pts.push_back({rng.next_float() * w, rng.next_float() * h});
+  const SampleIndex index(pts, w, h);
+  ASSERT_EQ(index.size(), pts.size());
+
+  std::vector<glm::vec2> queries;
+  for (int i = 0; i < 600; ++i) queries.push_back({rng.next_float() * w, rng.next_float() * h});
+  for (int i = 0; i < 200; ++i) queries.push_back({36.0f + 11.0f * rng.next_float(), 26.0f + 11.0f * rng.next_float()});
+  for (int i = 0; i < 100; ++i) queries.push_back(pts[size_t(rng.next_u32() % pts.size())]);  // on a sample
+  for (int i = 0; i < 100; ++i) queries.push_back({float(rng.next_u32() % (w + 1)), float(rng.next_u32() % (h + 1))});  // cell corners
+  // Outside the image (the header does not forbid it).
+  for (int i = 0; i < 100; ++i) queries.push_back({-20.0f + rng.next_float() * (w + 40), -20.0f + rng.next_float() * (h + 40)});
+
+  std::vector<uint32_t> idx;
+  std::vector<float> d2;
+  for (int k : {1, 12, 40}) {
+    for (const glm::vec2& q : queries) {
+      index.nearest(q, k, idx, d2);
+      const std::vector<float> want = brute_nearest(pts, q, k);
+      ASSERT_EQ(idx.size(), size_t(k));
+      ASSERT_EQ(d2.size(), size_t(k));
+      for (int j = 0; j < k; ++j) {
+        ASSERT_EQ(d2[size_t(j)], want[size_t(j)]) << "q " << q.x << "," << q.y << " k " << k << " j " << j;
+        const glm::vec2 d = pts[idx[size_t(j)]] - q;
+        ASSERT_EQ(glm::dot(d, d), d2[size_t(j)]) << "index does not match its distance";
+      }
+      std::vector<uint32_t> sorted = idx;
+      std::sort(sorted.begin(), sorted.end());
+      ASSERT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end()) << "a sample returned twice";
+    }
+  }
+  // Fewer samples than k: all of them.
+  const std::vector<glm::vec2> three = {{1, 1}, {5, 5}, {2, 7}};
+  const SampleIndex small(three, 8, 8);
+  small.nearest({0, 0}, 12, idx, d2);
+  ASSERT_EQ(idx.size(), 3u);
+  EXPECT_EQ(idx[0], 0u);
+  EXPECT_EQ(idx[1], 1u);
+  EXPECT_EQ(idx[2], 2u);
+  EXPECT_FLOAT_EQ(d2[1], 50.0f);
+  EXPECT_FLOAT_EQ(d2[2], 53.0f);
+  SampleIndex().nearest({0, 0}, 5, idx, d2);
+  EXPECT_TRUE(idx.empty());
+}
+
+TEST(SampleIndex, CountInPixelMatchesBruteForce) {
+  const int w = 40, h = 30;
+  std::vector<glm::vec2> pts;
+  Rng rng(5, 6);
+  for (int i = 0; i < 3000; ++i) pts.push_back({rng.next_float() * 10.0f, rng.next_float() * h});
+  for (int i = 0; i < 300; ++i) pts.push_back({rng.next_float() * w, rng.next_float() * h});
+  const SampleIndex index(pts, w, h);
+  std::vector<int> count(size_t(w) * h, 0);
+  for (const glm::vec2& p : pts) ++count[size_t(int(p.y)) * w + int(p.x)];
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) ASSERT_EQ(index.count_in_pixel(x, y), count[size_t(y) * w + x]) << x << "," << y;
+  EXPECT_EQ(index.count_in_pixel(-1, 0), 0);
+  EXPECT_EQ(index.count_in_pixel(w, 0), 0);
+}
+
+TEST(Reconstruction, ConstantIsExact) {
+  const int w = 48, h = 32;
+  for (float rho : {0.1f, 1.0f, 8.0f}) {
+    const std::vector<glm::vec2> pos = blue_noise(w, h, rho, 2);
+    const SampleIndex index(pos, w, h);
+    const std::vector<float> values(pos.size(), 0.37f);
+    const Image out = reconstruct_image(index, values, 1, {});
+    for (float v : out.pixels) ASSERT_FLOAT_EQ(v, 0.37f) << "rho " << rho;
+  }
+}
+
+TEST(Reconstruction, LinearRampIsExactAwayFromBorders) {
+  // Measured (seed 3, 96 x 64, 8-px margin): worst relative error 1.4e-7 (rho 0.25), 1.4e-7 (1),
+  // 1.1e-7 (4), 8.6e-8 (16). At the border, where the fit extrapolates and is clamped, it reaches
+  // 3% at rho 0.25, so the border is excluded.
+  const int w = 96, h = 64, margin = 8;
+  for (float rho : {0.25f, 1.0f, 4.0f, 16.0f}) {
+    const std::vector<glm::vec2> pos = blue_noise(w, h, rho, 3);
+    const SampleIndex index(pos, w, h);
+    std::vector<float> values;
+    for (const glm::vec2& p : pos) values.push_back(2.0f + 0.03f * p.x - 0.02f * p.y);
+    const Image out = reconstruct_image(index, values, 1, {});
+    double worst = 0.0;
+    for (int y = margin; y < h - margin; ++y)
+      for (int x = margin; x < w - margin; ++x) {
+        const double f = 2.0 + 0.03 * (x + 0.5) - 0.02 * (y + 0.5);
+        worst = std::max(worst, std::abs(double(out.at(x, y, 0)) - f) / f);
+      }
+    EXPECT_LT(worst, 1e-5) << "rho " << rho;
+  }
+}
+
+TEST(Reconstruction, FilterWeightsSumToOneAndReproduceLinear) {
+  // Uneven: a density ramp of 1/64 to 16 per pixel across the image plus a dense blob.
+  const int w = 80, h = 48;
+  Image density(w, h, 1);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) density.at(x, y, 0) = (1.0f / 64.0f) * std::pow(1024.0f, float(x) / float(w - 1));
+  std::vector<glm::vec2> pos;
+  for (const PlacedSample& s : place_image_samples(Image(), density, 9)) pos.push_back(s.film);
+  Rng rng(7, 8);
+  for (int i = 0; i < 400; ++i) pos.push_back({10.0f + 2.0f * rng.next_float(), 20.0f + 2.0f * rng.next_float()});
+  const SampleIndex index(pos, w, h);
+  PixelFilter filter;
+  std::vector<float> scratch;
+  int linear_checked = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      reconstruction_filter(index, x, y, {}, filter, scratch);
+      ASSERT_EQ(filter.samples.size(), filter.weights.size());
+      ASSERT_GE(filter.samples.size(), 1u);
+      double sum = 0.0, mx = 0.0, my = 0.0, r2 = 0.0;
+      for (size_t i = 0; i < filter.samples.size(); ++i) {
+        ASSERT_TRUE(std::isfinite(filter.weights[i]));
+        const glm::vec2 d = index.position(filter.samples[i]) - glm::vec2(x + 0.5f, y + 0.5f);
+        sum += filter.weights[i];
+        mx += filter.weights[i] * d.x;
+        my += filter.weights[i] * d.y;
+        r2 = std::max(r2, double(glm::dot(d, d)));
+      }
+      ASSERT_NEAR(sum, 1.0, 1e-5) << x << "," << y;
+      // Inside, the fit is linear (blue noise spans both directions), so the weights' first
+      // moments about the pixel centre vanish: that is what makes a ramp exact.
+      if (x >= 8 && y >= 8 && x < w - 8 && y < h - 8) {
+        EXPECT_LT(std::abs(mx), 1e-4 * std::sqrt(r2) + 1e-6) << x << "," << y;
+        EXPECT_LT(std::abs(my), 1e-4 * std::sqrt(r2) + 1e-6) << x << "," << y;
+        ++linear_checked;
+      }
+    }
+  EXPECT_GT(linear_checked, 1000);
+}
+
+TEST(Reconstruction, ImageIsClampedWeightedSumPerChannel) {
+  // Random values: the result must be the filter's weighted sum clamped to the neighbours' range,
+  // channel by channel.
+  const int w = 40, h = 30, channels = 3;
+  const std::vector<glm::vec2> pos = blue_noise(w, h, 0.7f, 4);
+  const SampleIndex index(pos, w, h);
+  std::vector<float> values;
+  Rng rng(11, 12);
+  for (size_t i = 0; i < pos.size() * channels; ++i) values.push_back(rng.next_float() * 10.0f - 2.0f);
+  const Image out = reconstruct_image(index, values, channels, {});
+  ASSERT_EQ(out.channels, channels);
+  PixelFilter filter;
+  std::vector<float> scratch;
+  int clamped = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      reconstruction_filter(index, x, y, {}, filter, scratch);
+      for (int c = 0; c < channels; ++c) {
+        double v = 0.0;
+        float lo = INFINITY, hi = -INFINITY;
+        for (size_t i = 0; i < filter.samples.size(); ++i) {
+          const float s = values[size_t(filter.samples[i]) * channels + c];
+          v += double(filter.weights[i]) * s;
+          lo = std::min(lo, s);
+          hi = std::max(hi, s);
+        }
+        const double want = std::clamp(v, double(lo), double(hi));
+        clamped += (v < lo || v > hi);
+        ASSERT_NEAR(out.at(x, y, c), want, 1e-5 * 10) << x << "," << y << " c " << c;
+        ASSERT_GE(out.at(x, y, c), lo);
+        ASSERT_LE(out.at(x, y, c), hi);
+      }
+    }
+  EXPECT_GT(clamped, 0) << "random values should overshoot somewhere, exercising the clamp";
+}
+
+TEST(Reconstruction, OneSampleEverywhereAndEmptyIsZero) {
+  const std::vector<glm::vec2> one = {{7.3f, 2.1f}};
+  const SampleIndex index(one, 20, 12);
+  const std::vector<float> v = {4.5f, -1.0f};
+  const Image out = reconstruct_image(index, v, 2, {});
+  for (int y = 0; y < 12; ++y)
+    for (int x = 0; x < 20; ++x) {
+      EXPECT_EQ(out.at(x, y, 0), 4.5f);
+      EXPECT_EQ(out.at(x, y, 1), -1.0f);
+    }
+  const SampleIndex empty(std::vector<glm::vec2>{}, 20, 12);
+  const Image zero = reconstruct_image(empty, {}, 1, {});
+  ASSERT_EQ(zero.pixels.size(), 240u);
+  for (float z : zero.pixels) EXPECT_EQ(z, 0.0f);
+}
+
+TEST(Reconstruction, DegenerateSamplesFallBackWithoutNaN) {
+  const int w = 32, h = 24;
+  // Twelve coincident samples, values 0 .. 11.
+  {
+    const std::vector<glm::vec2> pos(12, glm::vec2(10.25f, 8.75f));
+    std::vector<float> values;
+    for (int i = 0; i < 12; ++i) values.push_back(float(i));
+    const SampleIndex index(pos, w, h);
+    const Image out = reconstruct_image(index, values, 1, {});
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const float v = out.at(x, y, 0);
+        ASSERT_TRUE(std::isfinite(v)) << x << "," << y;
+        ASSERT_GE(v, 0.0f);
+        ASSERT_LE(v, 11.0f);
+      }
+    // Near the point the weights are equal: the mean.
+    EXPECT_NEAR(out.at(10, 8, 0), 5.5f, 1e-4f);
+  }
+  // Collinear samples on a horizontal line and on a diagonal, values linear along the line:
+  // symmetric neighbours about the pixel's projection give their mean, x + 0.5 up to the
+  // spacing (0.5 px) when the far pixels fall back to the nearest sample.
+  {
+    std::vector<glm::vec2> pos;
+    std::vector<float> values;
+    for (int i = 0; i < 2 * w; ++i) {
+      pos.push_back({0.25f + 0.5f * float(i), 12.5f});
+      values.push_back(0.25f + 0.5f * float(i));
+    }
+    const SampleIndex index(pos, w, h);
+    const Image out = reconstruct_image(index, values, 1, {});
+    for (int y = 0; y < h; ++y)
+      for (int x = 4; x < w - 4; ++x) {
+        ASSERT_TRUE(std::isfinite(out.at(x, y, 0)));
+        ASSERT_NEAR(out.at(x, y, 0), x + 0.5f, 0.2501f) << x << "," << y;
+      }
+  }
+  {
+    std::vector<glm::vec2> pos;
+    std::vector<float> values;
+    Rng rng(3, 3);
+    for (int i = 0; i < 200; ++i) {
+      const float t = rng.next_float() * 23.0f;
+      // A diagonal with a 1e-6 px jitter off the line: nearly singular moments.
+      pos.push_back({t + 1e-6f * rng.next_float(), t});
+      values.push_back(t);
+    }
+    const SampleIndex index(pos, w, h);
+    const Image out = reconstruct_image(index, values, 1, {});
+    for (float v : out.pixels) {
+      ASSERT_TRUE(std::isfinite(v));
+      ASSERT_GE(v, 0.0f);
+      ASSERT_LE(v, 23.0f);
+    }
+  }
+}
+
+// Box average over pixel (x, y) of the indicator px + 0.5 py < c, by 256^2 supersampling.
+double box_average_diagonal(int x, int y, float c) {
+  int inside = 0;
+  for (int j = 0; j < 256; ++j)
+    for (int i = 0; i < 256; ++i) inside += (x + (i + 0.5) / 256.0) + 0.5 * (y + (j + 0.5) / 256.0) < c;
+  return inside / 65536.0;
+}
+
+TEST(Reconstruction, HighDensityTendsToPixelBox) {
+  // A vertical edge at x = 16.3 (box average of pixel 16: 0.3) and a diagonal edge
+  // x + y/2 = 24.4, 32 x 32, interior pixels. Measured worst |error| (vertical edge pixel /
+  // diagonal edge pixels): rho 1: 0.218 / 0.371; rho 4: 0.103 / 0.188; rho 16: 0.084 / 0.130;
+  // rho 64: 0.051 / 0.057.
+  const int w = 32, h = 32;
+  double previous_worst = INFINITY;
+  for (float rho : {4.0f, 64.0f}) {
+    const std::vector<glm::vec2> pos = blue_noise(w, h, rho, 5);
+    const SampleIndex index(pos, w, h);
+    std::vector<float> vertical, diagonal;
+    for (const glm::vec2& p : pos) {
+      vertical.push_back(p.x < 16.3f ? 1.0f : 0.0f);
+      diagonal.push_back(p.x + 0.5f * p.y < 24.4f ? 1.0f : 0.0f);
+    }
+    const Image v = reconstruct_image(index, vertical, 1, {});
+    const Image d = reconstruct_image(index, diagonal, 1, {});
+    double worst = 0.0;
+    for (int y = 4; y < h - 4; ++y) worst = std::max(worst, std::abs(v.at(16, y, 0) - 0.3));
+    for (int y = 4; y < h - 4; ++y)
+      for (int x = 4; x < w - 4; ++x) {
+        const double box = box_average_diagonal(x, y, 24.4f);
+        if (box == 0.0 || box == 1.0) continue;
+        worst = std::max(worst, std::abs(d.at(x, y, 0) - box));
+      }
+    if (rho == 64.0f) {
+      EXPECT_LT(worst, 0.08) << "rho 64";
+      // Away from the edge, pixels hold only one value.
+      for (int y = 4; y < h - 4; ++y)
+        for (int x = 4; x < w - 4; ++x) {
+          if (x == 16) continue;
+          EXPECT_EQ(v.at(x, y, 0), x < 16 ? 1.0f : 0.0f) << x << "," << y;
+        }
+    }
+    EXPECT_LT(worst, previous_worst) << "rho " << rho;
+    previous_worst = worst;
+  }
+}
+
+}  // namespace
+}  // namespace fdof

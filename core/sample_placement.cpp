@@ -1,0 +1,224 @@
+#include "core/sample_placement.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+
+#include "core/sampling.h"
+
+namespace fdof {
+namespace {
+
+// Squared distance on the unit torus.
+float torus_distance2(glm::vec2 a, glm::vec2 b) {
+  glm::vec2 d = glm::abs(a - b);
+  d = glm::min(d, glm::vec2(1.0f) - d);
+  return glm::dot(d, d);
+}
+
+// Points on the unit torus bucketed in a uniform grid, for nearest-point queries.
+struct TorusGrid {
+  int cells = 1;
+  std::vector<std::vector<int>> buckets;
+  const std::vector<glm::vec2>* points = nullptr;
+
+  TorusGrid(int cells_per_side, const std::vector<glm::vec2>& pts)
+      : cells(cells_per_side), buckets(size_t(cells_per_side) * cells_per_side), points(&pts) {}
+  int cell_of(float u) const { return std::min(cells - 1, int(u * float(cells))); }
+  void insert(int index) {
+    const glm::vec2 p = (*points)[index];
+    buckets[size_t(cell_of(p.y)) * cells + cell_of(p.x)].push_back(index);
+  }
+  // Squared distance from q to its nearest point (infinity when empty).
+  float nearest_distance2(glm::vec2 q) const {
+    const int cx = cell_of(q.x), cy = cell_of(q.y);
+    const float h = 1.0f / float(cells);
+    float best = INFINITY;
+    const int max_ring = cells / 2 + 1;
+    for (int r = 0; r <= max_ring; ++r) {
+      for (int dy = -r; dy <= r; ++dy)
+        for (int dx = -r; dx <= r; ++dx) {
+          if (std::max(std::abs(dx), std::abs(dy)) != r) continue;  // the ring's cells only
+          const int x = ((cx + dx) % cells + cells) % cells;
+          const int y = ((cy + dy) % cells + cells) % cells;
+          for (int i : buckets[size_t(y) * cells + x]) best = std::min(best, torus_distance2(q, (*points)[i]));
+        }
+      // Points in rings beyond r are at least r cells away.
+      const float bound = float(r) * h;
+      if (bound * bound >= best) break;
+    }
+    return best;
+  }
+};
+
+}  // namespace
+
+std::vector<glm::vec2> make_ranked_tile(int count, int candidates_per_point, uint64_t seed) {
+  std::vector<glm::vec2> points;
+  if (count <= 0) return points;
+  points.reserve(size_t(count));
+  Rng rng(seed, 0x7113);
+  TorusGrid grid(std::max(1, int(std::sqrt(double(count)))), points);
+  points.push_back({rng.next_float(), rng.next_float()});
+  grid.insert(0);
+  for (int n = 1; n < count; ++n) {
+    const int candidates = std::max(1, candidates_per_point) * n + 1;
+    glm::vec2 best_point(0.0f);
+    float best_distance = -1.0f;
+    for (int c = 0; c < candidates; ++c) {
+      const glm::vec2 q(rng.next_float(), rng.next_float());
+      const float d = grid.nearest_distance2(q);
+      if (d > best_distance) {
+        best_distance = d;
+        best_point = q;
+      }
+    }
+    points.push_back(best_point);
+    grid.insert(n);
+  }
+  return points;
+}
+
+const std::vector<glm::vec2>& ranked_blue_noise_tile() {
+  static std::once_flag once;
+  static std::vector<glm::vec2> tile;
+  std::call_once(once, [] { tile = make_ranked_tile(kTilePoints, 1, 0x5eedb10eULL); });
+  return tile;
+}
+
+namespace {
+
+constexpr float kTileArea = float(kTilePixels * kTilePixels);  // pixels
+constexpr int kMaxLayers = int(kMaxImageDensity * kTileArea) / kTilePoints;
+
+float clamped_density(const Image& density, int x, int y) {
+  const float rho = density.at(x, y, 0);
+  if (std::isnan(rho)) return 0.0f;
+  return std::clamp(rho, 0.0f, kMaxImageDensity);  // +inf: the most there is
+}
+
+// Offset of layer j's tiling, pixels in [0, kTilePixels)^2: each layer shifted independently so
+// that layers stacked for densities above 4 per pixel do not repeat one another.
+glm::vec2 layer_offset(uint64_t seed, int layer) {
+  Rng rng(hash_keys(seed, uint64_t(layer), 0x1a7e6ULL), 0);
+  return glm::vec2(rng.next_float(), rng.next_float()) * float(kTilePixels);
+}
+
+}  // namespace
+
+std::vector<PlacedSample> place_image_samples(const Image& density_lo, const Image& density_hi, uint64_t seed) {
+  const int w = density_hi.width, h = density_hi.height;
+  std::vector<PlacedSample> out;
+  if (w <= 0 || h <= 0) return out;
+  const bool has_lo = density_lo.width == w && density_lo.height == h;
+  const std::vector<glm::vec2>& tile = ranked_blue_noise_tile();
+  // One more tile on each side covers the shifted tilings.
+  const int tiles_x = w / kTilePixels + 2, tiles_y = h / kTilePixels + 2;
+  std::vector<std::vector<PlacedSample>> rows(static_cast<size_t>(tiles_y));
+  tbb::parallel_for(0, tiles_y, [&](int ty) {
+    std::vector<PlacedSample>& row = rows[size_t(ty)];
+    for (int tx = 0; tx < tiles_x; ++tx)
+      for (int layer = 0; layer < kMaxLayers; ++layer) {
+        const glm::vec2 origin = glm::vec2(float(tx - 1), float(ty - 1)) * float(kTilePixels) + layer_offset(seed, layer);
+        // The densest pixel the tile touches bounds the ranks worth looking at.
+        const int x0 = std::max(0, int(std::floor(origin.x))), y0 = std::max(0, int(std::floor(origin.y)));
+        const int x1 = std::min(w, int(std::ceil(origin.x)) + kTilePixels), y1 = std::min(h, int(std::ceil(origin.y)) + kTilePixels);
+        if (x0 >= x1 || y0 >= y1) continue;
+        float max_rho = 0.0f;
+        for (int y = y0; y < y1; ++y)
+          for (int x = x0; x < x1; ++x) max_rho = std::max(max_rho, clamped_density(density_hi, x, y));
+        const int rank_end = std::min(kTilePoints, int(std::ceil(max_rho * kTileArea)) - layer * kTilePoints);
+        for (int i = 0; i < rank_end; ++i) {
+          const glm::vec2 film = origin + tile[size_t(i)] * float(kTilePixels);
+          if (!(film.x >= 0.0f && film.y >= 0.0f && film.x < float(w) && film.y < float(h))) continue;
+          const int px = std::min(w - 1, int(film.x)), py = std::min(h - 1, int(film.y));
+          const float rank = float(layer * kTilePoints + i);
+          const bool kept_hi = rank < clamped_density(density_hi, px, py) * kTileArea;
+          const bool kept_lo = has_lo && rank < clamped_density(density_lo, px, py) * kTileArea;
+          if (!kept_hi || kept_lo) continue;
+          const uint64_t id = ((uint64_t(layer) * uint64_t(tiles_y) + uint64_t(ty)) * uint64_t(tiles_x) + uint64_t(tx)) *
+                                  uint64_t(kTilePoints) + uint64_t(i);
+          row.push_back({film, id, uint32_t(ty * tiles_x + tx), uint32_t(layer * kTilePoints + i)});
+        }
+      }
+  });
+  size_t total = 0;
+  for (const auto& r : rows) total += r.size();
+  out.reserve(total);
+  for (const auto& r : rows) out.insert(out.end(), r.begin(), r.end());
+  return out;
+}
+
+double expected_image_samples(const Image& density) {
+  double sum = 0.0;
+  for (int y = 0; y < density.height; ++y)
+    for (int x = 0; x < density.width; ++x) sum += double(clamped_density(density, x, y));
+  return sum;
+}
+
+namespace {
+
+// Max of in[0..n) over the window [i - r, i + r] for each i, in O(n) (a monotonic queue of
+// indices whose values decrease).
+void sliding_max(const float* in, float* out, int n, int stride, int r, std::vector<int>& queue) {
+  queue.resize(size_t(n));
+  int head = 0, tail = 0;
+  int next = 0;  // next index to enter the window
+  for (int i = 0; i < n; ++i) {
+    for (; next < n && next <= i + r; ++next) {
+      const float v = in[size_t(next) * stride];
+      while (tail > head && in[size_t(queue[size_t(tail - 1)]) * stride] <= v) --tail;
+      queue[size_t(tail++)] = next;
+    }
+    while (queue[size_t(head)] < i - r) ++head;
+    out[size_t(i) * stride] = in[size_t(queue[size_t(head)]) * stride];
+  }
+}
+
+// Max over a (2r+1)-pixel square window, separably.
+Image max_filter(const Image& in, int r) {
+  const int w = in.width, h = in.height;
+  Image tmp(w, h, 1), out(w, h, 1);
+  tbb::parallel_for(0, h, [&](int y) {
+    std::vector<int> queue;
+    sliding_max(&in.pixels[size_t(y) * w], &tmp.pixels[size_t(y) * w], w, 1, r, queue);
+  });
+  tbb::parallel_for(0, w, [&](int x) {
+    std::vector<int> queue;
+    sliding_max(&tmp.pixels[size_t(x)], &out.pixels[size_t(x)], h, w, r, queue);
+  });
+  return out;
+}
+
+}  // namespace
+
+Image reconstruction_safe_density(const Image& density, float scale, int neighbours) {
+  const int w = density.width, h = density.height;
+  Image out(w, h, 1, 0.0f);
+  if (w <= 0 || h <= 0) return out;
+  float floor_rho = kMaxImageDensity;
+  for (size_t i = 0; i < out.pixels.size(); ++i) {
+    const float rho = density.pixels[i * size_t(density.channels)] * scale;
+    out.pixels[i] = std::isnan(rho) ? kMinImageDensity : std::clamp(rho, kMinImageDensity, kMaxImageDensity);
+    floor_rho = std::min(floor_rho, out.pixels[i]);
+  }
+  const float reach2 = float(std::max(neighbours, 1)) / 3.14159265f;  // K / pi
+  // Windows of radius 1, 2, 4, ... built by chaining max filters; a feature inside the window
+  // of radius r but outside that of r/2 is at a distance of at least r/2 (Chebyshev), taken as
+  // 0.75 r, and gets at most the density K / (pi (0.75 r)^2).
+  Image window = out;
+  int radius = 0;
+  for (int step = 1;; step = std::max(1, radius)) {
+    window = max_filter(window, step);
+    radius += step;
+    const float d = 0.75f * float(radius);
+    const float limit = reach2 / (d * d);
+    if (limit <= floor_rho || radius > std::max(w, h)) break;
+    for (size_t i = 0; i < out.pixels.size(); ++i) out.pixels[i] = std::max(out.pixels[i], std::min(window.pixels[i], limit));
+  }
+  return out;
+}
+
+}  // namespace fdof

@@ -1,0 +1,185 @@
+// The adaptive renderer (method fourier) against the stratified method on the built-in
+// scenes: convergence as the target error halves, lower error at an equal number of primary
+// rays, determinism, budgets and clamps. Direct lighting only (--bounces 0, as in the paper's
+// figures): one-bounce references at test sizes are dominated by fireflies.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "core/adaptive.h"
+#include "core/metrics.h"
+#include "core/render_output.h"
+#include "core/setup.h"
+
+namespace fdof {
+namespace {
+
+struct LoadedScene {
+  Scene scene;
+  std::unique_ptr<SceneContext> context;
+  Camera camera;
+};
+
+std::unique_ptr<LoadedScene> load(const std::string& name, int width, int height) {
+  auto s = std::make_unique<LoadedScene>();
+  s->scene = load_scene(std::string(FDOF_SOURCE_DIR) + "/assets/scenes/" + name + "/" + name + ".gltf");
+  s->context = make_scene_context(s->scene);
+  CameraSettings settings;
+  settings.width = width;
+  settings.height = height;
+  s->camera = resolve_camera(s->scene, *s->context, settings).camera;
+  return s;
+}
+
+Image reference_rgb(const LoadedScene& s, int spp) {
+  RenderParams p;
+  p.width = s.camera.width;
+  p.height = s.camera.height;
+  p.spp = spp;
+  p.bounces = 0;
+  p.seed = 1234;  // independent of the renders compared against it
+  return beauty_rgb(render_stratified(*s.context, s.camera, p).beauty);
+}
+
+FourierParams fourier_params(float target_error) {
+  FourierParams fp;
+  fp.analysis.target_error = target_error;
+  fp.bounces = 0;
+  return fp;
+}
+
+bool all_finite(const Image& image) {
+  for (float v : image.pixels)
+    if (!std::isfinite(v)) return false;
+  return true;
+}
+
+TEST(FourierRender, ConvergesToTheReferenceAsTheTargetErrorHalves) {
+  const auto s = load("cubes", 80, 60);
+  const Image reference = reference_rgb(*s, 2048);
+  double previous = INFINITY;
+  uint64_t previous_rays = 0;
+  for (float e : {0.8f, 0.4f, 0.2f, 0.1f, 0.05f}) {
+    const RenderResult r = render_fourier(*s->context, s->camera, fourier_params(e));
+    const double err = relative_mse(beauty_rgb(r.beauty), reference);
+    std::printf("  E %.3f: relMSE %.5f, %llu primary rays\n", double(e), err, (unsigned long long)r.stats.rays.camera);
+    EXPECT_TRUE(all_finite(r.beauty));
+    EXPECT_LT(err, previous) << "E " << e;
+    EXPECT_GT(r.stats.rays.camera, previous_rays) << "E " << e;
+    previous = err;
+    previous_rays = r.stats.rays.camera;
+  }
+}
+
+// At the primary rays fourier used, stratified with as many rays per pixel does worse.
+void expect_fourier_beats_stratified_at_equal_rays(const std::string& scene, float target_error) {
+  const auto s = load(scene, 160, 120);
+  const Image reference = reference_rgb(*s, 1024);
+  const RenderResult f = render_fourier(*s->context, s->camera, fourier_params(target_error));
+  const double pixels = double(s->camera.width) * double(s->camera.height);
+  RenderParams p;
+  p.width = s->camera.width;
+  p.height = s->camera.height;
+  p.bounces = 0;
+  // Stratified's count includes its depth map (one ray per pixel): give it one more per pixel.
+  p.spp = std::max(1, int(std::lround(double(f.stats.rays.camera) / pixels)));
+  const RenderResult st = render_stratified(*s->context, s->camera, p);
+  const double err_f = relative_mse(beauty_rgb(f.beauty), reference);
+  const double err_s = relative_mse(beauty_rgb(st.beauty), reference);
+  std::printf("  %s: fourier relMSE %.5f with %llu primary rays; stratified %.5f with %llu\n", scene.c_str(), err_f,
+              (unsigned long long)f.stats.rays.camera, err_s, (unsigned long long)st.stats.rays.camera);
+  EXPECT_GE(double(st.stats.rays.camera), 0.95 * double(f.stats.rays.camera));
+  EXPECT_LT(err_f, err_s);
+}
+
+TEST(FourierRender, BeatsStratifiedAtEqualPrimaryRaysOnCubes) { expect_fourier_beats_stratified_at_equal_rays("cubes", 0.1f); }
+
+TEST(FourierRender, BeatsStratifiedAtEqualPrimaryRaysOnKitchen) { expect_fourier_beats_stratified_at_equal_rays("kitchen", 0.1f); }
+
+TEST(FourierRender, IsDeterministicAndIndependentOfTheThreadCount) {
+  const auto s = load("cubes", 64, 48);
+  FourierParams one = fourier_params(0.1f), two = fourier_params(0.1f);
+  one.analysis.threads = 1;
+  two.analysis.threads = 2;
+  const RenderResult a = render_fourier(*s->context, s->camera, one);
+  const RenderResult b = render_fourier(*s->context, s->camera, two);
+  ASSERT_EQ(a.beauty.pixels.size(), b.beauty.pixels.size());
+  EXPECT_EQ(a.beauty.pixels, b.beauty.pixels);
+  EXPECT_EQ(a.stats.rays.camera, b.stats.rays.camera);
+  FourierParams other = one;
+  other.analysis.seed = 99;
+  const RenderResult c = render_fourier(*s->context, s->camera, other);
+  EXPECT_NE(a.beauty.pixels, c.beauty.pixels);
+}
+
+TEST(FourierRender, PassesReuseEverySampleAndFollowTheSchedule) {
+  const auto s = load("cubes", 64, 48);
+  FourierParams fp = fourier_params(0.05f);
+  fp.first_pass_error = 0.4f;
+  FourierRender render(*s->context, s->camera, fp);
+  render.run();
+  const auto& passes = render.passes();
+  ASSERT_EQ(passes.size(), 4u);  // 0.4, 0.2, 0.1, 0.05
+  for (size_t i = 0; i < passes.size(); ++i) {
+    EXPECT_FLOAT_EQ(passes[i].target_error, 0.05f * std::exp2(float(passes.size() - 1 - i)));
+    if (i > 0) {
+      EXPECT_GE(passes[i].image_samples, passes[i - 1].image_samples);
+      EXPECT_GT(passes[i].primary_rays, passes[i - 1].primary_rays);
+      EXPECT_GT(passes[i].seconds, passes[i - 1].seconds);
+    }
+  }
+  // Every sample's lens count within its clamp; the sample map counts every sample.
+  for (uint32_t n : render.sample_lens_counts()) {
+    EXPECT_GE(n, 1u);
+    EXPECT_LE(n, uint32_t(fp.analysis.max_lens_spp));
+  }
+  double counted = 0.0;
+  for (float v : render.samples_per_pixel().pixels) counted += v;
+  EXPECT_EQ(uint64_t(counted), render.stats().image_samples);
+  uint64_t lens_total = 0;
+  for (uint32_t n : render.sample_lens_counts()) lens_total += n;
+  EXPECT_EQ(lens_total, render.stats().rays.camera);
+}
+
+TEST(FourierRender, StopsAfterTheLastPassThatFitsTheRayBudget) {
+  const auto s = load("cubes", 64, 48);
+  FourierParams fp = fourier_params(0.05f);
+  fp.stop_at_target = false;
+  fp.ray_budget = 200000;
+  FourierRender render(*s->context, s->camera, fp);
+  render.run();
+  EXPECT_LE(render.stats().rays.camera, fp.ray_budget);
+  EXPECT_GT(render.plan_next_pass().primary_rays + render.stats().rays.camera, fp.ray_budget);
+  EXPECT_GE(render.passes().size(), 2u);
+}
+
+TEST(FourierRender, PinholeAndExtremeClampsStayFinite) {
+  const auto s = load("cubes", 48, 36);
+  Camera pinhole = s->camera;
+  pinhole.aperture_radius = 0.0f;
+  for (const auto& [e, nl] : std::vector<std::pair<float, int>>{{1e9f, 1}, {0.3f, 1}, {0.2f, 4}, {1e-9f, 2}}) {
+    FourierParams fp = fourier_params(e);
+    fp.analysis.max_lens_spp = nl;
+    FourierRender render(*s->context, pinhole, fp);
+    render.run();
+    const RenderResult r = render.result();
+    EXPECT_TRUE(all_finite(r.beauty)) << e;
+    for (uint32_t n : render.sample_lens_counts()) EXPECT_LE(n, uint32_t(nl));
+    EXPECT_GT(r.stats.image_samples, 0u);
+  }
+}
+
+TEST(FourierRender, LensCountsFollowEquationSix) {
+  // n_l = E^(-4/3) (sigma^2)^(2/3), clamped to [1, N_l]; a pinhole needs one.
+  EXPECT_NEAR(lens_samples_for(0.01f, 0.1f, 256, true), std::pow(0.1f, -4.0f / 3.0f) * std::pow(0.01f, 2.0f / 3.0f), 1e-3);
+  EXPECT_FLOAT_EQ(lens_samples_for(1.0f, 0.001f, 256, true), 256.0f);
+  EXPECT_FLOAT_EQ(lens_samples_for(1e-12f, 0.1f, 256, true), 1.0f);
+  EXPECT_FLOAT_EQ(lens_samples_for(1.0f, 0.001f, 256, false), 1.0f);
+  EXPECT_FLOAT_EQ(noise_samples_for(0.04f, 0.1f, 256), 4.0f);
+  // Halving E multiplies the lens count by 2^(4/3) until the clamp.
+  EXPECT_NEAR(lens_samples_for(0.04f, 0.05f, 4096, true) / lens_samples_for(0.04f, 0.1f, 4096, true), std::exp2(4.0f / 3.0f), 1e-3);
+}
+
+}  // namespace
+}  // namespace fdof
