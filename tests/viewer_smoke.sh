@@ -14,6 +14,8 @@ click 80 50
 wait passes 3
 view depth
 screenshot $work/depth.png
+view density
+screenshot $work/density.png
 view beauty
 export $work/view.exr
 quit
@@ -22,9 +24,10 @@ xvfb-run -a -s '-screen 0 1280x720x24' sh -c "\"$viewer\" \"$source_dir/assets/s
 cat "$work/log.txt"
 rc=$(cat "$work/rc")
 [ "$rc" = 0 ] || { echo "viewer exited with $rc"; exit 1; }
-for f in near.png depth.png view.exr frames.txt; do [ -s "$work/$f" ] || { echo "missing $f"; exit 1; }; done
+for f in near.png depth.png density.png view.exr frames.txt; do [ -s "$work/$f" ] || { echo "missing $f"; exit 1; }; done
 header=$(exrheader "$work/view.exr")
-for layer in R G B A Z N.X albedo.R; do
+# The viewer renders with fourier by default: the maps and samples.Y are exported too.
+for layer in R G B A Z N.X albedo.R coc.Y bandwidth.Y density.Y lens_spp.Y occlusion.Y samples.Y; do
   echo "$header" | grep -q "^ *$layer," || { echo "exported EXR lacks layer $layer"; exit 1; }
 done
 echo "$header" | grep -q "focusDistance" || { echo "exported EXR lacks focusDistance"; exit 1; }
@@ -33,4 +36,5 @@ focus=$(echo "$header" | sed -n 's/^focusDistance (type float): //p')
 awk -v f="$focus" 'BEGIN { exit !(f > 1.05 || f < 0.95) }' || { echo "click did not refocus (focus $focus)"; exit 1; }
 # The near and depth screenshots differ (the view switch took effect).
 cmp -s "$work/near.png" "$work/depth.png" && { echo "depth view identical to beauty"; exit 1; }
+cmp -s "$work/depth.png" "$work/density.png" && { echo "density view identical to depth"; exit 1; }
 echo "viewer smoke test passed: focus after click $focus m, $(wc -l < "$work/frames.txt") frames"

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 
 namespace fdof::view {
 
@@ -97,8 +98,92 @@ void RenderSession::run() {
   }
 }
 
+namespace {
+
+MapLayer make_layer(const Image& image) {
+  MapLayer l;
+  l.image = image;
+  float lo = INFINITY, hi = 0.0f;
+  for (float v : image.pixels)
+    if (std::isfinite(v) && v > 0.0f) {
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  if (!(lo <= hi)) lo = hi = 0.0f;
+  l.min = lo;
+  l.max = std::max(hi, lo * 1.0001f + 1e-12f);
+  return l;
+}
+
+}  // namespace
+
+std::map<std::string, MapLayer> make_map_layers(const AnalysisMaps& maps, const Image& samples_per_pixel) {
+  std::map<std::string, MapLayer> out;
+  out["coc"] = make_layer(maps.coc);
+  out["bandwidth"] = make_layer(maps.bandwidth);
+  out["density"] = make_layer(maps.density);
+  out["lens_spp"] = make_layer(maps.lens_spp);
+  out["lens_variance"] = make_layer(maps.lens_variance);
+  out["occlusion"] = make_layer(maps.occlusion);
+  out["samples"] = make_layer(samples_per_pixel);
+  return out;
+}
+
+std::vector<ExtraLayer> Snapshot::extra_layers() const {
+  std::vector<ExtraLayer> out;
+  if (!maps) return out;
+  for (const auto& [name, exr_name] : std::vector<std::pair<std::string, std::string>>{
+           {"coc", "coc.Y"}, {"bandwidth", "bandwidth.Y"}, {"density", "density.Y"}, {"lens_variance", "lens_variance.Y"},
+           {"lens_spp", "lens_spp.Y"}, {"occlusion", "occlusion.Y"}, {"samples", "samples.Y"}}) {
+    const auto it = maps->find(name);
+    if (it != maps->end()) out.push_back({exr_name, it->second.image});
+  }
+  return out;
+}
+
+void RenderSession::render_fourier_generation(const RenderRequest& request, uint64_t generation) {
+  FourierParams fp = request.fourier;
+  fp.analysis.seed = request.params.seed;
+  fp.analysis.threads = request.params.threads;
+  fp.bounces = request.params.bounces;
+  fp.stop_at_target = true;
+  FourierRender render(context_, request.camera, fp);
+  if (cancel_) return;
+  const auto [zmin, zmax] = depth_range(render.maps().depth);
+  int passes = 0;
+  while (!render.finished()) {
+    if (!render.run_pass(&cancel_)) return;
+    ++passes;
+    Snapshot s;
+    s.generation = generation;
+    s.result = render.result();
+    s.metadata = request.metadata;
+    s.metadata.target_error = render.passes().back().target_error;
+    s.method = Method::fourier;
+    s.passes = passes;
+    s.primary_rays = s.result.stats.rays.camera;
+    s.image_samples = s.result.stats.image_samples;
+    s.seconds = s.result.stats.total_seconds;
+    s.target_error = render.passes().back().target_error;
+    s.depth_min = zmin;
+    s.depth_max = zmax;
+    auto layers = make_map_layers(render.maps(), render.samples_per_pixel());
+    s.maps = std::make_shared<const std::map<std::string, MapLayer>>(std::move(layers));
+    s.sample_positions = std::make_shared<const std::vector<glm::vec2>>(render.sample_positions());
+    s.sample_lens_counts = std::make_shared<const std::vector<uint32_t>>(render.sample_lens_counts());
+    s.finished = render.finished();
+    publish(std::move(s));
+    if (cancel_) return;
+  }
+  // Done: run() idles until a restart or a stop.
+}
+
 void RenderSession::render_generation(const RenderRequest& request, uint64_t generation) {
   try {
+    if (request.method == Method::fourier) {
+      render_fourier_generation(request, generation);
+      return;
+    }
     StratifiedRender render(context_, request.camera, request.params);
     const auto [zmin, zmax] = depth_range(render.result().depth);
     int passes = 0;
@@ -124,6 +209,7 @@ void RenderSession::render_generation(const RenderRequest& request, uint64_t gen
       s.finished = s.spp >= max_spp_.load();
       s.depth_min = zmin;
       s.depth_max = zmax;
+      s.image_samples = s.result.stats.image_samples;
       publish(std::move(s));
       if (cancel_) return;
     }

@@ -13,16 +13,30 @@
 #include <string>
 #include <thread>
 
+#include <map>
+#include <memory>
+
+#include "core/adaptive.h"
+#include "core/method.h"
 #include "core/render.h"
 #include "core/render_output.h"
 
 namespace fdof::view {
 
-// One render the UI asks for. params.spp is the sample budget (max spp).
+// One render the UI asks for. Stratified: params.spp is the sample budget (max spp). Fourier:
+// the analysis, then the adaptive passes down to fourier.analysis.target_error.
 struct RenderRequest {
   Camera camera;
   RenderParams params;
+  Method method = Method::stratified;
+  FourierParams fourier;    // method fourier (seed, threads and bounces come from params)
   RenderMetadata metadata;  // what an EXR export of this render records
+};
+
+// A single-channel map the viewer can show, with the range of its finite values.
+struct MapLayer {
+  Image image;
+  float min = 0.0f, max = 0.0f;  // over finite values (positive ones where `log_range`)
 };
 
 // What the worker publishes after each progressive pass.
@@ -36,7 +50,21 @@ struct Snapshot {
   double seconds = 0.0;  // render time so far (depth map and passes; idle time excluded)
   bool finished = false; // the budget at publish time is spent (set_max_spp may raise it)
   float depth_min = 0.0f, depth_max = 0.0f;  // metres over pixels that hit geometry; 0, 0 = none
+  Method method = Method::stratified;
+  uint64_t image_samples = 0;
+  float target_error = 0.0f;  // fourier: the last pass's E
+  // Fourier: the analysis maps and samples.Y by layer name ("coc", "bandwidth", "density",
+  // "lens_spp", "occlusion", "samples"), shared between snapshots of one generation.
+  std::shared_ptr<const std::map<std::string, MapLayer>> maps;
+  // Fourier: the image samples (pixels) and their lens counts, for the overlay.
+  std::shared_ptr<const std::vector<glm::vec2>> sample_positions;
+  std::shared_ptr<const std::vector<uint32_t>> sample_lens_counts;
+  // The layers an EXR export adds to make_render_exr's (the same file `fdof render` writes).
+  std::vector<ExtraLayer> extra_layers() const;
 };
+
+// The fourier render's maps as viewer layers, with their ranges (positive values for log views).
+std::map<std::string, MapLayer> make_map_layers(const AnalysisMaps& maps, const Image& samples_per_pixel);
 
 // Samples the next progressive pass adds: 1, 1, 2, 4, 8, ... (each pass doubles the total),
 // capped so the total never exceeds max_spp; 0 once it is reached.
@@ -76,6 +104,7 @@ class RenderSession {
  private:
   void run();
   void render_generation(const RenderRequest& request, uint64_t generation);
+  void render_fourier_generation(const RenderRequest& request, uint64_t generation);
   void publish(Snapshot&& snapshot);
 
   const SceneContext& context_;

@@ -53,6 +53,7 @@ constexpr SetRule kSetRules[] = {
     {"spp", true, 1, 1 << 20, "a sample budget of 1 to 1048576 spp"},
     {"seed", true, 0, 2e9, "a seed >= 0"},
     {"exposure", false, -40, 40, "an exposure of -40 to 40 EV"},
+    {"target-error", false, 1e-6, 1e9, "a target relative error > 0 (method fourier)"},
 };
 
 ParsedLine bad(std::string why) { return ParsedLine{std::nullopt, std::move(why)}; }
@@ -88,6 +89,13 @@ ParsedLine parse_script_line(std::string_view line, int line_number) {
   c.line = line_number;
   const std::string& op = w[0];
   if (op == "set") return parse_set(w, c);
+  if (op == "method") {
+    if (w.size() != 2 || !method_from_name(w[1]) || !viewer_supports(*method_from_name(w[1])))
+      return bad("'method' needs stratified or fourier");
+    c.op = ScriptOp::method;
+    c.key = w[1];
+    return ParsedLine{c, ""};
+  }
   if (op == "view") {
     if (w.size() != 2 || find_view(w[1]) < 0) {
       std::string names;
@@ -188,6 +196,7 @@ std::string ScriptRunner::step(ScriptHost& host, double now_seconds) {
       break;
     case ScriptOp::set: why = host.set_parameter(c.key, c.value); break;
     case ScriptOp::view: why = host.set_view(c.key); break;
+    case ScriptOp::method: why = host.set_method(c.key); break;
     case ScriptOp::click: why = host.click(c.x, c.y); break;
     case ScriptOp::screenshot: why = host.screenshot(c.path, c.line); break;
     case ScriptOp::export_exr: why = host.export_exr(c.path, c.line); break;

@@ -43,12 +43,34 @@ void lens_controls(ViewerControls& c, const PanelStatus& s) {
 }
 
 void sampling_controls(ViewerControls& c) {
+  const MethodLabel* current = nullptr;
+  for (const MethodLabel& l : method_labels())
+    if (l.method == c.method) current = &l;
+  if (ImGui::BeginCombo("method", current ? current->name : "?")) {
+    for (const MethodLabel& l : method_labels()) {
+      if (!viewer_supports(l.method)) continue;
+      if (ImGui::Selectable(l.name, l.method == c.method)) c.method = l.method;
+      tip(l.description);
+    }
+    ImGui::EndCombo();
+  }
+  tip("fourier: the frequency analysis places image samples by bandwidth and lens samples by\n"
+      "variance (the maps appear first, then passes of decreasing error).\n"
+      "stratified: the same samples in every pixel, the baseline.");
   ImGui::SliderInt("bounces", &c.bounces, 0, 16);
   tip("Indirect bounces per path; 0 = direct lighting only.");
-  ImGui::SliderInt("max spp", &c.max_spp, 1, 65536, "%d", ImGuiSliderFlags_Logarithmic);
-  tip("Sample budget per pixel. Passes add 1, 1, 2, 4, 8, ... samples until it is reached.\n"
-      "Raising it continues the current render instead of restarting.");
-  c.max_spp = std::clamp(c.max_spp, 1, 1 << 20);
+  if (c.method == Method::fourier) {
+    ImGui::SliderFloat("target error", &c.target_error, 0.005f, 0.8f, "%.3f",
+                       ImGuiSliderFlags_Logarithmic | ImGuiSliderFlags_NoRoundToFormat);
+    tip("Target relative error per pixel E: lens samples n_l = E^(-4/3) (sigma^2)^(2/3) (Eq. 6).\n"
+        "Passes run at E = 0.8, 0.4, ... down to this value.");
+    c.target_error = std::clamp(c.target_error, 1e-4f, 1.0f);
+  } else {
+    ImGui::SliderInt("max spp", &c.max_spp, 1, 65536, "%d", ImGuiSliderFlags_Logarithmic);
+    tip("Sample budget per pixel. Passes add 1, 1, 2, 4, 8, ... samples until it is reached.\n"
+        "Raising it continues the current render instead of restarting.");
+    c.max_spp = std::clamp(c.max_spp, 1, 1 << 20);
+  }
   ImGui::InputInt("seed", &c.seed);
   tip("Seed of every random choice: the same seed gives the same image.");
   c.seed = std::max(c.seed, 0);
@@ -82,6 +104,30 @@ void legend(const ViewInfo& view, const ViewerControls& c, const PanelStatus& s)
   }
   ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
   ImGui::TextWrapped("metres, log scale; white line = focus distance; grey = no surface");
+  ImGui::PopStyleColor();
+}
+
+// The colour bar of a scalar map other than depth, in its unit.
+void map_legend(const ViewInfo& view, const PanelStatus& s) {
+  if (!(s.range_max > s.range_min)) {
+    ImGui::TextDisabled("no data (method fourier shows the analysis maps)");
+    return;
+  }
+  const float lo = s.range_min, hi = s.range_max;
+  const float width = ImGui::GetContentRegionAvail().x;
+  ImGui::Image((ImTextureID)(intptr_t)s.colormap_texture, ImVec2(width, 14.0f));
+  tip(view.tooltip);
+  char label[32];
+  for (int i = 0; i <= 4; ++i) {
+    const float t = float(i) / 4.0f;
+    const float v = view.log_scale && lo > 0.0f ? lo * std::pow(hi / lo, t) : lo + t * (hi - lo);
+    std::snprintf(label, sizeof label, "%.3g", double(v));
+    const float w = ImGui::CalcTextSize(label).x;
+    if (i > 0) ImGui::SameLine(std::clamp(t * width - 0.5f * w, 0.0f, width - w) + ImGui::GetStyle().WindowPadding.x);
+    ImGui::TextUnformatted(label);
+  }
+  ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
+  ImGui::TextWrapped("%s%s", view.unit, view.log_scale ? ", log scale" : "");
   ImGui::PopStyleColor();
 }
 
@@ -119,15 +165,23 @@ void status_lines(const PanelStatus& s) {
     return;
   }
   const bool current = shot->generation == s.generation;
-  const bool done = shot->spp >= s.max_spp;  // the budget may have changed since the snapshot
+  // Stratified: against the budget now, which may have changed since the snapshot.
+  const bool done = shot->method == Method::fourier ? shot->finished : shot->spp >= s.max_spp;
   ImGui::Text("%s", !current ? "restarting (showing the previous render)" : done ? "done" : "rendering ...");
   tip("A lens or sampling change restarts the render; the old image stays until the first new pass.");
-  ImGui::Text("passes  %d   spp %d", shot->passes, shot->spp);
+  if (shot->method == Method::fourier) {
+    ImGui::Text("passes  %d   E %.3g", shot->passes, double(shot->target_error));
+    tip("Adaptive passes done and the target error of the last one.");
+    ImGui::Text("image samples  %llu", (unsigned long long)shot->image_samples);
+    tip("Image-plane samples placed by the analysed density so far.");
+  } else {
+    ImGui::Text("passes  %d   spp %d", shot->passes, shot->spp);
+  }
   ImGui::Text("primary rays  %llu", (unsigned long long)shot->primary_rays);
   tip("Camera rays traced, the depth map's included.");
-  const double samples = double(shot->spp) * double(s.width) * double(s.height);
-  ImGui::Text("elapsed %.2f s   %.3g samples/s", shot->seconds, shot->seconds > 0.0 ? samples / shot->seconds : 0.0);
-  tip("Render time of this image so far (depth map and passes) and image samples per second.");
+  ImGui::Text("elapsed %.2f s   %.3g rays/s", shot->seconds,
+              shot->seconds > 0.0 ? double(shot->primary_rays) / shot->seconds : 0.0);
+  tip("Render time of this image so far (analysis or depth map, and passes) and primary rays per second.");
 }
 
 void file_actions(PanelText& text, PanelActions& a) {
@@ -135,7 +189,8 @@ void file_actions(PanelText& text, PanelActions& a) {
   tip("Where Export EXR writes (the same multi-layer file `fdof render` writes).");
   ImGui::SameLine();
   a.export_exr = ImGui::Button("Export EXR");
-  tip("Write the render on screen: beauty, Z, N, albedo and the lens metadata.");
+  tip("Write the render on screen: beauty, Z, N, albedo, the lens metadata and, for fourier,\n"
+      "every analysis map and samples.Y.");
   ImGui::InputText("##png", text.png_path, sizeof text.png_path);
   tip("Where Save PNG writes.");
   ImGui::SameLine();
@@ -157,7 +212,7 @@ PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s
   if (ImGui::CollapsingHeader("sampling", ImGuiTreeNodeFlags_DefaultOpen)) sampling_controls(c);
   if (ImGui::CollapsingHeader("view", ImGuiTreeNodeFlags_DefaultOpen)) {
     for (int i = 0; i < kViewCount; ++i) {
-      if (i) ImGui::SameLine();
+      if (i % 4) ImGui::SameLine();
       ImGui::RadioButton(kViews[i].name, &c.view, i);
       tip(kViews[i].tooltip);
     }
@@ -167,8 +222,10 @@ PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s
       tip("Display brightness: the image is multiplied by 2^EV before encoding.");
       ImGui::Checkbox("filmic tone map", &c.tonemap);
       tip("ACES filmic curve instead of clipping at 1 (then sRGB).");
-    } else {
+    } else if (std::string_view(view.layer) == "depth") {
       legend(view, c, s);
+    } else {
+      map_legend(view, s);
     }
     a.fit = ImGui::Button("Fit");
     tip("Zoom so the whole image fits the window.");

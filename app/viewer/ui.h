@@ -21,7 +21,9 @@ struct ViewerControls {
   int blades = 0;  // 0 = disk
   float blade_rotation_deg = 0.0f;
   int bounces = 1;
-  int max_spp = 1024;
+  Method method = Method::fourier;
+  float target_error = 0.05f;  // fourier: the last pass's E
+  int max_spp = 1024;          // stratified
   int seed = 0;
   int view = 0;  // index into kViews
   float exposure_ev = 0.0f;
@@ -58,6 +60,7 @@ struct PanelStatus {
   std::string worker_error;
   std::vector<std::string> warnings;
   int max_spp = 0;                   // the budget now (may be below the shown spp)
+  float range_min = 0.0f, range_max = 0.0f;  // the scalar view's colour range (0, 0 = no data)
 };
 
 struct PanelActions {

@@ -138,6 +138,10 @@ void ViewerApp::upload_current_layer() {
   if (serial == shown_serial_) return;
   if (layer == "beauty") image_.upload(layer, shown_->result.beauty);
   if (layer == "depth") image_.upload(layer, shown_->result.depth);
+  if (shown_->maps) {
+    const auto it = shown_->maps->find(layer);
+    if (it != shown_->maps->end()) image_.upload(layer, it->second.image);
+  }
   serial = shown_serial_;
 }
 
@@ -226,6 +230,8 @@ ViewerApp::RenderKey ViewerApp::render_key() const {
   k.blades = controls_.blades;
   k.bounces = controls_.bounces;
   k.seed = controls_.seed;
+  k.method = controls_.method;
+  k.target_error = controls_.method == Method::fourier ? controls_.target_error : 0.0f;
   return k;
 }
 
@@ -245,9 +251,11 @@ RenderRequest ViewerApp::make_request() const {
   r.params.bounces = k.bounces;
   r.params.seed = uint64_t(k.seed);
   r.params.threads = 0;
+  r.method = k.method;
+  r.fourier.analysis.target_error = controls_.target_error;
   RenderMetadata& m = r.metadata;
   m.scene = options_.scene;
-  m.method = "stratified";
+  m.method = k.method == Method::fourier ? "fourier" : "stratified";
   m.focus_distance = k.focus;
   m.aperture_diameter = k.aperture;
   m.fstop = controls_.pinhole ? 0.0f : controls_.fstop;
@@ -307,6 +315,8 @@ std::string ViewerApp::set_parameter(const std::string& key, double value) {
     controls_.seed = int(value);
   } else if (key == "exposure") {
     controls_.exposure_ev = v;
+  } else if (key == "target-error") {
+    controls_.target_error = v;
   } else {
     return "unknown parameter '" + key + "'";
   }
@@ -320,11 +330,19 @@ std::string ViewerApp::set_view(const std::string& name) {
   return "";
 }
 
+std::string ViewerApp::set_method(const std::string& name) {
+  const std::optional<Method> m = method_from_name(name);
+  if (!m || !viewer_supports(*m)) return "the viewer renders with stratified or fourier, not '" + name + "'";
+  controls_.method = *m;
+  return "";
+}
+
 std::string ViewerApp::click(int x, int y) { return focus_at(x, y); }
 
 bool ViewerApp::passes_reached(int passes) {
   if (!session_ || !shown_ || shown_->generation != session_->generation()) return false;
   // Against the budget now, not the snapshot's `finished`: the budget may have grown since.
+  if (shown_->method == Method::fourier) return shown_->passes >= passes || shown_->finished;
   return shown_->passes >= passes || shown_->spp >= controls_.max_spp;
 }
 
@@ -337,7 +355,8 @@ std::string ViewerApp::screenshot(const std::string& path, int line) {
 std::string ViewerApp::export_exr(const std::string& path, int script_line) {
   if (!shown_) return "nothing rendered yet";
   std::shared_ptr<const Snapshot> shot = shown_;
-  start_write(path, script_line, [path, shot] { write_exr(path, make_render_exr(shot->result, shot->metadata)); });
+  start_write(path, script_line,
+              [path, shot] { write_exr(path, make_render_exr(shot->result, shot->metadata, shot->extra_layers())); });
   return "";
 }
 
@@ -372,9 +391,13 @@ DrawSettings ViewerApp::draw_settings() const {
   s.exposure_ev = controls_.exposure_ev;
   s.tonemap = controls_.tonemap;
   s.log_scale = v.log_scale;
-  if (shown_) {
+  if (shown_ && std::string_view(v.layer) == "depth") {
     s.range_min = shown_->depth_min;
     s.range_max = std::max(shown_->depth_max, shown_->depth_min * 1.0001f);
+  } else if (shown_ && shown_->maps && shown_->maps->count(v.layer)) {
+    const MapLayer& m = shown_->maps->at(v.layer);
+    s.range_min = v.log_scale ? m.min : 0.0f;
+    s.range_max = m.max;
   }
   return s;
 }
@@ -399,6 +422,9 @@ PanelStatus ViewerApp::panel_status() const {
   s.message_is_error = message_is_error_;
   s.worker_error = session_ ? session_->error() : "";
   s.max_spp = controls_.max_spp;
+  const DrawSettings d = draw_settings();
+  s.range_min = d.range_min;
+  s.range_max = d.range_max;
   std::lock_guard<std::mutex> lock(g_warnings_mutex);
   s.warnings = g_warnings;
   return s;

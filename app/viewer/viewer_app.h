@@ -61,6 +61,7 @@ class ViewerApp final : public ScriptHost {
 
   std::string set_parameter(const std::string& key, double value) override;
   std::string set_view(const std::string& name) override;
+  std::string set_method(const std::string& name) override;
   std::string click(int x, int y) override;
   bool passes_reached(int passes) override;
   std::string screenshot(const std::string& path, int line) override;
@@ -71,6 +72,8 @@ class ViewerApp final : public ScriptHost {
   struct RenderKey {
     float focus = 0, aperture = 0, rotation = 0;
     int blades = 0, bounces = 0, seed = 0;
+    Method method = Method::stratified;
+    float target_error = 0;
     bool operator==(const RenderKey&) const = default;
   };
   void poll_loading(int window_width, int window_height);

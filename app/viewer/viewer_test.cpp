@@ -19,6 +19,11 @@ TEST(Script, ParsesEveryCommand) {
   p = parse_script_line("export x.exr"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->op, ScriptOp::export_exr);
   p = parse_script_line("quit"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->op, ScriptOp::quit);
   p = parse_script_line("set aperture 0"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->value, 0);
+  p = parse_script_line("method fourier"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->op, ScriptOp::method); EXPECT_EQ(p.command->key, "fourier");
+  p = parse_script_line("set target-error 0.1"); ASSERT_TRUE(p.command); EXPECT_DOUBLE_EQ(p.command->value, 0.1);
+  for (const char* v : {"coc", "bandwidth", "density", "lens", "occlusion", "samples"}) {
+    p = parse_script_line(std::string("view ") + v); ASSERT_TRUE(p.command) << v;
+  }
 }
 
 TEST(Script, BlankAndCommentLinesAreNothing) {
@@ -34,7 +39,8 @@ TEST(Script, RejectsBadLines) {
                         "set blades 2", "set blades 13", "set blades 4.5", "set aperture -0.1", "set zoom 2",
                         "view normals", "view", "click 1", "click -1 3", "click 1.5 2", "wait passes 0",
                         "wait passes", "wait minutes 3", "wait seconds -1", "screenshot a.jpg", "export a.png",
-                        "export", "quit now", "set focus nan", "set focus inf"}) {
+                        "export", "quit now", "set focus nan", "set focus inf", "method", "method magic",
+                        "method fourier now", "set target-error 0"}) {
     auto p = parse_script_line(l);
     EXPECT_FALSE(p.command) << l;
     EXPECT_FALSE(p.error.empty()) << l;
@@ -58,6 +64,7 @@ struct FakeHost : ScriptHost {
   std::vector<std::string> log;
   int passes = 0;
   std::string set_parameter(const std::string& k, double v) override { log.push_back("set " + k + " " + std::to_string(int(v))); return ""; }
+  std::string set_method(const std::string& m) override { log.push_back("method " + m); return ""; }
   std::string set_view(const std::string& n) override { log.push_back("view " + n); return ""; }
   std::string click(int x, int y) override { log.push_back("click"); return x > 10 ? "no surface" : ""; (void)y; }
   bool passes_reached(int n) override { return passes >= n; }
@@ -212,4 +219,62 @@ TEST(RenderSession, DepthRangeIgnoresMisses) {
   EXPECT_EQ(depth_range(d), std::make_pair(0.5f, 2.0f));
   d.pixels = {fdof::kMissDepth, fdof::kMissDepth, fdof::kMissDepth};
   EXPECT_EQ(depth_range(d), std::make_pair(0.0f, 0.0f));
+}
+
+TEST(RenderSession, FourierPassesPublishTheMapsAndMatchTheOneShotRender) {
+  CornellFixture f;
+  RenderSession session(*f.context);
+  RenderRequest r = f.request(1, 1.0f);
+  r.method = fdof::Method::fourier;
+  r.params.bounces = 0;
+  r.fourier.analysis.target_error = 0.2f;  // passes at 0.8, 0.4, 0.2
+  const uint64_t g = session.restart(r);
+  std::vector<int> passes_seen;
+  auto snap = wait_for(session, [&](const Snapshot& s) {
+    if (s.generation == g) passes_seen.push_back(s.passes);
+    return s.generation == g && s.finished;
+  }, 60);
+  ASSERT_TRUE(snap);
+  EXPECT_EQ(snap->passes, 3);
+  EXPECT_FLOAT_EQ(snap->target_error, 0.2f);
+  EXPECT_EQ(snap->method, fdof::Method::fourier);
+  for (size_t i = 1; i < passes_seen.size(); ++i) EXPECT_GT(passes_seen[i], passes_seen[i - 1]);
+  // Every map the views show, and the same file as `fdof render --method fourier`.
+  ASSERT_TRUE(snap->maps);
+  for (const char* layer : {"coc", "bandwidth", "density", "lens_spp", "lens_variance", "occlusion", "samples"}) {
+    ASSERT_EQ(snap->maps->count(layer), 1u) << layer;
+    EXPECT_EQ(snap->maps->at(layer).image.width, 96) << layer;
+    EXPECT_GE(snap->maps->at(layer).max, snap->maps->at(layer).min) << layer;
+  }
+  EXPECT_EQ(snap->extra_layers().size(), 7u);
+  double counted = 0.0;
+  for (float v : snap->maps->at("samples").image.pixels) counted += v;
+  EXPECT_EQ(uint64_t(counted), snap->image_samples);
+  ASSERT_TRUE(snap->sample_positions && snap->sample_lens_counts);
+  EXPECT_EQ(snap->sample_positions->size(), snap->image_samples);
+  uint64_t lens_total = 0;
+  for (uint32_t n : *snap->sample_lens_counts) lens_total += n;
+  EXPECT_EQ(lens_total, snap->primary_rays);
+  // The viewer's passes are the command line's: the same image.
+  fdof::FourierParams fp = r.fourier;
+  fp.bounces = 0;
+  const fdof::RenderResult ref = fdof::render_fourier(*f.context, r.camera, fp);
+  EXPECT_EQ(ref.beauty.pixels, snap->result.beauty.pixels);
+}
+
+TEST(RenderSession, SwitchingMethodsRestartsCleanly) {
+  CornellFixture f;
+  RenderSession session(*f.context);
+  RenderRequest fourier = f.request(1, 1.0f);
+  fourier.method = fdof::Method::fourier;
+  fourier.fourier.analysis.target_error = 0.01f;  // long: it is cancelled
+  session.restart(fourier);
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const uint64_t g = session.restart(f.request(2, 1.5f));
+  auto snap = wait_for(session, [&](const Snapshot& s) { return s.generation == g && s.finished; }, 60);
+  ASSERT_TRUE(snap);
+  EXPECT_EQ(snap->method, fdof::Method::stratified);
+  EXPECT_FALSE(snap->maps);
+  EXPECT_EQ(snap->spp, 2);
+  EXPECT_EQ(session.error(), "");
 }

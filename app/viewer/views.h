@@ -4,6 +4,8 @@
 #include <glm/glm.hpp>
 #include <string_view>
 
+#include "core/method.h"
+
 namespace fdof::view {
 
 enum class ViewKind {
@@ -26,8 +28,23 @@ inline constexpr ViewInfo kViews[] = {
     {"depth", "depth", ViewKind::scalar, true, "m",
      "Depth along the view axis of the surface seen through the lens centre, in false colour on a "
      "log scale between the nearest and farthest surface; grey = no surface."},
+    {"coc", "coc", ViewKind::scalar, true, "px",
+     "Circle-of-confusion diameter in pixels (method fourier: the analysis' map)."},
+    {"bandwidth", "bandwidth", ViewKind::scalar, true, "cycles/px",
+     "Image-space bandwidth: the 98th percentile of the predicted spectrum, cycles per pixel (fourier)."},
+    {"density", "density", ViewKind::scalar, true, "samples/px",
+     "Image sample density rho of Eq. 5, samples per pixel, clamped to [rho_min, N_s] (fourier)."},
+    {"lens", "lens_spp", ViewKind::scalar, true, "samples",
+     "Lens samples per image sample n_l of Eq. 6 at the target error, clamped to [1, N_l] (fourier)."},
+    {"occlusion", "occlusion", ViewKind::scalar, false, "occluders",
+     "Occluders found for the pixel from depth discontinuities (0 = none) (fourier)."},
+    {"samples", "samples", ViewKind::scalar, true, "samples/px",
+     "Image samples placed in each pixel so far (fourier): the progressive passes fill it in."},
 };
 inline constexpr int kViewCount = int(sizeof(kViews) / sizeof(kViews[0]));
+
+// The methods the viewer renders progressively.
+inline bool viewer_supports(Method m) { return m == Method::stratified || m == Method::fourier; }
 
 // Index into kViews, or -1.
 inline int find_view(std::string_view name) {
