@@ -53,6 +53,12 @@ std::string load_gl_functions(GlProcLoader loader) {
   FDOF_GL(BindVertexArray);
   FDOF_GL(DeleteVertexArrays);
   FDOF_GL(DrawArrays);
+  FDOF_GL(GenBuffers);
+  FDOF_GL(DeleteBuffers);
+  FDOF_GL(BindBuffer);
+  FDOF_GL(BufferData);
+  FDOF_GL(VertexAttribPointer);
+  FDOF_GL(EnableVertexAttribArray);
   FDOF_GL(GenFramebuffers);
   FDOF_GL(DeleteFramebuffers);
   FDOF_GL(BindFramebuffer);

@@ -107,10 +107,24 @@ GlImage::GlImage(const std::string& shader_dir) {
   program_ = link(shader_dir + "/image.vert", shader_dir + "/image.frag");
   try {
     present_program_ = link(shader_dir + "/image.vert", shader_dir + "/present.frag");
+    samples_program_ = link(shader_dir + "/samples.vert", shader_dir + "/samples.frag");
   } catch (...) {
     gl.DeleteProgram(program_);
+    if (present_program_) gl.DeleteProgram(present_program_);
     throw;
   }
+  u_samples_viewport_ = gl.GetUniformLocation(samples_program_, "u_viewport");
+  u_samples_window_ = gl.GetUniformLocation(samples_program_, "u_window");
+  u_samples_log_max_ = gl.GetUniformLocation(samples_program_, "u_log_max_lens");
+  u_samples_size_ = gl.GetUniformLocation(samples_program_, "u_point_size");
+  u_samples_colormap_ = gl.GetUniformLocation(samples_program_, "u_colormap");
+  gl.GenVertexArrays(1, &samples_vao_);
+  gl.GenBuffers(1, &samples_vbo_);
+  gl.BindVertexArray(samples_vao_);
+  gl.BindBuffer(GL_ARRAY_BUFFER, samples_vbo_);
+  gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 3 * sizeof(float), nullptr);
+  gl.EnableVertexAttribArray(0);
+  gl.BindVertexArray(0);
   u_rect_ = gl.GetUniformLocation(program_, "u_rect");
   u_image_ = gl.GetUniformLocation(program_, "u_image");
   u_colormap_ = gl.GetUniformLocation(program_, "u_colormap");
@@ -147,6 +161,48 @@ GlImage::~GlImage() {
   gl.DeleteVertexArrays(1, &vao_);
   gl.DeleteProgram(program_);
   gl.DeleteProgram(present_program_);
+  gl.DeleteProgram(samples_program_);
+  gl.DeleteBuffers(1, &samples_vbo_);
+  gl.DeleteVertexArrays(1, &samples_vao_);
+}
+
+void GlImage::upload_samples(const std::vector<glm::vec2>& positions, const std::vector<uint32_t>& lens_counts) {
+  const size_t n = std::min(positions.size(), lens_counts.size());
+  const size_t stride = std::max<size_t>(1, (n + kMaxOverlayPoints - 1) / kMaxOverlayPoints);
+  std::vector<float> data;
+  data.reserve(3 * (n / stride + 1));
+  uint32_t max_lens = 1;
+  for (size_t i = 0; i < n; i += stride) {
+    data.push_back(positions[i].x);
+    data.push_back(positions[i].y);
+    data.push_back(float(lens_counts[i]));
+    max_lens = std::max(max_lens, lens_counts[i]);
+  }
+  samples_count_ = int(data.size() / 3);
+  samples_log_max_ = std::log(float(max_lens));
+  gl.BindBuffer(GL_ARRAY_BUFFER, samples_vbo_);
+  gl.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(data.size() * sizeof(float)), data.data(), GL_STATIC_DRAW);
+  gl.BindBuffer(GL_ARRAY_BUFFER, 0);
+}
+
+void GlImage::draw_samples(const ImageViewport& viewport, int window_width, int window_height) {
+  if (samples_count_ == 0) return;
+  quad_state();
+  gl.Viewport(0, 0, window_width, window_height);
+  gl.Enable(GL_PROGRAM_POINT_SIZE);
+  gl.UseProgram(samples_program_);
+  gl.Uniform4f(u_samples_viewport_, viewport.offset.x, viewport.offset.y, viewport.zoom, 0.0f);
+  gl.Uniform2f(u_samples_window_, float(window_width), float(window_height));
+  gl.Uniform1f(u_samples_log_max_, samples_log_max_);
+  // Points grow with the zoom so that they stay visible and do not cover one another.
+  gl.Uniform1f(u_samples_size_, std::clamp(viewport.zoom * 0.6f, 1.0f, 6.0f));
+  gl.ActiveTexture(GL_TEXTURE0);
+  gl.BindTexture(GL_TEXTURE_2D, colormap_);
+  gl.Uniform1i(u_samples_colormap_, 0);
+  gl.BindVertexArray(samples_vao_);
+  gl.DrawArrays(GL_POINTS, 0, samples_count_);
+  gl.BindVertexArray(0);
+  gl.Disable(GL_PROGRAM_POINT_SIZE);
 }
 
 void GlImage::upload(const std::string& name, const Image& image) {

@@ -61,6 +61,12 @@ class GlImage {
   // 256x1 RGBA8 texture of false_colour(), for legends (ImGui::Image).
   unsigned colormap_texture() const { return colormap_; }
 
+  // The sample overlay: points at image positions coloured by lens count (log scale from 1
+  // to the largest). At most kMaxOverlayPoints are kept, evenly strided.
+  static constexpr size_t kMaxOverlayPoints = 400000;
+  void upload_samples(const std::vector<glm::vec2>& positions, const std::vector<uint32_t>& lens_counts);
+  void draw_samples(const ImageViewport& viewport, int window_width, int window_height);
+
  private:
   struct Layer {
     unsigned texture = 0;
@@ -70,7 +76,12 @@ class GlImage {
   // Brings the display texture up to date with the layer and settings; false if no layer.
   bool update_display(const DrawSettings& settings);
 
-  unsigned program_ = 0, present_program_ = 0;
+  unsigned program_ = 0, present_program_ = 0, samples_program_ = 0;
+  unsigned samples_vao_ = 0, samples_vbo_ = 0;
+  int samples_count_ = 0;
+  float samples_log_max_ = 0.0f;
+  int u_samples_viewport_ = -1, u_samples_window_ = -1, u_samples_log_max_ = -1, u_samples_size_ = -1,
+      u_samples_colormap_ = -1;
   unsigned vao_ = 0;
   unsigned colormap_ = 0;
   std::map<std::string, Layer> layers_;

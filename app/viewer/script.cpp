@@ -54,6 +54,7 @@ constexpr SetRule kSetRules[] = {
     {"seed", true, 0, 2e9, "a seed >= 0"},
     {"exposure", false, -40, 40, "an exposure of -40 to 40 EV"},
     {"target-error", false, 1e-6, 1e9, "a target relative error > 0 (method fourier)"},
+    {"overlay", true, 0, 1, "0 or 1 (the sample overlay off or on)"},
 };
 
 ParsedLine bad(std::string why) { return ParsedLine{std::nullopt, std::move(why)}; }

@@ -227,6 +227,9 @@ PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s
     } else {
       map_legend(view, s);
     }
+    ImGui::Checkbox("sample overlay", &c.sample_overlay);
+    tip("Method fourier: every image sample as a point on the view, coloured by its lens samples\n"
+        "(false colour, log scale from 1 to the most any sample has). Zoom in to tell them apart.");
     a.fit = ImGui::Button("Fit");
     tip("Zoom so the whole image fits the window.");
     ImGui::SameLine();

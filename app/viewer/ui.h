@@ -28,6 +28,7 @@ struct ViewerControls {
   int view = 0;  // index into kViews
   float exposure_ev = 0.0f;
   bool tonemap = false;
+  bool sample_overlay = false;  // fourier: the image samples as points, coloured by lens count
 };
 
 // Editable text fields (ImGui edits fixed buffers in place).

@@ -317,6 +317,8 @@ std::string ViewerApp::set_parameter(const std::string& key, double value) {
     controls_.exposure_ev = v;
   } else if (key == "target-error") {
     controls_.target_error = v;
+  } else if (key == "overlay") {
+    controls_.sample_overlay = value != 0.0;
   } else {
     return "unknown parameter '" + key + "'";
   }
@@ -371,7 +373,15 @@ std::string ViewerApp::save_png(const std::string& path) {
 
 void ViewerApp::draw(int window_width, int window_height) {
   upload_current_layer();
-  if (shown_) image_.draw(draw_settings(), viewport_, window_width, window_height);
+  if (!shown_) return;
+  image_.draw(draw_settings(), viewport_, window_width, window_height);
+  if (controls_.sample_overlay && shown_->sample_positions && shown_->sample_lens_counts) {
+    if (overlay_serial_ != shown_serial_) {
+      image_.upload_samples(*shown_->sample_positions, *shown_->sample_lens_counts);
+      overlay_serial_ = shown_serial_;
+    }
+    image_.draw_samples(viewport_, window_width, window_height);
+  }
 }
 
 void ViewerApp::after_draw(int framebuffer_width, int framebuffer_height) {

@@ -111,6 +111,7 @@ class ViewerApp final : public ScriptHost {
   std::shared_ptr<const Snapshot> shown_;
   uint64_t shown_serial_ = 0;                     // counts snapshots taken
   std::map<std::string, uint64_t> uploaded_;      // layer -> serial of the snapshot on the GPU
+  uint64_t overlay_serial_ = 0;                   // serial of the samples on the GPU
   struct Write {
     std::string path;
     int script_line = 0;
