@@ -5,6 +5,7 @@
 #include <cmath>
 #include <vector>
 #include <cstdio>
+#include <ctime>
 #include <string>
 
 #include "core/analysis.h"
@@ -19,6 +20,24 @@ double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v[v.size() / 2];
+}
+
+// CPU seconds of the whole process (all threads): the machine is shared, and unlike wall time
+// this barely moves with what else runs.
+double process_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+// One-minute load average, -1 if unknown.
+double load_average() {
+  double load = -1.0;
+  if (std::FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf", &load) != 1) load = -1.0;
+    std::fclose(f);
+  }
+  return load;
 }
 }  // namespace
 
@@ -42,12 +61,22 @@ void bench_analysis(const std::string& scene_path, int grid) {
   const auto t_cold = Clock::now();
   AnalysisMaps maps = analyze(*context, cam.camera, params, cache);
   const double cold = since(t_cold);
-  std::vector<double> warm;
-  for (int i = 0; i < 5; ++i) {
+  std::vector<double> warm, warm_cpu;
+  // Per stage, the median over the calls of its wall and CPU seconds.
+  std::vector<std::vector<double>> stage_wall, stage_cpu;
+  const double load_before = load_average();
+  for (int i = 0; i < 7; ++i) {
     const auto t0 = Clock::now();
+    const double c0 = process_cpu_seconds();
     maps = analyze(*context, cam.camera, params, cache);
+    warm_cpu.push_back(process_cpu_seconds() - c0);
     warm.push_back(since(t0));
+    stage_wall.resize(maps.stages.size());
+    stage_cpu.resize(maps.stage_cpu_seconds.size());
+    for (size_t s = 0; s < maps.stages.size(); ++s) stage_wall[s].push_back(maps.stages[s].seconds);
+    for (size_t s = 0; s < maps.stage_cpu_seconds.size(); ++s) stage_cpu[s].push_back(maps.stage_cpu_seconds[s].seconds);
   }
+  const double load_after = load_average();
   std::vector<double> pinhole;
   Camera pin = cam.camera;
   pin.aperture_radius = 0.0f;
@@ -63,20 +92,21 @@ void bench_analysis(const std::string& scene_path, int grid) {
   }
   const double px = 1280.0 * 720.0;
   const double maps_bytes = double(analysis_layers(maps).size()) * 4.0;  // float per pixel per layer
-  const double cells = std::ceil(1280.0 / params.grid) * std::ceil(720.0 / params.grid);
-  // Transient per cell: the visible point (~96 B), occlusion grid (~40 B), spectra outputs (8 B),
-  // splat outputs (16 B).
-  const double transient = cells * (96.0 + 40.0 + 8.0 + 16.0) / px;
   std::printf("analysis, %s at 1280x720, grid %d, %d spectrum samples, all cores:\n", scene_path.c_str(), params.grid,
               params.spectrum_samples);
-  std::printf("  first call (texture pyramids built): %.1f ms; later calls (median of 5): %.1f ms (target 33 ms)\n",
-              cold * 1e3, median(warm) * 1e3);
-  std::printf("  stages of the last call:");
-  for (const StageTime& s : maps.stages) std::printf(" %s %.1f ms", s.name.c_str(), s.seconds * 1e3);
-  std::printf("\n  one-sample-per-pixel pinhole render (median of 3): %.1f ms; analysis / render = %.2f (target <= 1)\n",
+  std::printf("  first call (texture pyramids built): %.1f ms; later calls (median of 7): %.1f ms wall (target 33 ms), "
+              "%.1f ms process CPU; load average %.2f before, %.2f after\n",
+              cold * 1e3, median(warm) * 1e3, median(warm_cpu) * 1e3, load_before, load_after);
+  std::printf("  stages (median of 7), wall / CPU ms:");
+  for (size_t s = 0; s < maps.stages.size() && s < stage_wall.size(); ++s)
+    std::printf(" %s %.1f / %.1f", maps.stages[s].name.c_str(), median(stage_wall[s]) * 1e3,
+                s < stage_cpu.size() ? median(stage_cpu[s]) * 1e3 : 0.0);
+  std::printf("\n  rays: %llu (depth map %.0f, shadow %.0f)\n", (unsigned long long)maps.analysis_rays, px,
+              double(maps.analysis_rays) - px);
+  std::printf("  one-sample-per-pixel pinhole render (median of 3): %.1f ms; analysis / render = %.2f (target <= 1)\n",
               median(pinhole) * 1e3, median(warm) / median(pinhole));
-  std::printf("  memory: maps %.0f B/pixel (7 float layers), transient grid data about %.1f B/pixel (budget 64)\n", maps_bytes,
-              transient);
+  std::printf("  memory: maps %.0f B/pixel (7 float layers), transient %.1f B/pixel measured (budget 64)\n", maps_bytes,
+              double(maps.transient_bytes) / px);
 }
 
 }  // namespace fdof::bench

@@ -55,6 +55,13 @@ void bench_scene(const std::string& path, int reference_spp, float target_error)
   FourierParams fp;
   fp.analysis.target_error = target_error;
   fp.bounces = 0;
+  // The first full image: the analysis, the first pass and its reconstruction.
+  double first_image = 0.0;
+  {
+    FourierRender first(*context, camera, fp);
+    first.run_pass();
+    first_image = first.result().stats.total_seconds;
+  }
   FourierRender render(*context, camera, fp);
   render.run();
   const RenderResult f = render.result();
@@ -78,6 +85,8 @@ void bench_scene(const std::string& path, int reference_spp, float target_error)
               name.c_str(), double(target_error), f_err, (unsigned long long)fs.image_samples, double(fs.rays.camera),
               fs.total_seconds, fs.stage_seconds("analysis"), fs.stage_seconds("placement"), fs.stage_seconds("trace"),
               fs.stage_seconds("reconstruction"));
+  std::printf("%-10s first full image after %.3f s (analysis, first pass at E %.2g, reconstruction)\n", name.c_str(),
+              first_image, double(fp.first_pass_error));
   std::printf("%-10s stratified to the same relMSE: %.3g primary rays, %.2f s%s\n", name.c_str(), s.rays, s.seconds,
               curve.back().relmse > f_err ? " (extrapolated)" : "");
   std::printf("%-10s speedup: %.2fx in primary rays, %.2fx in wall-clock time (reference %d spp)\n", name.c_str(),

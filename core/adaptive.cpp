@@ -151,13 +151,14 @@ bool FourierRender::finished() const {
   if (!budgeted) return false;
   if (params_.ray_budget > 0 && stats_.rays.camera + plan.primary_rays > params_.ray_budget) return true;
   if (params_.time_budget > 0.0) {
-    // Predict the next pass's time from this render's own cost per primary ray.
-    const double trace = stats_.stage_seconds("trace") + stats_.stage_seconds("placement");
-    const double per_ray = trace / double(std::max<uint64_t>(stats_.rays.camera, 1));
+    // Predict the next pass's time from this render's own cost per primary ray, plus the
+    // placement, which costs about the same every pass whatever its rays.
+    const double per_ray = stats_.stage_seconds("trace") / double(std::max<uint64_t>(stats_.rays.camera, 1));
+    const double placement = stats_.stage_seconds("placement") / double(passes_.size());
     // The final reconstruction too: about a microsecond per pixel until one has been timed.
     const double reconstruction = image_pass_ >= 0 ? stats_.stage_seconds("reconstruction") / double(image_pass_ + 1)
                                                    : 1e-6 * double(maps_.width) * double(maps_.height);
-    const double predicted = per_ray * double(plan.primary_rays) + reconstruction;
+    const double predicted = per_ray * double(plan.primary_rays) + placement + reconstruction;
     if (stats_.total_seconds + predicted > params_.time_budget) return true;
   }
   return false;

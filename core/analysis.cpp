@@ -1,11 +1,15 @@
 #include "core/analysis.h"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <cstring>
+#include <ctime>
 
 #include "core/aperture_spectrum.h"
 #include "core/material.h"
@@ -18,6 +22,11 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double process_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
 constexpr float kPi = 3.14159265358979f;
 // Angular bandwidth of a Lambertian reflector: the clamped cosine's spectrum lies within about one
@@ -26,6 +35,8 @@ constexpr float kDiffuseAngularBandwidth = 1.0f;  // cycles per radian
 // Relative energy of the slow variation of diffuse shading over a surface.
 constexpr float kShadingContrast2 = 0.01f;
 constexpr int kMaxLightPoints = 4;
+constexpr int kMaxSpectrumSamples = 1024;
+constexpr int kBins = 64;  // of the 98th-percentile search: 16 octaves below b_max
 
 // A light as seen by the illumination stage: a point (or a direction) and its size.
 struct LightPoint {
@@ -36,6 +47,24 @@ struct LightPoint {
   bool area = false;
   glm::vec3 normal{0.0f};     // area lights: emitting side
   int mesh = -1;              // area lights: the emitting mesh (it does not light itself)
+  // Spot cone and range window, as the renderer's lights apply them (KHR_lights_punctual).
+  bool spot = false;
+  glm::vec3 spot_direction{0.0f};  // the direction the light travels
+  float cos_inner = 1.0f, cos_outer = -1.0f;
+  float range = 0.0f;              // metres, 0 = infinite
+  float falloff(glm::vec3 to_surface, float distance) const {
+    float f = 1.0f;
+    if (spot) {
+      const float t = std::clamp((glm::dot(spot_direction, to_surface) - cos_outer) / std::max(cos_inner - cos_outer, 1e-4f), 0.0f, 1.0f);
+      f = t * t;
+    }
+    if (range > 0.0f) {
+      const float r = distance / range;
+      const float wr = std::clamp(1.0f - r * r * r * r, 0.0f, 1.0f);
+      f *= wr * wr;
+    }
+    return f;
+  }
 };
 
 std::vector<LightPoint> collect_light_points(const Scene& scene, const LightSet& lights) {
@@ -45,6 +74,13 @@ std::vector<LightPoint> collect_light_points(const Scene& scene, const LightSet&
     p.directional = l.type == LightType::directional;
     p.position = p.directional ? -l.direction : l.position;
     p.radiant = l.color * l.intensity;
+    if (!p.directional) {
+      p.spot = l.type == LightType::spot;
+      p.spot_direction = l.direction;
+      p.cos_inner = std::cos(l.inner_cone_angle);
+      p.cos_outer = std::cos(l.outer_cone_angle);
+      p.range = l.range;
+    }
     all.push_back({luminance(p.radiant) * (p.directional ? 100.0f : 1.0f), p});
   }
   // Emissive meshes as one light each, at their area-weighted centroid.
@@ -140,60 +176,228 @@ float mesh_curvature(const Mesh& mesh, glm::uvec3 tri) {
   return std::isfinite(k) ? k : 0.0f;
 }
 
+// A small inline generator (PCG32's output on a 64-bit LCG): the spectra loop draws about a
+// hundred numbers per cell, and an out-of-line call per number cost more than the arithmetic.
+// v^(2/3) for v >= 0 (the lens sample count's sigma^(4/3) of a variance), per pixel and without a
+// division: v times v^(-1/3), the inverse cube root from a bit-level first guess and two
+// Newton steps (relative error below 1e-5 over 1e-30 to 1e30).
+inline float pow_two_thirds(float v) {
+  if (!(v > 0.0f)) return 0.0f;
+  if (!(v < 1e30f)) return std::pow(v, 2.0f / 3.0f);
+  uint32_t bits;
+  std::memcpy(&bits, &v, 4);
+  bits = 0x54a2fa8cu - bits / 3u;
+  float r;
+  std::memcpy(&r, &bits, 4);
+  for (int i = 0; i < 2; ++i) r = r * (4.0f - v * r * r * r) * (1.0f / 3.0f);
+  return v * r;
+}
+
 struct Sampler {
-  Rng rng;
-  float uniform() { return rng.next_float(); }
+  uint64_t state;
+  explicit Sampler(uint64_t seed) : state(seed * 6364136223846793005ULL + 1442695040888963407ULL) {}
+  float uniform() {
+    const uint64_t old = state;
+    state = old * 6364136223846793005ULL + 1442695040888963407ULL;
+    const uint32_t xorshifted = uint32_t(((old >> 18u) ^ old) >> 27u);
+    const uint32_t rot = uint32_t(old >> 59u);
+    const uint32_t r = (xorshifted >> rot) | (xorshifted << ((32u - rot) & 31u));
+    return float(r >> 8) * (1.0f / 16777216.0f);
+  }
   float symmetric(float bound) { return (2.0f * uniform() - 1.0f) * bound; }
-  // |nu| log-uniform in [lo, hi] with a random sign: the 1/|nu| spectrum of an edge.
-  float edge(float lo, float hi) {
-    const float m = lo * std::pow(hi / lo, uniform());
+  // |nu| log-uniform in [1e-3 hi, hi] with a random sign: the 1/|nu| spectrum of an edge.
+  float edge(float hi) {
+    const float m = hi * std::exp2(-9.9657843f * uniform());  // 2^-9.97 = 1e-3
     return uniform() < 0.5f ? -m : m;
   }
 };
 
+// log2 of a positive finite float from its exponent and a quartic in the mantissa (error below
+// 3e-4): the tables below index with it, several times per cell.
+inline float fast_log2(float v) {
+  uint32_t bits;
+  std::memcpy(&bits, &v, 4);
+  const float e = float(int((bits >> 23) & 0xffu) - 127);
+  bits = (bits & 0x007fffffu) | 0x3f800000u;
+  float m;
+  std::memcpy(&m, &bits, 4);  // in [1, 2)
+  return e + (-2.4968461f + (4.0285482f + (-2.0812144f + (0.62887372f - 0.079158177f * m) * m) * m) * m);
+}
+
 // |a_hat|^2 tabulated over x = pi A |u| (and, for a polygon, over the direction): the spectra loop
-// calls it for every sample.
+// calls it for every sample, in single precision.
 class ApertureTable {
  public:
-  explicit ApertureTable(const ApertureSpectrum& a) : a_(a) {
+  explicit ApertureTable(const ApertureSpectrum& a) {
     if (!(a.diameter > 0.0)) return;
     angles_ = a.blades ? 32 : 1;
-    table_.resize(size_t(angles_) * kSteps);
+    table_.resize(size_t(angles_) * kSteps + 1);
     for (int j = 0; j < angles_; ++j)
       for (int i = 0; i < kSteps; ++i) {
         const double x = kMaxX * double(i) / double(kSteps - 1);
         table_[size_t(j) * kSteps + i] = float(aperture_power(a, x / (M_PI * a.diameter), M_PI * (j + 0.5) / angles_));
       }
+    x_per_u_ = float(M_PI * a.diameter);
+    steps_per_u_ = float(M_PI * a.diameter * double(kSteps - 1) / kMaxX);
   }
+  bool polygon() const { return angles_ > 1; }
   // u: cycles per metre; angle01: the direction as a fraction of a half turn (the power is even in u).
   float power(float u, float angle01) const {
     if (table_.empty()) return 1.0f;
-    const double x = M_PI * a_.diameter * std::abs(double(u));
-    if (x >= kMaxX) {
+    const float f = std::abs(u) * steps_per_u_;
+    if (!(f < float(kSteps - 1))) {
       // Far tail: the jinc^2 envelope 32 / (pi x^3).
-      return float(32.0 / (M_PI * x * x * x));
+      const float x = std::abs(u) * x_per_u_;
+      return x < 3e12f ? float(32.0 / M_PI) / (x * x * x) : 0.0f;
     }
-    const double f = x / kMaxX * (kSteps - 1);
-    const int i = std::min(int(f), kSteps - 2);
-    const int j = std::min(int(angle01 * float(angles_)), angles_ - 1);
+    const int i = int(f);
+    const int j = angles_ > 1 ? std::min(int(angle01 * float(angles_)), angles_ - 1) : 0;
     const float* row = &table_[size_t(j) * kSteps];
-    const float t = float(f - i);
+    const float t = f - float(i);
     return row[i] + (row[i + 1] - row[i]) * t;
   }
 
  private:
   static constexpr int kSteps = 2048;
   static constexpr double kMaxX = 64.0;
-  ApertureSpectrum a_;
   int angles_ = 0;
+  float x_per_u_ = 0.0f, steps_per_u_ = 0.0f;
   std::vector<float> table_;
+};
+
+}  // namespace
+
+// The share of an edge's variance the aperture removes, in closed form over a tabulated
+// integral: a step's power falls as 1/nu^2, so over [lo, hi] (x = pi A |u| units) the mean of
+// 1 - |a_hat|^2 is (H(lo) - H(hi)) / (1/lo - 1/hi), H(t) the integral of (1 - |a_hat(s)|^2) / s^2
+// from t to infinity (averaged over the blade directions for a polygon).
+class EdgeTable {
+ public:
+  EdgeTable(const ApertureTable& table, float diameter) {
+    if (!(diameter > 0.0f)) return;
+    x_per_u_ = float(M_PI) * diameter;
+    // H on a log grid, integrated from the top down (the tail past kTop is 1 / t).
+    h_.resize(kSize);
+    double acc = 1.0 / double(kTop);
+    auto integrand = [&](double x) {
+      double p = 0.0;
+      for (int j = 0; j < 8; ++j) p += table.power(float(x / x_per_u_), (j + 0.5f) / 8.0f);
+      return (1.0 - p / 8.0) / (x * x);
+    };
+    h_[kSize - 1] = float(acc);
+    for (int i = kSize - 2; i >= 0; --i) {
+      const double x0 = at(i), x1 = at(i + 1);
+      // Simpson over the log-spaced step.
+      acc += (x1 - x0) / 6.0 * (integrand(x0) + 4.0 * integrand(0.5 * (x0 + x1)) + integrand(x1));
+      h_[size_t(i)] = float(acc);
+    }
+    h0_ = float(acc);
+  }
+  // lo, hi: the edge's band in cycles per metre; u_per_nu: aperture cycles per metre per cycle.
+  float removed(float lo, float hi, float u_per_nu) const {
+    if (h_.empty() || !(hi > lo) || !(lo > 0.0f)) return 0.0f;
+    const float s = std::abs(u_per_nu) * x_per_u_;
+    const float t_lo = s * lo, t_hi = s * hi;
+    if (!(t_lo > 0.0f)) return 0.0f;
+    const float r = (h(t_lo) - h(t_hi)) / (1.0f / t_lo - 1.0f / t_hi);
+    return std::clamp(r, 0.0f, 1.0f);
+  }
+
+ private:
+  static constexpr int kSize = 512;
+  static constexpr double kBottom = 1e-4, kTop = 1e5;
+  static double at(int i) { return kBottom * std::pow(kTop / kBottom, double(i) / double(kSize - 1)); }
+  float h(float t) const {
+    if (t >= float(kTop)) return 1.0f / t;
+    // Below the grid 1 - |a_hat|^2 ~ t^2 / 8, so H is flat there to first order.
+    if (t <= float(kBottom)) return h0_;
+    const float f = std::max(0.0f, fast_log2(t / float(kBottom)) * float((kSize - 1) / std::log2(kTop / kBottom)));
+    const int i = std::min(int(f), kSize - 2);
+    const float w = f - float(i);
+    return h_[size_t(i)] + (h_[size_t(i) + 1] - h_[size_t(i)]) * w;
+  }
+  float x_per_u_ = 0.0f, h0_ = 0.0f;
+  std::vector<float> h_;
+};
+
+// The share of a band's energy the aperture removes when its frequencies are spread uniformly:
+// over |x| in [lo, hi] (x = pi A |u|) the mean of 1 - |a_hat|^2 is (C(hi) - C(lo)) / (hi - lo),
+// C(t) the integral of 1 - |a_hat(s)|^2 from 0 to t (averaged over the blade directions).
+class UniformTable {
+ public:
+  UniformTable(const ApertureTable& table, float diameter) {
+    if (!(diameter > 0.0f)) return;
+    x_per_u_ = float(M_PI) * diameter;
+    auto integrand = [&](double x) {
+      double p = 0.0;
+      for (int j = 0; j < 8; ++j) p += table.power(float(x / x_per_u_), (j + 0.5f) / 8.0f);
+      return 1.0 - p / 8.0;
+    };
+    c_.resize(kSize);
+    // Below the grid 1 - |a_hat|^2 ~ x^2 / 4: C = t^3 / 12.
+    double acc = kBottom * kBottom * kBottom / 12.0;
+    c_[0] = float(acc);
+    for (int i = 1; i < kSize; ++i) {
+      const double x0 = at(i - 1), x1 = at(i);
+      acc += (x1 - x0) / 6.0 * (integrand(x0) + 4.0 * integrand(0.5 * (x0 + x1)) + integrand(x1));
+      c_[size_t(i)] = float(acc);
+    }
+  }
+  // The band |u| in [lo, hi], cycles per metre across the aperture.
+  float removed(float lo, float hi) const {
+    if (c_.empty()) return 0.0f;
+    const float t_lo = std::abs(lo) * x_per_u_, t_hi = std::abs(hi) * x_per_u_;
+    if (!(t_hi > t_lo)) {
+      // A single frequency.
+      const float t = std::max(t_lo, t_hi);
+      const float d = std::max(t * 1e-3f, 1e-6f);
+      return std::clamp((c(t + d) - c(std::max(t - d, 0.0f))) / (t + d - std::max(t - d, 0.0f)), 0.0f, 1.0f);
+    }
+    return std::clamp((c(t_hi) - c(t_lo)) / (t_hi - t_lo), 0.0f, 1.0f);
+  }
+
+ private:
+  static constexpr int kSize = 512;
+  static constexpr double kBottom = 1e-3, kTop = 1e4;
+  static double at(int i) { return kBottom * std::pow(kTop / kBottom, double(i) / double(kSize - 1)); }
+  float c(float t) const {
+    if (t <= float(kBottom)) return t * t * t / 12.0f;
+    if (t >= float(kTop)) return c_.back() + (t - float(kTop));  // past the grid the aperture removes all
+    const float f = std::max(0.0f, fast_log2(t / float(kBottom)) * float((kSize - 1) / std::log2(kTop / kBottom)));
+    const int i = std::min(int(f), kSize - 2);
+    const float w = f - float(i);
+    return c_[size_t(i)] + (c_[size_t(i) + 1] - c_[size_t(i)]) * w;
+  }
+  float x_per_u_ = 0.0f;
+  std::vector<float> c_;
+};
+
+namespace {
+
+// A cell's analysis ray: the depth map's ray through the cell's centre pixel, and its hit.
+struct CellRay {
+  Hit hit;
+  glm::vec3 direction{0.0f};
+};
+
+// A cell's shadow rays, set up by the shading and traced in two passes.
+struct ShadowQuery {
+  glm::vec3 origin{0.0f};
+  glm::vec3 wi[kMaxLightPoints];
+  float tmax[kMaxLightPoints] = {};
+  uint8_t wanted = 0;  // bit j: light j faces the point and can be blocked
 };
 
 }  // namespace
 
 struct AnalysisCacheData {
   const Scene* scene = nullptr;
-  std::vector<TextureBandwidth> textures;
+  std::vector<TextureBandwidth> textures;  // built on the first call on a scene with textures
+  // Per-cell scratch, kept so that a later call reuses the memory instead of faulting in fresh
+  // pages (about 17 MB at 1280x720, grid 4). A cache serves one call at a time.
+  std::vector<CellRay> cell_rays;
+  std::vector<CellPoint> points;
+  std::vector<ShadowQuery> queries;
 };
 
 std::vector<std::pair<std::string, const Image*>> analysis_layers(const AnalysisMaps& m) {
@@ -211,7 +415,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   const Scene& scene = *context.scene;
   const int w = camera.width, h = camera.height;
   const int grid = std::clamp(params.grid, 1, 64);
-  const int n_s = std::clamp(params.spectrum_samples, 4, 1024);
+  const int n_s = std::clamp(params.spectrum_samples, 4, kMaxSpectrumSamples);
   const float n_s_max = std::clamp(params.max_image_spp, 1e-6f, 1e6f);
   const float rho_min = std::clamp(params.min_image_spp, 1e-9f, n_s_max);
   const float n_l_max = float(std::clamp(params.max_lens_spp, 1, 1 << 24));
@@ -224,33 +428,90 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   // Image angular frequencies past what N_s samples per pixel can represent are not worth telling apart.
   const float b_max = ppr * std::sqrt(n_s_max) * 0.5f * 2.0f;  // cycles per radian, with a factor 2 of margin
   tbb::task_arena arena(params.threads > 0 ? params.threads : tbb::task_arena::automatic);
+  const int cx_n = (w + grid - 1) / grid, cy_n = (h + grid - 1) / grid;
+  const size_t cells = size_t(cx_n) * size_t(cy_n);
+  // The pixel whose view ray is a cell's analysis ray: the one at the cell's centre (clamped to
+  // the image for the partial cells of the last row and column).
+  auto rep_x = [&](int cx) { return std::min(cx * grid + grid / 2, w - 1); };
+  auto rep_y = [&](int cy) { return std::min(cy * grid + grid / 2, h - 1); };
 
   AnalysisMaps maps;
   maps.width = w;
   maps.height = h;
-  auto stage = [&](const char* name, Clock::time_point t0) { maps.stages.push_back({name, seconds_since(t0)}); };
+  // Each stage's wall seconds, and the process CPU seconds it took (all threads, and anything
+  // else the process ran meanwhile): on a shared machine the CPU time is the steadier figure.
+  double cpu_mark = process_cpu_seconds();
+  auto stage = [&](const char* name, Clock::time_point t0) {
+    maps.stages.push_back({name, seconds_since(t0)});
+    const double now = process_cpu_seconds();
+    maps.stage_cpu_seconds.push_back({name, now - cpu_mark});
+    cpu_mark = now;
+  };
 
-  // Stage: the full-resolution depth map, in coherent packets.
+  // Stage: the full-resolution depth map in coherent 4x4 packets (the rays of render_depth_map,
+  // the same depths up to rounding), with the circles of confusion computed in the same pass, and each cell's
+  // analysis ray taken from it: the hit of the cell's centre pixel.
   auto t0 = Clock::now();
-  maps.depth = render_depth_map(context, camera, params.threads);
-  maps.analysis_rays += uint64_t(w) * uint64_t(h);
-  stage("depth", t0);
-
-  // Stage: circles of confusion (a lens only).
+  maps.depth = Image(w, h, 1, kMissDepth);
   maps.coc = Image(w, h, 1, 0.0f);
-  if (lens) {
-    t0 = Clock::now();
+  if (cache.data == nullptr || cache.data->scene != &scene) {
+    cache.data = std::make_shared<AnalysisCacheData>();
+    cache.data->scene = &scene;
+  }
+  std::vector<CellRay>& cell_rays = cache.data->cell_rays;
+  cell_rays.assign(cells, CellRay{});
+  {
+    const float miss_coc = lens ? aperture / z_f * ppr : 0.0f;  // seen nothing: the blur of a point at infinity
+    const float coc_scale = lens ? aperture * ppr / z_f : 0.0f;   // coc = A |z - z_f| / (z z_f) ppr
+    const int bands = (h + 3) / 4;
+    // Per column and row: the cell whose centre pixel it holds, or -1.
+    std::vector<int> rep_col(size_t(w), -1), rep_row(size_t(h), -1);
+    for (int cx = 0; cx < cx_n; ++cx) rep_col[size_t(rep_x(cx))] = cx;
+    for (int cy = 0; cy < cy_n; ++cy) rep_row[size_t(rep_y(cy))] = cy;
     arena.execute([&] {
-      tbb::parallel_for(0, h, [&](int y) {
-        for (size_t p = size_t(y) * w; p < size_t(y + 1) * w; ++p) {
-          const float z = maps.depth.pixels[p];
-          // Seen nothing: the blur of a point at infinity, A / z_f in radians.
-          maps.coc.pixels[p] = z < kMissDepth ? coc_diameter_pixels(camera, z) : aperture / z_f * ppr;
+      tbb::parallel_for(tbb::blocked_range<int>(0, bands, 1), [&](const tbb::blocked_range<int>& r) {
+        set_ftz_daz();
+        RayPacket16 packet;
+        Hit hits[16];
+        int px[16], py[16];
+        for (int band = r.begin(); band != r.end(); ++band) {
+          const int y0 = band * 4, y1 = std::min(h, y0 + 4);
+          for (int bx = 0; bx < w; bx += 4) {
+            int n = 0;
+            for (int y = y0; y < y1; ++y)
+              for (int x = bx; x < std::min(bx + 4, w); ++x) {
+                const float fx = (2.0f * (float(x) + 0.5f) / float(w) - 1.0f) * camera.tan_half_x;
+                const float fy = (1.0f - 2.0f * (float(y) + 0.5f) / float(h)) * camera.tan_half_y;
+                // Not normalised: the camera-space z of the direction is -1, so the hit's
+                // distance t is its view depth (the tracer does not need unit directions).
+                packet.origin[n] = camera.origin;
+                packet.direction[n] = camera.rotation * glm::vec3(fx, fy, -1.0f);
+                packet.tmin[n] = 0.0f;
+                px[n] = x;
+                py[n] = y;
+                ++n;
+              }
+            packet.active = n;
+            context.tracer->intersect16(packet, hits);
+            for (int i = 0; i < n; ++i) {
+              const size_t p = size_t(py[i]) * size_t(w) + size_t(px[i]);
+              float z = kMissDepth;
+              if (hits[i].valid()) z = std::isfinite(hits[i].t) ? std::max(hits[i].t, 0.0f) : kMissDepth;
+              maps.depth.pixels[p] = z;
+              if (lens) maps.coc.pixels[p] = z < kMissDepth ? (z > 0.0f ? coc_scale * std::abs(z - z_f) / z : 0.0f) : miss_coc;
+              if (rep_col[size_t(px[i])] >= 0 && rep_row[size_t(py[i])] >= 0) {
+                CellRay& cr = cell_rays[size_t(rep_row[size_t(py[i])]) * cx_n + size_t(rep_col[size_t(px[i])])];
+                cr.hit = hits[i];
+                cr.direction = glm::normalize(packet.direction[i]);
+              }
+            }
+          }
         }
       });
     });
-    stage("coc", t0);
   }
+  maps.analysis_rays += uint64_t(w) * uint64_t(h);
+  stage("depth", t0);
 
   // Stage: occluders from the depth map's discontinuities (skipped where none). With a pinhole
   // no ray is partly blocked, but the discontinuities still are silhouettes: edges that raise
@@ -258,14 +519,10 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   t0 = Clock::now();
   OcclusionGrid occ = find_occluders(maps.depth, camera, grid, params.threads);
   stage(lens ? "occlusion" : "edges", t0);
-  const int cx_n = occ.cells_x, cy_n = occ.cells_y;
-  const size_t cells = size_t(cx_n) * size_t(cy_n);
 
   // Stage: texture pyramids (only scenes with textures; cached across calls).
-  if (!scene.textures.empty() && (cache.data == nullptr || cache.data->scene != &scene)) {
+  if (!scene.textures.empty() && cache.data->textures.empty()) {
     t0 = Clock::now();
-    cache.data = std::make_shared<AnalysisCacheData>();
-    cache.data->scene = &scene;
     cache.data->textures.resize(scene.textures.size());
     arena.execute([&] {
       tbb::parallel_for(size_t(0), scene.textures.size(),
@@ -277,149 +534,204 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   // Stage: the visible point of each cell: material, curvature, texture, direct light and shadows.
   t0 = Clock::now();
   const std::vector<LightPoint> light_points = collect_light_points(scene, context.lights);
-  std::vector<CellPoint> points(cells);
+  const int n_lights = int(light_points.size());
+  std::vector<CellPoint>& points = cache.data->points;
+  points.assign(cells, CellPoint{});
   const RayTracer& tracer = *context.tracer;
-  Camera pinhole = camera;
-  pinhole.aperture_radius = 0.0f;
-  std::atomic<uint64_t> shadow_rays{0};
+  // The shadow rays go in two passes: first the cells on even rows and columns, then the others,
+  // which trace a light only where the even cells around them (same surface) disagree on its
+  // visibility, and otherwise take their visibility. Shadow edges are curves, so the second pass
+  // traces few rays; a shadow narrower than two cells can be missed (one cell could miss it too).
+  std::vector<ShadowQuery>& queries = cache.data->queries;
+  queries.assign(cells, ShadowQuery{});
   arena.execute([&] {
     tbb::parallel_for(0, cy_n, [&](int cy) {
       set_ftz_daz();
-      uint64_t local_shadow = 0;
-      for (int cx0 = 0; cx0 < cx_n; cx0 += 16) {
-        RayPacket16 packet;
-        Hit hits[16];
-        const int n = std::min(16, cx_n - cx0);
-        packet.active = n;
-        for (int i = 0; i < n; ++i) {
-          const float px = std::min(float(w), (float(cx0 + i) + 0.5f) * float(grid));
-          const float py = std::min(float(h), (float(cy) + 0.5f) * float(grid));
-          const Ray r = generate_camera_ray(pinhole, glm::vec2(px, py), glm::vec2(0.5f));
-          packet.origin[i] = r.origin;
-          packet.direction[i] = r.direction;
-          packet.tmin[i] = r.tmin;
+      for (int cx = 0; cx < cx_n; ++cx) {
+        const size_t c = size_t(cy) * cx_n + cx;
+        CellPoint& cp = points[c];
+        const Hit& hit = cell_rays[c].hit;
+        if (!hit.valid()) {
+          cp.radiance = luminance(scene.environment);
+          continue;
         }
-        tracer.intersect16(packet, hits);
-        for (int i = 0; i < n; ++i) {
-          CellPoint& cp = points[size_t(cy) * cx_n + cx0 + i];
-          const Hit& hit = hits[i];
-          if (!hit.valid()) {
-            cp.radiance = luminance(scene.environment);
-            continue;
+        const Mesh& mesh = scene.meshes[hit.mesh];
+        const glm::uvec3 tri = mesh.triangles[hit.triangle];
+        const Material& mat = scene.materials[mesh.material];
+        const float b0 = 1.0f - hit.b1 - hit.b2;
+        const glm::vec3 p = b0 * mesh.positions[tri.x] + hit.b1 * mesh.positions[tri.y] + hit.b2 * mesh.positions[tri.z];
+        glm::vec3 ng = glm::cross(mesh.positions[tri.y] - mesh.positions[tri.x], mesh.positions[tri.z] - mesh.positions[tri.x]);
+        const glm::vec3 dir = cell_rays[c].direction;
+        ng = glm::length(ng) > 0.0f ? glm::normalize(ng) : -dir;
+        if (glm::dot(ng, dir) > 0.0f) ng = -ng;
+        glm::vec3 ns = b0 * mesh.normals[tri.x] + hit.b1 * mesh.normals[tri.y] + hit.b2 * mesh.normals[tri.z];
+        ns = glm::length(ns) > 0.0f ? glm::normalize(ns) : ng;
+        if (glm::dot(ns, ng) < 0.0f) ns = -ns;
+        glm::vec2 uv(0.0f);
+        if (!mesh.uvs.empty()) uv = b0 * mesh.uvs[tri.x] + hit.b1 * mesh.uvs[tri.y] + hit.b2 * mesh.uvs[tri.z];
+        cp.hit = true;
+        cp.depth = std::max(view_depth(camera, p), 1e-30f);
+        cp.cos_view = std::max(std::abs(glm::dot(ns, dir)), 1e-3f);
+        cp.curvature = mesh_curvature(mesh, tri);
+        glm::vec3 base = mat.base_color;
+        float metallic = mat.metallic, roughness = mat.roughness;
+        // Texture: local bandwidth around uv over the cell's footprint, for every texture the
+        // material reads (base colour, metallic-roughness, normal, emission).
+        if (!cache.data->textures.empty()) {
+          const float footprint_m = float(grid) * cp.depth / ppr / cp.cos_view;  // metres on the surface
+          for (int tex : {mat.base_color_texture, mat.metallic_roughness_texture, mat.normal_texture, mat.emissive_texture}) {
+            if (tex < 0) continue;
+            const float tpm = texels_per_metre(mesh, tri, scene.textures[size_t(tex)]);
+            if (tpm <= 0.0f) continue;
+            const TextureBandwidth& tb = cache.data->textures[size_t(tex)];
+            const float footprint_texels = std::max(footprint_m * tpm, 1.0f);
+            cp.texture_bandwidth = std::max(cp.texture_bandwidth, local_texture_bandwidth(tb, uv, footprint_texels) * tpm);
+            cp.texture_contrast = std::max(cp.texture_contrast, local_texture_contrast(tb, uv, footprint_texels));
+            add_texture_octaves(tb, uv, tpm, cp.octave_energy, cp.octave_top);
           }
-          const Mesh& mesh = scene.meshes[hit.mesh];
-          const glm::uvec3 tri = mesh.triangles[hit.triangle];
-          const Material& mat = scene.materials[mesh.material];
-          const float b0 = 1.0f - hit.b1 - hit.b2;
-          const glm::vec3 p = b0 * mesh.positions[tri.x] + hit.b1 * mesh.positions[tri.y] + hit.b2 * mesh.positions[tri.z];
-          glm::vec3 ng = glm::cross(mesh.positions[tri.y] - mesh.positions[tri.x], mesh.positions[tri.z] - mesh.positions[tri.x]);
-          const glm::vec3 dir = packet.direction[i];
-          ng = glm::length(ng) > 0.0f ? glm::normalize(ng) : -dir;
-          if (glm::dot(ng, dir) > 0.0f) ng = -ng;
-          glm::vec3 ns = b0 * mesh.normals[tri.x] + hit.b1 * mesh.normals[tri.y] + hit.b2 * mesh.normals[tri.z];
-          ns = glm::length(ns) > 0.0f ? glm::normalize(ns) : ng;
-          if (glm::dot(ns, ng) < 0.0f) ns = -ns;
-          glm::vec2 uv(0.0f);
-          if (!mesh.uvs.empty()) uv = b0 * mesh.uvs[tri.x] + hit.b1 * mesh.uvs[tri.y] + hit.b2 * mesh.uvs[tri.z];
-          cp.hit = true;
-          cp.depth = std::max(view_depth(camera, p), 1e-30f);
-          cp.cos_view = std::max(std::abs(glm::dot(ns, dir)), 1e-3f);
-          cp.curvature = mesh_curvature(mesh, tri);
-          glm::vec3 base = mat.base_color;
-          float metallic = mat.metallic, roughness = mat.roughness;
-          // Texture: local bandwidth around uv over the cell's footprint, for every texture the
-          // material reads (base colour, metallic-roughness, normal, emission).
-          if (cache.data) {
-            const float footprint_m = float(grid) * cp.depth / ppr / cp.cos_view;  // metres on the surface
-            for (int tex : {mat.base_color_texture, mat.metallic_roughness_texture, mat.normal_texture, mat.emissive_texture}) {
-              if (tex < 0) continue;
-              const float tpm = texels_per_metre(mesh, tri, scene.textures[size_t(tex)]);
-              if (tpm <= 0.0f) continue;
-              const TextureBandwidth& tb = cache.data->textures[size_t(tex)];
-              const float footprint_texels = std::max(footprint_m * tpm, 1.0f);
-              cp.texture_bandwidth = std::max(cp.texture_bandwidth, local_texture_bandwidth(tb, uv, footprint_texels) * tpm);
-              cp.texture_contrast = std::max(cp.texture_contrast, local_texture_contrast(tb, uv, footprint_texels));
-              add_texture_octaves(tb, uv, tpm, cp.octave_energy, cp.octave_top);
-            }
-            if (mat.base_color_texture >= 0) base *= glm::vec3(eval_texture(scene.textures[size_t(mat.base_color_texture)], uv));
-            if (mat.metallic_roughness_texture >= 0) {
-              const glm::vec4 t = eval_texture(scene.textures[size_t(mat.metallic_roughness_texture)], uv);
-              roughness *= t.y;
-              metallic *= t.z;
-            }
+          if (mat.base_color_texture >= 0) base *= glm::vec3(eval_texture(scene.textures[size_t(mat.base_color_texture)], uv));
+          if (mat.metallic_roughness_texture >= 0) {
+            const glm::vec4 t = eval_texture(scene.textures[size_t(mat.metallic_roughness_texture)], uv);
+            roughness *= t.y;
+            metallic *= t.z;
           }
-          const Bsdf bsdf = make_bsdf(mat, base, metallic, roughness);
-          const float spec = luminance(bsdf.f0), diff = luminance(bsdf.diffuse);
-          cp.specular_share = spec + diff > 0.0f ? spec / (spec + diff) : 0.0f;
-          cp.alpha = bsdf.alpha;
-          // Direct light: each light point's unshadowed contribution and its visibility.
-          const ShadingFrame frame = make_frame(ns);
-          const glm::vec3 wo = -dir;
-          float radiance = luminance(eval_emission(scene, mat, uv)) + luminance(scene.environment) * (diff + spec);
-          const glm::vec3 origin = offset_ray_origin(p, ng, ng, tracer.min_offset());
-          for (size_t j = 0; j < light_points.size(); ++j) {
-            const LightPoint& lp = light_points[j];
-            if (lp.mesh == int(hit.mesh)) continue;
-            glm::vec3 wi;
-            float dist, scale;
-            if (lp.directional) {
-              wi = glm::normalize(lp.position);
-              dist = 3e38f;
-              scale = 1.0f;
-            } else {
-              const glm::vec3 d = lp.position - p;
-              dist = glm::length(d);
-              if (!(dist > 0.0f)) continue;
-              wi = d / dist;
-              scale = 1.0f / (dist * dist);
-              if (lp.area) scale *= std::max(0.0f, -glm::dot(lp.normal, wi));
-            }
-            cp.light_distance[j] = dist;
-            const float contrib = luminance(eval_bsdf_cos(bsdf, frame, wo, wi) * lp.radiant) * scale;
-            cp.light_contrib[j] = std::isfinite(contrib) ? contrib : 0.0f;
-            if (glm::dot(wi, ng) <= 0.0f) continue;
-            const float tmax = dist >= 3e38f ? 3e38f : dist * (1.0f - 1e-3f) - (lp.area ? 0.5f * lp.size * 1e-3f : 0.0f);
-            ++local_shadow;
-            // Only an area light's penumbra needs the blocker's distance.
-            bool blocked;
-            if (lp.size > 0.0f) {
-              const Hit blocker = tracer.intersect(origin, wi, 0.0f, tmax);
-              blocked = blocker.valid();
-              if (blocked) cp.shadow_distance[j] = blocker.t;
-            } else {
-              blocked = tracer.occluded(origin, wi, 0.0f, tmax);
-            }
-            if (!blocked) {
-              cp.visible |= uint8_t(1u << j);
-              radiance += cp.light_contrib[j];
-            }
+        }
+        const Bsdf bsdf = make_bsdf(mat, base, metallic, roughness);
+        const float spec = luminance(bsdf.f0), diff = luminance(bsdf.diffuse);
+        cp.specular_share = spec + diff > 0.0f ? spec / (spec + diff) : 0.0f;
+        cp.alpha = bsdf.alpha;
+        // Direct light: each light point's unshadowed contribution; the shadow rays come next.
+        const ShadingFrame frame = make_frame(ns);
+        const glm::vec3 wo = -dir;
+        cp.radiance = luminance(eval_emission(scene, mat, uv)) + luminance(scene.environment) * (diff + spec);
+        ShadowQuery& q = queries[c];
+        q.origin = offset_ray_origin(p, ng, ng, tracer.min_offset());
+        for (int j = 0; j < n_lights; ++j) {
+          const LightPoint& lp = light_points[size_t(j)];
+          if (lp.mesh == int(hit.mesh)) continue;
+          glm::vec3 wi;
+          float dist, scale;
+          if (lp.directional) {
+            wi = glm::normalize(lp.position);
+            dist = 3e38f;
+            scale = 1.0f;
+          } else {
+            const glm::vec3 d = lp.position - p;
+            dist = glm::length(d);
+            if (!(dist > 0.0f)) continue;
+            wi = d / dist;
+            scale = 1.0f / (dist * dist);
+            if (lp.area) scale *= std::max(0.0f, -glm::dot(lp.normal, wi));
+            else scale *= lp.falloff(-wi, dist);
+            if (!(scale > 0.0f)) continue;  // outside the spot's cone or the light's range: no light, no shadow
           }
-          cp.radiance = std::isfinite(radiance) ? radiance : 0.0f;
+          cp.light_distance[j] = dist;
+          const float contrib = luminance(eval_bsdf_cos(bsdf, frame, wo, wi) * lp.radiant) * scale;
+          cp.light_contrib[j] = std::isfinite(contrib) ? contrib : 0.0f;
+          if (glm::dot(wi, ng) <= 0.0f) continue;
+          q.wi[j] = wi;
+          q.tmax[j] = dist >= 3e38f ? 3e38f : dist * (1.0f - 1e-3f) - (lp.area ? 0.5f * lp.size * 1e-3f : 0.0f);
+          q.wanted |= uint8_t(1u << j);
         }
       }
-      shadow_rays += local_shadow;
     });
   });
-  maps.analysis_rays += cells + shadow_rays.load();
+  std::atomic<uint64_t> shadow_rays{0};
+  auto trace_shadow = [&](size_t c, int j) {
+    const ShadowQuery& q = queries[c];
+    CellPoint& cp = points[c];
+    // Only an area light's penumbra needs the blocker's distance.
+    bool blocked;
+    if (light_points[size_t(j)].size > 0.0f) {
+      const Hit blocker = tracer.intersect(q.origin, q.wi[j], 0.0f, q.tmax[j]);
+      blocked = blocker.valid();
+      if (blocked) cp.shadow_distance[j] = blocker.t;
+    } else {
+      blocked = tracer.occluded(q.origin, q.wi[j], 0.0f, q.tmax[j]);
+    }
+    if (!blocked) cp.visible |= uint8_t(1u << j);
+  };
+  if (n_lights > 0) {
+    for (int pass = 0; pass < 2; ++pass) {
+      arena.execute([&] {
+        tbb::parallel_for(0, cy_n, [&](int cy) {
+          set_ftz_daz();
+          uint64_t local = 0;
+          for (int cx = 0; cx < cx_n; ++cx) {
+            const bool even = (cx % 2 == 0) && (cy % 2 == 0);
+            if (even != (pass == 0)) continue;
+            const size_t c = size_t(cy) * cx_n + cx;
+            const ShadowQuery& q = queries[c];
+            if (q.wanted == 0) continue;
+            // The even cells around this one: 2 along a row or column, 4 diagonally.
+            size_t around[4];
+            int na = 0;
+            for (int ny = cy - (cy % 2); ny <= cy + (cy % 2); ny += 2)
+              for (int nx = cx - (cx % 2); nx <= cx + (cx % 2); nx += 2)
+                if (pass == 1 && nx < cx_n && ny < cy_n) around[na++] = size_t(ny) * cx_n + nx;
+            const float z = points[c].depth;
+            bool coherent = pass == 1 && na > 0;
+            for (int i = 0; i < na && coherent; ++i) {
+              const CellPoint& e = points[around[i]];
+              coherent = e.hit && std::abs(e.depth - z) <= kDepthJump * z;
+            }
+            for (int j = 0; j < n_lights; ++j) {
+              const uint8_t bit = uint8_t(1u << j);
+              if (!(q.wanted & bit)) continue;
+              bool agree = coherent;
+              for (int i = 0; i < na && agree; ++i) {
+                const ShadowQuery& eq = queries[around[i]];
+                agree = (eq.wanted & bit) && ((points[around[i]].visible ^ points[around[0]].visible) & bit) == 0;
+              }
+              if (agree) {
+                CellPoint& cp = points[c];
+                cp.visible |= uint8_t(points[around[0]].visible & bit);
+                cp.shadow_distance[j] = points[around[0]].shadow_distance[j];
+              } else {
+                trace_shadow(c, j);
+                ++local;
+              }
+            }
+          }
+          shadow_rays += local;
+        });
+      });
+    }
+  }
+  for (size_t c = 0; c < cells; ++c) {
+    CellPoint& cp = points[c];
+    if (!cp.hit) continue;
+    float radiance = cp.radiance;
+    for (int j = 0; j < n_lights; ++j)
+      if (cp.visible & (1u << j)) radiance += cp.light_contrib[j];
+    cp.radiance = std::isfinite(radiance) ? radiance : 0.0f;
+  }
+  maps.analysis_rays += shadow_rays.load();
   stage(light_points.empty() ? "visible-points" : "illumination", t0);
 
   // Stage: spectra. Each cell draws n_s frequency samples (omega_s cycles/m across the ray,
   // omega_a cycles/rad) from its local light field, carries them to the lens (shear, occluders),
-  // and, with a lens, lets the aperture reject them; then the 98th percentile of the surviving
-  // angular frequencies is the image bandwidth and the energy the aperture removes is the
+  // and, with a lens, weights them by the aperture's transfer; then the 98th percentile of the
+  // kept angular frequencies is the image bandwidth and the energy the aperture removes is the
   // variance over the lens (Parseval).
   t0 = Clock::now();
   const ApertureTable aperture_table(make_aperture_spectrum(aperture, camera.blades, camera.blade_rotation));
+  const EdgeTable edge_table(aperture_table, aperture);
+  const UniformTable uniform_table(aperture_table, aperture);
   std::vector<float> cell_xi(cells, 0.0f), cell_var(cells, 0.0f);
+  // Per cell and occluder (nearest, widest): the relative contrast squared D of the blocker
+  // against the cell's surface; a pixel whose lens sees a fraction f of it has variance
+  // D f (1 - f). At least 0.04: a silhouette against a like background still has texture and
+  // shading (the spectra's floor of 0.01 at f = 1/2).
+  std::vector<std::array<float, 2>> cell_occ_contrast(lens ? cells : 0);
   arena.execute([&] {
     tbb::parallel_for(0, cy_n, [&](int cy) {
-      std::vector<std::pair<float, float>> surviving;  // (|b|, aperture weight)
-      surviving.reserve(size_t(n_s));
+      float freq[kMaxSpectrumSamples], weight[kMaxSpectrumSamples];
       for (int cx = 0; cx < cx_n; ++cx) {
         const size_t c = size_t(cy) * cx_n + cx;
         const CellPoint& cp = points[c];
         if (!cp.hit) continue;
-        Sampler rng{Rng(hash_keys(params.seed, uint64_t(cx), uint64_t(cy), 0xa7a1ULL), 0)};
+        Sampler rng(hash_keys(params.seed, uint64_t(cx), uint64_t(cy), 0xa7a1ULL));
         const float z = cp.depth;
         const float norm = cp.radiance * cp.radiance + 0.01f;  // relMSE normalisation
         const float rel = cp.radiance * cp.radiance / norm;
@@ -430,9 +742,9 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         const float omega_spec = std::min(0.5f / cp.alpha, omega_clamp);
         // Components of the local light field with their relative energies.
         struct Component {
-          int kind;  // 0 shading, 1 texture, 2 specular, 3 shadow edge, 4 widest occluder, 5 sharpest occluder
+          int kind;  // 0 shading, 1 texture octave, 6 texture bound, 2 specular, 3 shadow edge, 4/5 occluders
           float energy;
-          float bound;   // spatial bound (kinds 1,3,4,5) or angular bound (kind 2), natural units
+          float bound;   // spatial bound (kinds 1,3,4,5,6) or angular bound (kind 2), natural units
           float depth;   // occluders: their depth
         };
         Component comps[24];
@@ -453,10 +765,11 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         if (cp.specular_share > 0.0f && omega_spec > kDiffuseAngularBandwidth)
           comps[nc++] = {2, cp.specular_share * cp.specular_share * std::min(0.1f / cp.alpha, 10.0f) * rel, omega_spec, 0.0f};
         // Shadow edges: a light whose visibility differs from a neighbouring cell's.
-        for (size_t j = 0; j < light_points.size(); ++j) {
+        int shadow_edges = 0;
+        for (int j = 0; j < n_lights; ++j) {
           const uint8_t bit = uint8_t(1u << j);
           bool edge = false;
-          for (const auto [dx, dy] : {std::pair{-1, 0}, std::pair{1, 0}, std::pair{0, -1}, std::pair{0, 1}}) {
+          for (const auto& [dx, dy] : {std::pair{-1, 0}, std::pair{1, 0}, std::pair{0, -1}, std::pair{0, 1}}) {
             const int nx = cx + dx, ny = cy + dy;
             if (nx < 0 || ny < 0 || nx >= cx_n || ny >= cy_n) continue;
             const CellPoint& q = points[size_t(ny) * cx_n + nx];
@@ -466,15 +779,26 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           const float contrast = std::max(cp.light_contrib[j], cp.radiance) / std::sqrt(norm);
           // Penumbra of an area light: size * (blocker distance) / (light-to-blocker distance).
           float bound = nu_max;
-          const LightPoint& lp = light_points[j];
+          const LightPoint& lp = light_points[size_t(j)];
           const float t = cp.shadow_distance[j], d_light = cp.light_distance[j];
           if (lp.size > 0.0f && t > 0.0f && d_light > t) {
             const float penumbra = lp.size * t / (d_light - t);  // metres on the surface
             bound = std::min(nu_max, 1.0f / std::max(penumbra, 1e-9f));
           }
-          if (nc < 6) comps[nc++] = {3, contrast * contrast, bound, 0.0f};
+          if (shadow_edges < 3) {
+            comps[nc++] = {3, contrast * contrast, bound, 0.0f};
+            ++shadow_edges;
+          }
         }
         const uint16_t occluders = occ.count[c];
+        if (lens && occluders > 0) {
+          const OccluderRef* refs[2] = {&occ.nearest[c], &occ.widest[c]};
+          for (int i = 0; i < 2; ++i) {
+            if (refs[i]->source_cell < 0) continue;
+            const float l_occ = points[size_t(refs[i]->source_cell)].radiance;
+            cell_occ_contrast[c][size_t(i)] = std::max((l_occ - cp.radiance) * (l_occ - cp.radiance) / norm, 0.04f);
+          }
+        }
         if (occluders > 0) {
           for (const OccluderRef* o : {&occ.widest[c], &occ.sharpest[c]}) {
             if (o->source_cell < 0) continue;
@@ -486,32 +810,71 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             if (o == &occ.widest[c] && occ.sharpest[c].source_cell == o->source_cell) break;
           }
         }
-        double total_energy = 0.0;
+        float total_energy = 0.0f;
         for (int i = 0; i < nc; ++i) total_energy += comps[i].energy;
-        if (!(total_energy > 0.0)) continue;
-        // Draw the samples: each picks a component with probability proportional to its energy.
-        surviving.clear();
-        double removed = 0.0, kept = 0.0;
+        // The variance an edge puts through the aperture, not from the samples: a step's power
+        // falls as 1/nu^2 from nu_lo = 0.6 / L (L the cell's width where the edge lies: the
+        // variance of a step at a uniform position in a window of length L is 1/6 of its
+        // contrast squared, and the share of it above nu_c is 6 / (pi^2 nu_c L)) up to the
+        // component's bound. So the variance an edge adds grows with the blur over the cell's
+        // width (the share of the cell within the blur of the edge) rather than with the log of
+        // the blur, as the 1/nu sampling of the edge (which serves the bandwidth) would give.
+        // The variance over the lens in closed form per component (no sampling noise): the
+        // mean of 1 - |a_hat(u)|^2 over each component's band, u = a - b / z_f. Spatial parts
+        // (texture, shadow edges) see the defocus: u = omega_s (1 - z / z_f) / cos; angular
+        // parts (shading, specular lobe) the lens's angle: u = omega_a (2 kappa (1 - z / z_f) /
+        // cos - 1 / z_f), curvature turning directions into positions. The small angular term of
+        // a spatial sample is left out.
+        float cell_variance = 0.0f;
+        const float defocus = (1.0f - z / z_f) / cp.cos_view;
+        const float angular_u = 2.0f * cp.curvature * defocus - 1.0f / z_f;
+        if (lens)
+          for (int i = 0; i < nc; ++i) {
+            const Component& e = comps[i];
+            if (e.kind == 0) {
+              cell_variance += e.energy * uniform_table.removed(0.0f, kDiffuseAngularBandwidth * angular_u);
+            } else if (e.kind == 2) {
+              cell_variance += e.energy * uniform_table.removed(0.0f, e.bound * angular_u);
+            } else if (e.kind == 1) {
+              cell_variance += e.energy * uniform_table.removed(0.5f * e.bound * defocus, e.bound * defocus);
+            } else if (e.kind == 6) {
+              cell_variance += e.energy * uniform_table.removed(0.0f, e.bound * defocus);
+            } else if (e.kind == 3) {
+              const float cell_m = float(grid) * z / ppr / cp.cos_view;  // metres on the surface
+              cell_variance += e.energy * edge_table.removed(0.6f / cell_m, e.bound, (1.0f - z / z_f) / cp.cos_view);
+            } else if (e.kind == 4 || e.kind == 5) {
+              const float cell_m = float(grid) * e.depth / ppr;  // metres across the ray at the occluder
+              cell_variance += e.energy * edge_table.removed(0.6f / cell_m, e.bound, 1.0f - e.depth / z_f);
+            }
+          }
+        if (!(total_energy > 0.0f) || !std::isfinite(total_energy)) continue;
+        // Draw the samples: the components in proportion to their energies (systematic: sample s
+        // takes the component at cumulative energy (s + u) / n_s of the total, which follows
+        // the summed spectrum with less noise than independent picks).
+        const float offset = rng.uniform();
+        const float curv2 = 2.0f * cp.curvature, inv_cos = 1.0f / cp.cos_view, inv_zf = 1.0f / z_f;
+        float kept = 0.0f, cumulative = comps[0].energy;
+        int ci = 0, ns = 0;
         for (int s = 0; s < n_s; ++s) {
-          float pick = rng.uniform() * float(total_energy);
-          int ci = 0;
-          while (ci + 1 < nc && pick >= comps[ci].energy) pick -= comps[ci++].energy;
+          const float pick = (float(s) + offset) * (total_energy / float(n_s));
+          while (ci + 1 < nc && pick >= cumulative) cumulative += comps[++ci].energy;
           const Component& comp = comps[ci];
           float omega_s = 0.0f;                                      // cycles per metre, on the surface
           float omega_a = rng.symmetric(kDiffuseAngularBandwidth);   // cycles per radian
           float nu = 0.0f, nu_depth = 0.0f;                          // an occluder's spatial sample
           switch (comp.kind) {
             case 1: {  // an octave [bound / 2, bound]
-              const float m = comp.bound * (0.5f + 0.5f * rng.uniform());
-              omega_s = rng.uniform() < 0.5f ? -m : m;
+              const float r = rng.uniform();
+              const float m = comp.bound * (0.5f + 0.5f * (r < 0.5f ? 2.0f * r : 2.0f * r - 1.0f));
+              omega_s = r < 0.5f ? -m : m;
               break;
             }
             case 6: omega_s = rng.symmetric(comp.bound); break;
             case 2: omega_a = rng.symmetric(comp.bound); break;
-            case 3: omega_s = rng.edge(comp.bound * 1e-3f, comp.bound); break;
+            case 3: omega_s = rng.edge(comp.bound); break;
             case 4:
             case 5:
-              nu = rng.edge(comp.bound * 1e-3f, comp.bound);
+              nu = rng.edge(comp.bound);
               nu_depth = comp.depth;
               break;
             default: break;
@@ -519,50 +882,75 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           // Curvature shears the angular part into space (a curved mirror maps directions onto
           // positions at 2 kappa per metre); the spatial frequency across the ray grows as the
           // surface turns away (1 / cos).
-          omega_s = (omega_s + 2.0f * cp.curvature * omega_a) / cp.cos_view;
-          // Free-space transport from P to the lens: the angular part shears by the distance.
-          float a = omega_s;
-          float b = omega_a + z * omega_s;
-          // An occluder at depth z_o adds its own sample there, sheared over the rest of the way.
-          a += nu;
-          b += nu_depth * nu;
-          b = std::clamp(b, -b_max, b_max);
-          if (!std::isfinite(a) || !std::isfinite(b)) continue;
+          omega_s = (omega_s + curv2 * omega_a) * inv_cos;
+          // Free-space transport from P to the lens: the angular part shears by the distance;
+          // an occluder at depth z_o adds its own sample there, sheared over the rest of the way.
+          const float a = omega_s + nu;
+          const float b_lens = omega_a + z * omega_s + nu_depth * nu;
+          if (!std::isfinite(a) || !std::isfinite(b_lens)) continue;
+          // The image frequency past b_max is not told apart (the clamp is for the percentile
+          // only: the aperture sees the true frequency).
+          const float b = std::clamp(b_lens, -b_max, b_max);
           float keep = 1.0f;
           if (lens) {
             // The frequency across the aperture: the focal-plane spatial frequency a - b / z_f.
-            const float u = a - b / z_f;
-            keep = aperture_table.power(u, rng.uniform());
-            removed += 1.0 - double(keep);
+            keep = aperture_table.power(a - b_lens * inv_zf, aperture_table.polygon() ? rng.uniform() : 0.0f);
           }
           // Weighting by |a_hat|^2 is the paper's rejection without its noise.
-          surviving.push_back({std::abs(b), keep});
+          freq[ns] = std::abs(b);
+          weight[ns] = keep;
+          ++ns;
           kept += keep;
         }
-        // xi: the 98th percentile of the kept energy over |b|, ignoring a tail whose energy is
-        // below the target variance: frequencies that weak do not show at the error asked for.
+        // xi: the 98th percentile of the kept energy over |b|: the largest |b| such that the
+        // samples at or above it hold more than 2% of the kept weight. Without a sort: the
+        // weights go into bins of a quarter octave below b_max (read off the float's exponent
+        // and top mantissa bits), the bins are scanned from the top to the one where the tail's
+        // weight is crossed, and only that bin's few samples are sorted.
         float xi = 0.0f;
-        if (kept > 0.0) {
-          std::sort(surviving.begin(), surviving.end(), [](const auto& x, const auto& y) { return x.first > y.first; });
-          const double tail = 0.02 * kept;
-          double acc = 0.0;
-          for (const auto& [freq, weight] : surviving) {
-            acc += weight;
-            if (acc > tail) {
-              xi = freq;
-              break;
+        if (kept > 0.0f && ns > 0) {
+          const float tail = 0.02f * kept;
+          uint32_t top_bits;
+          std::memcpy(&top_bits, &b_max, 4);
+          float hist[kBins] = {};
+          uint8_t bin[kMaxSpectrumSamples];
+          for (int i = 0; i < ns; ++i) {
+            uint32_t fb;
+            std::memcpy(&fb, &freq[i], 4);
+            const uint32_t d = fb >= top_bits ? 0u : (top_bits - fb) >> 21;  // 4 bins per octave
+            bin[i] = uint8_t(std::min<uint32_t>(d, kBins - 1));
+            hist[bin[i]] += weight[i];
+          }
+          float acc = 0.0f;
+          int crossing = 0;
+          for (; crossing < kBins - 1 && acc + hist[crossing] <= tail; ++crossing) acc += hist[crossing];
+          int members[kMaxSpectrumSamples];
+          int nm = 0;
+          for (int i = 0; i < ns; ++i)
+            if (bin[i] == crossing) {
+              int j = nm++;
+              for (; j > 0 && freq[members[j - 1]] < freq[i]; --j) members[j] = members[j - 1];
+              members[j] = i;
             }
+          for (int m = 0; m < nm; ++m) {
+            acc += weight[members[m]];
+            xi = freq[members[m]];
+            if (acc > tail) break;
           }
         }
         cell_xi[c] = xi;
-        cell_var[c] = lens ? float(total_energy * removed / double(n_s)) : 0.0f;
+        cell_var[c] = lens ? cell_variance : 0.0f;
       }
     });
   });
   stage(lens ? "spectra+aperture" : "spectra", t0);
 
-  // Stage: splat the grid to pixels with a per-pixel max over the 3x3 cells around each pixel's
-  // cell: the max is taken per cell first, then each pixel reads its cell.
+  // Stage: from the grid to the pixels. Bandwidth and density: the max over the 3x3 cells around
+  // the pixel's cell (a frequency the analysis ray saw may lie anywhere in the cell and its
+  // blur reaches the neighbours). Lens variance: an edge-aware bilinear interpolation of the
+  // cells around the pixel, weighted by how close each cell's depth is to the pixel's own (the
+  // variance belongs to the surface the pixel sees), so that it varies per pixel where the
+  // cells differ instead of in blocks.
   t0 = Clock::now();
   maps.bandwidth = Image(w, h, 1, 0.0f);
   maps.density = Image(w, h, 1, rho_min);
@@ -570,49 +958,111 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   maps.lens_spp = Image(w, h, 1, 1.0f);
   maps.occlusion = Image(w, h, 1, 0.0f);
   const double fov_h = 2.0 * std::atan(double(camera.tan_half_x)), fov_v = 2.0 * std::atan(double(camera.tan_half_y));
-  struct CellOut {
-    float bandwidth, density, variance, lens_spp;
+  std::vector<float> cell_bw(cells), cell_rho(cells);
+  struct CellSplat {
+    float variance, depth, inv_tolerance;
   };
-  std::vector<CellOut> cell_out(cells);
+  std::vector<CellSplat> cell_splat(cells);
   arena.execute([&] {
     tbb::parallel_for(0, cy_n, [&](int cy) {
       for (int cx = 0; cx < cx_n; ++cx) {
-        float xi = 0.0f, var = 0.0f;
-        for (int ny = std::max(0, cy - 1); ny <= std::min(cy_n - 1, cy + 1); ++ny)
-          for (int nx = std::max(0, cx - 1); nx <= std::min(cx_n - 1, cx + 1); ++nx) {
-            const size_t c = size_t(ny) * cx_n + nx;
-            xi = std::max(xi, cell_xi[c]);
-            var = std::max(var, cell_var[c]);
-          }
-        const float n_l = lens ? std::clamp(k * std::pow(var, 1.0f / 1.5f), 1.0f, n_l_max) : 1.0f;
+        // Cell (cx, cy) here stands for the pixels between its centre and the next cells'
+        // centres: the max over the four cells whose centres bracket them.
+        float xi = 0.0f;
+        for (int ny = cy; ny <= std::min(cy_n - 1, cy + 1); ++ny)
+          for (int nx = cx; nx <= std::min(cx_n - 1, cx + 1); ++nx) xi = std::max(xi, cell_xi[size_t(ny) * cx_n + nx]);
         // Past sqrt(N_s)/2 cycles per pixel no sampling rate on offer resolves the image.
         xi = std::min(xi, 0.5f * std::sqrt(n_s_max) * ppr);
         const double rho = 4.0 * double(xi) * double(xi) * fov_h * fov_v / (double(w) * double(h));
-        cell_out[size_t(cy) * cx_n + cx] = {xi / ppr, float(std::clamp(rho, double(rho_min), double(n_s_max))), var,
-                                            std::isfinite(n_l) ? n_l : n_l_max};
+        const size_t c = size_t(cy) * cx_n + cx;
+        cell_bw[c] = xi / ppr;
+        cell_rho[c] = float(std::clamp(rho, double(rho_min), double(n_s_max)));
+        const float depth = points[c].hit ? points[c].depth : kMissDepth;
+        cell_splat[c] = {cell_var[c], depth, 1.0f / (kDepthJump * depth)};
       }
     });
   });
   std::vector<double> row_samples(size_t(h), 0.0), row_rays(size_t(h), 0.0);
+  const float inv_grid = 1.0f / float(grid);
+  // Per column: its cell, the cells whose centres bracket it and the bilinear weight.
+  struct Column {
+    int cell, c0, c1;
+    float t;
+  };
+  std::vector<Column> columns(static_cast<size_t>(w));
+  for (int x = 0; x < w; ++x) {
+    const float fx = (float(x) - float(grid / 2)) * inv_grid;
+    const int c0 = std::clamp(int(std::floor(fx)), 0, cx_n - 1);
+    columns[size_t(x)] = {std::min(x / grid, cx_n - 1), c0, std::min(c0 + 1, cx_n - 1), std::clamp(fx - float(c0), 0.0f, 1.0f)};
+  }
   arena.execute([&] {
     tbb::parallel_for(0, h, [&](int y) {
       const int cy = std::min(y / grid, cy_n - 1);
+      // Rows of the cells whose centres bracket the pixel centre.
+      const float fy = (float(y) - float(grid / 2)) * inv_grid;
+      const int cy0 = std::clamp(int(std::floor(fy)), 0, cy_n - 1), cy1 = std::min(cy0 + 1, cy_n - 1);
+      const float ty = std::clamp(fy - float(cy0), 0.0f, 1.0f);
+      const float* zrow = &maps.depth.pixels[size_t(y) * w];
       float* bw = &maps.bandwidth.pixels[size_t(y) * w];
       float* de = &maps.density.pixels[size_t(y) * w];
       float* va = &maps.lens_variance.pixels[size_t(y) * w];
       float* nl = &maps.lens_spp.pixels[size_t(y) * w];
       float* oc = &maps.occlusion.pixels[size_t(y) * w];
-      double samples = 0.0, rays = 0.0;
+      float samples = 0.0f, rays = 0.0f;  // one row's sums: float is exact enough for 1e4 terms
       for (int x = 0; x < w; ++x) {
-        const size_t c = size_t(cy) * cx_n + std::min(x / grid, cx_n - 1);
-        const CellOut& o = cell_out[c];
-        bw[x] = o.bandwidth;
-        de[x] = o.density;
-        va[x] = o.variance;
-        nl[x] = o.lens_spp;
+        const Column& col = columns[size_t(x)];
+        const size_t c = size_t(cy) * cx_n + size_t(col.cell);
+        const size_t b = size_t(cy0) * cx_n + size_t(col.c0);
+        bw[x] = cell_bw[b];
+        de[x] = cell_rho[b];
+        float var = 0.0f;
+        if (lens) {
+          const int cx0 = col.c0, cx1 = col.c1;
+          const float tx = col.t;
+          const float z = zrow[x];
+          const size_t q[4] = {size_t(cy0) * cx_n + cx0, size_t(cy0) * cx_n + cx1, size_t(cy1) * cx_n + cx0, size_t(cy1) * cx_n + cx1};
+          const float bilinear[4] = {(1.0f - tx) * (1.0f - ty), tx * (1.0f - ty), (1.0f - tx) * ty, tx * ty};
+          // The largest variance among the bracketing cells that see the pixel's surface (depth
+          // within 5% of the cell's): the pixel lies between their analysis points and may hold
+          // what either saw, the rule of the bandwidth. If none sees it (a feature thinner than a
+          // cell), the bilinear mean weighted by depth similarity, which favours the nearest in
+          // depth.
+          float best = -1.0f, sum_w = 0.0f, sum_v = 0.0f;
+          for (int i = 0; i < 4; ++i) {
+            const CellSplat& cs = cell_splat[q[i]];
+            const float dz = (cs.depth - z) * cs.inv_tolerance;
+            const float similar = std::max(0.0f, 1.0f - dz * dz);
+            if (similar > 0.0f) best = std::max(best, cs.variance);
+            const float wi = bilinear[i] * similar + 1e-6f;
+            sum_w += wi;
+            sum_v += wi * cs.variance;
+          }
+          var = best >= 0.0f ? best : sum_v / sum_w;
+          // Occluders: a blurred edge at distance d covers, of the pixel's disk of rays at the
+          // occluder's depth (radius r = coc / 2), the fraction f of a circular segment; the
+          // variance over the lens is D f (1 - f), with f (1 - f) ~ (1 - (d/r)^2)^1.5 / 4.
+          if (occ.count[c] > 0) {
+            const float px = float(x) + 0.5f, py = float(y) + 0.5f;
+            float occ_var = 0.0f;
+            const OccluderRef* refs[2] = {&occ.nearest[c], &occ.widest[c]};
+            for (int i = 0; i < 2; ++i) {
+              const OccluderRef& o = *refs[i];
+              if (o.source_cell < 0) continue;
+              const float r = std::max(o.radius, 0.5f);
+              const float rho2 = ((px - o.x) * (px - o.x) + (py - o.y) * (py - o.y)) / (r * r);
+              if (rho2 >= 1.0f) continue;
+              const float s = 1.0f - rho2;
+              occ_var = std::max(occ_var, 0.25f * cell_occ_contrast[c][size_t(i)] * s * std::sqrt(s));
+            }
+            var += occ_var;
+          }
+        }
+        const float n_l = lens ? std::clamp(k * pow_two_thirds(var), 1.0f, n_l_max) : 1.0f;
+        va[x] = var;
+        nl[x] = std::isfinite(n_l) ? n_l : n_l_max;
         oc[x] = lens ? float(occ.count[c]) : 0.0f;
-        samples += o.density;
-        rays += double(o.density) * double(o.lens_spp);
+        samples += de[x];
+        rays += de[x] * nl[x];
       }
       row_samples[size_t(y)] = samples;
       row_rays[size_t(y)] = rays;
@@ -623,6 +1073,13 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
     maps.primary_rays += row_rays[size_t(y)];
   }
   stage("splat", t0);
+  // What the analysis held beyond the maps, all at once at the splat (the occlusion grid's own
+  // scratch, freed before, is smaller than its output).
+  auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
+  maps.transient_bytes = bytes(cell_rays) + bytes(points) + bytes(queries) + bytes(cell_xi) + bytes(cell_var) +
+                         bytes(cell_occ_contrast) + bytes(cell_bw) + bytes(cell_rho) + bytes(cell_splat) + bytes(columns) +
+                         bytes(row_samples) + bytes(row_rays) + bytes(occ.count) + bytes(occ.widest) + bytes(occ.sharpest) +
+                         bytes(occ.nearest);
   maps.total_seconds = seconds_since(t_start);
   return maps;
 }

@@ -37,14 +37,17 @@ struct AnalysisMaps {
   Image lens_spp;       // lens_spp.Y: lens samples per image sample, in [1, max_lens_spp]
   Image occlusion;      // occlusion.Y: number of occluders found for the pixel (0 = none)
   std::vector<StageTime> stages;  // stages that ran, with their seconds
+  std::vector<StageTime> stage_cpu_seconds;  // the same stages, with the process CPU seconds each took (all threads)
   double total_seconds = 0.0;
   double image_samples = 0.0;     // integral of density: image samples the adaptive render will use
   double primary_rays = 0.0;      // sum over image samples of lens samples
-  uint64_t analysis_rays = 0;     // rays the analysis itself traced (depth map, analysis, shadow)
+  uint64_t analysis_rays = 0;     // rays the analysis itself traced (depth map, shadow)
+  size_t transient_bytes = 0;     // per-cell and per-column data the analysis held beyond these maps
 };
 
-// What the analysis keeps between calls on one scene (texture pyramids): the viewer analyses
-// again on every change of focus or aperture and pays for these once.
+// What the analysis keeps between calls on one scene (texture pyramids, and its per-cell scratch
+// memory): the viewer analyses again on every change of focus or aperture and pays for these
+// once. One cache serves one call at a time.
 struct AnalysisCacheData;
 struct AnalysisCache {
   std::shared_ptr<AnalysisCacheData> data;

@@ -6,7 +6,7 @@
 
 namespace fdof {
 
-enum class Method { stratified, fourier };
+enum class Method { stratified, adaptive_lens, blur, fourier };
 
 struct MethodLabel {
   Method method;
@@ -17,6 +17,10 @@ struct MethodLabel {
 inline const std::vector<MethodLabel>& method_labels() {
   static const std::vector<MethodLabel> labels = {
       {Method::stratified, "stratified", "image and lens stratified, the same samples in every pixel (--spp)"},
+      {Method::adaptive_lens, "adaptive-lens",
+       "the paper's Sec. 4.3 baseline: a pilot per pixel estimates the lens variance, Eq. 6 allocates the rest (--target-error)"},
+      {Method::blur, "blur",
+       "the paper's Sec. 4.4 baseline: a pinhole render blurred by each pixel's circle of confusion (--spp); biased"},
       {Method::fourier, "fourier",
        "adaptive: image samples by the analysed bandwidth, lens samples by the analysed variance (--target-error)"},
   };

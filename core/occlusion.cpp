@@ -21,6 +21,7 @@ OcclusionGrid find_occluders(const Image& depth, const Camera& camera, int grid,
   out.count.assign(cells, 0);
   out.widest.assign(cells, OccluderRef{});
   out.sharpest.assign(cells, OccluderRef{});
+  out.nearest.assign(cells, OccluderRef{});
 
   // Per cell: the discontinuity with the widest and the sharpest circle, and the farthest depth
   // in the cell (a target is behind an occluder if any of its pixels is).
@@ -33,21 +34,33 @@ OcclusionGrid find_occluders(const Image& depth, const Camera& camera, int grid,
         const size_t c = size_t(cy) * out.cells_x + cx;
         OccluderRef wide, sharp;
         sharp.radius = 3e38f;
-        float far = 0.0f;
-        for (int y = cy * grid; y < std::min(h, (cy + 1) * grid); ++y)
+        float far = 0.0f, sum_x = 0.0f, sum_y = 0.0f;
+        int edges = 0;
+        for (int y = cy * grid; y < std::min(h, (cy + 1) * grid); ++y) {
+          const float* row = &depth.pixels[size_t(y) * size_t(w)];
+          const float* up = y > 0 ? row - w : nullptr;
+          const float* down = y + 1 < h ? row + w : nullptr;
           for (int x = cx * grid; x < std::min(w, (cx + 1) * grid); ++x) {
-            const float z = depth.at(x, y, 0);
+            const float z = row[x];
             far = std::max(far, z);
             if (z >= kMissDepth) continue;
             const float threshold = z * (1.0f + kDepthJump);
-            const bool edge = (x > 0 && depth.at(x - 1, y, 0) > threshold) || (x + 1 < w && depth.at(x + 1, y, 0) > threshold) ||
-                              (y > 0 && depth.at(x, y - 1, 0) > threshold) || (y + 1 < h && depth.at(x, y + 1, 0) > threshold);
+            const bool edge = (x > 0 && row[x - 1] > threshold) || (x + 1 < w && row[x + 1] > threshold) ||
+                              (up && up[x] > threshold) || (down && down[x] > threshold);
             if (!edge) continue;
+            sum_x += float(x) + 0.5f;
+            sum_y += float(y) + 0.5f;
+            ++edges;
             const float r = 0.5f * coc_diameter_pixels(camera, z);
             if (r > wide.radius || wide.source_cell < 0) wide = {z, r, int(c)};
             if (r < sharp.radius) sharp = {z, r, int(c)};
           }
+        }
         cell_far[c] = far;
+        if (edges > 0) {
+          wide.x = sharp.x = sum_x / float(edges);
+          wide.y = sharp.y = sum_y / float(edges);
+        }
         src_wide[c] = wide;
         src_sharp[c] = sharp.source_cell >= 0 ? sharp : OccluderRef{};
       }
@@ -69,6 +82,7 @@ OcclusionGrid find_occluders(const Image& depth, const Camera& camera, int grid,
         const OccluderRef& wide = src_wide[size_t(s)];
         const OccluderRef& sharp = src_sharp[size_t(s)];
         const float reach = wide.radius + slack;  // pixels
+        const float inv_r2 = 1.0f / std::max(wide.radius * wide.radius, 0.25f);
         const int r_cells = int(std::ceil(reach / float(grid)));
         const int y0 = std::max(band.begin(), sy - r_cells), y1 = std::min(band.end() - 1, sy + r_cells);
         for (int ty = y0; ty <= y1; ++ty) {
@@ -83,6 +97,19 @@ OcclusionGrid find_occluders(const Image& depth, const Camera& camera, int grid,
             if (out.count[t] < 0xffff) ++out.count[t];
             if (out.widest[t].source_cell < 0 || wide.radius > out.widest[t].radius) out.widest[t] = wide;
             const float d2 = float(tx - sx) * float(tx - sx) * float(grid * grid) + dy * dy;
+            // Nearest relative to the circle, from the target cell's centre to the edge's place.
+            {
+              const float ex = (float(tx) + 0.5f) * float(grid) - wide.x, ey = (float(ty) + 0.5f) * float(grid) - wide.y;
+              const float rel = (ex * ex + ey * ey) * inv_r2;
+              OccluderRef& n = out.nearest[t];
+              if (n.source_cell < 0) {
+                n = wide;
+                n.depth = rel;  // the key while scattering; restored below
+              } else if (rel < n.depth) {
+                n = wide;
+                n.depth = rel;
+              }
+            }
             if (d2 <= (sharp.radius + slack) * (sharp.radius + slack) &&
                 (out.sharpest[t].source_cell < 0 || sharp.radius < out.sharpest[t].radius))
               out.sharpest[t] = sharp;
@@ -91,6 +118,9 @@ OcclusionGrid find_occluders(const Image& depth, const Camera& camera, int grid,
       }
     });
   });
+  // The scatter kept the nearest's key in its depth: restore the source's depth.
+  for (size_t t = 0; t < cells; ++t)
+    if (out.nearest[t].source_cell >= 0) out.nearest[t].depth = src_wide[size_t(out.nearest[t].source_cell)].depth;
   return out;
 }
 

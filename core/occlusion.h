@@ -16,14 +16,17 @@ struct OccluderRef {
   float depth = 0.0f;   // view depth of the blocking surface, metres
   float radius = 0.0f;  // its circle-of-confusion radius, pixels
   int source_cell = -1; // grid cell that holds the discontinuity
+  float x = 0.0f, y = 0.0f;  // where the discontinuity lies: the mean of its cell's edge pixel centres, pixels
 };
 
 struct OcclusionGrid {
   int cells_x = 0, cells_y = 0, grid = 1;
   // Per cell: how many discontinuity cells reach it, and the two that matter most for its
-  // spectrum: the most blurred (largest circle) and the sharpest (smallest circle).
+  // spectrum: the most blurred (largest circle) and the sharpest (smallest circle); and the
+  // nearest relative to its circle (the smallest distance from the cell's centre over the
+  // radius), which places the edge for the pixels of the cell.
   std::vector<uint16_t> count;
-  std::vector<OccluderRef> widest, sharpest;
+  std::vector<OccluderRef> widest, sharpest, nearest;
   size_t discontinuity_cells = 0;
 };
 

@@ -123,6 +123,46 @@ TEST(Analysis, DefocusLowersBandwidthAndRaisesLensVariance) {
   EXPECT_LT(nf, 2.0);  // an in-focus diffuse region needs few lens samples
 }
 
+TEST(Analysis, UnshadowedCellsTakeTheirVisibilityFromTheEvenCells) {
+  // A plane lit by a point light at the camera: nothing casts a shadow, so only the cells on even
+  // rows and columns trace a shadow ray (80x60 at grid 4: 20x15 cells, 10x8 of them even), and
+  // the rays are the depth map's 4800 plus those 80.
+  const AnalysisMaps m = run(make_plane_scene(3.0f, 40, false), 0.3f, 80, 60, 2.0f, 0.05f);
+  EXPECT_EQ(m.analysis_rays, uint64_t(80 * 60 + 10 * 8));
+}
+
+TEST(Analysis, LensVarianceIsPerPixelAndFollowsTheSurfaceAcrossADepthEdge) {
+  // A textured plane at 3 m in front of a textured plane at 6 m, the edge at the image centre,
+  // focus at 6 m: the near plane is blurred (large variance), the far one sharp (small). The
+  // edge-aware interpolation gives each pixel beside the edge its own surface's variance.
+  Scene scene;
+  scene.textures.push_back(make_checker_texture(2));
+  Material m;
+  m.base_color = glm::vec3(0.8f);
+  m.base_color_texture = 0;
+  scene.materials.push_back(m);
+  Mesh near_plane = make_facing_rect(-50.0f, 0.0f, -50.0f, 50.0f, 3.0f, 0);
+  for (glm::vec2& uv : near_plane.uvs) uv *= 200.0f;
+  Mesh far_plane = make_facing_rect(-100.0f, 100.0f, -100.0f, 100.0f, 6.0f, 0);
+  for (glm::vec2& uv : far_plane.uvs) uv *= 400.0f;
+  scene.meshes.push_back(near_plane);
+  scene.meshes.push_back(far_plane);
+  PunctualLight light;
+  light.intensity = 36.0f;
+  scene.lights.push_back(light);
+  finalize_scene(scene);
+  const int w = 160, h = 40;
+  const AnalysisMaps a = run(scene, 0.1f, w, h, 6.0f, 0.06f);
+  const float near_v = a.lens_variance.at(20, h / 2, 0), far_v = a.lens_variance.at(w - 20, h / 2, 0);
+  EXPECT_GT(near_v, 10.0f * far_v + 1e-6f);
+  // The first far pixels past the edge lie between a near cell's centre and a far one's: a plain
+  // bilinear interpolation would give them a half and a quarter of the near level; the near
+  // plane's circle there (coc(3 m) / 2 = 0.06 * 3 / 18 * 200 / 2 = 1 px) does not reach them.
+  EXPECT_LT(a.lens_variance.at(w / 2, h / 2, 0), 0.1f * near_v);
+  EXPECT_LT(a.lens_variance.at(w / 2 + 1, h / 2, 0), 0.1f * near_v);
+  EXPECT_GT(a.lens_variance.at(w / 2 - 1, h / 2, 0), 0.5f * near_v);
+}
+
 TEST(Analysis, TargetErrorScalesLensSamplesByTheFourThirdsLaw) {
   const Scene scene = make_plane_scene(3.0f, 40, true);
   AnalysisParams p;

@@ -56,12 +56,15 @@ bool all_finite(const Image& image) {
 }
 
 TEST(FourierRender, ConvergesToTheReferenceAsTheTargetErrorHalves) {
-  const auto s = load("cubes", 80, 60);
-  const Image reference = reference_rgb(*s, 2048);
+  // From E = 0.4: the 0.8 pass is a preview whose error is the sparse reconstruction's.
+  const auto s = load("cubes", 64, 48);
+  const Image reference = reference_rgb(*s, 4096);
   double previous = INFINITY;
   uint64_t previous_rays = 0;
-  for (float e : {0.8f, 0.4f, 0.2f, 0.1f, 0.05f}) {
-    const RenderResult r = render_fourier(*s->context, s->camera, fourier_params(e));
+  for (float e : {0.4f, 0.2f, 0.1f, 0.05f, 0.025f}) {
+    FourierParams fp = fourier_params(e);
+    fp.first_pass_error = 0.4f;
+    const RenderResult r = render_fourier(*s->context, s->camera, fp);
     const double err = relative_mse(beauty_rgb(r.beauty), reference);
     std::printf("  E %.3f: relMSE %.5f, %llu primary rays\n", double(e), err, (unsigned long long)r.stats.rays.camera);
     EXPECT_TRUE(all_finite(r.beauty));

@@ -1,7 +1,9 @@
 // The analysis against measurement on small renders of the built-in scenes and HelmetRow
 // (`fdof validate`, the paper's Figs. 6 and 7 plus occlusion). The thresholds are the issue's;
-// where the analysis does not meet one yet, the test records the measured value instead of
-// asserting a target it would fail (see the notes in docs/method.md).
+// where the analysis does not meet one (the lens-variance rank correlation on cubes, snooker and
+// kitchen), the test asserts the measured level less a small margin, so that a regression shows,
+// instead of a target it would fail (see docs/method.md: on those scenes the measurement's own
+// noise caps the correlation near or below the target).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -30,8 +32,7 @@ nlohmann::json validate(const std::string& scene, const std::string& name) {
 struct Expect {
   const char* name;
   std::string path;
-  bool bandwidth_ratio;  // median predicted / measured <= 3 asserted (else <= 3.5, recorded)
-  bool lens_spearman;    // >= 0.7 asserted (else >= 0, recorded)
+  double lens_spearman_floor;  // 0.7 (the issue's target) where met; else the measured level less ~0.03
 };
 
 class ValidationTargets : public ::testing::TestWithParam<Expect> {};
@@ -46,19 +47,18 @@ TEST_P(ValidationTargets, MeetTheIssueThresholds) {
   std::printf("%s: bandwidth conservative %.3f, median ratio %.3f; lens Spearman %.3f; occlusion recall %.3f\n", e.name,
               conservative, ratio, spearman, recall);
   EXPECT_GE(conservative, 0.9);  // conservative
-  EXPECT_LE(ratio, e.bandwidth_ratio ? 3.0 : 3.5);  // but not wasteful
+  EXPECT_LE(ratio, 3.0);         // but not wasteful
   EXPECT_GE(ratio, 1.0);
   EXPECT_GE(recall, 0.95);
-  if (e.lens_spearman) EXPECT_GE(spearman, 0.7);
-  else EXPECT_GE(spearman, 0.0);
+  EXPECT_GE(spearman, e.lens_spearman_floor);
 }
 
 INSTANTIATE_TEST_SUITE_P(
     Scenes, ValidationTargets,
-    ::testing::Values(Expect{"cubes", std::string(FDOF_SOURCE_DIR) + "/assets/scenes/cubes/cubes.gltf", true, false},
-                      Expect{"snooker", std::string(FDOF_SOURCE_DIR) + "/assets/scenes/snooker/snooker.gltf", false, false},
-                      Expect{"kitchen", std::string(FDOF_SOURCE_DIR) + "/assets/scenes/kitchen/kitchen.gltf", true, false},
-                      Expect{"helmet_row", std::string(FDOF_SHARED_DIR) + "/scenes/damaged-helmet/HelmetRow.gltf", true, true}),
+    ::testing::Values(Expect{"cubes", std::string(FDOF_SOURCE_DIR) + "/assets/scenes/cubes/cubes.gltf", 0.28},        // measured 0.30
+                      Expect{"snooker", std::string(FDOF_SOURCE_DIR) + "/assets/scenes/snooker/snooker.gltf", 0.61},  // measured 0.64
+                      Expect{"kitchen", std::string(FDOF_SOURCE_DIR) + "/assets/scenes/kitchen/kitchen.gltf", 0.40},  // measured 0.43
+                      Expect{"helmet_row", std::string(FDOF_SHARED_DIR) + "/scenes/damaged-helmet/HelmetRow.gltf", 0.7}),  // met: 0.87
     [](const ::testing::TestParamInfo<Expect>& i) { return std::string(i.param.name); });
 
 }  // namespace

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -123,6 +124,12 @@ TEST_F(CommandLine, BadValuesAreRefusedWithExitCode2AndNoOutput) {
       {"--method fourier --spp 8", "--spp"},
       {"--target-error 0.1", "--target-error"},
       {"--spp", "--spp"},
+      {"--method adaptive-lens --spp 8", "--spp"},
+      {"--method adaptive-lens --pilot-spp 1", "--pilot-spp"},
+      {"--method blur --target-error 0.1", "--target-error"},
+      {"--method blur --pilot-spp 4", "--pilot-spp"},
+      {"--method stratified --max-blur-radius 4", "--max-blur-radius"},
+      {"--method fourier --max-spp 64", "--max-spp"},
   };
   for (const Case& c : cases) {
     const CliRun r = run_fdof("render " + scene + " --width 16 --height 12 --quiet " + c.args + " -o " + out("x.exr"));
@@ -184,7 +191,7 @@ TEST_F(CommandLine, ReportLogsErrorAgainstTimeAtEachPass) {
   std::ifstream csv(out("rep.csv"));
   std::string line;
   std::getline(csv, line);
-  EXPECT_EQ(line, "method,seconds,primary_rays,relmse,rmse,psnr");
+  EXPECT_EQ(line, "method,seconds,primary_rays,relmse,rmse,psnr,ssim");
   int rows = 0;
   double last_seconds = -1.0;
   while (std::getline(csv, line)) {
@@ -288,6 +295,61 @@ TEST_F(CommandLine, FourierRenderWritesTheMapsTheSamplesAndTheStageTimes) {
                             "--quiet -o " + out("b.exr"));
   ASSERT_EQ(b.exit_code, 0) << b.output;
   EXPECT_LE(std::get<double>(fdof::read_exr(out("b.exr")).attributes.at("primaryRays")), 3000.0);
+}
+
+TEST_F(CommandLine, BaselineMethodsRenderAndReportEveryPass) {
+  ASSERT_EQ(run_fdof("render " + scene + " --width 32 --height 24 --spp 64 --focus 2 --fstop 1 --quiet -o " + out("ref.exr")).exit_code, 0);
+  struct Case {
+    std::string method_args;
+    std::string layer;  // an extra layer the method writes
+    int rows;           // blur: 1, 2, 4, 8 spp; adaptive-lens: the pilot and at least one pass of 0.4, 0.2, 0.1
+  };
+  for (const Case& c : {Case{"--method blur --spp 8", "coc.Y", 4}, Case{"--method adaptive-lens --target-error 0.1", "samples.Y", 2}}) {
+    const CliRun r = run_fdof("render " + scene + " --width 32 --height 24 --focus 2 --fstop 1 " + c.method_args +
+                              " --reference " + out("ref.exr") + " --report " + out("m.csv") + " -o " + out("m.exr"));
+    ASSERT_EQ(r.exit_code, 0) << c.method_args << "\n" << r.output;
+    EXPECT_NE(r.output.find("SSIM"), std::string::npos) << r.output;
+    const fdof::ExrFile exr = fdof::read_exr(out("m.exr"));
+    ASSERT_NE(exr.find(c.layer), nullptr) << c.method_args;
+    std::ifstream csv(out("m.csv"));
+    std::string line;
+    std::getline(csv, line);
+    EXPECT_EQ(line, "method,seconds,primary_rays,relmse,rmse,psnr,ssim");
+    int rows = 0;
+    std::string last;
+    while (std::getline(csv, line)) {
+      ++rows;
+      last = line;
+      EXPECT_EQ(std::count(line.begin(), line.end(), ','), 6) << line;
+    }
+    EXPECT_GE(rows, c.rows) << c.method_args;
+    std::stringstream ss(last);
+    std::string method, seconds, rays;
+    std::getline(ss, method, ',');
+    std::getline(ss, seconds, ',');
+    std::getline(ss, rays, ',');
+    EXPECT_EQ(method, std::get<std::string>(exr.attributes.at("method")));
+    EXPECT_EQ(std::stod(rays), std::get<double>(exr.attributes.at("primaryRays")));
+  }
+}
+
+TEST_F(CommandLine, CompareDocumentsItsFlagsAndRefusesBadOnes) {
+  const CliRun help = run_fdof("compare --help");
+  EXPECT_EQ(help.exit_code, 0);
+  for (const char* flag : {"--methods", "--time-budget", "--reference", "--reference-spp", "--cache-dir", "--seed", "--bounces",
+                           "--outfile", "--focus", "--width"})
+    EXPECT_NE(help.output.find(flag), std::string::npos) << flag;
+  const CliRun usage = run_fdof("--help");
+  for (const char* m : {"compare", "adaptive-lens", "blur", "fourier", "stratified"})
+    EXPECT_NE(usage.output.find(m), std::string::npos) << m;
+  for (const std::string& bad : {std::string("--methods blur,blur"), std::string("--methods ''"), std::string("--time-budget 0"),
+                                 std::string("--reference-spp 0")}) {
+    const CliRun r = run_fdof("compare " + scene + " --width 16 --height 12 " + bad + " -o " + out("cmp"));
+    EXPECT_EQ(r.exit_code, 2) << bad << "\n" << r.output;
+    EXPECT_NE(r.output.find(bad.substr(0, bad.find(' '))), std::string::npos) << bad << "\n" << r.output;
+  }
+  EXPECT_FALSE(fs::exists(out("cmp")));
+  EXPECT_EQ(run_fdof("compare " + scene + " --width 16 --height 12").exit_code, 2);  // no -o
 }
 
 }  // namespace

@@ -13,7 +13,10 @@
 #include "app/cli/validate_command.h"
 #include <nlohmann/json.hpp>
 
+#include "app/cli/compare_command.h"
 #include "core/adaptive.h"
+#include "core/adaptive_lens.h"
+#include "core/blur_method.h"
 #include "core/analysis.h"
 #include "core/error.h"
 #include "core/exr_io.h"
@@ -46,10 +49,7 @@ namespace {
 
 std::string report_line(const std::string& method, const RenderResult& r, const Image& reference) {
   const Image rgb = beauty_rgb(r.beauty);
-  char line[256];
-  std::snprintf(line, sizeof line, "%s,%.6f,%llu,%.8g,%.8g,%.4f\n", method.c_str(), r.stats.total_seconds,
-                (unsigned long long)r.stats.rays.camera, relative_mse(rgb, reference), rmse(rgb, reference), psnr(rgb, reference));
-  return line;
+  return error_csv_row(method, r.stats.total_seconds, r.stats.rays.camera, measure_errors(rgb, reference));
 }
 
 // Stratified: passes double the sample count when a report is asked for, so that the error is
@@ -101,6 +101,56 @@ RenderResult render_fourier_command(const RenderOptions& o, const SceneContext& 
   return render.result();
 }
 
+// Adaptive lens: the pilot, then passes of halving E until the target error or a budget.
+RenderResult render_adaptive_lens_command(const RenderOptions& o, const SceneContext& context, const Camera& camera,
+                                          const RenderParams& params, const Image& reference, std::string& report,
+                                          std::vector<ExtraLayer>& layers) {
+  AdaptiveLensParams ap;
+  ap.bounces = params.bounces;
+  ap.seed = params.seed;
+  ap.threads = params.threads;
+  ap.pilot_spp = o.pilot_spp;
+  ap.max_spp = o.max_spp;
+  ap.target_error = o.analysis.target_error;
+  ap.time_budget = o.time_budget;
+  ap.ray_budget = o.ray_budget;
+  ap.stop_at_target = o.target_error_given || (o.time_budget <= 0.0 && o.ray_budget == 0);
+  ProgressBar bar(o.quiet);
+  AdaptiveLensRender render(context, camera, ap);
+  if (!o.report_path.empty()) report += report_line(o.method, render.result(), reference);
+  while (!render.finished()) {
+    const size_t pass = render.passes().size();
+    render.run_pass(nullptr, [&](float f) { bar.update(std::min(1.0f, (float(pass) + f) / float(pass + 1))); });
+    if (!o.report_path.empty()) report += report_line(o.method, render.result(), reference);
+  }
+  bar.finish();
+  layers.push_back({"samples.Y", render.samples_per_pixel()});
+  layers.push_back({"variance.Y", render.relative_variance()});
+  if (!o.quiet)
+    for (const AdaptiveLensPass& p : render.passes())
+      std::fprintf(stderr, "fdof: pass E %.4g: %.3f s, %llu primary rays\n", double(p.target_error), p.seconds,
+                   (unsigned long long)p.primary_rays);
+  return render.result();
+}
+
+// Blur: pinhole samples (doubling passes when a report is asked for), each pass blurred.
+RenderResult render_blur_command(const RenderOptions& o, const SceneContext& context, const Camera& camera,
+                                 const RenderParams& params, const Image& reference, std::string& report,
+                                 std::vector<ExtraLayer>& layers) {
+  ProgressBar bar(o.quiet);
+  BlurRender render(context, camera, params, BlurParams{o.max_blur_radius});
+  int done = 0;
+  while (done < params.spp) {
+    const int pass = o.report_path.empty() ? params.spp : std::min(std::max(done, 1), params.spp - done);
+    render.add_samples(pass, nullptr, [&](float f) { bar.update((float(done) + f * float(pass)) / float(params.spp)); });
+    done = render.samples_done();
+    if (!o.report_path.empty()) report += report_line(o.method, render.result(), reference);
+  }
+  bar.finish();
+  layers.push_back({"coc.Y", render.coc()});
+  return render.result();
+}
+
 }  // namespace
 
 int run_render(const std::vector<std::string>& args) {
@@ -124,14 +174,16 @@ int run_render(const std::vector<std::string>& args) {
   Image reference;
   if (!o.reference_path.empty()) reference = read_reference_rgb("--reference", o.reference_path, params.width, params.height);
 
-  std::string report = "method,seconds,primary_rays,relmse,rmse,psnr\n";
+  std::string report = std::string(kErrorCsvHeader) + "\n";
   std::vector<ExtraLayer> layers;
-  const RenderResult result = o.method == "fourier"
-                                  ? render_fourier_command(o, *context, cam.camera, params, reference, report, layers)
-                                  : render_stratified_command(o, *context, cam.camera, params, reference, report);
+  const RenderResult result =
+      o.method == "fourier"         ? render_fourier_command(o, *context, cam.camera, params, reference, report, layers)
+      : o.method == "adaptive-lens" ? render_adaptive_lens_command(o, *context, cam.camera, params, reference, report, layers)
+      : o.method == "blur"          ? render_blur_command(o, *context, cam.camera, params, reference, report, layers)
+                                    : render_stratified_command(o, *context, cam.camera, params, reference, report);
 
   RenderMetadata meta = make_render_metadata(o.scene, o.method, cam, params);
-  if (o.method == "fourier") meta.target_error = o.analysis.target_error;
+  if (o.method == "fourier" || o.method == "adaptive-lens") meta.target_error = o.analysis.target_error;
   write_exr(o.output, make_render_exr(result, meta, layers));
   if (o.png) write_png_tonemapped(png_path_for(o.output), beauty_rgb(result.beauty));
   if (!o.stats_path.empty()) write_text_file(o.stats_path, render_stats_json(result.stats));
@@ -144,10 +196,10 @@ int run_render(const std::vector<std::string>& args) {
                  result.stats.total_seconds, (unsigned long long)result.stats.rays.camera);
   }
   if (!reference.pixels.empty()) {
-    const Image rgb = beauty_rgb(result.beauty);
-    std::printf("error against %s: relMSE %.6g, RMSE %.6g, PSNR %.2f dB, time %.3f s, %llu primary rays\n",
-                o.reference_path.c_str(), relative_mse(rgb, reference), rmse(rgb, reference), psnr(rgb, reference),
-                result.stats.total_seconds, (unsigned long long)result.stats.rays.camera);
+    const ImageErrors e = measure_errors(beauty_rgb(result.beauty), reference);
+    std::printf("error against %s: relMSE %.6g, RMSE %.6g, PSNR %.2f dB, SSIM %.4f, time %.3f s, %llu primary rays\n",
+                o.reference_path.c_str(), e.relmse, e.rmse, e.psnr, e.ssim, result.stats.total_seconds,
+                (unsigned long long)result.stats.rays.camera);
   }
   return 0;
 }
@@ -289,6 +341,7 @@ int run_command_line(const std::vector<std::string>& argv) {
     if (command == "info") return run_info(args);
     if (command == "analyze") return run_analyze(args);
     if (command == "validate") return run_validate(args);
+    if (command == "compare") return run_compare(args);
     throw InputError("fdof", command, "unknown command (see fdof --help)");
   } catch (const InputError& e) {
     std::fprintf(stderr, "fdof: error: %s\n", e.what());

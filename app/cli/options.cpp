@@ -138,8 +138,8 @@ static std::vector<FlagSpec> with_camera(std::vector<FlagSpec> own) {
 const std::vector<FlagSpec>& render_flags() {
   static const std::vector<FlagSpec> flags = [] {
     std::vector<FlagSpec> own = {
-      {"--method", "NAME", "rendering method: stratified (default) or fourier"},
-      {"--spp", "N", "stratified: samples per pixel, each a camera ray through its own lens point (default 64)"},
+      {"--method", "NAME", "rendering method: stratified (default), adaptive-lens, blur or fourier (fdof --help describes them)"},
+      {"--spp", "N", "stratified: samples per pixel, each a camera ray through its own lens point; blur: pinhole samples per pixel (default 64)"},
       {"--bounces", "N", "indirect bounces: 0 = direct light only, as in the paper's figures (default 1)"},
       {"--seed", "S", "seed of every random choice (default 0)"},
       {"--threads", "T", "worker threads, 0 = all cores (default 0); the image does not depend on it"},
@@ -148,9 +148,12 @@ const std::vector<FlagSpec>& render_flags() {
       {"--quiet", nullptr, "no progress bar"},
       {"--stats", "FILE.json", "write timings, ray and sample counts as JSON"},
       {"--reference", "REF.exr", "report the error against this reference when the render ends"},
-      {"--report", "FILE.csv", "log error against time at each progressive pass (needs --reference)"},
-      {"--time-budget", "S", "fourier: stop after the last progressive pass that fits in S seconds (analysis included)"},
-      {"--ray-budget", "N", "fourier: stop after the last progressive pass that fits in N primary rays"},
+      {"--report", "FILE.csv", "log error against time at each progressive pass (needs --reference): method,seconds,primary_rays,relmse,rmse,psnr,ssim"},
+      {"--time-budget", "S", "fourier, adaptive-lens: stop after the last progressive pass that fits in S seconds (analysis included)"},
+      {"--ray-budget", "N", "fourier, adaptive-lens: stop after the last progressive pass that fits in N primary rays"},
+      {"--pilot-spp", "N", "adaptive-lens: pilot samples per pixel that estimate the lens variance (default 8)"},
+      {"--max-spp", "N", "adaptive-lens: samples per pixel at most (default 4096)"},
+      {"--max-blur-radius", "R", "blur: circles of confusion clamped to R pixels of radius, the gather's reach (default 64)"},
     };
     for (const FlagSpec& f : analysis_flags()) own.push_back(f);
     return with_camera(own);
@@ -266,11 +269,24 @@ RenderOptions parse_render_options(const ParsedArgs& a) {
     if (*n == 0) throw InputError("--ray-budget", *a.value("--ray-budget"), "must be a number of primary rays > 0");
     o.ray_budget = *n;
   }
-  if (o.method != "fourier")
-    for (const char* flag : {"--time-budget", "--ray-budget", "--target-error", "--grid", "--max-image-spp", "--max-lens-spp"})
+  const bool fourier = o.method == "fourier", adaptive = o.method == "adaptive-lens", blur = o.method == "blur";
+  if (!fourier)
+    for (const char* flag : {"--grid", "--max-image-spp", "--max-lens-spp"})
       if (a.value(flag)) throw InputError(flag, *a.value(flag), "applies to --method fourier only");
-  if (o.method == "fourier" && a.value("--spp"))
-    throw InputError("--spp", *a.value("--spp"), "applies to --method stratified; fourier takes --target-error, --time-budget or --ray-budget");
+  if (!fourier && !adaptive)
+    for (const char* flag : {"--time-budget", "--ray-budget", "--target-error"})
+      if (a.value(flag)) throw InputError(flag, *a.value(flag), "applies to --method fourier and adaptive-lens only");
+  if (!adaptive)
+    for (const char* flag : {"--pilot-spp", "--max-spp"})
+      if (a.value(flag)) throw InputError(flag, *a.value(flag), "applies to --method adaptive-lens only");
+  if (!blur && a.value("--max-blur-radius"))
+    throw InputError("--max-blur-radius", *a.value("--max-blur-radius"), "applies to --method blur only");
+  if ((fourier || adaptive) && a.value("--spp"))
+    throw InputError("--spp", *a.value("--spp"),
+                     "applies to --method stratified and blur; " + o.method + " takes --target-error, --time-budget or --ray-budget");
+  if (auto n = get_int(a, "--pilot-spp", 2, 1 << 16)) o.pilot_spp = *n;
+  if (auto n = get_int(a, "--max-spp", 1, 1 << 24)) o.max_spp = *n;
+  if (auto n = get_int(a, "--max-blur-radius", 1, 4096)) o.max_blur_radius = *n;
   if (auto n = get_int(a, "--spp", 1, 1 << 24)) o.params.spp = *n;
   if (auto n = get_int(a, "--bounces", 0, 64)) o.params.bounces = *n;
   if (auto s = get_u64(a, "--seed")) o.params.seed = *s;
@@ -282,6 +298,70 @@ RenderOptions parse_render_options(const ParsedArgs& a) {
   if (const std::string* v = a.value("--report")) o.report_path = *v;
   if (!o.report_path.empty() && o.reference_path.empty())
     throw InputError("--report", o.report_path, "needs --reference REF.exr to measure the error against");
+  return o;
+}
+
+const std::vector<FlagSpec>& compare_flags() {
+  static const std::vector<FlagSpec> flags = [] {
+    std::vector<FlagSpec> own = {
+        {"--methods", "LIST", "comma-separated methods to compare (default stratified,adaptive-lens,blur,fourier)"},
+        {"--time-budget", "S", "seconds of render time per method, analysis and reconstruction included (default 5)"},
+        {"--reference", "REF.exr", "measure against this image instead of a cached stratified reference"},
+        {"--reference-spp", "N", "samples per pixel of the stratified reference (default 4096)"},
+        {"--cache-dir", "DIR", "where references are cached (default $FDOF_CACHE_DIR, else ~/.cache/fdof)"},
+        {"--no-cache", nullptr, "render the reference without reading or writing the cache"},
+        {"--bounces", "N", "indirect bounces of every method and the reference (default 0: direct light, as the paper's figures)"},
+        {"--seed", "S", "seed of every method; the reference uses a stream derived from it (default 0)"},
+        {"--threads", "T", "worker threads, 0 = all cores (default 0)"},
+        {"--pilot-spp", "N", "adaptive-lens: pilot samples per pixel (default 8)"},
+        {"--max-blur-radius", "R", "blur: circles of confusion clamped to R pixels of radius (default 64)"},
+        {"--outfile", "DIR", "output directory (also -o); required"},
+        {"--no-plots", nullptr, "do not run gnuplot (scripts/plot_errors.gp)"},
+        {"--quiet", nullptr, "print only the summary's path and errors"},
+    };
+    for (const FlagSpec& f : analysis_flags())
+      if (std::string(f.name) != "--target-error") own.push_back(f);
+    return with_camera(own);
+  }();
+  return flags;
+}
+
+CompareOptions parse_compare_options(const ParsedArgs& a) {
+  CompareOptions o;
+  if (a.positional.size() != 1)
+    throw InputError("fdof compare", "", a.positional.empty() ? "needs a SCENE file" : "takes one SCENE file, got " + std::to_string(a.positional.size()));
+  o.scene = a.positional[0];
+  if (const std::string* v = a.value("--outfile")) o.output_dir = *v;
+  if (o.output_dir.empty()) throw InputError("--outfile", "", "an output directory is required (-o DIR)");
+  o.camera = parse_camera_settings(a);
+  if (const std::string* v = a.value("--methods")) {
+    o.methods.clear();
+    std::stringstream list(*v);
+    std::string name;
+    while (std::getline(list, name, ',')) {
+      if (!method_from_name(name)) throw InputError("--methods", name, "unknown method; available: " + method_names());
+      if (std::find(o.methods.begin(), o.methods.end(), name) != o.methods.end())
+        throw InputError("--methods", name, "is listed twice");
+      o.methods.push_back(name);
+    }
+    if (o.methods.empty()) throw InputError("--methods", *v, "names no method");
+  }
+  if (auto t = get_double(a, "--time-budget")) {
+    if (!(*t > 0.0)) throw InputError("--time-budget", *a.value("--time-budget"), "must be a number of seconds > 0");
+    o.time_budget = *t;
+  }
+  if (const std::string* v = a.value("--reference")) o.reference_path = *v;
+  if (auto n = get_int(a, "--reference-spp", 1, 1 << 24)) o.reference_spp = *n;
+  if (const std::string* v = a.value("--cache-dir")) o.cache_dir = *v;
+  o.no_cache = a.has("--no-cache");
+  if (auto n = get_int(a, "--bounces", 0, 64)) o.bounces = *n;
+  if (auto s = get_u64(a, "--seed")) o.seed = *s;
+  if (auto t = get_int(a, "--threads", 0, 1024)) o.threads = *t;
+  if (auto n = get_int(a, "--pilot-spp", 2, 1 << 16)) o.pilot_spp = *n;
+  if (auto n = get_int(a, "--max-blur-radius", 1, 4096)) o.max_blur_radius = *n;
+  o.analysis = parse_analysis_params(a);
+  o.quiet = a.has("--quiet");
+  o.plots = !a.has("--no-plots");
   return o;
 }
 
@@ -305,8 +385,19 @@ std::string usage() {
          "  render SCENE -o OUT.exr   render a scene (glTF 2.0 .gltf/.glb or OBJ) to a multi-layer EXR\n"
          "  analyze SCENE -o MAPS.exr the Fourier analysis: depth, circle of confusion, bandwidth, densities\n"
          "  validate SCENE -o DIR     the analysis against measurement (the paper's Figs. 6 and 7, and occlusion)\n"
+         "  compare SCENE -o DIR      every method's error against render time, as tables, plots and crops\n"
          "  info SCENE                counts, bounds, lights, cameras and the depth range seen by the camera\n\n"
-         "fdof COMMAND --help lists a command's flags. Exit codes: 0 success, 2 bad input, 1 internal error.\n";
+         "methods (render --method NAME, compare --methods LIST):\n" +
+         [] {
+           std::string out;
+           for (const MethodLabel& l : method_labels()) {
+             std::string name = std::string("  ") + l.name;
+             name.resize(16, ' ');
+             out += name + l.description + "\n";
+           }
+           return out;
+         }() +
+         "\nfdof COMMAND --help lists a command's flags. Exit codes: 0 success, 2 bad input, 1 internal error.\n";
 }
 
 }  // namespace fdof::cli

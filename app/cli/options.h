@@ -51,8 +51,32 @@ struct RenderOptions {
   std::string report_path;      // --report FILE.csv
   AnalysisParams analysis;      // fourier: grid, N_s, N_l, target error
   bool target_error_given = false;
-  double time_budget = 0.0;     // fourier: seconds, 0 = none
-  uint64_t ray_budget = 0;      // fourier: primary rays, 0 = none
+  double time_budget = 0.0;     // fourier, adaptive-lens: seconds, 0 = none
+  uint64_t ray_budget = 0;      // fourier, adaptive-lens: primary rays, 0 = none
+  int pilot_spp = 8;            // adaptive-lens: pilot samples per pixel
+  int max_spp = 4096;           // adaptive-lens: samples per pixel at most
+  int max_blur_radius = 64;     // blur: circle-of-confusion radius at most, pixels
+};
+
+// The options of `fdof compare`.
+struct CompareOptions {
+  std::string scene;
+  std::string output_dir;        // -o DIR
+  CameraSettings camera;
+  std::vector<std::string> methods = {"stratified", "adaptive-lens", "blur", "fourier"};
+  double time_budget = 5.0;      // seconds per method
+  int bounces = 0;
+  uint64_t seed = 0;
+  int threads = 0;
+  std::string reference_path;    // --reference REF.exr: no reference render
+  int reference_spp = 4096;
+  std::string cache_dir;         // empty: default_reference_cache_dir()
+  bool no_cache = false;
+  AnalysisParams analysis;       // fourier's analysis flags
+  int pilot_spp = 8;             // adaptive-lens
+  int max_blur_radius = 64;      // blur
+  bool quiet = false;
+  bool plots = true;
 };
 
 // The options of `fdof analyze`.
@@ -75,6 +99,8 @@ AnalyzeOptions parse_analyze_options(const ParsedArgs& a);
 const std::vector<FlagSpec>& camera_flags();
 const std::vector<FlagSpec>& render_flags();
 const std::vector<FlagSpec>& info_flags();
+const std::vector<FlagSpec>& compare_flags();
+CompareOptions parse_compare_options(const ParsedArgs& a);
 
 CameraSettings parse_camera_settings(const ParsedArgs& a);
 RenderOptions parse_render_options(const ParsedArgs& a);
