@@ -20,6 +20,8 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 
 // Camera samples per task: enough to amortise scheduling, few enough to balance two cores.
 constexpr uint64_t kRaysPerTask = 2048;
+// Progressive passes per halving of the target error.
+constexpr float kPassesPerHalving = 2.0f;
 // Pixels per side of the cells the measured variance is pooled in.
 constexpr int kNoiseCell = 8;
 // Lens samples every image sample of the first pass gets at least: two measure a variance.
@@ -54,10 +56,11 @@ FourierRender::FourierRender(const SceneContext& context, const Camera& camera, 
   stats_.method = "fourier";
   params_.analysis.target_error = clamp_error(params_.analysis.target_error);
   params_.first_pass_error = std::max(clamp_error(params_.first_pass_error), params_.analysis.target_error);
-  // Passes from the first pass's error down to the target, halving E each time.
+  // Passes from the first pass's error down to the target, E falling by sqrt(2) each time:
+  // about 2.5 to 3 times the rays of the pass before, so a time budget is used closely.
   passes_in_schedule_ =
-      1 + int(std::ceil(std::log2(params_.first_pass_error / params_.analysis.target_error) - 1e-4f));
-  passes_in_schedule_ = std::clamp(passes_in_schedule_, 1, 64);
+      1 + int(std::ceil(kPassesPerHalving * std::log2(params_.first_pass_error / params_.analysis.target_error) - 1e-3f));
+  passes_in_schedule_ = std::clamp(passes_in_schedule_, 1, 128);
   const auto t0 = Clock::now();
   if (cache) {
     maps_ = analyze(context, camera, params_.analysis, *cache);
@@ -69,7 +72,7 @@ FourierRender::FourierRender(const SceneContext& context, const Camera& camera, 
 }
 
 float FourierRender::error_of_pass(int pass) const {
-  return params_.analysis.target_error * std::exp2(float(passes_in_schedule_ - 1 - pass));
+  return params_.analysis.target_error * std::exp2(float(passes_in_schedule_ - 1 - pass) / kPassesPerHalving);
 }
 
 float FourierRender::density_scale(float target_error) const {
@@ -141,7 +144,7 @@ PassPlan FourierRender::plan_next_pass() const { return planned().plan; }
 bool FourierRender::finished() const {
   const int pass = int(passes_.size());
   if (params_.stop_at_target && pass >= passes_in_schedule_) return true;
-  if (pass >= 64) return true;
+  if (pass >= 128) return true;
   if (pass == 0) return false;  // the first pass always runs: a budget never leaves no image
   const bool budgeted = params_.time_budget > 0.0 || params_.ray_budget > 0;
   if (!params_.stop_at_target && !budgeted && pass >= passes_in_schedule_) return true;
@@ -327,7 +330,10 @@ RenderResult FourierRender::reconstruct() const {
     const float v[kChannels] = {l.x, l.y, l.z, s.coverage_sum * inv, n.x, n.y, n.z, a.x, a.y, a.z};
     std::copy(v, v + kChannels, values.begin() + ptrdiff_t(i * kChannels));
   }
-  const SampleIndex index(positions, w, h);
+  // Each sample's mean has variance sigma^2 / n_l: its inverse-variance weight is n_l.
+  std::vector<float> confidence(samples_.size());
+  for (size_t i = 0; i < samples_.size(); ++i) confidence[i] = float(std::max(1u, samples_[i].lens_done));
+  const SampleIndex index(positions, w, h, confidence);
   const Image all = reconstruct_image(index, values, kChannels, params_.reconstruction);
   out.beauty = Image(w, h, 4);
   out.normal = Image(w, h, 3);

@@ -2,7 +2,7 @@
 // samples placed by the analysis' density rho, n_l lens samples at each through the shared
 // radiance estimator, and a reconstruction from the K nearest samples.
 //
-// Progressive: passes of decreasing target error E_p = E * 2^(P-1-p). Pass p keeps every image
+// Progressive: passes of decreasing target error E_p = E * 2^((P-1-p)/2). Pass p keeps every image
 // sample of the passes before, adds those of its higher density, and gives every sample the
 // lens samples its E_p asks for, continuing each sample's stratified lens sequence. Below the
 // reference error the density grows as kDensityReferenceError / E so that the render keeps

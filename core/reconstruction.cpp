@@ -31,8 +31,12 @@ float box_gaussian(float d, float sigma) {
 
 }  // namespace
 
-SampleIndex::SampleIndex(std::span<const glm::vec2> positions, int width, int height)
+SampleIndex::SampleIndex(std::span<const glm::vec2> positions, int width, int height, std::span<const float> confidence)
     : width_(width), height_(height), positions_(positions.begin(), positions.end()) {
+  if (confidence.size() == positions.size()) {
+    confidence_.assign(confidence.begin(), confidence.end());
+    for (float& c : confidence_) c = std::isfinite(c) && c > 0.0f ? c : 0.0f;
+  }
   for (glm::vec2& p : positions_) {
     // Keep every sample inside the image so that cell lookups never leave the grid.
     p.x = std::isfinite(p.x) ? std::clamp(p.x, 0.0f, std::nextafter(float(width), 0.0f)) : 0.0f;
@@ -162,13 +166,14 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
     // of variance sigma^2 + 1/12 (the box's): one exp per sample instead of four erf.
     const float inv = -0.5f / (sigma * sigma + 1.0f / 12.0f);
     for (int i = 0; i < n; ++i) {
-      filter.weights[size_t(i)] = std::exp(dist2[size_t(i)] * inv);
+      filter.weights[size_t(i)] = std::exp(dist2[size_t(i)] * inv) * index.confidence(filter.samples[size_t(i)]);
       sw += filter.weights[size_t(i)];
     }
   } else {
     for (int i = 0; i < n; ++i) {
       const glm::vec2 d = index.position(filter.samples[size_t(i)]) - centre;
-      filter.weights[size_t(i)] = box_gaussian(d.x, sigma) * box_gaussian(d.y, sigma);
+      filter.weights[size_t(i)] =
+          box_gaussian(d.x, sigma) * box_gaussian(d.y, sigma) * index.confidence(filter.samples[size_t(i)]);
       sw += filter.weights[size_t(i)];
     }
   }

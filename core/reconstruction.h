@@ -28,7 +28,9 @@ struct ReconstructionParams {
 class SampleIndex {
  public:
   SampleIndex() = default;
-  SampleIndex(std::span<const glm::vec2> positions, int width, int height);
+  // confidence: optional per-sample weights multiplying the filter's (e.g. a sample's lens
+  // count: its mean's variance is sigma^2 / n, so n is its inverse-variance weight); empty = 1.
+  SampleIndex(std::span<const glm::vec2> positions, int width, int height, std::span<const float> confidence = {});
   // The k nearest samples to q (fewer if there are fewer), nearest first; dist2 their squared
   // distances in pixels^2.
   void nearest(glm::vec2 q, int k, std::vector<uint32_t>& indices, std::vector<float>& dist2) const;
@@ -38,6 +40,7 @@ class SampleIndex {
   int height() const { return height_; }
   size_t size() const { return positions_.size(); }
   glm::vec2 position(uint32_t i) const { return positions_[i]; }
+  float confidence(uint32_t i) const { return confidence_.empty() ? 1.0f : confidence_[i]; }
 
  private:
   struct Level {
@@ -48,6 +51,7 @@ class SampleIndex {
   };
   int width_ = 0, height_ = 0;
   std::vector<glm::vec2> positions_;
+  std::vector<float> confidence_;
   std::vector<Level> levels_;
   int cell_count(const Level& level, int cx, int cy) const;
 };

@@ -14,12 +14,12 @@ if [ -n "${DISPLAY:-}${WAYLAND_DISPLAY:-}" ] && [ -x "$build/fdof-view" ]; then
 fi
 echo "fdof: no display available: rendering $scene headless instead."
 mkdir -p out
-"$build/fdof" render "$scene" --width 320 --height 240 --spp 1024 --seed 1 --quiet -o out/default-reference.exr
-echo "fdof: reference: out/default-reference.exr (1024 spp, seed 1)"
-"$build/fdof" render "$scene" --width 320 --height 240 --spp 64 --seed 0 --png \
-  --reference out/default-reference.exr --report out/default-report.csv --stats out/default-stats.json -o out/default.exr
+# Every method within the same time budget against one cached stratified reference: the EXR
+# of each, error against time as CSV and plots, and the summary (docs/compare.md).
+"$build/fdof" compare "$scene" --width 320 --height 240 --time-budget 8 --reference-spp 1024 \
+  --cache-dir out/cache -o out/default-compare
 echo
-echo "error against time (stratified; relMSE = mean of (x - y)^2 / (y^2 + 0.01)):"
-column -s, -t out/default-report.csv 2>/dev/null || cat out/default-report.csv
+cat out/default-compare/summary.md
 echo
-echo "wrote out/default.exr, out/default.png, out/default-report.csv, out/default-stats.json"
+echo "wrote out/default-compare/: fourier.exr (and one EXR per method), errors.csv, error_vs_time.png,"
+echo "error_vs_rays.png, crops and summary.md"

@@ -4,6 +4,7 @@
 // figures): one-bounce references at test sizes are dominated by fireflies.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -75,30 +76,45 @@ TEST(FourierRender, ConvergesToTheReferenceAsTheTargetErrorHalves) {
   }
 }
 
-// At the primary rays fourier used, stratified with as many rays per pixel does worse.
-void expect_fourier_beats_stratified_at_equal_rays(const std::string& scene, float target_error) {
-  const auto s = load(scene, 160, 120);
-  const Image reference = reference_rgb(*s, 1024);
-  const RenderResult f = render_fourier(*s->context, s->camera, fourier_params(target_error));
+// At the primary rays fourier used, stratified with as many rays per pixel does worse: the
+// median over seeds, since on the kitchen a few pixels (the bokeh of small bright emitters)
+// hold most of any render's relMSE and decide a single comparison by luck.
+void expect_fourier_beats_stratified_at_equal_rays(const std::string& scene, float target_error, int width, int height,
+                                                   int reference_spp, std::vector<uint64_t> seeds) {
+  const auto s = load(scene, width, height);
+  const Image reference = reference_rgb(*s, reference_spp);
   const double pixels = double(s->camera.width) * double(s->camera.height);
-  RenderParams p;
-  p.width = s->camera.width;
-  p.height = s->camera.height;
-  p.bounces = 0;
-  // Stratified's count includes its depth map (one ray per pixel): give it one more per pixel.
-  p.spp = std::max(1, int(std::lround(double(f.stats.rays.camera) / pixels)));
-  const RenderResult st = render_stratified(*s->context, s->camera, p);
-  const double err_f = relative_mse(beauty_rgb(f.beauty), reference);
-  const double err_s = relative_mse(beauty_rgb(st.beauty), reference);
-  std::printf("  %s: fourier relMSE %.5f with %llu primary rays; stratified %.5f with %llu\n", scene.c_str(), err_f,
-              (unsigned long long)f.stats.rays.camera, err_s, (unsigned long long)st.stats.rays.camera);
-  EXPECT_GE(double(st.stats.rays.camera), 0.95 * double(f.stats.rays.camera));
-  EXPECT_LT(err_f, err_s);
+  std::vector<double> err_f, err_s;
+  for (uint64_t seed : seeds) {
+    FourierParams fp = fourier_params(target_error);
+    fp.analysis.seed = seed;
+    const RenderResult f = render_fourier(*s->context, s->camera, fp);
+    RenderParams p;
+    p.width = s->camera.width;
+    p.height = s->camera.height;
+    p.bounces = 0;
+    p.seed = seed;
+    p.spp = std::max(1, int(std::lround(double(f.stats.rays.camera) / pixels)));
+    const RenderResult st = render_stratified(*s->context, s->camera, p);
+    err_f.push_back(relative_mse(beauty_rgb(f.beauty), reference));
+    err_s.push_back(relative_mse(beauty_rgb(st.beauty), reference));
+    std::printf("  %s seed %llu: fourier relMSE %.5f with %llu primary rays; stratified %.5f with %llu\n", scene.c_str(),
+                (unsigned long long)seed, err_f.back(), (unsigned long long)f.stats.rays.camera, err_s.back(),
+                (unsigned long long)st.stats.rays.camera);
+    EXPECT_GE(double(st.stats.rays.camera), 0.95 * double(f.stats.rays.camera));
+  }
+  std::sort(err_f.begin(), err_f.end());
+  std::sort(err_s.begin(), err_s.end());
+  EXPECT_LT(err_f[err_f.size() / 2], err_s[err_s.size() / 2]);
 }
 
-TEST(FourierRender, BeatsStratifiedAtEqualPrimaryRaysOnCubes) { expect_fourier_beats_stratified_at_equal_rays("cubes", 0.1f); }
+TEST(FourierRender, BeatsStratifiedAtEqualPrimaryRaysOnCubes) {
+  expect_fourier_beats_stratified_at_equal_rays("cubes", 0.1f, 160, 120, 1024, {0});
+}
 
-TEST(FourierRender, BeatsStratifiedAtEqualPrimaryRaysOnKitchen) { expect_fourier_beats_stratified_at_equal_rays("kitchen", 0.1f); }
+TEST(FourierRender, BeatsStratifiedAtEqualPrimaryRaysOnKitchen) {
+  expect_fourier_beats_stratified_at_equal_rays("kitchen", 0.1f, 160, 120, 4096, {0, 1, 2});
+}
 
 TEST(FourierRender, IsDeterministicAndIndependentOfTheThreadCount) {
   const auto s = load("cubes", 64, 48);
@@ -123,9 +139,9 @@ TEST(FourierRender, PassesReuseEverySampleAndFollowTheSchedule) {
   FourierRender render(*s->context, s->camera, fp);
   render.run();
   const auto& passes = render.passes();
-  ASSERT_EQ(passes.size(), 4u);  // 0.4, 0.2, 0.1, 0.05
+  ASSERT_EQ(passes.size(), 7u);  // 0.4, 0.28, 0.2, 0.14, 0.1, 0.071, 0.05
   for (size_t i = 0; i < passes.size(); ++i) {
-    EXPECT_FLOAT_EQ(passes[i].target_error, 0.05f * std::exp2(float(passes.size() - 1 - i)));
+    EXPECT_NEAR(passes[i].target_error, 0.05f * std::exp2(float(passes.size() - 1 - i) / 2.0f), 1e-6f);
     if (i > 0) {
       EXPECT_GE(passes[i].image_samples, passes[i - 1].image_samples);
       EXPECT_GT(passes[i].primary_rays, passes[i - 1].primary_rays);
