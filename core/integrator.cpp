@@ -361,33 +361,21 @@ RadianceEstimate estimate_radiance(const SceneContext& context, const Camera& ca
   glm::dvec3 normal(0.0), albedo(0.0);
   double coverage = 0.0;
   int n = 0;
-  RayPacket16 packet;
-  Hit hits[16];
+  KeyedCameraSample keyed[16];
+  PathRadiance paths[16];
   for (size_t start = 0; start < samples.size(); start += 16) {
-    const int count = int(std::min<size_t>(16, samples.size() - start));
-    packet.active = count;
-    for (int i = 0; i < count; ++i) {
-      const Ray ray = generate_camera_ray(camera, samples[start + i].film, samples[start + i].lens);
-      packet.origin[i] = ray.origin;
-      packet.direction[i] = ray.direction;
-      packet.tmin[i] = ray.tmin;
-    }
-    context.tracer->intersect16(packet, hits);
-    est.rays.camera += uint64_t(count);
-    if (settings.bounces >= 0)
-      for (int i = 0; i < count; ++i)
-        if (hits[i].valid()) prefetch_record(*context.shading, hits[i]);
-    for (int i = 0; i < count; ++i) {
-      Rng rng(hash_keys(rng_key, uint64_t(first_index) + start + size_t(i)), 0);
-      const PathState path = trace_path(context, settings, packet.origin[i], packet.direction[i], hits[i], rng, est.rays);
+    const size_t count = std::min<size_t>(16, samples.size() - start);
+    for (size_t i = 0; i < count; ++i) keyed[i] = {samples[start + i], rng_key, uint32_t(first_index + start + i)};
+    trace_camera_samples(context, camera, settings, std::span(keyed, count), std::span(paths, count), est.rays);
+    for (size_t i = 0; i < count; ++i) {
       ++n;
-      const glm::dvec3 x(path.radiance);
+      const glm::dvec3 x(paths[i].radiance);
       const glm::dvec3 delta = x - mean;
       mean += delta / double(n);
       m2 += delta * (x - mean);
-      normal += glm::dvec3(path.normal);
-      albedo += glm::dvec3(path.albedo);
-      coverage += path.coverage;
+      normal += glm::dvec3(paths[i].normal);
+      albedo += glm::dvec3(paths[i].albedo);
+      coverage += paths[i].coverage;
     }
   }
   est.count = n;
