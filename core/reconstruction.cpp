@@ -224,26 +224,71 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
   const int w = index.width(), h = index.height();
   Image out(w, h, std::max(channels, 1), 0.0f);
   if (index.size() == 0 || channels <= 0 || values.size() < index.size() * size_t(channels)) return out;
-  tbb::parallel_for(tbb::blocked_range<int>(0, h, 4), [&](const tbb::blocked_range<int>& rows) {
+  constexpr int kTile = 16;  // pixels: one level-4 cell of the index
+  const int tiles_x = (w + kTile - 1) / kTile, tiles_y = (h + kTile - 1) / kTile;
+  tbb::parallel_for(tbb::blocked_range<int>(0, tiles_y), [&](const tbb::blocked_range<int>& rows) {
     PixelFilter filter;
     std::vector<float> scratch;
-    std::vector<float> lo(static_cast<size_t>(channels)), hi(static_cast<size_t>(channels));
-    for (int y = rows.begin(); y != rows.end(); ++y)
-      for (int x = 0; x < w; ++x) {
-        reconstruction_filter(index, x, y, params, filter, scratch);
-        std::fill(lo.begin(), lo.end(), std::numeric_limits<float>::max());
-        std::fill(hi.begin(), hi.end(), std::numeric_limits<float>::lowest());
-        for (int c = 0; c < channels; ++c) {
-          double v = 0.0;
-          for (size_t i = 0; i < filter.samples.size(); ++i) {
-            const float s = values[size_t(filter.samples[i]) * channels + c];
-            v += double(filter.weights[i]) * double(s);
-            lo[size_t(c)] = std::min(lo[size_t(c)], s);
-            hi[size_t(c)] = std::max(hi[size_t(c)], s);
+    std::vector<float> grid;
+    // The fit at pixel (x, y), clamped to the neighbours' range (the linear term may overshoot
+    // at an edge), into `value`.
+    const auto evaluate = [&](int x, int y, float* value) {
+      reconstruction_filter(index, x, y, params, filter, scratch);
+      for (int c = 0; c < channels; ++c) {
+        double v = 0.0;
+        float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
+        for (size_t i = 0; i < filter.samples.size(); ++i) {
+          const float s = values[size_t(filter.samples[i]) * channels + c];
+          v += double(filter.weights[i]) * double(s);
+          lo = std::min(lo, s);
+          hi = std::max(hi, s);
+        }
+        const float clamped = std::clamp(float(v), lo, hi);
+        value[c] = std::isfinite(clamped) ? clamped : 0.0f;
+      }
+    };
+    for (int ty = rows.begin(); ty != rows.end(); ++ty)
+      for (int tx = 0; tx < tiles_x; ++tx) {
+        const int x0 = tx * kTile, y0 = ty * kTile, x1 = std::min(w, x0 + kTile), y1 = std::min(h, y0 + kTile);
+        // Where samples are 4 or more pixels apart the fit varies over several pixels: evaluate
+        // it every `stride` pixels and interpolate bilinearly (previews and very sparse regions).
+        // The local spacing at the tile's centre, as the filter measures it: sqrt(pi r_K^2 / K).
+        const int k = std::clamp(params.neighbours, 1, kMaxNeighbours);
+        index.nearest(glm::vec2(0.5f * float(x0 + x1), 0.5f * float(y0 + y1)), k, filter.samples, scratch);
+        const float spacing = scratch.empty() ? 0.0f
+                                              : std::sqrt(3.14159265f * scratch.back() / float(filter.samples.size()));
+        const int stride = spacing >= 16.0f ? 8 : spacing >= 8.0f ? 4 : spacing >= 4.0f ? 2 : 1;
+        if (stride == 1) {
+          for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x) evaluate(x, y, &out.at(x, y, 0));
+          continue;
+        }
+        // Grid nodes at x0, x0 + stride, ... and the tile's last pixel (likewise in y).
+        std::vector<int> gx, gy;
+        for (int x = x0; x < x1 - 1; x += stride) gx.push_back(x);
+        gx.push_back(x1 - 1);
+        for (int y = y0; y < y1 - 1; y += stride) gy.push_back(y);
+        gy.push_back(y1 - 1);
+        grid.assign(gx.size() * gy.size() * size_t(channels), 0.0f);
+        for (size_t j = 0; j < gy.size(); ++j)
+          for (size_t i = 0; i < gx.size(); ++i) evaluate(gx[i], gy[j], &grid[(j * gx.size() + i) * size_t(channels)]);
+        for (size_t j = 0; j + 1 < std::max<size_t>(gy.size(), 2); ++j) {
+          const size_t j1 = std::min(j + 1, gy.size() - 1);
+          for (int y = gy[j]; y <= gy[j1]; ++y) {
+            const float v = gy[j1] > gy[j] ? float(y - gy[j]) / float(gy[j1] - gy[j]) : 0.0f;
+            for (size_t i = 0; i + 1 < std::max<size_t>(gx.size(), 2); ++i) {
+              const size_t i1 = std::min(i + 1, gx.size() - 1);
+              for (int x = gx[i]; x <= gx[i1]; ++x) {
+                const float u = gx[i1] > gx[i] ? float(x - gx[i]) / float(gx[i1] - gx[i]) : 0.0f;
+                const float* a = &grid[(j * gx.size() + i) * size_t(channels)];
+                const float* b = &grid[(j * gx.size() + i1) * size_t(channels)];
+                const float* c = &grid[(j1 * gx.size() + i) * size_t(channels)];
+                const float* d = &grid[(j1 * gx.size() + i1) * size_t(channels)];
+                for (int k = 0; k < channels; ++k)
+                  out.at(x, y, k) = (1 - v) * ((1 - u) * a[k] + u * b[k]) + v * ((1 - u) * c[k] + u * d[k]);
+              }
+            }
           }
-          // The linear term may overshoot at an edge; the neighbours' range bounds the value.
-          const float value = std::clamp(float(v), lo[size_t(c)], hi[size_t(c)]);
-          out.at(x, y, c) = std::isfinite(value) ? value : 0.0f;
         }
       }
   });

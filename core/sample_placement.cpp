@@ -82,9 +82,13 @@ std::vector<glm::vec2> make_ranked_tile(int count, int candidates_per_point, uin
 }
 
 const std::vector<glm::vec2>& ranked_blue_noise_tile() {
-  static std::once_flag once;
-  static std::vector<glm::vec2> tile;
-  std::call_once(once, [] { tile = make_ranked_tile(kTilePoints, 1, 0x5eedb10eULL); });
+  // Stored rather than built on first use: building it takes about 0.09 s, which the first
+  // image of every process would pay. SamplePlacement tests that it is make_ranked_tile's.
+  static const glm::vec2 kPoints[] = {
+#include "core/ranked_tile_data.inc"
+  };
+  static_assert(sizeof(kPoints) / sizeof(kPoints[0]) == kTilePoints);
+  static const std::vector<glm::vec2> tile(std::begin(kPoints), std::end(kPoints));
   return tile;
 }
 

@@ -22,8 +22,8 @@ constexpr int kTilePixels = 16;         // the tile spans 16 x 16 pixels: 4 samp
 constexpr float kMaxImageDensity = 64;  // samples per pixel at most (16 shifted layers of the tile)
 constexpr float kMinImageDensity = 1.0f / 256.0f;  // at least one sample per tile, whatever the scale
 
-// The ranked tile: positions in [0,1)^2, in rank order. Built once per process (about 0.1 s),
-// the same on every run.
+// The ranked tile: positions in [0,1)^2, in rank order: make_ranked_tile(kTilePoints, 1,
+// 0x5eedb10e), stored in core/ranked_tile_data.inc.
 const std::vector<glm::vec2>& ranked_blue_noise_tile();
 
 // Builds a ranked tile of `count` points with `candidates_per_point` x (points so far + 1)
