@@ -37,4 +37,8 @@ awk -v f="$focus" 'BEGIN { exit !(f > 1.05 || f < 0.95) }' || { echo "click did 
 # The near and depth screenshots differ (the view switch took effect).
 cmp -s "$work/near.png" "$work/depth.png" && { echo "depth view identical to beauty"; exit 1; }
 cmp -s "$work/depth.png" "$work/density.png" && { echo "density view identical to depth"; exit 1; }
-echo "viewer smoke test passed: focus after click $focus m, $(wc -l < "$work/frames.txt") frames"
+# While the workers render, no UI frame stalls: the budget is 50 ms; the test holds 10x that
+# (500 ms) so that a busy machine cannot break it. The benchmark figure is the log's maximum.
+max_frame=$(sort -g "$work/frames.txt" | tail -1)
+awk -v m="$max_frame" 'BEGIN { exit !(m < 0.5) }' || { echo "a UI frame took $max_frame s (bound 0.5 s)"; exit 1; }
+echo "viewer smoke test passed: focus after click $focus m, $(wc -l < "$work/frames.txt") frames, slowest $max_frame s"
