@@ -152,6 +152,11 @@ void inspector(const PanelStatus& s) {
   else
     ImGui::Text("depth  (no surface)");
   tip("Depth along the view axis through the lens centre at the pixel centre.");
+  for (const auto& [name, value] : h.maps) {
+    const int i = find_view(name);
+    ImGui::Text("%-9s %.4g %s", name.c_str(), double(value), i >= 0 ? kViews[i].unit : "");
+    if (i >= 0) tip(kViews[i].tooltip);
+  }
 }
 
 void status_lines(const PanelStatus& s) {

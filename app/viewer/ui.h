@@ -42,6 +42,8 @@ struct HoverInfo {
   int x = 0, y = 0;     // image pixel
   float rgba[4] = {};   // linear beauty
   float depth = 0.0f;   // metres; >= kMissDepth = no surface
+  // Method fourier: every map's value at the pixel, by view name (coc, bandwidth, ...).
+  std::vector<std::pair<std::string, float>> maps;
 };
 
 // Read-only facts the panel shows.

@@ -210,6 +210,10 @@ void ViewerApp::handle_mouse(int window_width, int window_height) {
     h.y = y;
     for (int c = 0; c < 4; ++c) h.rgba[c] = shown_->result.beauty.at(x, y, c);
     h.depth = shown_->result.depth.at(x, y, 0);
+    if (shown_->maps)
+      for (const ViewInfo& v : kViews)
+        if (const auto it = shown_->maps->find(v.layer); it != shown_->maps->end())
+          h.maps.push_back({v.name, it->second.image.at(x, y, 0)});
     hover_ = h;
   }
   if (ImGui::IsMouseClicked(ImGuiMouseButton_Left)) {
