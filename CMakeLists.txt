@@ -93,6 +93,9 @@ endif()
 if(FDOF_BUILD_VIEWER)
   add_test(NAME viewer_smoke COMMAND bash ${CMAKE_SOURCE_DIR}/tests/viewer_smoke.sh $<TARGET_FILE:fdof-view> ${CMAKE_SOURCE_DIR})
   set_tests_properties(viewer_smoke PROPERTIES TIMEOUT 300)
+  # Real mouse input (xdotool): it needs the X server to itself, so it runs alone.
+  add_test(NAME viewer_input COMMAND bash ${CMAKE_SOURCE_DIR}/tests/viewer_input.sh $<TARGET_FILE:fdof-view> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(viewer_input PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 endif()
 
 # The built-in scenes are the generator's output, byte for byte.

@@ -216,6 +216,14 @@ void ViewerApp::handle_mouse(int window_width, int window_height) {
           h.maps.push_back({v.name, it->second.image.at(x, y, 0)});
     hover_ = h;
   }
+  // On the depth view, dragging with the left button moves the focus: up = farther, 1% per
+  // window pixel, within the depth range of the scene.
+  if (std::string_view(kViews[std::clamp(controls_.view, 0, kViewCount - 1)].name) == "depth" &&
+      ImGui::IsMouseDragging(ImGuiMouseButton_Left, 2.0f) && io.MouseDelta.y != 0.0f) {
+    controls_.focus_m = std::clamp(controls_.focus_m * std::exp(-0.01f * io.MouseDelta.y), scene_->near_depth_m,
+                                   scene_->far_depth_m);
+    return;
+  }
   if (ImGui::IsMouseClicked(ImGuiMouseButton_Left)) {
     if (!on_image) {
       report("click on the image to focus on a surface", false);

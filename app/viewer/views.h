@@ -27,7 +27,8 @@ inline constexpr ViewInfo kViews[] = {
      "The render: linear radiance times 2^exposure, sRGB-encoded (or tone-mapped)."},
     {"depth", "depth", ViewKind::scalar, true, "m",
      "Depth along the view axis of the surface seen through the lens centre, in false colour on a "
-     "log scale between the nearest and farthest surface; grey = no surface."},
+     "log scale between the nearest and farthest surface; grey = no surface. Click to focus on a "
+     "surface; drag up or down to move the focus farther or nearer."},
     {"coc", "coc", ViewKind::scalar, true, "px",
      "Circle-of-confusion diameter in pixels (method fourier: the analysis' map)."},
     {"bandwidth", "bandwidth", ViewKind::scalar, true, "cycles/px",
