@@ -128,6 +128,10 @@ const FourierRender::PlanCache& FourierRender::planned() const {
   c.plan.density_scale = density_scale(c.plan.target_error);
   c.density = reconstruction_safe_density(maps_.density, c.plan.density_scale, params_.reconstruction.neighbours);
   c.added = place_image_samples(sampled_density_, c.density, params_.analysis.seed);
+  // An image smaller than a tile can draw no sample at a low density: the first pass then
+  // takes one at the image centre (an id no tile point has), so that there is an image.
+  if (pass == 0 && c.added.empty() && maps_.width > 0 && maps_.height > 0)
+    c.added.push_back({glm::vec2(0.5f * float(maps_.width), 0.5f * float(maps_.height)), ~uint64_t(0), 0u, 0u});
   c.plan.new_image_samples = c.added.size();
   uint64_t rays = 0;
   for (const ImageSample& s : samples_) {

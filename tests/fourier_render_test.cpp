@@ -202,3 +202,66 @@ TEST(FourierRender, LensCountsFollowEquationSix) {
 
 }  // namespace
 }  // namespace fdof
+
+namespace fdof {
+namespace {
+
+// Extreme lens, focus, size and clamp settings: every layer finite, every count within its
+// clamp, and the render finishing.
+TEST(FourierStability, ExtremeSettingsStayFiniteAndWithinClamps) {
+  Scene scene = load_scene(std::string(FDOF_SOURCE_DIR) + "/assets/scenes/cubes/cubes.gltf");
+  const auto context = make_scene_context(scene);
+  struct Case {
+    const char* what;
+    int width, height;
+    float focus_m, aperture_m;
+    float max_image_spp;
+    int max_lens_spp;
+    float target_error;
+  };
+  const std::vector<Case> cases = {
+      {"pinhole", 32, 24, 3.0f, 0.0f, 4.0f, 256, 0.1f},
+      {"aperture 1e-9 m", 32, 24, 3.0f, 1e-9f, 4.0f, 256, 0.1f},
+      {"aperture larger than the scene", 32, 24, 3.0f, 50.0f, 4.0f, 64, 0.2f},
+      {"focus 1e-6 m", 32, 24, 1e-6f, 0.04f, 4.0f, 64, 0.2f},
+      {"focus 1e9 m", 32, 24, 1e9f, 0.04f, 4.0f, 64, 0.2f},
+      {"1x1 image", 1, 1, 3.0f, 0.04f, 4.0f, 64, 0.1f},
+      {"7x3 image", 7, 3, 3.0f, 0.04f, 4.0f, 64, 0.1f},
+      {"N_s tiny", 32, 24, 3.0f, 0.04f, 1e-6f, 64, 0.1f},
+      {"N_s 1e6", 16, 12, 3.0f, 0.04f, 1e6f, 16, 0.2f},
+      {"N_l 1", 32, 24, 3.0f, 0.04f, 4.0f, 1, 0.1f},
+      {"N_l 1e6", 16, 12, 3.0f, 0.04f, 4.0f, 1000000, 0.4f},
+      {"E 1e9", 32, 24, 3.0f, 0.04f, 4.0f, 64, 1e9f},
+      {"E 1e-9", 8, 6, 3.0f, 0.04f, 4.0f, 4, 1e-9f},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    LensSettings lens;
+    lens.focus_distance = c.focus_m;
+    lens.aperture_diameter = c.aperture_m;
+    const Camera camera = make_camera(scene.cameras.at(0), c.width, c.height, lens);
+    FourierParams fp = fourier_params(c.target_error);
+    fp.analysis.max_image_spp = c.max_image_spp;
+    fp.analysis.min_image_spp = std::min(fp.analysis.min_image_spp, c.max_image_spp);
+    fp.analysis.max_lens_spp = c.max_lens_spp;
+    FourierRender render(*context, camera, fp);
+    render.run();
+    const RenderResult r = render.result();
+    EXPECT_TRUE(all_finite(r.beauty));
+    EXPECT_TRUE(all_finite(r.normal));
+    EXPECT_TRUE(all_finite(r.albedo));
+    EXPECT_TRUE(all_finite(render.samples_per_pixel()));
+    for (const auto& [name, image] : analysis_layers(render.maps())) EXPECT_TRUE(all_finite(*image)) << name;
+    EXPECT_GT(r.stats.image_samples, 0u);
+    for (uint32_t n : render.sample_lens_counts()) {
+      ASSERT_GE(n, 1u);
+      ASSERT_LE(n, uint32_t(c.max_lens_spp));
+    }
+    // The density is clamped to kMaxImageDensity; stacked independent layers let a pixel's
+    // count exceed it by chance (73 measured at N_s = 1e6), not by twice.
+    for (float v : render.samples_per_pixel().pixels) ASSERT_LE(v, 2.0f * kMaxImageDensity);
+  }
+}
+
+}  // namespace
+}  // namespace fdof
