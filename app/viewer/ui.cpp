@@ -1,5 +1,6 @@
 #include "app/viewer/ui.h"
 
+#include <GLFW/glfw3.h>
 #include <imgui.h>
 
 #include <algorithm>
@@ -203,7 +204,28 @@ void file_actions(PanelText& text, PanelActions& a) {
   tip("Write the current view as shown (exposure, tone map, false colour) at the render's resolution.");
 }
 
+void help_lines() {
+  for (const Shortcut& s : shortcuts()) ImGui::Text("%-8s %s", s.label, s.what);
+  ImGui::TextWrapped("Mouse: left-click focuses on the surface under the cursor; on the depth view, drag up or "
+                     "down to move the focus; scroll zooms about the cursor; right or middle drag pans.");
+}
+
 }  // namespace
+
+const std::vector<Shortcut>& shortcuts() {
+  static const std::vector<Shortcut> list = {
+      {GLFW_KEY_F, "F", ShortcutAction::fit, "fit the image to the window"},
+      {GLFW_KEY_1, "1", ShortcutAction::one_to_one, "one image pixel per screen pixel"},
+      {GLFW_KEY_V, "V", ShortcutAction::next_view, "next view"},
+      {GLFW_KEY_B, "B", ShortcutAction::previous_view, "previous view"},
+      {GLFW_KEY_O, "O", ShortcutAction::overlay, "sample overlay on or off"},
+      {GLFW_KEY_E, "E", ShortcutAction::export_exr, "export the EXR (path in the files section)"},
+      {GLFW_KEY_P, "P", ShortcutAction::save_png, "save the view as PNG"},
+      {GLFW_KEY_EQUAL, "=", ShortcutAction::exposure_up, "exposure +0.5 EV"},
+      {GLFW_KEY_MINUS, "-", ShortcutAction::exposure_down, "exposure -0.5 EV"},
+  };
+  return list;
+}
 
 PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s, int window_height) {
   PanelActions a;
@@ -247,6 +269,7 @@ PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s
   if (ImGui::CollapsingHeader("pixel", ImGuiTreeNodeFlags_DefaultOpen)) inspector(s);
   if (ImGui::CollapsingHeader("status", ImGuiTreeNodeFlags_DefaultOpen)) status_lines(s);
   if (ImGui::CollapsingHeader("files", ImGuiTreeNodeFlags_DefaultOpen)) file_actions(text, a);
+  if (ImGui::CollapsingHeader("help")) help_lines();
   if (!s.worker_error.empty()) ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "render failed: %s", s.worker_error.c_str());
   if (!s.message.empty()) {
     if (s.message_is_error)

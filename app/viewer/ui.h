@@ -73,6 +73,16 @@ struct PanelActions {
   bool one_to_one = false;
 };
 
+// Keyboard shortcuts, listed in the panel's help section.
+enum class ShortcutAction { fit, one_to_one, next_view, previous_view, overlay, export_exr, save_png, exposure_up, exposure_down };
+struct Shortcut {
+  int key;              // GLFW key code (ImGui 1.86 indexes its key state by the backend's codes)
+  const char* label;    // as shown in the help
+  ShortcutAction action;
+  const char* what;
+};
+const std::vector<Shortcut>& shortcuts();
+
 PanelActions draw_panel(ViewerControls& controls, PanelText& text, const PanelStatus& status, int window_height);
 
 }  // namespace fdof::view

@@ -86,7 +86,8 @@ void ViewerApp::update(double now_seconds, int window_width, int window_height) 
     if (exit_code_) return;
   }
   handle_mouse(window_width, window_height);
-  const PanelActions a = draw_panel(controls_, text_, panel_status(), window_height);
+  PanelActions a = draw_panel(controls_, text_, panel_status(), window_height);
+  handle_keys(a);
   if (scene_) {
     const glm::vec2 area_min(kPanelWidth, 0.0f), area_size(float(window_width) - kPanelWidth, float(window_height));
     const glm::vec2 size(float(scene_->camera.camera.width), float(scene_->camera.camera.height));
@@ -231,6 +232,26 @@ void ViewerApp::handle_mouse(int window_width, int window_height) {
     }
     const std::string error = focus_at(x, y);
     if (!error.empty()) report(error, true);
+  }
+}
+
+void ViewerApp::handle_keys(PanelActions& a) {
+  // Shortcuts act on the image, not while a text field or slider has the keyboard. ImGui 1.86
+  // indexes keys by the GLFW backend's key codes.
+  if (ImGui::GetIO().WantCaptureKeyboard) return;
+  for (const Shortcut& s : shortcuts()) {
+    if (!ImGui::IsKeyPressed(s.key, false)) continue;
+    switch (s.action) {
+      case ShortcutAction::fit: a.fit = true; break;
+      case ShortcutAction::one_to_one: a.one_to_one = true; break;
+      case ShortcutAction::next_view: controls_.view = (controls_.view + 1) % kViewCount; break;
+      case ShortcutAction::previous_view: controls_.view = (controls_.view + kViewCount - 1) % kViewCount; break;
+      case ShortcutAction::overlay: controls_.sample_overlay = !controls_.sample_overlay; break;
+      case ShortcutAction::export_exr: a.export_exr = true; break;
+      case ShortcutAction::save_png: a.save_png = true; break;
+      case ShortcutAction::exposure_up: controls_.exposure_ev += 0.5f; break;
+      case ShortcutAction::exposure_down: controls_.exposure_ev -= 0.5f; break;
+    }
   }
 }
 

@@ -79,6 +79,7 @@ class ViewerApp final : public ScriptHost {
   void poll_loading(int window_width, int window_height);
   void poll_snapshot();
   void handle_mouse(int window_width, int window_height);
+  void handle_keys(PanelActions& actions);
   void apply_controls();
   RenderKey render_key() const;
   RenderRequest make_request() const;
