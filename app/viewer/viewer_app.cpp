@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "app/viewer/gl_functions.h"
+#include "app/viewer/settings.h"
 #include "core/error.h"
 #include "core/exr_io.h"
 #include "core/render_output.h"
@@ -44,6 +45,7 @@ ViewerApp::ViewerApp(ViewerOptions options, std::optional<ScriptRunner> script, 
   std::snprintf(text_.export_path, sizeof text_.export_path, "out/%s.exr", scene_name_.c_str());
   std::snprintf(text_.png_path, sizeof text_.png_path, "out/%s.png", scene_name_.c_str());
   set_warning_sink(collect_warning);
+  if (options_.script.empty()) load_settings(controls_);
   loader_ = std::thread([this] {
     // Before any TBB work, so Embree's and the renderer's worker threads inherit it.
     lower_thread_priority();
@@ -68,6 +70,8 @@ ViewerApp::ViewerApp(ViewerOptions options, std::optional<ScriptRunner> script, 
 }
 
 ViewerApp::~ViewerApp() {
+  if (options_.script.empty())
+    if (const std::string error = save_settings(controls_); !error.empty()) std::fprintf(stderr, "fdof-view: %s\n", error.c_str());
   session_.reset();  // joins the worker before the scene it renders goes
   if (loader_.joinable()) loader_.join();
   set_warning_sink(nullptr);

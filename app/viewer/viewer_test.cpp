@@ -1,4 +1,7 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
 #include "app/viewer/script.h"
 #include "app/viewer/render_session.h"
 #include "app/viewer/views.h"
@@ -277,4 +280,54 @@ TEST(RenderSession, SwitchingMethodsRestartsCleanly) {
   EXPECT_FALSE(snap->maps);
   EXPECT_EQ(snap->spp, 2);
   EXPECT_EQ(session.error(), "");
+}
+
+#include "app/viewer/settings.h"
+
+TEST(Settings, RoundTripAndBadValuesAreSkipped) {
+  ViewerControls c;
+  c.method = fdof::Method::stratified;
+  c.target_error = 0.2f;
+  c.bounces = 3;
+  c.max_spp = 77;
+  c.view = find_view("density");
+  c.exposure_ev = -1.5f;
+  c.tonemap = true;
+  c.sample_overlay = true;
+  ViewerControls d;
+  parse_settings(format_settings(c), d);
+  EXPECT_EQ(d.method, fdof::Method::stratified);
+  EXPECT_FLOAT_EQ(d.target_error, 0.2f);
+  EXPECT_EQ(d.bounces, 3);
+  EXPECT_EQ(d.max_spp, 77);
+  EXPECT_EQ(d.view, find_view("density"));
+  EXPECT_FLOAT_EQ(d.exposure_ev, -1.5f);
+  EXPECT_TRUE(d.tonemap);
+  EXPECT_TRUE(d.sample_overlay);
+  // Another version's file: unknown keys, out-of-range and non-numeric values change nothing.
+  ViewerControls e;
+  parse_settings("method magic\nview normals\ntarget-error 0\nbounces 99\nmax-spp many\nexposure nan\nzoom 3\n", e);
+  const ViewerControls defaults;
+  EXPECT_EQ(e.method, defaults.method);
+  EXPECT_EQ(e.view, defaults.view);
+  EXPECT_FLOAT_EQ(e.target_error, defaults.target_error);
+  EXPECT_EQ(e.bounces, defaults.bounces);
+  EXPECT_EQ(e.max_spp, defaults.max_spp);
+  EXPECT_FLOAT_EQ(e.exposure_ev, defaults.exposure_ev);
+}
+
+TEST(Settings, SavedUnderXdgConfigHomeAndLoadedBack) {
+  const std::string dir = ::testing::TempDir() + "/fdof_settings_" + std::to_string(::getpid());
+  setenv("XDG_CONFIG_HOME", dir.c_str(), 1);
+  EXPECT_EQ(settings_path(), dir + "/fdof/viewer.conf");
+  ViewerControls c;
+  c.target_error = 0.3f;
+  c.view = find_view("lens");
+  EXPECT_EQ(save_settings(c), "");
+  ViewerControls d;
+  load_settings(d);
+  EXPECT_FLOAT_EQ(d.target_error, 0.3f);
+  EXPECT_EQ(d.view, find_view("lens"));
+  std::filesystem::remove_all(dir);
+  unsetenv("XDG_CONFIG_HOME");
 }

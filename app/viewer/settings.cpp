@@ -1,0 +1,91 @@
+#include "app/viewer/settings.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "app/viewer/views.h"
+#include "core/exr_io.h"
+
+namespace fdof::view {
+
+std::string settings_path() {
+  if (const char* xdg = std::getenv("XDG_CONFIG_HOME"); xdg && *xdg) return std::string(xdg) + "/fdof/viewer.conf";
+  if (const char* home = std::getenv("HOME"); home && *home) return std::string(home) + "/.config/fdof/viewer.conf";
+  return "";
+}
+
+std::string format_settings(const ViewerControls& c) {
+  std::ostringstream out;
+  const MethodLabel* method = nullptr;
+  for (const MethodLabel& l : method_labels())
+    if (l.method == c.method) method = &l;
+  out << "method " << (method ? method->name : "fourier") << "\n";
+  out << "target-error " << c.target_error << "\n";
+  out << "bounces " << c.bounces << "\n";
+  out << "max-spp " << c.max_spp << "\n";
+  out << "view " << kViews[std::clamp(c.view, 0, kViewCount - 1)].name << "\n";
+  out << "exposure " << c.exposure_ev << "\n";
+  out << "tonemap " << (c.tonemap ? 1 : 0) << "\n";
+  out << "overlay " << (c.sample_overlay ? 1 : 0) << "\n";
+  return out.str();
+}
+
+void parse_settings(const std::string& text, ViewerControls& c) {
+  std::istringstream in(text);
+  std::string key, value;
+  while (in >> key >> value) {
+    char* end = nullptr;
+    const double number = std::strtod(value.c_str(), &end);
+    const bool numeric = end && *end == '\0' && std::isfinite(number);
+    if (key == "method") {
+      if (const auto m = method_from_name(value); m && viewer_supports(*m)) c.method = *m;
+    } else if (key == "view") {
+      if (const int i = find_view(value); i >= 0) c.view = i;
+    } else if (!numeric) {
+      continue;
+    } else if (key == "target-error" && number > 0.0 && number <= 1.0) {
+      c.target_error = float(number);
+    } else if (key == "bounces" && number >= 0 && number <= 16) {
+      c.bounces = int(number);
+    } else if (key == "max-spp" && number >= 1 && number <= (1 << 20)) {
+      c.max_spp = int(number);
+    } else if (key == "exposure" && std::abs(number) <= 40.0) {
+      c.exposure_ev = float(number);
+    } else if (key == "tonemap") {
+      c.tonemap = number != 0.0;
+    } else if (key == "overlay") {
+      c.sample_overlay = number != 0.0;
+    }
+  }
+}
+
+void load_settings(ViewerControls& controls) {
+  const std::string path = settings_path();
+  if (path.empty()) return;
+  std::ifstream in(path);
+  if (!in) return;
+  std::stringstream text;
+  text << in.rdbuf();
+  parse_settings(text.str(), controls);
+}
+
+std::string save_settings(const ViewerControls& controls) {
+  const std::string path = settings_path();
+  if (path.empty()) return "no settings folder (neither XDG_CONFIG_HOME nor HOME is set)";
+  try {
+    std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+    write_atomically(path, [&](const std::string& temp) {
+      std::ofstream out(temp);
+      out << format_settings(controls);
+      if (!out) throw std::runtime_error("cannot write " + temp);
+    });
+  } catch (const std::exception& e) {
+    return std::string("could not save the settings: ") + e.what();
+  }
+  return "";
+}
+
+}  // namespace fdof::view
