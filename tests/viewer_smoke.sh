@@ -18,13 +18,16 @@ view density
 screenshot $work/density.png
 view beauty
 export $work/view.exr
+open $source_dir/assets/scenes/cubes/cubes.gltf
+wait passes 2
+export $work/cubes.exr
 quit
 SCRIPT
 xvfb-run -a -s '-screen 0 1280x720x24' sh -c "\"$viewer\" \"$source_dir/assets/scenes/default/default.gltf\" --width 160 --height 120 --script \"$work/script.txt\" --frame-log \"$work/frames.txt\" > \"$work/log.txt\" 2>&1; echo \$? > \"$work/rc\""
 cat "$work/log.txt"
 rc=$(cat "$work/rc")
 [ "$rc" = 0 ] || { echo "viewer exited with $rc"; exit 1; }
-for f in near.png depth.png density.png view.exr frames.txt; do [ -s "$work/$f" ] || { echo "missing $f"; exit 1; }; done
+for f in near.png depth.png density.png view.exr cubes.exr frames.txt; do [ -s "$work/$f" ] || { echo "missing $f"; exit 1; }; done
 header=$(exrheader "$work/view.exr")
 # The viewer renders with fourier by default: the maps and samples.Y are exported too.
 for layer in R G B A Z N.X albedo.R coc.Y bandwidth.Y density.Y lens_spp.Y occlusion.Y samples.Y; do
@@ -37,6 +40,8 @@ awk -v f="$focus" 'BEGIN { exit !(f > 1.05 || f < 0.95) }' || { echo "click did 
 # The near and depth screenshots differ (the view switch took effect).
 cmp -s "$work/near.png" "$work/depth.png" && { echo "depth view identical to beauty"; exit 1; }
 cmp -s "$work/depth.png" "$work/density.png" && { echo "density view identical to depth"; exit 1; }
+# `open` loaded another scene: its export names it.
+exrheader "$work/cubes.exr" | grep -q 'scene (type string): ".*cubes.gltf"' || { echo "open did not load cubes.gltf"; exit 1; }
 # While the workers render, no UI frame stalls: the budget is 50 ms; the test holds 10x that
 # (500 ms) so that a busy machine cannot break it. The benchmark figure is the log's maximum.
 max_frame=$(sort -g "$work/frames.txt" | tail -1)

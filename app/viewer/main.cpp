@@ -89,6 +89,9 @@ void on_signal(int) { g_stop = 1; }
 // When the last input arrived (glfwGetTime seconds): frames are drawn for a while after it.
 double g_last_input = 0.0;
 void note_input(GLFWwindow*) { g_last_input = glfwGetTime(); }
+
+// The last file dropped on the window, taken by the frame loop (GLFW calls back on the UI thread).
+std::string g_dropped;
 // Installed before ImGui's backend, which chains to them.
 void install_input_callbacks(GLFWwindow* w) {
   glfwSetCursorPosCallback(w, [](GLFWwindow* x, double, double) { note_input(x); });
@@ -100,6 +103,10 @@ void install_input_callbacks(GLFWwindow* w) {
   glfwSetWindowFocusCallback(w, [](GLFWwindow* x, int) { note_input(x); });
   glfwSetWindowSizeCallback(w, [](GLFWwindow* x, int, int) { note_input(x); });
   glfwSetWindowRefreshCallback(w, [](GLFWwindow* x) { note_input(x); });
+  glfwSetDropCallback(w, [](GLFWwindow* x, int count, const char** paths) {
+    if (count > 0) g_dropped = paths[count - 1];
+    note_input(x);
+  });
 }
 
 double seconds_between(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
@@ -207,6 +214,10 @@ int run(int argc, char** argv) {
       int ww, wh, fw, fh;
       glfwGetWindowSize(window, &ww, &wh);
       glfwGetFramebufferSize(window, &fw, &fh);
+      if (!g_dropped.empty()) {
+        if (const std::string error = app.open_scene(g_dropped); !error.empty()) std::fprintf(stderr, "fdof-view: %s\n", error.c_str());
+        g_dropped.clear();
+      }
       app.update(seconds_between(start, frame_start), ww, wh);
       ImGui::Render();
       gl.Viewport(0, 0, fw, fh);

@@ -90,6 +90,12 @@ ParsedLine parse_script_line(std::string_view line, int line_number) {
   c.line = line_number;
   const std::string& op = w[0];
   if (op == "set") return parse_set(w, c);
+  if (op == "open") {
+    if (w.size() != 2) return bad("'open' needs one scene path (without spaces)");
+    c.op = ScriptOp::open;
+    c.path = w[1];
+    return ParsedLine{c, ""};
+  }
   if (op == "method") {
     if (w.size() != 2 || !method_from_name(w[1]) || !viewer_supports(*method_from_name(w[1])))
       return bad("'method' needs stratified or fourier");
@@ -198,6 +204,7 @@ std::string ScriptRunner::step(ScriptHost& host, double now_seconds) {
     case ScriptOp::set: why = host.set_parameter(c.key, c.value); break;
     case ScriptOp::view: why = host.set_view(c.key); break;
     case ScriptOp::method: why = host.set_method(c.key); break;
+    case ScriptOp::open: why = host.open_scene(c.path); break;
     case ScriptOp::click: why = host.click(c.x, c.y); break;
     case ScriptOp::screenshot: why = host.screenshot(c.path, c.line); break;
     case ScriptOp::export_exr: why = host.export_exr(c.path, c.line); break;

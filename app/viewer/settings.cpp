@@ -1,5 +1,6 @@
 #include "app/viewer/settings.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -10,6 +11,13 @@
 #include "core/exr_io.h"
 
 namespace fdof::view {
+
+void remember_recent(ViewerControls& controls, const std::string& path) {
+  auto& r = controls.recent;
+  r.erase(std::remove(r.begin(), r.end(), path), r.end());
+  r.insert(r.begin(), path);
+  if (r.size() > kMaxRecent) r.resize(kMaxRecent);
+}
 
 std::string settings_path() {
   if (const char* xdg = std::getenv("XDG_CONFIG_HOME"); xdg && *xdg) return std::string(xdg) + "/fdof/viewer.conf";
@@ -30,17 +38,25 @@ std::string format_settings(const ViewerControls& c) {
   out << "exposure " << c.exposure_ev << "\n";
   out << "tonemap " << (c.tonemap ? 1 : 0) << "\n";
   out << "overlay " << (c.sample_overlay ? 1 : 0) << "\n";
+  for (const std::string& r : c.recent)
+    if (r.find('\n') == std::string::npos) out << "recent " << r << "\n";
   return out.str();
 }
 
 void parse_settings(const std::string& text, ViewerControls& c) {
-  std::istringstream in(text);
-  std::string key, value;
-  while (in >> key >> value) {
+  std::istringstream lines(text);
+  std::vector<std::string> recent;
+  for (std::string line; std::getline(lines, line);) {
+    // `key value`; the value is the rest of the line (a recent scene's path may hold spaces).
+    const size_t space = line.find(' ');
+    if (space == std::string::npos) continue;
+    const std::string key = line.substr(0, space), value = line.substr(space + 1);
     char* end = nullptr;
     const double number = std::strtod(value.c_str(), &end);
-    const bool numeric = end && *end == '\0' && std::isfinite(number);
-    if (key == "method") {
+    const bool numeric = !value.empty() && end && *end == '\0' && std::isfinite(number);
+    if (key == "recent") {
+      if (!value.empty() && recent.size() < kMaxRecent) recent.push_back(value);
+    } else if (key == "method") {
       if (const auto m = method_from_name(value); m && viewer_supports(*m)) c.method = *m;
     } else if (key == "view") {
       if (const int i = find_view(value); i >= 0) c.view = i;
@@ -60,6 +76,7 @@ void parse_settings(const std::string& text, ViewerControls& c) {
       c.sample_overlay = number != 0.0;
     }
   }
+  if (!recent.empty()) c.recent = recent;
 }
 
 void load_settings(ViewerControls& controls) {

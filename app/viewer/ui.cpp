@@ -190,7 +190,18 @@ void status_lines(const PanelStatus& s) {
   tip("Render time of this image so far (analysis or depth map, and passes) and primary rays per second.");
 }
 
-void file_actions(PanelText& text, PanelActions& a) {
+void file_actions(ViewerControls& c, PanelText& text, PanelActions& a) {
+  ImGui::InputText("##scene", text.scene_path, sizeof text.scene_path);
+  tip("A scene to open: glTF 2.0 (.gltf, .glb) or OBJ. Dropping a file on the window opens it too.");
+  ImGui::SameLine();
+  if (ImGui::Button("Open")) a.open_scene = text.scene_path;
+  tip("Load the scene in the background; the current one stays until it is ready.");
+  if (!c.recent.empty() && ImGui::BeginCombo("recent", "recent scenes")) {
+    for (const std::string& r : c.recent)
+      if (ImGui::Selectable(r.c_str())) a.open_scene = r;
+    ImGui::EndCombo();
+  }
+  if (!c.recent.empty()) tip("Scenes opened before (kept between runs).");
   ImGui::InputText("##exr", text.export_path, sizeof text.export_path);
   tip("Where Export EXR writes (the same multi-layer file `fdof render` writes).");
   ImGui::SameLine();
@@ -268,7 +279,7 @@ PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s
   }
   if (ImGui::CollapsingHeader("pixel", ImGuiTreeNodeFlags_DefaultOpen)) inspector(s);
   if (ImGui::CollapsingHeader("status", ImGuiTreeNodeFlags_DefaultOpen)) status_lines(s);
-  if (ImGui::CollapsingHeader("files", ImGuiTreeNodeFlags_DefaultOpen)) file_actions(text, a);
+  if (ImGui::CollapsingHeader("files", ImGuiTreeNodeFlags_DefaultOpen)) file_actions(c, text, a);
   if (ImGui::CollapsingHeader("help")) help_lines();
   if (!s.worker_error.empty()) ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "render failed: %s", s.worker_error.c_str());
   if (!s.message.empty()) {

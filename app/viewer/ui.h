@@ -29,10 +29,16 @@ struct ViewerControls {
   float exposure_ev = 0.0f;
   bool tonemap = false;
   bool sample_overlay = false;  // fourier: the image samples as points, coloured by lens count
+  std::vector<std::string> recent;  // scenes opened, most recent first (at most kMaxRecent)
 };
+
+constexpr size_t kMaxRecent = 8;
+// Puts `path` first in the recent list (once), keeping at most kMaxRecent.
+void remember_recent(ViewerControls& controls, const std::string& path);
 
 // Editable text fields (ImGui edits fixed buffers in place).
 struct PanelText {
+  char scene_path[1024] = "";
   char export_path[1024] = "";
   char png_path[1024] = "";
 };
@@ -71,6 +77,7 @@ struct PanelActions {
   bool save_png = false;
   bool fit = false;
   bool one_to_one = false;
+  std::string open_scene;  // a scene to open ("" = none)
 };
 
 // Keyboard shortcuts, listed in the panel's help section.

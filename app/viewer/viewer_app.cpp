@@ -41,17 +41,29 @@ std::string format(const char* fmt, double a, double b = 0.0, double c = 0.0) {
 
 ViewerApp::ViewerApp(ViewerOptions options, std::optional<ScriptRunner> script, const std::string& shader_dir)
     : options_(std::move(options)), image_(shader_dir), script_(std::move(script)) {
-  scene_name_ = std::filesystem::path(options_.scene).stem().string();
-  std::snprintf(text_.export_path, sizeof text_.export_path, "out/%s.exr", scene_name_.c_str());
-  std::snprintf(text_.png_path, sizeof text_.png_path, "out/%s.png", scene_name_.c_str());
   set_warning_sink(collect_warning);
   if (options_.script.empty()) load_settings(controls_);
-  loader_ = std::thread([this] {
+  start_loading(options_.scene);
+}
+
+std::string ViewerApp::open_scene(const std::string& path) {
+  if (loader_.joinable() && !load_done_.load()) return "still loading " + loading_path_;
+  if (loader_.joinable()) loader_.join();
+  start_loading(path);
+  report("loading " + path + " ...", false);
+  return "";
+}
+
+void ViewerApp::start_loading(const std::string& path) {
+  loading_path_ = path;
+  load_error_.clear();
+  load_done_ = false;
+  loader_ = std::thread([this, path] {
     // Before any TBB work, so Embree's and the renderer's worker threads inherit it.
     lower_thread_priority();
     try {
       auto l = std::make_unique<LoadedScene>();
-      l->scene = std::make_unique<Scene>(load_scene(options_.scene));
+      l->scene = std::make_unique<Scene>(load_scene(path));
       l->context = make_scene_context(*l->scene);
       CameraSettings settings;
       settings.width = options_.width;
@@ -61,7 +73,7 @@ ViewerApp::ViewerApp(ViewerOptions options, std::optional<ScriptRunner> script, 
       const float focus = l->camera.lens.focus_distance;
       l->near_depth_m = std::min(0.05f, hi > 0.0f ? 0.5f * lo : 0.05f);
       l->far_depth_m = std::max(hi > 0.0f ? 1.25f * hi : 100.0f, 1.25f * focus);
-      loaded_ = std::move(l);
+      incoming_ = std::move(l);
     } catch (const std::exception& e) {
       load_error_ = e.what();
     }
@@ -106,17 +118,36 @@ void ViewerApp::update(double now_seconds, int window_width, int window_height) 
     const std::string error = save_png(text_.png_path);
     report(error.empty() ? "writing " + std::string(text_.png_path) + " ..." : error, !error.empty());
   }
+  if (!a.open_scene.empty()) {
+    const std::string error = open_scene(a.open_scene);
+    if (!error.empty()) report(error, true);
+  }
   apply_controls();
 }
 
 void ViewerApp::poll_loading(int window_width, int window_height) {
-  if (scene_ || !load_done_.load()) return;
+  if (!loader_.joinable() || !load_done_.load()) return;
   loader_.join();
   if (!load_error_.empty()) {
-    fail("fdof-view: error: " + load_error_, 2);
+    // The first scene failing ends the viewer; a later one keeps the scene on screen.
+    if (!scene_) fail("fdof-view: error: " + load_error_, 2);
+    else report("could not open " + loading_path_ + ": " + load_error_, true);
     return;
   }
+  // The old scene's worker is joined before the scene it renders goes.
+  session_.reset();
+  shown_.reset();
+  uploaded_.clear();
+  overlay_serial_ = 0;
+  started_.reset();
+  loaded_ = std::move(incoming_);
   scene_ = loaded_.get();
+  options_.scene = loading_path_;
+  scene_name_ = std::filesystem::path(options_.scene).stem().string();
+  std::snprintf(text_.export_path, sizeof text_.export_path, "out/%s.exr", scene_name_.c_str());
+  std::snprintf(text_.png_path, sizeof text_.png_path, "out/%s.png", scene_name_.c_str());
+  std::snprintf(text_.scene_path, sizeof text_.scene_path, "%s", options_.scene.c_str());
+  remember_recent(controls_, options_.scene);
   const ResolvedCamera& cam = scene_->camera;
   controls_.focus_m = cam.lens.focus_distance;
   controls_.fstop = cam.fstop > 0.0f ? cam.fstop : kDefaultFstop;
@@ -151,6 +182,7 @@ void ViewerApp::upload_current_layer() {
 }
 
 bool ViewerApp::wants_frame() const {
+  if (loader_.joinable()) return true;  // a scene is loading: poll it
   if (!scene_ || (script_ && !script_->done()) || !writes_.empty()) return true;
   if (session_ && session_->has_snapshot()) return true;
   const auto it = uploaded_.find(kViews[std::clamp(controls_.view, 0, kViewCount - 1)].layer);
@@ -379,6 +411,7 @@ std::string ViewerApp::set_method(const std::string& name) {
 std::string ViewerApp::click(int x, int y) { return focus_at(x, y); }
 
 bool ViewerApp::passes_reached(int passes) {
+  if (loader_.joinable()) return false;  // a scene being opened: its passes have not begun
   if (!session_ || !shown_ || shown_->generation != session_->generation()) return false;
   // Against the budget now, not the snapshot's `finished`: the budget may have grown since.
   if (shown_->method == Method::fourier) return shown_->passes >= passes || shown_->finished;

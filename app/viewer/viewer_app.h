@@ -59,6 +59,10 @@ class ViewerApp final : public ScriptHost {
   // returns the exit code.
   int finish();
 
+  // Loads another scene in the background; the current one stays on screen until it is ready
+  // (and stays if it fails). "" = started.
+  std::string open_scene(const std::string& path) override;
+
   std::string set_parameter(const std::string& key, double value) override;
   std::string set_view(const std::string& name) override;
   std::string set_method(const std::string& name) override;
@@ -100,7 +104,10 @@ class ViewerApp final : public ScriptHost {
   GlImage image_;
   std::thread loader_;
   std::atomic<bool> load_done_{false};
-  std::unique_ptr<LoadedScene> loaded_;  // written by the loader before load_done_
+  void start_loading(const std::string& path);
+  std::string loading_path_;
+  std::unique_ptr<LoadedScene> incoming_;  // written by the loader before load_done_
+  std::unique_ptr<LoadedScene> loaded_;    // the scene on screen
   std::string load_error_;
   LoadedScene* scene_ = nullptr;         // set on the UI thread once loaded
   std::unique_ptr<RenderSession> session_;

@@ -22,6 +22,7 @@ TEST(Script, ParsesEveryCommand) {
   p = parse_script_line("export x.exr"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->op, ScriptOp::export_exr);
   p = parse_script_line("quit"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->op, ScriptOp::quit);
   p = parse_script_line("set aperture 0"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->value, 0);
+  p = parse_script_line("open a/b.gltf"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->op, ScriptOp::open); EXPECT_EQ(p.command->path, "a/b.gltf");
   p = parse_script_line("method fourier"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->op, ScriptOp::method); EXPECT_EQ(p.command->key, "fourier");
   p = parse_script_line("set target-error 0.1"); ASSERT_TRUE(p.command); EXPECT_DOUBLE_EQ(p.command->value, 0.1);
   for (const char* v : {"coc", "bandwidth", "density", "lens", "occlusion", "samples"}) {
@@ -68,6 +69,7 @@ struct FakeHost : ScriptHost {
   int passes = 0;
   std::string set_parameter(const std::string& k, double v) override { log.push_back("set " + k + " " + std::to_string(int(v))); return ""; }
   std::string set_method(const std::string& m) override { log.push_back("method " + m); return ""; }
+  std::string open_scene(const std::string& p) override { log.push_back("open " + p); return ""; }
   std::string set_view(const std::string& n) override { log.push_back("view " + n); return ""; }
   std::string click(int x, int y) override { log.push_back("click"); return x > 10 ? "no surface" : ""; (void)y; }
   bool passes_reached(int n) override { return passes >= n; }
@@ -307,6 +309,16 @@ TEST(Settings, RoundTripAndBadValuesAreSkipped) {
   // Another version's file: unknown keys, out-of-range and non-numeric values change nothing.
   ViewerControls e;
   parse_settings("method magic\nview normals\ntarget-error 0\nbounces 99\nmax-spp many\nexposure nan\nzoom 3\n", e);
+  // Recent scenes keep their spaces and their order.
+  ViewerControls f;
+  remember_recent(f, "/a/x.gltf");
+  remember_recent(f, "/b b/y.glb");
+  remember_recent(f, "/a/x.gltf");
+  ViewerControls g;
+  parse_settings(format_settings(f), g);
+  ASSERT_EQ(g.recent.size(), 2u);
+  EXPECT_EQ(g.recent[0], "/a/x.gltf");
+  EXPECT_EQ(g.recent[1], "/b b/y.glb");
   const ViewerControls defaults;
   EXPECT_EQ(e.method, defaults.method);
   EXPECT_EQ(e.view, defaults.view);
