@@ -3,6 +3,8 @@
 // equal time, stratified and fourier keep converging; the reference cache is reused and missed
 // as it should be; and on a scene built to defeat it, blur's error stops falling.
 #include <gtest/gtest.h>
+
+#include "tests/cli_run.h"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -25,23 +27,8 @@ namespace fs = std::filesystem;
 using cli::Checkpoint;
 using cli::MethodCurve;
 
-struct CliRun {
-  int exit_code = -1;
-  std::string output;
-};
-
-CliRun run_fdof(const std::string& args) {
-  const std::string cmd = std::string(FDOF_CLI_PATH) + " " + args + " 2>&1";
-  CliRun r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using testing::CliRun;
+using testing::run_fdof;
 
 fs::path temp_dir(const std::string& name) {
   const fs::path d = fs::path(::testing::TempDir()) / ("fdof_compare_" + std::to_string(::getpid()) + "_" + name);

@@ -1,5 +1,7 @@
 // The `fdof` command line as a user meets it: exit codes, messages, files written or not.
 #include <gtest/gtest.h>
+
+#include "tests/cli_run.h"
 #include <sys/wait.h>
 
 #include <algorithm>
@@ -16,23 +18,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct CliRun {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr together
-};
-
-CliRun run_fdof(const std::string& args) {
-  const std::string cmd = std::string(FDOF_CLI_PATH) + " " + args + " 2>&1";
-  CliRun r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using fdof::testing::CliRun;
+using fdof::testing::run_fdof;
 
 class CommandLine : public ::testing::Test {
  protected:
