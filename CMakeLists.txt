@@ -47,7 +47,7 @@ target_link_libraries(fdof PRIVATE fdof_cli)
 
 # The viewer's logic that needs no GL (render sessions, scripts): a library so tests reach it.
 add_library(fdof_viewer_logic STATIC ${CMAKE_SOURCE_DIR}/app/viewer/render_session.cpp ${CMAKE_SOURCE_DIR}/app/viewer/script.cpp
-                                     ${CMAKE_SOURCE_DIR}/app/viewer/settings.cpp)
+                                     ${CMAKE_SOURCE_DIR}/app/viewer/settings.cpp ${CMAKE_SOURCE_DIR}/app/viewer/reference.cpp)
 target_link_libraries(fdof_viewer_logic PUBLIC fdof_core)
 
 # fdof-view: the interactive viewer.

@@ -18,6 +18,10 @@ view density
 screenshot $work/density.png
 view beauty
 export $work/view.exr
+wait seconds 1
+reference $work/view.exr
+view relerror
+screenshot $work/relerror.png
 open $source_dir/assets/scenes/cubes/cubes.gltf
 wait passes 2
 export $work/cubes.exr
@@ -27,7 +31,7 @@ xvfb-run -a -s '-screen 0 1280x720x24' sh -c "\"$viewer\" \"$source_dir/assets/s
 cat "$work/log.txt"
 rc=$(cat "$work/rc")
 [ "$rc" = 0 ] || { echo "viewer exited with $rc"; exit 1; }
-for f in near.png depth.png density.png view.exr cubes.exr frames.txt; do [ -s "$work/$f" ] || { echo "missing $f"; exit 1; }; done
+for f in near.png depth.png density.png relerror.png view.exr cubes.exr frames.txt; do [ -s "$work/$f" ] || { echo "missing $f"; exit 1; }; done
 header=$(exrheader "$work/view.exr")
 # The viewer renders with fourier by default: the maps and samples.Y are exported too.
 for layer in R G B A Z N.X albedo.R coc.Y bandwidth.Y density.Y lens_spp.Y occlusion.Y samples.Y; do

@@ -100,22 +100,27 @@ void RenderSession::run() {
 
 namespace {
 
-MapLayer make_layer(const Image& image) {
-  MapLayer l;
-  l.image = image;
-  float lo = INFINITY, hi = 0.0f;
+}  // namespace
+
+MapLayer make_layer(Image image) {
+  // The colour range: the 1st to 99th percentile of the positive finite values, so that a few
+  // extreme pixels do not squeeze the rest of the map into one colour.
+  std::vector<float> values;
+  values.reserve(image.pixels.size());
   for (float v : image.pixels)
-    if (std::isfinite(v) && v > 0.0f) {
-      lo = std::min(lo, v);
-      hi = std::max(hi, v);
-    }
-  if (!(lo <= hi)) lo = hi = 0.0f;
-  l.min = lo;
-  l.max = std::max(hi, lo * 1.0001f + 1e-12f);
+    if (std::isfinite(v) && v > 0.0f) values.push_back(v);
+  MapLayer l;
+  if (!values.empty()) {
+    const size_t lo = values.size() / 100, hi = values.size() - 1 - values.size() / 100;
+    std::nth_element(values.begin(), values.begin() + ptrdiff_t(lo), values.end());
+    l.min = values[lo];
+    std::nth_element(values.begin(), values.begin() + ptrdiff_t(hi), values.end());
+    l.max = values[hi];
+  }
+  l.max = std::max(l.max, l.min * 1.0001f + 1e-12f);
+  l.image = std::move(image);
   return l;
 }
-
-}  // namespace
 
 std::map<std::string, MapLayer> make_map_layers(const AnalysisMaps& maps, const Image& samples_per_pixel) {
   std::map<std::string, MapLayer> out;

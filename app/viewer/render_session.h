@@ -36,7 +36,7 @@ struct RenderRequest {
 // A single-channel map the viewer can show, with the range of its finite values.
 struct MapLayer {
   Image image;
-  float min = 0.0f, max = 0.0f;  // over finite values (positive ones where `log_range`)
+  float min = 0.0f, max = 0.0f;  // the colour range (see make_layer)
 };
 
 // What the worker publishes after each progressive pass.
@@ -62,6 +62,9 @@ struct Snapshot {
   // The layers an EXR export adds to make_render_exr's (the same file `fdof render` writes).
   std::vector<ExtraLayer> extra_layers() const;
 };
+
+// A map as a viewer layer: its colour range is the 1st to 99th percentile of its positive values.
+MapLayer make_layer(Image image);
 
 // The fourier render's maps as viewer layers, with their ranges (positive values for log views).
 std::map<std::string, MapLayer> make_map_layers(const AnalysisMaps& maps, const Image& samples_per_pixel);

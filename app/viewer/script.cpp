@@ -59,6 +59,10 @@ constexpr SetRule kSetRules[] = {
 
 ParsedLine bad(std::string why) { return ParsedLine{std::nullopt, std::move(why)}; }
 
+bool ends_with_exr(const std::string& p) {
+  return p.size() > 4 && (p.compare(p.size() - 4, 4, ".exr") == 0 || p.compare(p.size() - 4, 4, ".EXR") == 0);
+}
+
 ParsedLine parse_set(const std::vector<std::string>& w, ScriptCommand c) {
   if (w.size() != 3) return bad("'set' needs a parameter and a value, e.g. 'set focus 2.5'");
   for (const SetRule& r : kSetRules) {
@@ -90,6 +94,12 @@ ParsedLine parse_script_line(std::string_view line, int line_number) {
   c.line = line_number;
   const std::string& op = w[0];
   if (op == "set") return parse_set(w, c);
+  if (op == "reference") {
+    if (w.size() != 2 || !ends_with_exr(w[1])) return bad("'reference' needs one .exr path (without spaces)");
+    c.op = ScriptOp::reference;
+    c.path = w[1];
+    return ParsedLine{c, ""};
+  }
   if (op == "open") {
     if (w.size() != 2) return bad("'open' needs one scene path (without spaces)");
     c.op = ScriptOp::open;
@@ -205,6 +215,7 @@ std::string ScriptRunner::step(ScriptHost& host, double now_seconds) {
     case ScriptOp::view: why = host.set_view(c.key); break;
     case ScriptOp::method: why = host.set_method(c.key); break;
     case ScriptOp::open: why = host.open_scene(c.path); break;
+    case ScriptOp::reference: why = host.load_reference(c.path); break;
     case ScriptOp::click: why = host.click(c.x, c.y); break;
     case ScriptOp::screenshot: why = host.screenshot(c.path, c.line); break;
     case ScriptOp::export_exr: why = host.export_exr(c.path, c.line); break;

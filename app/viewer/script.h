@@ -16,7 +16,7 @@
 
 namespace fdof::view {
 
-enum class ScriptOp { set, method, open, view, click, wait_passes, wait_seconds, screenshot, export_exr, quit };
+enum class ScriptOp { set, method, open, reference, view, click, wait_passes, wait_seconds, screenshot, export_exr, quit };
 
 struct ScriptCommand {
   ScriptOp op = ScriptOp::quit;
@@ -56,6 +56,8 @@ class ScriptHost {
   virtual std::string set_method(const std::string& name) = 0;
   // `open PATH`: another scene, loaded in the background (a later `wait passes` waits for it).
   virtual std::string open_scene(const std::string& path) = 0;
+  // `reference PATH.exr`: the image the render's error is measured against.
+  virtual std::string load_reference(const std::string& path) = 0;
   virtual std::string click(int x, int y) = 0;
   // True once the current generation has done `passes` passes or spent its sample budget.
   virtual bool passes_reached(int passes) = 0;

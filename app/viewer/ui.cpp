@@ -4,6 +4,7 @@
 #include <imgui.h>
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <cstdio>
 
@@ -185,6 +186,22 @@ void status_lines(const PanelStatus& s) {
   }
   ImGui::Text("primary rays  %llu", (unsigned long long)shot->primary_rays);
   tip("Camera rays traced, the depth map's included.");
+  if (s.reference_relmse >= 0.0) {
+    ImGui::Text("relMSE  %.4g against the reference", s.reference_relmse);
+    tip("mean over pixels and channels of (x - y)^2 / (y^2 + 0.01), y the reference");
+  } else if (shot->method == Method::fourier) {
+    ImGui::Text("estimated error  %.3g (the pass's target)", double(shot->target_error));
+    tip("The relative error per pixel the last pass was allocated for (E); load a reference to measure it.");
+  }
+  if (s.error_history && s.error_history->size() >= 2) {
+    std::vector<float> log_error;
+    for (float e : *s.error_history) log_error.push_back(std::log10(std::max(e, 1e-12f)));
+    ImGui::PlotLines("##error", log_error.data(), int(log_error.size()), 0,
+                     s.error_is_relmse ? "log10 relMSE per pass" : "log10 target error per pass", FLT_MAX, FLT_MAX,
+                     ImVec2(ImGui::GetContentRegionAvail().x, 60.0f));
+    tip(s.error_is_relmse ? "relMSE against the loaded reference after each pass of this render, log scale."
+                          : "The target error E of each pass of this render, log scale (an estimate: load a reference to measure).");
+  }
   ImGui::Text("elapsed %.2f s   %.3g rays/s", shot->seconds,
               shot->seconds > 0.0 ? double(shot->primary_rays) / shot->seconds : 0.0);
   tip("Render time of this image so far (analysis or depth map, and passes) and primary rays per second.");
@@ -202,6 +219,12 @@ void file_actions(ViewerControls& c, PanelText& text, PanelActions& a) {
     ImGui::EndCombo();
   }
   if (!c.recent.empty()) tip("Scenes opened before (kept between runs).");
+  ImGui::InputText("##reference", text.reference_path, sizeof text.reference_path);
+  tip("A reference EXR of the same size (e.g. a long stratified render): the error against it shows in the status,\n"
+      "the live plot and the difference and relerror views.");
+  ImGui::SameLine();
+  a.load_reference = ImGui::Button("Reference");
+  tip("Load the reference EXR named at the left.");
   ImGui::InputText("##exr", text.export_path, sizeof text.export_path);
   tip("Where Export EXR writes (the same multi-layer file `fdof render` writes).");
   ImGui::SameLine();

@@ -39,6 +39,7 @@ void remember_recent(ViewerControls& controls, const std::string& path);
 // Editable text fields (ImGui edits fixed buffers in place).
 struct PanelText {
   char scene_path[1024] = "";
+  char reference_path[1024] = "";
   char export_path[1024] = "";
   char png_path[1024] = "";
 };
@@ -70,6 +71,12 @@ struct PanelStatus {
   std::vector<std::string> warnings;
   int max_spp = 0;                   // the budget now (may be below the shown spp)
   float range_min = 0.0f, range_max = 0.0f;  // the scalar view's colour range (0, 0 = no data)
+  // Error against time for the live plot: relMSE against a loaded reference, else (fourier)
+  // the target error of each pass; empty = nothing to plot.
+  const std::vector<float>* error_history = nullptr;
+  bool error_is_relmse = false;
+  std::string reference;             // the loaded reference's path ("" = none)
+  double reference_relmse = -1.0;    // the image on screen against it (< 0 = none)
 };
 
 struct PanelActions {
@@ -78,6 +85,7 @@ struct PanelActions {
   bool fit = false;
   bool one_to_one = false;
   std::string open_scene;  // a scene to open ("" = none)
+  bool load_reference = false;
 };
 
 // Keyboard shortcuts, listed in the panel's help section.

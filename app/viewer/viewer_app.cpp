@@ -118,6 +118,10 @@ void ViewerApp::update(double now_seconds, int window_width, int window_height) 
     const std::string error = save_png(text_.png_path);
     report(error.empty() ? "writing " + std::string(text_.png_path) + " ..." : error, !error.empty());
   }
+  if (a.load_reference) {
+    const std::string error = load_reference(text_.reference_path);
+    if (!error.empty()) report(error, true);
+  }
   if (!a.open_scene.empty()) {
     const std::string error = open_scene(a.open_scene);
     if (!error.empty()) report(error, true);
@@ -142,6 +146,9 @@ void ViewerApp::poll_loading(int window_width, int window_height) {
   started_.reset();
   loaded_ = std::move(incoming_);
   scene_ = loaded_.get();
+  reference_.reset();  // of another scene, perhaps another size
+  reference_path_.clear();
+  history_ = ErrorHistory();
   options_.scene = loading_path_;
   scene_name_ = std::filesystem::path(options_.scene).stem().string();
   std::snprintf(text_.export_path, sizeof text_.export_path, "out/%s.exr", scene_name_.c_str());
@@ -164,6 +171,31 @@ void ViewerApp::poll_snapshot() {
   if (!s || s->generation != session_->generation()) return;  // stale: a restart came after it
   shown_ = std::make_shared<const Snapshot>(std::move(*s));
   ++shown_serial_;
+  if (reference_) {
+    reference_errors_ = compare_to_reference(shown_->result.beauty, *reference_);
+    history_.add(shown_->generation, shown_->seconds, reference_errors_.relmse);
+  } else if (shown_->method == Method::fourier) {
+    history_.add(shown_->generation, shown_->seconds, shown_->target_error);
+  }
+}
+
+std::string ViewerApp::load_reference(const std::string& path) {
+  if (!scene_) return "the scene is still loading";
+  try {
+    reference_ = read_reference(path, scene_->camera.camera.width, scene_->camera.camera.height);
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  reference_path_ = path;
+  history_ = ErrorHistory();
+  uploaded_.erase("difference");
+  uploaded_.erase("relerror");
+  if (shown_) {
+    reference_errors_ = compare_to_reference(shown_->result.beauty, *reference_);
+    history_.add(shown_->generation, shown_->seconds, reference_errors_.relmse);
+  }
+  report("reference " + path, false);
+  return "";
 }
 
 void ViewerApp::upload_current_layer() {
@@ -178,6 +210,8 @@ void ViewerApp::upload_current_layer() {
     const auto it = shown_->maps->find(layer);
     if (it != shown_->maps->end()) image_.upload(layer, it->second.image);
   }
+  if (reference_ && layer == "difference") image_.upload(layer, reference_errors_.difference.image);
+  if (reference_ && layer == "relerror") image_.upload(layer, reference_errors_.relative.image);
   serial = shown_serial_;
 }
 
@@ -251,6 +285,10 @@ void ViewerApp::handle_mouse(int window_width, int window_height) {
       for (const ViewInfo& v : kViews)
         if (const auto it = shown_->maps->find(v.layer); it != shown_->maps->end())
           h.maps.push_back({v.name, it->second.image.at(x, y, 0)});
+    if (reference_) {
+      h.maps.push_back({"difference", reference_errors_.difference.image.at(x, y, 0)});
+      h.maps.push_back({"relerror", reference_errors_.relative.image.at(x, y, 0)});
+    }
     hover_ = h;
   }
   // On the depth view, dragging with the left button moves the focus: up = farther, 1% per
@@ -474,6 +512,10 @@ DrawSettings ViewerApp::draw_settings() const {
   if (shown_ && std::string_view(v.layer) == "depth") {
     s.range_min = shown_->depth_min;
     s.range_max = std::max(shown_->depth_max, shown_->depth_min * 1.0001f);
+  } else if (shown_ && reference_ && (std::string_view(v.layer) == "difference" || std::string_view(v.layer) == "relerror")) {
+    const MapLayer& m = std::string_view(v.layer) == "difference" ? reference_errors_.difference : reference_errors_.relative;
+    s.range_min = m.min;
+    s.range_max = m.max;
   } else if (shown_ && shown_->maps && shown_->maps->count(v.layer)) {
     const MapLayer& m = shown_->maps->at(v.layer);
     s.range_min = v.log_scale ? m.min : 0.0f;
@@ -505,6 +547,10 @@ PanelStatus ViewerApp::panel_status() const {
   const DrawSettings d = draw_settings();
   s.range_min = d.range_min;
   s.range_max = d.range_max;
+  if (shown_ && history_.generation == shown_->generation) s.error_history = &history_.error;
+  s.error_is_relmse = reference_.has_value();
+  s.reference = reference_path_;
+  s.reference_relmse = reference_ && shown_ ? reference_errors_.relmse : -1.0;
   std::lock_guard<std::mutex> lock(g_warnings_mutex);
   s.warnings = g_warnings;
   return s;

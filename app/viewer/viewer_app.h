@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "app/viewer/gl_image.h"
+#include "app/viewer/reference.h"
 #include "app/viewer/render_session.h"
 #include "app/viewer/script.h"
 #include "app/viewer/ui.h"
@@ -62,6 +63,7 @@ class ViewerApp final : public ScriptHost {
   // Loads another scene in the background; the current one stays on screen until it is ready
   // (and stays if it fails). "" = started.
   std::string open_scene(const std::string& path) override;
+  std::string load_reference(const std::string& path) override;
 
   std::string set_parameter(const std::string& key, double value) override;
   std::string set_view(const std::string& name) override;
@@ -120,6 +122,10 @@ class ViewerApp final : public ScriptHost {
   uint64_t shown_serial_ = 0;                     // counts snapshots taken
   std::map<std::string, uint64_t> uploaded_;      // layer -> serial of the snapshot on the GPU
   uint64_t overlay_serial_ = 0;                   // serial of the samples on the GPU
+  std::optional<Image> reference_;                // RGB, the render's size
+  std::string reference_path_;
+  ReferenceErrors reference_errors_;              // of the image on screen
+  ErrorHistory history_;
   struct Write {
     std::string path;
     int script_line = 0;

@@ -23,6 +23,7 @@ TEST(Script, ParsesEveryCommand) {
   p = parse_script_line("quit"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->op, ScriptOp::quit);
   p = parse_script_line("set aperture 0"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->value, 0);
   p = parse_script_line("open a/b.gltf"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->op, ScriptOp::open); EXPECT_EQ(p.command->path, "a/b.gltf");
+  p = parse_script_line("reference r.exr"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->op, ScriptOp::reference);
   p = parse_script_line("method fourier"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->op, ScriptOp::method); EXPECT_EQ(p.command->key, "fourier");
   p = parse_script_line("set target-error 0.1"); ASSERT_TRUE(p.command); EXPECT_DOUBLE_EQ(p.command->value, 0.1);
   for (const char* v : {"coc", "bandwidth", "density", "lens", "occlusion", "samples"}) {
@@ -44,7 +45,7 @@ TEST(Script, RejectsBadLines) {
                         "view normals", "view", "click 1", "click -1 3", "click 1.5 2", "wait passes 0",
                         "wait passes", "wait minutes 3", "wait seconds -1", "screenshot a.jpg", "export a.png",
                         "export", "quit now", "set focus nan", "set focus inf", "method", "method magic",
-                        "method fourier now", "set target-error 0"}) {
+                        "method fourier now", "set target-error 0", "reference", "reference a.png", "view normals2"}) {
     auto p = parse_script_line(l);
     EXPECT_FALSE(p.command) << l;
     EXPECT_FALSE(p.error.empty()) << l;
@@ -70,6 +71,7 @@ struct FakeHost : ScriptHost {
   std::string set_parameter(const std::string& k, double v) override { log.push_back("set " + k + " " + std::to_string(int(v))); return ""; }
   std::string set_method(const std::string& m) override { log.push_back("method " + m); return ""; }
   std::string open_scene(const std::string& p) override { log.push_back("open " + p); return ""; }
+  std::string load_reference(const std::string& p) override { log.push_back("reference " + p); return ""; }
   std::string set_view(const std::string& n) override { log.push_back("view " + n); return ""; }
   std::string click(int x, int y) override { log.push_back("click"); return x > 10 ? "no surface" : ""; (void)y; }
   bool passes_reached(int n) override { return passes >= n; }
@@ -342,4 +344,24 @@ TEST(Settings, SavedUnderXdgConfigHomeAndLoadedBack) {
   EXPECT_EQ(d.view, find_view("lens"));
   std::filesystem::remove_all(dir);
   unsetenv("XDG_CONFIG_HOME");
+}
+
+#include "app/viewer/reference.h"
+
+TEST(Reference, ErrorsMatchTheRelMseFormula) {
+  fdof::Image ref(2, 1, 3), beauty(2, 1, 4, 1.0f);
+  ref.pixels = {1, 1, 1, 0, 0, 0};
+  beauty.pixels = {2, 1, 1, 1, 0, 0, 0, 1};  // pixel 0: R off by 1; pixel 1: exact
+  const ReferenceErrors e = compare_to_reference(beauty, ref);
+  // (1^2 / (1 + 0.01)) over 6 channel values.
+  EXPECT_NEAR(e.relmse, (1.0 / 1.01) / 6.0, 1e-9);
+  EXPECT_NEAR(e.relative.image.at(0, 0, 0), (1.0 / 1.01) / 3.0, 1e-6);
+  EXPECT_FLOAT_EQ(e.relative.image.at(1, 0, 0), 0.0f);
+  EXPECT_NEAR(e.difference.image.at(0, 0, 0), 0.2126f, 1e-6);
+  ErrorHistory h;
+  h.add(1, 0.1, 0.5);
+  h.add(1, 0.2, 0.25);
+  h.add(2, 0.05, 0.9);  // a new generation starts a new curve
+  ASSERT_EQ(h.error.size(), 1u);
+  EXPECT_FLOAT_EQ(h.error[0], 0.9f);
 }

@@ -41,6 +41,11 @@ inline constexpr ViewInfo kViews[] = {
      "Occluders found for the pixel from depth discontinuities (0 = none) (fourier)."},
     {"samples", "samples", ViewKind::scalar, true, "samples/px",
      "Image samples placed in each pixel so far (fourier): the progressive passes fill it in."},
+    {"difference", "difference", ViewKind::scalar, true, "luminance",
+     "With a reference loaded: |luminance of the render - luminance of the reference|."},
+    {"relerror", "relerror", ViewKind::scalar, true, "",
+     "With a reference loaded: per pixel, the mean over R, G, B of (x - y)^2 / (y^2 + 0.01), whose image "
+     "mean is the relMSE."},
 };
 inline constexpr int kViewCount = int(sizeof(kViews) / sizeof(kViews[0]));
 
