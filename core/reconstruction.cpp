@@ -250,14 +250,14 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
     for (int ty = rows.begin(); ty != rows.end(); ++ty)
       for (int tx = 0; tx < tiles_x; ++tx) {
         const int x0 = tx * kTile, y0 = ty * kTile, x1 = std::min(w, x0 + kTile), y1 = std::min(h, y0 + kTile);
-        // Where samples are 4 or more pixels apart the fit varies over several pixels: evaluate
+        // Where samples are 3 or more pixels apart the fit varies over several pixels: evaluate
         // it every `stride` pixels and interpolate bilinearly (previews and very sparse regions).
         // The local spacing at the tile's centre, as the filter measures it: sqrt(pi r_K^2 / K).
         const int k = std::clamp(params.neighbours, 1, kMaxNeighbours);
         index.nearest(glm::vec2(0.5f * float(x0 + x1), 0.5f * float(y0 + y1)), k, filter.samples, scratch);
         const float spacing = scratch.empty() ? 0.0f
                                               : std::sqrt(3.14159265f * scratch.back() / float(filter.samples.size()));
-        const int stride = spacing >= 16.0f ? 8 : spacing >= 8.0f ? 4 : spacing >= 4.0f ? 2 : 1;
+        const int stride = spacing >= 12.0f ? 8 : spacing >= 6.0f ? 4 : spacing >= 3.0f ? 2 : 1;
         if (stride == 1) {
           for (int y = y0; y < y1; ++y)
             for (int x = x0; x < x1; ++x) evaluate(x, y, &out.at(x, y, 0));
