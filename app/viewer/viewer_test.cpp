@@ -127,6 +127,7 @@ TEST(Views, ZoomAboutKeepsAnchorFixed) {
 
 #include <chrono>
 #include <thread>
+#include "core/sampling.h"
 #include "core/setup.h"
 
 namespace {
@@ -364,4 +365,32 @@ TEST(Reference, ErrorsMatchTheRelMseFormula) {
   h.add(2, 0.05, 0.9);  // a new generation starts a new curve
   ASSERT_EQ(h.error.size(), 1u);
   EXPECT_FLOAT_EQ(h.error[0], 0.9f);
+}
+
+// 1,000 random, rapid parameter changes while rendering, both methods mixed: no crash, no
+// deadlock, and the last request is what is rendered in the end.
+TEST(RenderSession, ThousandRandomChangesEndOnTheLastRequest) {
+  CornellFixture f;
+  RenderSession session(*f.context);
+  fdof::Rng rng(2026, 1);
+  uint64_t g = 0;
+  RenderRequest last;
+  for (int i = 0; i < 1000; ++i) {
+    RenderRequest r = f.request(1 + int(rng.next_u32() % 64), 0.2f + 3.0f * rng.next_float());
+    r.camera.aperture_radius = rng.next_float() < 0.2f ? 0.0f : 0.05f * rng.next_float();
+    r.camera.blades = rng.next_float() < 0.5f ? 0 : 3 + int(rng.next_u32() % 6);
+    r.params.bounces = int(rng.next_u32() % 2);
+    r.method = rng.next_float() < 0.5f ? fdof::Method::fourier : fdof::Method::stratified;
+    r.fourier.analysis.target_error = 0.1f + 0.7f * rng.next_float();
+    g = session.restart(r);
+    last = r;
+    if (i % 3 == 0) session.take_snapshot();
+    if (i % 50 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  auto snap = wait_for(session, [&](const Snapshot& s) { return s.generation == g && s.passes >= 1; }, 120);
+  ASSERT_TRUE(snap);
+  EXPECT_EQ(snap->method, last.method);
+  EXPECT_FLOAT_EQ(snap->metadata.focus_distance, last.metadata.focus_distance);
+  EXPECT_EQ(session.error(), "");
+  for (float v : snap->result.beauty.pixels) ASSERT_TRUE(std::isfinite(v));
 }
