@@ -26,6 +26,7 @@ test: build
 
 bench: build
 	@$(BUILD)/fdof_bench
+	@scripts/bench_viewer.sh $(BUILD)
 
 clean:
 	rm -rf $(BUILD) $(BUILD).configure.log
