@@ -358,4 +358,28 @@ void commit_temporary(const std::string& temp_path, const std::string& path) {
 
 void discard_temporary(const std::string& temp_path) { std::remove(temp_path.c_str()); }
 
+Image read_reference_rgb(const std::string& flag, const std::string& path, int width, int height) {
+  ExrFile ref;
+  try {
+    ref = read_exr(path);
+  } catch (const InputError& e) {
+    throw InputError(flag, "", e.what());
+  }
+  const ExrChannel* r = ref.find("R");
+  const ExrChannel* g = ref.find("G");
+  const ExrChannel* b = ref.find("B");
+  if (!r || !g || !b) throw InputError(flag, path, "has no R, G, B channels");
+  if (ref.width != width || ref.height != height)
+    throw InputError(flag, path,
+                     "is " + std::to_string(ref.width) + "x" + std::to_string(ref.height) + ", the image is " +
+                         std::to_string(width) + "x" + std::to_string(height) + " (set --width/--height to match)");
+  Image img(width, height, 3);
+  for (size_t p = 0; p < img.pixel_count(); ++p) {
+    img.pixels[p * 3 + 0] = r->values[p];
+    img.pixels[p * 3 + 1] = g->values[p];
+    img.pixels[p * 3 + 2] = b->values[p];
+  }
+  return img;
+}
+
 }  // namespace fdof

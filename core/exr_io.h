@@ -33,6 +33,10 @@ struct ExrFile {
 // ZIP-compressed; attributes as string, float, double or int header attributes.
 void write_exr(const std::string& path, const ExrFile& file);
 ExrFile read_exr(const std::string& path);
+// The R, G, B channels of an EXR that must be width x height (a reference to measure against);
+// InputError naming `flag` and the file when it cannot be read, lacks a channel or is the
+// wrong size.
+Image read_reference_rgb(const std::string& flag, const std::string& path, int width, int height);
 
 // Tone-mapped 8-bit sRGB PNG of an RGB(A) image: value * 2^exposure, clamped, sRGB-encoded.
 void write_png_tonemapped(const std::string& path, const Image& rgb, float exposure = 0.0f);

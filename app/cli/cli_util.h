@@ -25,7 +25,4 @@ class ProgressBar {
   bool shown_ = false;
 };
 
-// The R, G, B channels of an EXR of exactly width x height; InputError(flag, path, why) otherwise.
-Image read_reference_rgb(const std::string& flag, const std::string& path, int width, int height);
-
 }  // namespace fdof::cli

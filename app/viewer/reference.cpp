@@ -10,17 +10,10 @@
 namespace fdof::view {
 
 Image read_reference(const std::string& path, int width, int height) {
-  const ExrFile file = read_exr(path);
-  if (file.width != width || file.height != height)
-    throw InputError(path, "", "is " + std::to_string(file.width) + "x" + std::to_string(file.height) + ", the render is " +
-                                   std::to_string(width) + "x" + std::to_string(height));
-  Image rgb(width, height, 3);
-  const char* names[3] = {"R", "G", "B"};
-  for (int c = 0; c < 3; ++c) {
-    const ExrChannel* ch = file.find(names[c]);
-    if (!ch) throw InputError(path, names[c], "channel missing");
-    for (size_t i = 0; i < rgb.pixel_count(); ++i) rgb.pixels[i * 3 + size_t(c)] = std::isfinite(ch->values[i]) ? ch->values[i] : 0.0f;
-  }
+  Image rgb = read_reference_rgb("reference", path, width, height);
+  // A NaN or infinite texel would make every error NaN: it counts as black.
+  for (float& v : rgb.pixels)
+    if (!std::isfinite(v)) v = 0.0f;
   return rgb;
 }
 

@@ -8,8 +8,7 @@
 
 namespace fdof::view {
 
-// Reads the R, G, B channels of an EXR; InputError naming the file if it cannot be read, lacks
-// a channel or is not width x height.
+// read_reference_rgb (core/exr_io.h) with non-finite values as black.
 Image read_reference(const std::string& path, int width, int height);
 
 struct ReferenceErrors {
