@@ -8,36 +8,16 @@
 #include <ctime>
 #include <string>
 
+#include "bench/bench_util.h"
 #include "core/analysis.h"
 #include "core/setup.h"
 
 namespace fdof::bench {
 
 namespace {
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v[v.size() / 2];
-}
-
-// CPU seconds of the whole process (all threads): the machine is shared, and unlike wall time
-// this barely moves with what else runs.
-double process_cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
-}
-
-// One-minute load average, -1 if unknown.
-double load_average() {
-  double load = -1.0;
-  if (std::FILE* f = std::fopen("/proc/loadavg", "r")) {
-    if (std::fscanf(f, "%lf", &load) != 1) load = -1.0;
-    std::fclose(f);
-  }
-  return load;
 }
 }  // namespace
 
@@ -60,7 +40,7 @@ void bench_analysis(const std::string& scene_path, int grid) {
   AnalysisCache cache;
   const auto t_cold = Clock::now();
   AnalysisMaps maps = analyze(*context, cam.camera, params, cache);
-  const double cold = since(t_cold);
+  const double cold = seconds_since(t_cold);
   std::vector<double> warm, warm_cpu;
   // Per stage, the median over the calls of its wall and CPU seconds.
   std::vector<std::vector<double>> stage_wall, stage_cpu;
@@ -70,7 +50,7 @@ void bench_analysis(const std::string& scene_path, int grid) {
     const double c0 = process_cpu_seconds();
     maps = analyze(*context, cam.camera, params, cache);
     warm_cpu.push_back(process_cpu_seconds() - c0);
-    warm.push_back(since(t0));
+    warm.push_back(seconds_since(t0));
     stage_wall.resize(maps.stages.size());
     stage_cpu.resize(maps.stage_cpu_seconds.size());
     for (size_t s = 0; s < maps.stages.size(); ++s) stage_wall[s].push_back(maps.stages[s].seconds);
@@ -88,7 +68,7 @@ void bench_analysis(const std::string& scene_path, int grid) {
     const auto t0 = Clock::now();
     StratifiedRender r(*context, pin, rp);
     r.add_samples(1);
-    pinhole.push_back(since(t0));
+    pinhole.push_back(seconds_since(t0));
   }
   const double px = 1280.0 * 720.0;
   const double maps_bytes = double(analysis_layers(maps).size()) * 4.0;  // float per pixel per layer

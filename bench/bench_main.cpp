@@ -9,29 +9,14 @@
 #include <cstdio>
 #include <string>
 
+#include "bench/bench_util.h"
 #include "core/render.h"
 #include "core/setup.h"
 
 using namespace fdof;
-using Clock = std::chrono::steady_clock;
+using namespace fdof::bench;
 
 namespace {
-
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-// One-minute load average, -1 if unknown.
-double load_average() {
-  double load = -1.0;
-  if (std::FILE* f = std::fopen("/proc/loadavg", "r")) {
-    if (std::fscanf(f, "%lf", &load) != 1) load = -1.0;
-    std::fclose(f);
-  }
-  return load;
-}
-
-// CPU seconds of the whole process (all threads): unlike wall time, barely affected by other
-// programs sharing the cores, so a second reading of the same ratio when the machine is busy.
-double process_cpu_seconds() { return double(std::clock()) / double(CLOCKS_PER_SEC); }
 
 // Replays the log in chunks on all cores; returns seconds. `sink` keeps the work observable.
 double replay(const RayTracer& tracer, const std::vector<LoggedRay>& rays, uint64_t& sink) {
