@@ -69,6 +69,24 @@ RenderResult render_stratified_command(const RenderOptions& o, const SceneContex
   return render.result();
 }
 
+// A budget alone renders as far as it allows; with a target error too, whichever comes first.
+bool stops_at_target(const RenderOptions& o) {
+  return o.target_error_given || (o.time_budget <= 0.0 && o.ray_budget == 0);
+}
+
+// Runs an error-controlled progressive render (fourier, adaptive-lens) pass by pass until it
+// says it is finished, logging each pass to the report.
+template <class Render>
+void run_passes(Render& render, const RenderOptions& o, const Image& reference, std::string& report) {
+  ProgressBar bar(o.quiet);
+  while (!render.finished()) {
+    const size_t pass = render.passes().size();
+    render.run_pass(nullptr, [&](float f) { bar.update(std::min(1.0f, (float(pass) + f) / float(pass + 1))); });
+    if (!o.report_path.empty()) report += report_line(o.method, render.result(), reference);
+  }
+  bar.finish();
+}
+
 // Fourier: the analysis, then progressive passes until the target error or a budget.
 RenderResult render_fourier_command(const RenderOptions& o, const SceneContext& context, const Camera& camera,
                                     const RenderParams& params, const Image& reference, std::string& report,
@@ -80,16 +98,9 @@ RenderResult render_fourier_command(const RenderOptions& o, const SceneContext& 
   fp.bounces = params.bounces;
   fp.time_budget = o.time_budget;
   fp.ray_budget = o.ray_budget;
-  // A budget alone renders as far as it allows; with a target error too, whichever comes first.
-  fp.stop_at_target = o.target_error_given || (o.time_budget <= 0.0 && o.ray_budget == 0);
-  ProgressBar bar(o.quiet);
+  fp.stop_at_target = stops_at_target(o);
   FourierRender render(context, camera, fp);
-  while (!render.finished()) {
-    const size_t pass = render.passes().size();
-    render.run_pass(nullptr, [&](float f) { bar.update(std::min(1.0f, (float(pass) + f) / float(pass + 1))); });
-    if (!o.report_path.empty()) report += report_line(o.method, render.result(), reference);
-  }
-  bar.finish();
+  run_passes(render, o, reference, report);
   for (const auto& [name, image] : analysis_layers(render.maps()))
     if (std::string(name) != "Z") layers.push_back({name, *image});
   layers.push_back({"samples.Y", render.samples_per_pixel()});
@@ -114,16 +125,11 @@ RenderResult render_adaptive_lens_command(const RenderOptions& o, const SceneCon
   ap.target_error = o.analysis.target_error;
   ap.time_budget = o.time_budget;
   ap.ray_budget = o.ray_budget;
-  ap.stop_at_target = o.target_error_given || (o.time_budget <= 0.0 && o.ray_budget == 0);
-  ProgressBar bar(o.quiet);
+  ap.stop_at_target = stops_at_target(o);
   AdaptiveLensRender render(context, camera, ap);
+  // The pilot is the first checkpoint.
   if (!o.report_path.empty()) report += report_line(o.method, render.result(), reference);
-  while (!render.finished()) {
-    const size_t pass = render.passes().size();
-    render.run_pass(nullptr, [&](float f) { bar.update(std::min(1.0f, (float(pass) + f) / float(pass + 1))); });
-    if (!o.report_path.empty()) report += report_line(o.method, render.result(), reference);
-  }
-  bar.finish();
+  run_passes(render, o, reference, report);
   layers.push_back({"samples.Y", render.samples_per_pixel()});
   layers.push_back({"variance.Y", render.relative_variance()});
   if (!o.quiet)
