@@ -127,18 +127,21 @@ const FourierRender::PlanCache& FourierRender::planned() const {
   c.plan.target_error = error_of_pass(pass);
   c.plan.density_scale = density_scale(c.plan.target_error);
   c.density = reconstruction_safe_density(maps_.density, c.plan.density_scale, params_.reconstruction.neighbours);
-  c.added = place_image_samples(sampled_density_, c.density, params_.analysis.seed);
+  std::vector<PlacedSample> placed = place_image_samples(sampled_density_, c.density, params_.analysis.seed);
   // An image smaller than a tile can draw no sample at a low density: the first pass then
   // takes one at the image centre (an id no tile point has), so that there is an image.
-  if (pass == 0 && c.added.empty() && maps_.width > 0 && maps_.height > 0)
-    c.added.push_back({glm::vec2(0.5f * float(maps_.width), 0.5f * float(maps_.height)), ~uint64_t(0), 0u, 0u});
+  if (pass == 0 && placed.empty() && maps_.width > 0 && maps_.height > 0)
+    placed.push_back({glm::vec2(0.5f * float(maps_.width), 0.5f * float(maps_.height)), ~uint64_t(0), 0u, 0u});
+  c.added.clear();
+  c.added.reserve(placed.size());
+  for (const PlacedSample& p : placed) c.added.push_back(make_sample(p));
   c.plan.new_image_samples = c.added.size();
   uint64_t rays = 0;
   for (const ImageSample& s : samples_) {
     const uint32_t n = lens_count(s, c.plan.target_error, c.density);
     rays += n - std::min(n, s.lens_done);
   }
-  for (const PlacedSample& p : c.added) rays += lens_count(make_sample(p), c.plan.target_error, c.density);
+  for (const ImageSample& s : c.added) rays += lens_count(s, c.plan.target_error, c.density);
   c.plan.primary_rays = rays;
   return c;
 }
@@ -180,7 +183,7 @@ bool FourierRender::run_pass(const std::atomic<bool>* cancel, const ProgressFn& 
   std::vector<ImageSample> samples = samples_;
   const PlanCache& plan = planned();
   Image density = plan.density;
-  for (const PlacedSample& p : plan.added) samples.push_back(make_sample(p));
+  samples.insert(samples.end(), plan.added.begin(), plan.added.end());
   // Work: every sample's missing lens samples, in list order (image order: coherent packets).
   std::vector<uint32_t> wanted(samples.size());
   std::vector<uint64_t> ray_start(samples.size() + 1, 0);

@@ -117,7 +117,7 @@ class FourierRender {
     int pass = -1;
     PassPlan plan;
     Image density;
-    std::vector<PlacedSample> added;
+    std::vector<ImageSample> added;  // the pass's new samples, before tracing
   };
   mutable PlanCache plan_cache_;
   const PlanCache& planned() const;
