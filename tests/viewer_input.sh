@@ -10,6 +10,7 @@ source_dir=$2
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cat > "$work/script.txt" <<SCRIPT
+screenshot $work/ready.png
 wait seconds 5
 export $work/slider.exr
 view depth
@@ -18,14 +19,16 @@ export $work/drag.exr
 view beauty
 wait seconds 1
 screenshot $work/plain.png
-wait seconds 3
+wait seconds 4
 screenshot $work/overlay.png
 quit
 SCRIPT
 cat > "$work/drive.sh" <<DRIVE
 "$viewer" "$source_dir/assets/scenes/cubes/cubes.gltf" --width 320 --height 240 --script "$work/script.txt" > "$work/log.txt" 2>&1 &
 pid=\$!
-sleep 3
+# The script's first screenshot is taken once the scene has loaded: time the input from it.
+for i in \$(seq 1 600); do [ -s "$work/ready.png" ] && break; sleep 0.1; done
+sleep 1
 # The focus slider (panel at the left): press right of its knob and drag further right.
 xdotool mousemove 170 89
 xdotool mousedown 1
@@ -37,8 +40,8 @@ xdotool mousemove 560 560
 xdotool mousedown 1
 for i in 1 2 3 4 5 6 7 8 9 10; do xdotool mousemove_relative -- 0 -10; sleep 0.05; done
 xdotool mouseup 1
-# The script takes its plain screenshot about 12 s after the scene loads, the other 3 s later.
-sleep 7
+# The script takes its plain screenshot 12 s after the scene loads, the other 4 s later.
+sleep 8.5
 xdotool key o
 wait \$pid
 echo \$? > "$work/rc"
