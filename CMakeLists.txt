@@ -46,8 +46,10 @@ add_executable(fdof ${CMAKE_SOURCE_DIR}/app/cli/main.cpp)
 target_link_libraries(fdof PRIVATE fdof_cli)
 
 # The viewer's logic that needs no GL (render sessions, scripts): a library so tests reach it.
-add_library(fdof_viewer_logic STATIC ${CMAKE_SOURCE_DIR}/app/viewer/render_session.cpp ${CMAKE_SOURCE_DIR}/app/viewer/script.cpp
-                                     ${CMAKE_SOURCE_DIR}/app/viewer/settings.cpp ${CMAKE_SOURCE_DIR}/app/viewer/reference.cpp)
+set(FDOF_VIEWER_LOGIC_NAMES render_session script settings reference false_colour)
+list(TRANSFORM FDOF_VIEWER_LOGIC_NAMES PREPEND ${CMAKE_SOURCE_DIR}/app/viewer/ OUTPUT_VARIABLE FDOF_VIEWER_LOGIC_SOURCES)
+list(TRANSFORM FDOF_VIEWER_LOGIC_SOURCES APPEND .cpp)
+add_library(fdof_viewer_logic STATIC ${FDOF_VIEWER_LOGIC_SOURCES})
 target_link_libraries(fdof_viewer_logic PUBLIC fdof_core)
 
 # fdof-view: the interactive viewer.
@@ -56,7 +58,8 @@ if(FDOF_BUILD_VIEWER)
   find_package(OpenGL REQUIRED)
   pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
   file(GLOB FDOF_VIEWER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/viewer/*.cpp)
-  list(FILTER FDOF_VIEWER_SOURCES EXCLUDE REGEX "(_test|render_session|script)\\.cpp$")
+  list(FILTER FDOF_VIEWER_SOURCES EXCLUDE REGEX "_test\\.cpp$")
+  list(REMOVE_ITEM FDOF_VIEWER_SOURCES ${FDOF_VIEWER_LOGIC_SOURCES})
   add_executable(fdof-view ${FDOF_VIEWER_SOURCES})
   target_link_libraries(fdof-view PRIVATE fdof_viewer_logic PkgConfig::IMGUI glfw OpenGL::GL)
   target_compile_definitions(fdof-view PRIVATE FDOF_SHADER_DIR="${CMAKE_SOURCE_DIR}/shaders")
@@ -94,8 +97,13 @@ endif()
 if(FDOF_BUILD_VIEWER)
   add_test(NAME viewer_smoke COMMAND bash ${CMAKE_SOURCE_DIR}/tests/viewer_smoke.sh $<TARGET_FILE:fdof-view> ${CMAKE_SOURCE_DIR})
   set_tests_properties(viewer_smoke PROPERTIES TIMEOUT 300)
+  # Reads the density view back out of the viewer's screenshots for viewer_input.
+  add_executable(fdof_density_band_check ${CMAKE_SOURCE_DIR}/tests/density_band_check.cpp)
+  target_link_libraries(fdof_density_band_check PRIVATE fdof_viewer_logic)
+  add_dependencies(fdof-view fdof_density_band_check)
   # Real mouse input (xdotool): it needs the X server to itself, so it runs alone.
-  add_test(NAME viewer_input COMMAND bash ${CMAKE_SOURCE_DIR}/tests/viewer_input.sh $<TARGET_FILE:fdof-view> ${CMAKE_SOURCE_DIR})
+  add_test(NAME viewer_input COMMAND bash ${CMAKE_SOURCE_DIR}/tests/viewer_input.sh $<TARGET_FILE:fdof-view> ${CMAKE_SOURCE_DIR}
+                                     $<TARGET_FILE:fdof_density_band_check>)
   set_tests_properties(viewer_input PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 endif()
 

@@ -1,27 +1,70 @@
 #!/usr/bin/env bash
-# The viewer driven by real input events under Xvfb (xdotool): a press on the depth view focuses
-# on the surface under the cursor, and dragging up moves the focus farther. The script only
-# waits and exports, so what changes the focus is the mouse.
+# The viewer driven by real input events under Xvfb (xdotool), on the cubes scene:
+#  1. dragging the focus slider to the left moves the focus nearer, and the in-focus band of the
+#     density view (read back from the screenshots) moves with it;
+#  2. a left click on the image focuses on the surface under the cursor;
+#  3. a press on the depth view focuses there and dragging up moves the focus farther.
+# The script only waits, screenshots and exports: what changes the focus is the mouse. The
+# mouse waits for a flag file the script's `wait file` is blocked on, so no step depends on how
+# fast the machine is.
 set -euo pipefail
 viewer=$1
 source_dir=$2
+band_check=$3
 work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+# FDOF_TEST_KEEP=DIR keeps the screenshots and exports there, to look at.
+trap '[ -n "${FDOF_TEST_KEEP:-}" ] && mkdir -p "$FDOF_TEST_KEEP" && cp "$work"/*.png "$work"/*.exr "$FDOF_TEST_KEEP"/ 2>/dev/null; rm -rf "$work"' EXIT
 cat > "$work/script.txt" <<SCRIPT
-view depth
-wait seconds 10
+view density
+wait passes 2
+screenshot $work/before.png
+export $work/before.exr
+wait file $work/slid 120
+wait seconds 0.5
+wait passes 2
+screenshot $work/after.png
 export $work/after.exr
+view beauty
+wait file $work/clicked 120
+wait seconds 0.5
+export $work/clicked.exr
+view depth
+wait file $work/dragged 120
+wait seconds 0.5
+export $work/dragged.exr
 quit
 SCRIPT
+# The window is 1280x720 and the panel 340 px wide; the 320x240 image is fitted at zoom 2.9375
+# into x 340..1280, y 7..712. The focus slider is the panel's first control, at y 76, x 8..228.
 cat > "$work/drive.sh" <<DRIVE
 "$viewer" "$source_dir/assets/scenes/cubes/cubes.gltf" --width 320 --height 240 --script "$work/script.txt" > "$work/log.txt" 2>&1 &
 pid=\$!
-sleep 4
-# The image spans x 340..1280 (the panel is 340 px wide): press on the grey cube, drag up 100 px.
-xdotool mousemove 560 560
-xdotool mousedown 1
-for i in 1 2 3 4 5 6 7 8 9 10; do xdotool mousemove_relative -- 0 -10; sleep 0.05; done
-xdotool mouseup 1
+wait_for() { for i in \$(seq 1 600); do [ -e "\$1" ] && return 0; kill -0 \$pid 2>/dev/null || return 1; sleep 0.1; done; return 1; }
+if wait_for "$work/before.exr"; then
+  sleep 0.5
+  # 1. Press on the focus slider and drag its grab to the left end of the track.
+  xdotool mousemove 150 76 mousedown 1
+  for x in 145 140 135 130 125; do xdotool mousemove \$x 76; sleep 0.05; done
+  xdotool mouseup 1
+  sleep 0.3
+  touch "$work/slid"
+fi
+if wait_for "$work/after.exr"; then
+  sleep 0.5
+  # 2. Click the back wall at image pixel (258, 48).
+  xdotool mousemove 1100 150 click 1
+  sleep 0.3
+  touch "$work/clicked"
+fi
+if wait_for "$work/clicked.exr"; then
+  sleep 0.5
+  # 3. On the depth view: press on the grey cube (image pixel 75, 188) and drag up 100 px.
+  xdotool mousemove 560 560 mousedown 1
+  for i in 1 2 3 4 5 6 7 8 9 10; do xdotool mousemove_relative -- 0 -10; sleep 0.05; done
+  xdotool mouseup 1
+  sleep 0.3
+  touch "$work/dragged"
+fi
 wait \$pid
 echo \$? > "$work/rc"
 DRIVE
@@ -29,8 +72,22 @@ xvfb-run -a -s '-screen 0 1280x720x24' bash "$work/drive.sh"
 cat "$work/log.txt"
 rc=$(cat "$work/rc")
 [ "$rc" = 0 ] || { echo "viewer exited with $rc"; exit 1; }
-focus=$(exrheader "$work/after.exr" | sed -n 's/^focusDistance (type float): //p')
-# The press focused on the near cube (about 1 m), and the 100 px drag multiplied that by
-# e^1 = 2.72: the focus is neither the scene camera's 2.901 m nor the cube's depth.
-awk -v f="$focus" 'BEGIN { exit !(f > 1.5 && f < 6.0 && (f < 2.85 || f > 2.95)) }' || { echo "the mouse did not move the focus as expected (focus $focus m)"; exit 1; }
-echo "viewer input test passed: focus after press and drag $focus m"
+focus_of() { exrheader "$1" | sed -n 's/^focusDistance (type float): //p'; }
+before=$(focus_of "$work/before.exr")
+after=$(focus_of "$work/after.exr")
+clicked=$(focus_of "$work/clicked.exr")
+dragged=$(focus_of "$work/dragged.exr")
+echo "focus: start $before m, after the slider drag $after m, after the click $clicked m, after press and drag $dragged m"
+
+# 1. The slider's left end is the nearest depth in view: well in front of the start.
+awk -v b="$before" -v a="$after" 'BEGIN { exit !(a < 0.6 * b) }' || { echo "the slider drag did not move the focus nearer"; exit 1; }
+"$band_check" "$work/before.png" "$before" "$work/after.png" "$after" "$work/before.exr"
+
+# 2. The click focused on the wall's depth at that pixel (the Z layer, through the lens centre).
+"$band_check" --depth-at "$work/after.exr" 258 48 > "$work/wall_depth.txt"
+wall=$(cat "$work/wall_depth.txt")
+awk -v f="$clicked" -v z="$wall" 'BEGIN { exit !(f > 0.97 * z && f < 1.03 * z) }' || { echo "the click focused at $clicked m, not on the wall at $wall m"; exit 1; }
+
+# 3. The press focused on the near cube (about 1 m) and the 100 px drag multiplied that by e^1.
+awk -v f="$dragged" -v c="$clicked" 'BEGIN { exit !(f > 1.5 && f < 6.0 && (f < 0.97 * c || f > 1.03 * c)) }' || { echo "the press and drag did not move the focus as expected (focus $dragged m)"; exit 1; }
+echo "viewer input test passed"

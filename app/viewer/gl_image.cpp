@@ -47,16 +47,6 @@ void set_filtering() {
 
 }  // namespace
 
-std::array<float, 3> false_colour(float t) {
-  // Turbo colour map, polynomial approximation (Google AI blog, 2019).
-  const double x = std::clamp(double(t), 0.0, 1.0);
-  const double x2 = x * x, x3 = x2 * x, x4 = x2 * x2, x5 = x4 * x;
-  const double r = 0.13572138 + 4.61539260 * x - 42.66032258 * x2 + 132.13108234 * x3 - 152.94239396 * x4 + 59.28637943 * x5;
-  const double g = 0.09140261 + 2.19418839 * x + 4.84296658 * x2 - 14.18503333 * x3 + 4.27729857 * x4 + 2.82956604 * x5;
-  const double b = 0.10667330 + 12.64194608 * x - 60.58204836 * x2 + 110.36276771 * x3 - 89.90310912 * x4 + 27.34824973 * x5;
-  return {float(std::clamp(r, 0.0, 1.0)), float(std::clamp(g, 0.0, 1.0)), float(std::clamp(b, 0.0, 1.0))};
-}
-
 std::vector<unsigned char> read_window_rgb(int width, int height) {
   std::vector<unsigned char> bottom_up(size_t(width) * size_t(height) * 3);
   gl.BindFramebuffer(GL_FRAMEBUFFER, 0);

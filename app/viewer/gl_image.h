@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "app/viewer/false_colour.h"
 #include "app/viewer/views.h"
 #include "core/image.h"
 
@@ -28,9 +29,6 @@ struct DrawSettings {
   bool log_scale = false;    // scalar
   bool operator==(const DrawSettings&) const = default;
 };
-
-// The false-colour map (Turbo, polynomial fit), display-encoded RGB in [0,1], t in [0,1].
-std::array<float, 3> false_colour(float t);
 
 // Reads the default framebuffer's back buffer (call after drawing, before the swap) as 8-bit
 // RGB, top row first.

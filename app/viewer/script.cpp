@@ -1,6 +1,7 @@
 #include "app/viewer/script.h"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -147,7 +148,15 @@ ParsedLine parse_script_line(std::string_view line, int line_number) {
       c.value = *s;
       return ParsedLine{c, ""};
     }
-    return bad("'wait' needs 'passes N' or 'seconds S'");
+    if ((w.size() == 3 || w.size() == 4) && w[1] == "file") {
+      const auto s = w.size() == 4 ? parse_number(w[3]) : std::optional<double>(120.0);
+      if (!s || !(*s > 0)) return bad("'wait file PATH S' needs a timeout S > 0 seconds");
+      c.op = ScriptOp::wait_file;
+      c.path = w[2];
+      c.value = *s;
+      return ParsedLine{c, ""};
+    }
+    return bad("'wait' needs 'passes N', 'seconds S' or 'file PATH [S]'");
   }
   if (op == "screenshot" || op == "export") {
     const bool shot = op == "screenshot";
@@ -209,6 +218,14 @@ std::string ScriptRunner::step(ScriptHost& host, double now_seconds) {
     case ScriptOp::wait_seconds:
       if (wait_started_ < 0.0) wait_started_ = now_seconds;
       if (now_seconds - wait_started_ < c.value) return "";
+      wait_started_ = -1.0;
+      break;
+    case ScriptOp::wait_file:
+      if (wait_started_ < 0.0) wait_started_ = now_seconds;
+      if (!std::filesystem::exists(c.path)) {
+        if (now_seconds - wait_started_ < c.value) return "";
+        why = "'" + c.path + "' did not appear within " + std::to_string(int(c.value)) + " s";
+      }
       wait_started_ = -1.0;
       break;
     case ScriptOp::set: why = host.set_parameter(c.key, c.value); break;

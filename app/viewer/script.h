@@ -6,6 +6,8 @@
 //   set bounces N | set spp N | set seed N | set exposure EV
 //   view beauty|depth            click X Y (focus on the surface at image pixel X,Y)
 //   wait passes N | wait seconds S
+//   wait file PATH [S]           (until PATH exists: another program driving the viewer is ready;
+//                                 an error after S seconds, default 120)
 //   screenshot PATH.png          export PATH.exr          quit
 #pragma once
 #include <optional>
@@ -16,14 +18,14 @@
 
 namespace fdof::view {
 
-enum class ScriptOp { set, method, open, reference, view, click, wait_passes, wait_seconds, screenshot, export_exr, quit };
+enum class ScriptOp { set, method, open, reference, view, click, wait_passes, wait_seconds, wait_file, screenshot, export_exr, quit };
 
 struct ScriptCommand {
   ScriptOp op = ScriptOp::quit;
   std::string key;     // set: the parameter ("focus", "fstop", ...); view: the view name
-  double value = 0.0;  // set: the value; wait passes: N; wait seconds: S
+  double value = 0.0;  // set: the value; wait passes: N; wait seconds: S; wait file: timeout S
   int x = 0, y = 0;    // click: image pixel (0,0 = top-left)
-  std::string path;    // screenshot, export
+  std::string path;    // screenshot, export, wait file
   int line = 0;        // 1-based line in the script
 };
 

@@ -7,6 +7,8 @@
 #include <cfloat>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <string>
 
 #include "app/viewer/views.h"
 
@@ -268,7 +270,10 @@ PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s
   ImGui::SetNextWindowBgAlpha(1.0f);  // opaque: the image may pan underneath
   ImGui::Begin("fdof-view", nullptr, ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse);
   ImGui::PushItemWidth(-90.0f);
-  ImGui::TextWrapped("%s  (%dx%d)", s.scene.c_str(), s.width, s.height);
+  // The file name only, on one line, so the controls below keep their place whatever the path.
+  const std::string name = std::filesystem::path(s.scene).filename().string();
+  ImGui::Text("%s  (%dx%d)", name.c_str(), s.width, s.height);
+  tip(s.scene.c_str());
   if (ImGui::CollapsingHeader("lens", ImGuiTreeNodeFlags_DefaultOpen)) lens_controls(c, s);
   if (ImGui::CollapsingHeader("sampling", ImGuiTreeNodeFlags_DefaultOpen)) sampling_controls(c);
   if (ImGui::CollapsingHeader("view", ImGuiTreeNodeFlags_DefaultOpen)) {

@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 #include "app/viewer/script.h"
 #include "app/viewer/render_session.h"
 #include "app/viewer/views.h"
@@ -99,6 +100,29 @@ TEST(Script, RunnerAdvancesOneCommandPerStepAndWaits) {
   EXPECT_EQ(r.step(h, 1.6), "");
   EXPECT_EQ(h.log.back(), "quit");
   EXPECT_TRUE(r.done());
+}
+
+TEST(Script, WaitFileHoldsUntilTheFileExistsOrTheTimeoutPasses) {
+  const std::string flag = ::testing::TempDir() + "fdof_wait_file_flag";
+  std::filesystem::remove(flag);
+  ScriptRunner r("f", parse_script("wait file " + flag + " 5\nquit\nwait file " + flag + ".never 2\n", "f"));
+  FakeHost h;
+  EXPECT_EQ(r.step(h, 10.0), "");
+  EXPECT_EQ(r.step(h, 14.9), "");
+  EXPECT_TRUE(h.log.empty());  // still waiting, within the timeout
+  { std::ofstream(flag) << "ready"; }
+  EXPECT_EQ(r.step(h, 15.0), "");  // the file is there: the wait is over
+  EXPECT_EQ(r.step(h, 15.1), "");
+  EXPECT_EQ(h.log.back(), "quit");
+  EXPECT_EQ(r.step(h, 20.0), "");
+  EXPECT_EQ(r.step(h, 22.5), "script f:3: error: '" + flag + ".never' did not appear within 2 s");
+  std::filesystem::remove(flag);
+  auto p = parse_script_line("wait file a/b.flag");
+  ASSERT_TRUE(p.command);
+  EXPECT_EQ(p.command->op, ScriptOp::wait_file);
+  EXPECT_EQ(p.command->path, "a/b.flag");
+  EXPECT_EQ(p.command->value, 120.0);
+  for (const char* l : {"wait file", "wait file a 0", "wait file a -3", "wait file a b c"}) EXPECT_FALSE(parse_script_line(l).command) << l;
 }
 
 TEST(RenderSession, PassScheduleDoublesAndCaps) {

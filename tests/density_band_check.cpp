@@ -1,0 +1,139 @@
+// Reads the density view back out of two viewer screenshots and checks that its in-focus band
+// followed the focus: where the depth is near the focus, the analysis predicts sharp detail, so
+// the density view is hotter there than at the depth of the other focus.
+//
+//   fdof_density_band_check BEFORE.png FOCUS_BEFORE AFTER.png FOCUS_AFTER DEPTH.exr
+//   fdof_density_band_check --depth-at EXPORT.exr X Y      (prints the Z layer at image pixel X, Y)
+//
+// Both screenshots show the density view of the same image at the viewer's fit zoom (the window
+// is 1280x720, the panel kPanelWidth wide); DEPTH.exr is an export of that image (its Z layer).
+// Exit 0 when the band moved, 1 when it did not, 2 on bad input.
+#include <stb/stb_image.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "app/viewer/false_colour.h"
+#include "app/viewer/views.h"
+#include "core/exr_io.h"
+
+namespace {
+
+using fdof::view::ImageViewport;
+
+constexpr float kPanelWidth = 340.0f;   // window pixels, as app/viewer/ui.h
+constexpr float kBandHalfWidth = 0.15f; // |ln(depth / focus)| below this is "at the focus"
+constexpr int kMaxColourDistance2 = 48; // 8-bit RGB distance^2 from the nearest colour-map entry
+
+struct Screenshot {
+  int width = 0, height = 0;
+  unsigned char* rgb = nullptr;
+};
+
+Screenshot load(const char* path) {
+  Screenshot s;
+  int channels = 0;
+  s.rgb = stbi_load(path, &s.width, &s.height, &channels, 3);
+  if (!s.rgb) {
+    std::fprintf(stderr, "%s: cannot read the PNG: %s\n", path, stbi_failure_reason());
+    std::exit(2);
+  }
+  return s;
+}
+
+// Mean colour-map position of the density view over the pixels at each focus' depth.
+struct BandMeans {
+  double at_before = 0.0, at_after = 0.0;
+  long count_before = 0, count_after = 0;
+};
+
+BandMeans band_means(const Screenshot& shot, const fdof::ExrChannel& z, int width, int height,
+                     float focus_before, float focus_after) {
+  ImageViewport viewport;
+  viewport.fit({kPanelWidth, 0.0f}, {float(shot.width) - kPanelWidth, float(shot.height)},
+               {float(width), float(height)});
+  BandMeans m;
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const float depth = z.values[size_t(y) * size_t(width) + size_t(x)];
+      if (!(depth > 0.0f) || depth > 1e30f) continue;
+      const glm::vec2 w = viewport.to_window({x + 0.5f, y + 0.5f});
+      const int wx = int(w.x), wy = int(w.y);
+      if (wx < 0 || wy < 0 || wx >= shot.width || wy >= shot.height) continue;
+      const fdof::view::ColourMatch c = fdof::view::match_false_colour(shot.rgb + 3 * (size_t(wy) * size_t(shot.width) + size_t(wx)));
+      if (c.distance2 > kMaxColourDistance2) continue;
+      if (std::abs(std::log(depth / focus_before)) < kBandHalfWidth) {
+        m.at_before += c.t;
+        ++m.count_before;
+      }
+      if (std::abs(std::log(depth / focus_after)) < kBandHalfWidth) {
+        m.at_after += c.t;
+        ++m.count_after;
+      }
+    }
+  if (m.count_before) m.at_before /= double(m.count_before);
+  if (m.count_after) m.at_after /= double(m.count_after);
+  return m;
+}
+
+}  // namespace
+
+int print_depth_at(const char* path, int x, int y) {
+  try {
+    const fdof::ExrFile exr = fdof::read_exr(path);
+    const fdof::ExrChannel* z = exr.find("Z");
+    if (!z || x < 0 || y < 0 || x >= exr.width || y >= exr.height) {
+      std::fprintf(stderr, "%s: no Z channel or pixel %d, %d outside the image\n", path, x, y);
+      return 2;
+    }
+    std::printf("%.6g\n", double(z->values[size_t(y) * size_t(exr.width) + size_t(x)]));
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 2;
+  }
+}
+
+int main(int argc, char** argv) {
+  if (argc == 5 && std::string(argv[1]) == "--depth-at") return print_depth_at(argv[2], std::atoi(argv[3]), std::atoi(argv[4]));
+  if (argc != 6) {
+    std::fprintf(stderr, "usage: %s BEFORE.png FOCUS_BEFORE AFTER.png FOCUS_AFTER DEPTH.exr\n", argv[0]);
+    return 2;
+  }
+  const float focus_before = std::strtof(argv[2], nullptr), focus_after = std::strtof(argv[4], nullptr);
+  if (!(focus_before > 0.0f) || !(focus_after > 0.0f) ||
+      std::abs(std::log(focus_after / focus_before)) < 2.0f * kBandHalfWidth) {
+    std::fprintf(stderr, "the focus distances %s and %s m must be positive and their bands apart\n", argv[2], argv[4]);
+    return 2;
+  }
+  fdof::ExrFile exr;
+  try {
+    exr = fdof::read_exr(argv[5]);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 2;
+  }
+  const fdof::ExrChannel* z = exr.find("Z");
+  if (!z) {
+    std::fprintf(stderr, "%s: no Z channel\n", argv[5]);
+    return 2;
+  }
+  const Screenshot before = load(argv[1]), after = load(argv[3]);
+  const BandMeans b = band_means(before, *z, exr.width, exr.height, focus_before, focus_after);
+  const BandMeans a = band_means(after, *z, exr.width, exr.height, focus_before, focus_after);
+  std::printf("density view, mean colour-map position at the depth of focus %.3g m | %.3g m:\n"
+              "  before: %.3f | %.3f (%ld | %ld px)\n  after:  %.3f | %.3f (%ld | %ld px)\n",
+              double(focus_before), double(focus_after), b.at_before, b.at_after, b.count_before,
+              b.count_after, a.at_before, a.at_after, a.count_before, a.count_after);
+  constexpr long kMinPixels = 50;
+  if (b.count_before < kMinPixels || b.count_after < kMinPixels || a.count_before < kMinPixels ||
+      a.count_after < kMinPixels) {
+    std::printf("too few pixels of the density view at one of the depths\n");
+    return 1;
+  }
+  const bool moved = b.at_before > b.at_after && a.at_after > a.at_before;
+  std::printf("%s\n", moved ? "the in-focus band moved with the focus" : "the in-focus band did not follow the focus");
+  return moved ? 0 : 1;
+}
