@@ -95,15 +95,16 @@ endif()
 
 # The viewer under Xvfb, scripted (needs xvfb-run, installed by scripts/install-deps.sh).
 if(FDOF_BUILD_VIEWER)
-  add_test(NAME viewer_smoke COMMAND bash ${CMAKE_SOURCE_DIR}/tests/viewer_smoke.sh $<TARGET_FILE:fdof-view> ${CMAKE_SOURCE_DIR})
+  add_test(NAME viewer_smoke COMMAND bash ${CMAKE_SOURCE_DIR}/tests/viewer_smoke.sh $<TARGET_FILE:fdof-view> ${CMAKE_SOURCE_DIR}
+                                     $<TARGET_FILE:fdof_screenshot_check>)
   set_tests_properties(viewer_smoke PROPERTIES TIMEOUT 300)
-  # Reads the density view back out of the viewer's screenshots for viewer_input.
-  add_executable(fdof_density_band_check ${CMAKE_SOURCE_DIR}/tests/density_band_check.cpp)
-  target_link_libraries(fdof_density_band_check PRIVATE fdof_viewer_logic)
-  add_dependencies(fdof-view fdof_density_band_check)
+  # Reads the viewer's screenshots back for the viewer tests.
+  add_executable(fdof_screenshot_check ${CMAKE_SOURCE_DIR}/tests/screenshot_check.cpp)
+  target_link_libraries(fdof_screenshot_check PRIVATE fdof_viewer_logic)
+  add_dependencies(fdof-view fdof_screenshot_check)
   # Real mouse input (xdotool): it needs the X server to itself, so it runs alone.
   add_test(NAME viewer_input COMMAND bash ${CMAKE_SOURCE_DIR}/tests/viewer_input.sh $<TARGET_FILE:fdof-view> ${CMAKE_SOURCE_DIR}
-                                     $<TARGET_FILE:fdof_density_band_check>)
+                                     $<TARGET_FILE:fdof_screenshot_check>)
   set_tests_properties(viewer_input PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 endif()
 

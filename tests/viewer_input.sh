@@ -10,7 +10,7 @@
 set -euo pipefail
 viewer=$1
 source_dir=$2
-band_check=$3
+screenshot_check=$3
 work=$(mktemp -d)
 # FDOF_TEST_KEEP=DIR keeps the screenshots and exports there, to look at.
 trap '[ -n "${FDOF_TEST_KEEP:-}" ] && mkdir -p "$FDOF_TEST_KEEP" && cp "$work"/*.png "$work"/*.exr "$FDOF_TEST_KEEP"/ 2>/dev/null; rm -rf "$work"' EXIT
@@ -81,10 +81,10 @@ echo "focus: start $before m, after the slider drag $after m, after the click $c
 
 # 1. The slider's left end is the nearest depth in view: well in front of the start.
 awk -v b="$before" -v a="$after" 'BEGIN { exit !(a < 0.6 * b) }' || { echo "the slider drag did not move the focus nearer"; exit 1; }
-"$band_check" "$work/before.png" "$before" "$work/after.png" "$after" "$work/before.exr"
+"$screenshot_check" band "$work/before.png" "$before" "$work/after.png" "$after" "$work/before.exr"
 
 # 2. The click focused on the wall's depth at that pixel (the Z layer, through the lens centre).
-"$band_check" --depth-at "$work/after.exr" 258 48 > "$work/wall_depth.txt"
+"$screenshot_check" depth-at "$work/after.exr" 258 48 > "$work/wall_depth.txt"
 wall=$(cat "$work/wall_depth.txt")
 awk -v f="$clicked" -v z="$wall" 'BEGIN { exit !(f > 0.97 * z && f < 1.03 * z) }' || { echo "the click focused at $clicked m, not on the wall at $wall m"; exit 1; }
 

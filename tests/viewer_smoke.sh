@@ -4,6 +4,7 @@
 set -euo pipefail
 viewer=$1
 source_dir=$2
+screenshot_check=$3
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cat > "$work/script.txt" <<SCRIPT
@@ -25,13 +26,21 @@ screenshot $work/relerror.png
 open $source_dir/assets/scenes/cubes/cubes.gltf
 wait passes 2
 export $work/cubes.exr
+view beauty
+set target-error 0.4
+wait passes 3
+wait seconds 0.5
+screenshot $work/plain.png
+set overlay 1
+wait seconds 0.3
+screenshot $work/overlay.png
 quit
 SCRIPT
 xvfb-run -a -s '-screen 0 1280x720x24' sh -c "\"$viewer\" \"$source_dir/assets/scenes/default/default.gltf\" --width 160 --height 120 --script \"$work/script.txt\" --frame-log \"$work/frames.txt\" > \"$work/log.txt\" 2>&1; echo \$? > \"$work/rc\""
 cat "$work/log.txt"
 rc=$(cat "$work/rc")
 [ "$rc" = 0 ] || { echo "viewer exited with $rc"; exit 1; }
-for f in near.png depth.png density.png relerror.png view.exr cubes.exr frames.txt; do [ -s "$work/$f" ] || { echo "missing $f"; exit 1; }; done
+for f in near.png depth.png density.png relerror.png plain.png overlay.png view.exr cubes.exr frames.txt; do [ -s "$work/$f" ] || { echo "missing $f"; exit 1; }; done
 header=$(exrheader "$work/view.exr")
 # The viewer renders with fourier by default: the maps and samples.Y are exported too.
 for layer in R G B A Z N.X albedo.R coc.Y bandwidth.Y density.Y lens_spp.Y occlusion.Y samples.Y; do
@@ -44,6 +53,8 @@ awk -v f="$focus" 'BEGIN { exit !(f > 1.05 || f < 0.95) }' || { echo "click did 
 # The near and depth screenshots differ (the view switch took effect).
 cmp -s "$work/near.png" "$work/depth.png" && { echo "depth view identical to beauty"; exit 1; }
 cmp -s "$work/depth.png" "$work/density.png" && { echo "density view identical to depth"; exit 1; }
+# The sample overlay draws the finished render's samples as dots in the false-colour map.
+"$screenshot_check" overlay "$work/plain.png" "$work/overlay.png" 1000
 # `open` loaded another scene: its export names it.
 exrheader "$work/cubes.exr" | grep -q 'scene (type string): ".*cubes.gltf"' || { echo "open did not load cubes.gltf"; exit 1; }
 # While the workers render, no UI frame stalls: the budget is 50 ms; the test holds 10x that

@@ -195,6 +195,14 @@ void GlImage::draw_samples(const ImageViewport& viewport, int window_width, int 
   gl.Disable(GL_PROGRAM_POINT_SIZE);
 }
 
+void GlImage::remove(const std::string& name) {
+  const auto it = layers_.find(name);
+  if (it == layers_.end()) return;
+  gl.DeleteTextures(1, &it->second.texture);
+  layers_.erase(it);
+  display_version_ = 0;
+}
+
 void GlImage::upload(const std::string& name, const Image& image) {
   if (image.width <= 0 || image.height <= 0) return;
   GLenum format, internal;

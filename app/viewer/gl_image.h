@@ -45,6 +45,8 @@ class GlImage {
   // Uploads a float image (1, 3 or 4 channels); glTexSubImage2D when the size is unchanged.
   void upload(const std::string& layer, const Image& image);
   bool has(const std::string& layer) const { return layers_.count(layer) > 0; }
+  // Forgets a layer whose data is gone (a reference of another scene): it draws as missing.
+  void remove(const std::string& layer);
 
   // Draws a layer with its top-left at `viewport.offset` (window pixels) scaled by its zoom.
   void draw(const DrawSettings& settings, const ImageViewport& viewport, int window_width, int window_height);

@@ -131,7 +131,8 @@ void map_legend(const ViewInfo& view, const PanelStatus& s) {
     ImGui::TextUnformatted(label);
   }
   ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
-  ImGui::TextWrapped("%s%s", view.unit, view.log_scale ? ", log scale" : "");
+  const bool log_labels = view.log_scale && lo > 0.0f;
+  ImGui::TextWrapped("%s%s%s", view.unit, *view.unit && log_labels ? ", " : "", log_labels ? "log scale" : "");
   ImGui::PopStyleColor();
 }
 

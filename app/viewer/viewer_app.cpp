@@ -148,6 +148,8 @@ void ViewerApp::poll_loading(int window_width, int window_height) {
   scene_ = loaded_.get();
   reference_.reset();  // of another scene, perhaps another size
   reference_path_.clear();
+  image_.remove("difference");
+  image_.remove("relerror");
   history_ = ErrorHistory();
   options_.scene = loading_path_;
   scene_name_ = std::filesystem::path(options_.scene).stem().string();

@@ -1,15 +1,22 @@
-// Reads the density view back out of two viewer screenshots and checks that its in-focus band
-// followed the focus: where the depth is near the focus, the analysis predicts sharp detail, so
-// the density view is hotter there than at the depth of the other focus.
+// Checks on the viewer's screenshots, for the tests that drive it under Xvfb. Screenshots show
+// the image at the viewer's fit zoom (the window 1280x720, the panel kPanelWidth wide).
 //
-//   fdof_density_band_check BEFORE.png FOCUS_BEFORE AFTER.png FOCUS_AFTER DEPTH.exr
-//   fdof_density_band_check --depth-at EXPORT.exr X Y      (prints the Z layer at image pixel X, Y)
+//   fdof_screenshot_check band BEFORE.png FOCUS_BEFORE AFTER.png FOCUS_AFTER DEPTH.exr
+//     Reads the density view back out of two screenshots and checks that its in-focus band
+//     followed the focus: where the depth is near the focus, the analysis predicts sharp
+//     detail, so the density view is hotter there than at the depth of the other focus.
+//     DEPTH.exr is an export of that image (its Z layer).
+//   fdof_screenshot_check overlay PLAIN.png OVERLAY.png MIN_DOTS
+//     The sample overlay is drawn: at least MIN_DOTS image-area pixels changed from PLAIN to
+//     OVERLAY, and nearly all of them took a colour of the false-colour map (dots are coloured
+//     by their lens count).
+//   fdof_screenshot_check depth-at EXPORT.exr X Y
+//     Prints the Z layer at image pixel X, Y.
 //
-// Both screenshots show the density view of the same image at the viewer's fit zoom (the window
-// is 1280x720, the panel kPanelWidth wide); DEPTH.exr is an export of that image (its Z layer).
-// Exit 0 when the band moved, 1 when it did not, 2 on bad input.
+// Exit 0 when the check holds, 1 when it does not, 2 on bad input.
 #include <stb/stb_image.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -78,8 +85,6 @@ BandMeans band_means(const Screenshot& shot, const fdof::ExrChannel& z, int widt
   return m;
 }
 
-}  // namespace
-
 int print_depth_at(const char* path, int x, int y) {
   try {
     const fdof::ExrFile exr = fdof::read_exr(path);
@@ -96,12 +101,29 @@ int print_depth_at(const char* path, int x, int y) {
   }
 }
 
-int main(int argc, char** argv) {
-  if (argc == 5 && std::string(argv[1]) == "--depth-at") return print_depth_at(argv[2], std::atoi(argv[3]), std::atoi(argv[4]));
-  if (argc != 6) {
-    std::fprintf(stderr, "usage: %s BEFORE.png FOCUS_BEFORE AFTER.png FOCUS_AFTER DEPTH.exr\n", argv[0]);
+int check_overlay(const char* plain_path, const char* overlay_path, long min_dots) {
+  const Screenshot plain = load(plain_path), overlay = load(overlay_path);
+  if (plain.width != overlay.width || plain.height != overlay.height) {
+    std::fprintf(stderr, "%s and %s differ in size\n", plain_path, overlay_path);
     return 2;
   }
+  long changed = 0, coloured = 0;
+  for (int y = 0; y < plain.height; ++y)
+    for (int x = int(kPanelWidth); x < plain.width; ++x) {
+      const size_t i = 3 * (size_t(y) * size_t(plain.width) + size_t(x));
+      int d = 0;
+      for (int k = 0; k < 3; ++k) d = std::max(d, std::abs(int(plain.rgb[i + k]) - int(overlay.rgb[i + k])));
+      if (d <= 8) continue;
+      ++changed;
+      if (fdof::view::match_false_colour(overlay.rgb + i).distance2 <= kMaxColourDistance2) ++coloured;
+    }
+  std::printf("sample overlay: %ld image-area pixels changed, %ld of them in the false-colour map\n", changed, coloured);
+  const bool drawn = changed >= min_dots && double(coloured) >= 0.9 * double(changed);
+  std::printf("%s\n", drawn ? "the sample overlay is drawn" : "the sample overlay is not drawn as expected");
+  return drawn ? 0 : 1;
+}
+
+int check_band(char** argv) {
   const float focus_before = std::strtof(argv[2], nullptr), focus_after = std::strtof(argv[4], nullptr);
   if (!(focus_before > 0.0f) || !(focus_after > 0.0f) ||
       std::abs(std::log(focus_after / focus_before)) < 2.0f * kBandHalfWidth) {
@@ -136,4 +158,16 @@ int main(int argc, char** argv) {
   const bool moved = b.at_before > b.at_after && a.at_after > a.at_before;
   std::printf("%s\n", moved ? "the in-focus band moved with the focus" : "the in-focus band did not follow the focus");
   return moved ? 0 : 1;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string mode = argc > 1 ? argv[1] : "";
+  if (mode == "band" && argc == 7) return check_band(argv + 1);
+  if (mode == "overlay" && argc == 5) return check_overlay(argv[2], argv[3], std::atol(argv[4]));
+  if (mode == "depth-at" && argc == 5) return print_depth_at(argv[2], std::atoi(argv[3]), std::atoi(argv[4]));
+  std::fprintf(stderr, "usage: %s band BEFORE.png FOCUS_BEFORE AFTER.png FOCUS_AFTER DEPTH.exr\n"
+                       "       %s overlay PLAIN.png OVERLAY.png MIN_DOTS\n       %s depth-at EXPORT.exr X Y\n",
+               argv[0], argv[0], argv[0]);
+  return 2;
 }
