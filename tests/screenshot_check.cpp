@@ -12,6 +12,8 @@
 //     by their lens count).
 //   fdof_screenshot_check depth-at EXPORT.exr X Y
 //     Prints the Z layer at image pixel X, Y.
+//   fdof_screenshot_check layer-range EXPORT.exr CHANNEL
+//     Prints the smallest and largest value of a channel (e.g. lens_spp.Y).
 //
 // Exit 0 when the check holds, 1 when it does not, 2 on bad input.
 #include <stb/stb_image.h>
@@ -101,6 +103,23 @@ int print_depth_at(const char* path, int x, int y) {
   }
 }
 
+int print_layer_range(const char* path, const char* channel) {
+  try {
+    const fdof::ExrFile exr = fdof::read_exr(path);
+    const fdof::ExrChannel* c = exr.find(channel);
+    if (!c || c->values.empty()) {
+      std::fprintf(stderr, "%s: no channel %s\n", path, channel);
+      return 2;
+    }
+    const auto [lo, hi] = std::minmax_element(c->values.begin(), c->values.end());
+    std::printf("%.9g %.9g\n", double(*lo), double(*hi));
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 2;
+  }
+}
+
 int check_overlay(const char* plain_path, const char* overlay_path, long min_dots) {
   const Screenshot plain = load(plain_path), overlay = load(overlay_path);
   if (plain.width != overlay.width || plain.height != overlay.height) {
@@ -165,9 +184,11 @@ int main(int argc, char** argv) {
   const std::string mode = argc > 1 ? argv[1] : "";
   if (mode == "band" && argc == 7) return check_band(argv + 1);
   if (mode == "overlay" && argc == 5) return check_overlay(argv[2], argv[3], std::atol(argv[4]));
+  if (mode == "layer-range" && argc == 4) return print_layer_range(argv[2], argv[3]);
   if (mode == "depth-at" && argc == 5) return print_depth_at(argv[2], std::atoi(argv[3]), std::atoi(argv[4]));
   std::fprintf(stderr, "usage: %s band BEFORE.png FOCUS_BEFORE AFTER.png FOCUS_AFTER DEPTH.exr\n"
-                       "       %s overlay PLAIN.png OVERLAY.png MIN_DOTS\n       %s depth-at EXPORT.exr X Y\n",
-               argv[0], argv[0], argv[0]);
+                       "       %s overlay PLAIN.png OVERLAY.png MIN_DOTS\n       %s depth-at EXPORT.exr X Y\n"
+                       "       %s layer-range EXPORT.exr CHANNEL\n",
+               argv[0], argv[0], argv[0], argv[0]);
   return 2;
 }

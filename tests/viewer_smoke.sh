@@ -34,6 +34,10 @@ screenshot $work/plain.png
 set overlay 1
 wait seconds 0.3
 screenshot $work/overlay.png
+set max-image-spp 0.5
+set max-lens-spp 3
+wait passes 2
+export $work/capped.exr
 quit
 SCRIPT
 xvfb-run -a -s '-screen 0 1280x720x24' sh -c "\"$viewer\" \"$source_dir/assets/scenes/default/default.gltf\" --width 160 --height 120 --script \"$work/script.txt\" --frame-log \"$work/frames.txt\" > \"$work/log.txt\" 2>&1; echo \$? > \"$work/rc\""
@@ -55,6 +59,11 @@ cmp -s "$work/near.png" "$work/depth.png" && { echo "depth view identical to bea
 cmp -s "$work/depth.png" "$work/density.png" && { echo "density view identical to depth"; exit 1; }
 # The sample overlay draws the finished render's samples as dots in the false-colour map.
 "$screenshot_check" overlay "$work/plain.png" "$work/overlay.png" 1000
+# N_s and N_l set in the viewer clamp the exported maps.
+read -r _ density_max < <("$screenshot_check" layer-range "$work/capped.exr" density.Y)
+read -r _ lens_max < <("$screenshot_check" layer-range "$work/capped.exr" lens_spp.Y)
+awk -v d="$density_max" -v l="$lens_max" 'BEGIN { exit !(d <= 0.5 * 1.0001 && d > 0.1 && l <= 3 && l >= 2) }' ||
+  { echo "N_s = 0.5, N_l = 3 did not clamp the maps: density up to $density_max, lens samples up to $lens_max"; exit 1; }
 # `open` loaded another scene: its export names it.
 exrheader "$work/cubes.exr" | grep -q 'scene (type string): ".*cubes.gltf"' || { echo "open did not load cubes.gltf"; exit 1; }
 # While the workers render, no UI frame stalls: the budget is 50 ms; the test holds 10x that

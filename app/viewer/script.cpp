@@ -55,6 +55,8 @@ constexpr SetRule kSetRules[] = {
     {"seed", true, 0, 2e9, "a seed >= 0"},
     {"exposure", false, -40, 40, "an exposure of -40 to 40 EV"},
     {"target-error", false, 1e-6, 1e9, "a target relative error > 0 (method fourier)"},
+    {"max-image-spp", false, 1.0 / 256.0, 64, "N_s, image samples per pixel at most: 1/256 to 64 (method fourier)"},
+    {"max-lens-spp", true, 1, 1 << 16, "N_l, lens samples per image sample at most: 1 to 65536 (method fourier)"},
     {"overlay", true, 0, 1, "0 or 1 (the sample overlay off or on)"},
 };
 

@@ -4,6 +4,7 @@
 //
 //   set focus D | set fstop N | set aperture A | set blades N | set rotation DEG
 //   set bounces N | set spp N | set seed N | set exposure EV
+//   set target-error E | set max-image-spp NS | set max-lens-spp NL | set overlay 0|1
 //   view beauty|depth            click X Y (focus on the surface at image pixel X,Y)
 //   wait passes N | wait seconds S
 //   wait file PATH [S]           (until PATH exists: another program driving the viewer is ready;

@@ -32,6 +32,8 @@ std::string format_settings(const ViewerControls& c) {
     if (l.method == c.method) method = &l;
   out << "method " << (method ? method->name : "fourier") << "\n";
   out << "target-error " << c.target_error << "\n";
+  out << "max-image-spp " << c.max_image_spp << "\n";
+  out << "max-lens-spp " << c.max_lens_spp << "\n";
   out << "bounces " << c.bounces << "\n";
   out << "max-spp " << c.max_spp << "\n";
   out << "view " << kViews[std::clamp(c.view, 0, kViewCount - 1)].name << "\n";
@@ -64,6 +66,10 @@ void parse_settings(const std::string& text, ViewerControls& c) {
       continue;
     } else if (key == "target-error" && number > 0.0 && number <= 1.0) {
       c.target_error = float(number);
+    } else if (key == "max-image-spp" && number >= 1.0 / 256.0 && number <= 64.0) {
+      c.max_image_spp = float(number);
+    } else if (key == "max-lens-spp" && number >= 1 && number <= (1 << 16)) {
+      c.max_lens_spp = int(number);
     } else if (key == "bounces" && number >= 0 && number <= 16) {
       c.bounces = int(number);
     } else if (key == "max-spp" && number >= 1 && number <= (1 << 20)) {

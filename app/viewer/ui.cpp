@@ -69,6 +69,15 @@ void sampling_controls(ViewerControls& c) {
     tip("Target relative error per pixel E: lens samples n_l = E^(-4/3) (sigma^2)^(2/3) (Eq. 6).\n"
         "Passes run at E = 0.8, 0.4, ... down to this value.");
     c.target_error = std::clamp(c.target_error, 1e-4f, 1.0f);
+    ImGui::SliderFloat("N_s", &c.max_image_spp, 0.25f, 64.0f, "%.2f spp",
+                       ImGuiSliderFlags_Logarithmic | ImGuiSliderFlags_NoRoundToFormat);
+    tip("N_s: image samples per pixel at most (the density map's upper clamp; the paper uses 4).\n"
+        "Raise it for fine texture or edges at high resolution; Ctrl+click to type a value.");
+    c.max_image_spp = std::clamp(c.max_image_spp, 1.0f / 256.0f, 64.0f);
+    ImGui::SliderInt("N_l", &c.max_lens_spp, 1, 4096, "%d", ImGuiSliderFlags_Logarithmic);
+    tip("N_l: lens samples per image sample at most (the lens map's upper clamp).\n"
+        "It caps the work in strongly defocused, high-variance regions.");
+    c.max_lens_spp = std::clamp(c.max_lens_spp, 1, 1 << 16);
   } else {
     ImGui::SliderInt("max spp", &c.max_spp, 1, 65536, "%d", ImGuiSliderFlags_Logarithmic);
     tip("Sample budget per pixel. Passes add 1, 1, 2, 4, 8, ... samples until it is reached.\n"

@@ -341,6 +341,8 @@ ViewerApp::RenderKey ViewerApp::render_key() const {
   k.seed = controls_.seed;
   k.method = controls_.method;
   k.target_error = controls_.method == Method::fourier ? controls_.target_error : 0.0f;
+  k.max_image_spp = controls_.method == Method::fourier ? controls_.max_image_spp : 0.0f;
+  k.max_lens_spp = controls_.method == Method::fourier ? controls_.max_lens_spp : 0;
   return k;
 }
 
@@ -362,6 +364,8 @@ RenderRequest ViewerApp::make_request() const {
   r.params.threads = 0;
   r.method = k.method;
   r.fourier.analysis.target_error = controls_.target_error;
+  r.fourier.analysis.max_image_spp = controls_.max_image_spp;
+  r.fourier.analysis.max_lens_spp = controls_.max_lens_spp;
   RenderMetadata& m = r.metadata;
   m.scene = options_.scene;
   m.method = k.method == Method::fourier ? "fourier" : "stratified";
@@ -426,6 +430,10 @@ std::string ViewerApp::set_parameter(const std::string& key, double value) {
     controls_.exposure_ev = v;
   } else if (key == "target-error") {
     controls_.target_error = v;
+  } else if (key == "max-image-spp") {
+    controls_.max_image_spp = v;
+  } else if (key == "max-lens-spp") {
+    controls_.max_lens_spp = int(value);
   } else if (key == "overlay") {
     controls_.sample_overlay = value != 0.0;
   } else {

@@ -80,6 +80,8 @@ class ViewerApp final : public ScriptHost {
     int blades = 0, bounces = 0, seed = 0;
     Method method = Method::stratified;
     float target_error = 0;
+    float max_image_spp = 0;
+    int max_lens_spp = 0;
     bool operator==(const RenderKey&) const = default;
   };
   void poll_loading(int window_width, int window_height);

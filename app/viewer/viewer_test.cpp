@@ -323,6 +323,8 @@ TEST(Settings, RoundTripAndBadValuesAreSkipped) {
   c.exposure_ev = -1.5f;
   c.tonemap = true;
   c.sample_overlay = true;
+  c.max_image_spp = 8.0f;
+  c.max_lens_spp = 64;
   ViewerControls d;
   parse_settings(format_settings(c), d);
   EXPECT_EQ(d.method, fdof::Method::stratified);
@@ -333,6 +335,8 @@ TEST(Settings, RoundTripAndBadValuesAreSkipped) {
   EXPECT_FLOAT_EQ(d.exposure_ev, -1.5f);
   EXPECT_TRUE(d.tonemap);
   EXPECT_TRUE(d.sample_overlay);
+  EXPECT_FLOAT_EQ(d.max_image_spp, 8.0f);
+  EXPECT_EQ(d.max_lens_spp, 64);
   // Another version's file: unknown keys, out-of-range and non-numeric values change nothing.
   ViewerControls e;
   parse_settings("method magic\nview normals\ntarget-error 0\nbounces 99\nmax-spp many\nexposure nan\nzoom 3\n", e);
