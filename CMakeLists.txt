@@ -10,10 +10,11 @@ endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 
 option(FDOF_BUILD_VIEWER "Build the OpenGL viewer" ON)
-option(FDOF_SANITIZE "Build with -fsanitize=<value> (address,undefined | thread)" "")
+set(FDOF_SANITIZE "" CACHE STRING "Build with -fsanitize=<value>: address,undefined or thread (make sanitize)")
 
 if(FDOF_SANITIZE)
-  add_compile_options(-fsanitize=${FDOF_SANITIZE} -fno-omit-frame-pointer)
+  # Undefined behaviour aborts the test that shows it instead of printing and going on.
+  add_compile_options(-fsanitize=${FDOF_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${FDOF_SANITIZE})
 endif()
 
@@ -106,6 +107,9 @@ if(FDOF_BUILD_VIEWER)
   add_test(NAME viewer_input COMMAND bash ${CMAKE_SOURCE_DIR}/tests/viewer_input.sh $<TARGET_FILE:fdof-view> ${CMAKE_SOURCE_DIR}
                                      $<TARGET_FILE:fdof_screenshot_check>)
   set_tests_properties(viewer_input PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+  add_test(NAME viewer_stress COMMAND bash ${CMAKE_SOURCE_DIR}/tests/viewer_stress.sh $<TARGET_FILE:fdof-view> ${CMAKE_SOURCE_DIR}
+                                      $<TARGET_FILE:fdof_screenshot_check>)
+  set_tests_properties(viewer_stress PROPERTIES TIMEOUT 600)
 endif()
 
 # The built-in scenes are the generator's output, byte for byte.

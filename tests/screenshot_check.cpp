@@ -13,7 +13,8 @@
 //   fdof_screenshot_check depth-at EXPORT.exr X Y
 //     Prints the Z layer at image pixel X, Y.
 //   fdof_screenshot_check layer-range EXPORT.exr CHANNEL
-//     Prints the smallest and largest value of a channel (e.g. lens_spp.Y).
+//     Prints the smallest and largest finite value of a channel (e.g. lens_spp.Y) and the
+//     number of values that are NaN or infinite.
 //
 // Exit 0 when the check holds, 1 when it does not, 2 on bad input.
 #include <stb/stb_image.h>
@@ -111,8 +112,17 @@ int print_layer_range(const char* path, const char* channel) {
       std::fprintf(stderr, "%s: no channel %s\n", path, channel);
       return 2;
     }
-    const auto [lo, hi] = std::minmax_element(c->values.begin(), c->values.end());
-    std::printf("%.9g %.9g\n", double(*lo), double(*hi));
+    float lo = INFINITY, hi = -INFINITY;
+    long non_finite = 0;
+    for (float v : c->values) {
+      if (!std::isfinite(v)) {
+        ++non_finite;
+        continue;
+      }
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+    std::printf("%.9g %.9g %ld\n", double(lo), double(hi), non_finite);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s\n", e.what());

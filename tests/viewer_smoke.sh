@@ -60,8 +60,8 @@ cmp -s "$work/depth.png" "$work/density.png" && { echo "density view identical t
 # The sample overlay draws the finished render's samples as dots in the false-colour map.
 "$screenshot_check" overlay "$work/plain.png" "$work/overlay.png" 1000
 # N_s and N_l set in the viewer clamp the exported maps.
-read -r _ density_max < <("$screenshot_check" layer-range "$work/capped.exr" density.Y)
-read -r _ lens_max < <("$screenshot_check" layer-range "$work/capped.exr" lens_spp.Y)
+read -r _ density_max _ < <("$screenshot_check" layer-range "$work/capped.exr" density.Y)
+read -r _ lens_max _ < <("$screenshot_check" layer-range "$work/capped.exr" lens_spp.Y)
 awk -v d="$density_max" -v l="$lens_max" 'BEGIN { exit !(d <= 0.5 * 1.0001 && d > 0.1 && l <= 3 && l >= 2) }' ||
   { echo "N_s = 0.5, N_l = 3 did not clamp the maps: density up to $density_max, lens samples up to $lens_max"; exit 1; }
 # `open` loaded another scene: its export names it.
