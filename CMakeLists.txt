@@ -110,6 +110,12 @@ if(FDOF_BUILD_VIEWER)
   add_test(NAME viewer_stress COMMAND bash ${CMAKE_SOURCE_DIR}/tests/viewer_stress.sh $<TARGET_FILE:fdof-view> ${CMAKE_SOURCE_DIR}
                                       $<TARGET_FILE:fdof_screenshot_check>)
   set_tests_properties(viewer_stress PROPERTIES TIMEOUT 600)
+  if(FDOF_SANITIZE MATCHES "address")
+    # Mesa's software GL driver is unloaded (dlclose) before LeakSanitizer looks, so the few
+    # allocations it keeps have no module left to suppress them by. The viewer tests still run
+    # under AddressSanitizer; the render worker's leaks are checked by the RenderSession tests.
+    set_tests_properties(viewer_smoke viewer_input viewer_stress PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+  endif()
 endif()
 
 # The built-in scenes are the generator's output, byte for byte.

@@ -156,8 +156,11 @@ bool FourierRender::finished() const {
   const bool budgeted = params_.time_budget > 0.0 || params_.ray_budget > 0;
   if (!params_.stop_at_target && !budgeted && pass >= passes_in_schedule_) return true;
   const PassPlan plan = plan_next_pass();
-  // Every count at its clamp: another pass would add nothing.
-  if (plan.primary_rays == 0) return true;
+  // Every count at its clamp: another pass would add nothing. Within the schedule a pass that
+  // adds nothing costs only its placement, and a later one may add: the density grows as E
+  // falls, from below the floor of 1/256 per pixel (a flat region at rho_min reaches it only
+  // at E = 0.2), so stopping there ended renders at their first pass with a few rays.
+  if (plan.primary_rays == 0 && pass >= passes_in_schedule_) return true;
   if (!budgeted) return false;
   if (params_.ray_budget > 0 && stats_.rays.camera + plan.primary_rays > params_.ray_budget) return true;
   if (params_.time_budget > 0.0) {

@@ -153,16 +153,31 @@ void add_texture_octaves(const TextureBandwidth& tb, glm::vec2 uv, float texels_
   }
 }
 
-// Texels per metre on a triangle: sqrt(uv area * texels / world area).
+// Texels per metre on a triangle along the direction where the texture is most compressed: the
+// largest singular value of the map from the surface (metres) to the texture (texels). Before,
+// sqrt(uv area * texels / world area), the geometric mean of the two singular values: a texture
+// stretched 768:1 (16384 x 16 texels on a 4:3 plane) was seen 28 times too coarse along its
+// fine axis (its single texels and a 400-texel band went unseen: 16 rays on a 32x24 image), and
+// a strip mapping (collinear uvs, zero uv area) was seen as untextured. Equal for a conformal
+// mapping.
 float texels_per_metre(const Mesh& mesh, glm::uvec3 tri, const Texture& tex) {
   if (mesh.uvs.empty()) return 0.0f;
-  const glm::vec2 d1 = mesh.uvs[tri.y] - mesh.uvs[tri.x], d2 = mesh.uvs[tri.z] - mesh.uvs[tri.x];
-  const float uv_area = 0.5f * std::abs(d1.x * d2.y - d1.y * d2.x);
-  const float world_area = 0.5f * glm::length(glm::cross(mesh.positions[tri.y] - mesh.positions[tri.x],
-                                                         mesh.positions[tri.z] - mesh.positions[tri.x]));
-  if (!(world_area > 0.0f)) return 0.0f;
-  const float v = std::sqrt(uv_area * float(tex.width) * float(tex.height) / world_area);
-  return std::isfinite(v) ? v : 0.0f;
+  const glm::dvec3 e1 = glm::dvec3(mesh.positions[tri.y] - mesh.positions[tri.x]);
+  const glm::dvec3 e2 = glm::dvec3(mesh.positions[tri.z] - mesh.positions[tri.x]);
+  const double len1 = glm::length(e1);
+  const glm::dvec3 n = glm::cross(e1, e2);
+  const double twice_area = glm::length(n);
+  if (!(len1 > 0.0) || !(twice_area > 0.0) || !std::isfinite(twice_area)) return 0.0f;
+  // The triangle in a frame of its plane: e1 = (len1, 0), e2 = (x2, y2) with y2 = 2 area / len1.
+  const double x2 = glm::dot(e2, e1) / len1, y2 = twice_area / len1;
+  const glm::dvec2 size(double(tex.width), double(tex.height));
+  const glm::dvec2 t1 = glm::dvec2(mesh.uvs[tri.y] - mesh.uvs[tri.x]) * size;
+  const glm::dvec2 t2 = glm::dvec2(mesh.uvs[tri.z] - mesh.uvs[tri.x]) * size;
+  // J = [t1 t2] [e1 e2]^-1 in that frame: texels per metre along the plane's two axes.
+  const glm::dvec2 jx = t1 / len1, jy = (t2 - x2 * jx) / y2;
+  const double s = glm::dot(jx, jx) + glm::dot(jy, jy), det = jx.x * jy.y - jy.x * jx.y;
+  const double v = std::sqrt(0.5 * (s + std::sqrt(std::max(0.0, s * s - 4.0 * det * det))));
+  return std::isfinite(v) && v < 1e30 ? float(v) : 0.0f;
 }
 
 float mesh_curvature(const Mesh& mesh, glm::uvec3 tri) {
@@ -297,9 +312,15 @@ class EdgeTable {
   float removed(float lo, float hi, float u_per_nu) const {
     if (h_.empty() || !(hi > lo) || !(lo > 0.0f)) return 0.0f;
     const float s = std::abs(u_per_nu) * x_per_u_;
+    // A blur that overflowed upstream (NaN from inf * 0) is taken as total; before, the
+    // arithmetic below gave 0 / 0.
+    if (std::isnan(s)) return 1.0f;
     const float t_lo = s * lo, t_hi = s * hi;
     if (!(t_lo > 0.0f)) return 0.0f;
-    const float r = (h(t_lo) - h(t_hi)) / (1.0f / t_lo - 1.0f / t_hi);
+    // Past the grid H(t) = 1 / t: the aperture removes the whole band (t_lo = inf too).
+    if (!(t_lo < float(kTop))) return 1.0f;
+    const bool bounded = t_hi < 3e38f;  // else H(t_hi) = 1 / t_hi = 0
+    const float r = (h(t_lo) - (bounded ? h(t_hi) : 0.0f)) / (1.0f / t_lo - (bounded ? 1.0f / t_hi : 0.0f));
     return std::clamp(r, 0.0f, 1.0f);
   }
 
@@ -346,7 +367,10 @@ class UniformTable {
   // The band |u| in [lo, hi], cycles per metre across the aperture.
   float removed(float lo, float hi) const {
     if (c_.empty()) return 0.0f;
-    const float t_lo = std::abs(lo) * x_per_u_, t_hi = std::abs(hi) * x_per_u_;
+    // Capped, NaN (inf * 0 upstream) taken as the cap: past the grid the aperture removes all,
+    // and c() and the differences below stay finite (before, an infinite band gave inf / inf).
+    const auto capped = [&](float v) { return std::isnan(v) ? 1e30f : std::min(std::abs(v) * x_per_u_, 1e30f); };
+    const float t_lo = capped(lo), t_hi = capped(hi);
     if (!(t_hi > t_lo)) {
       // A single frequency.
       const float t = std::max(t_lo, t_hi);
@@ -416,14 +440,22 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   const int w = camera.width, h = camera.height;
   const int grid = std::clamp(params.grid, 1, 64);
   const int n_s = std::clamp(params.spectrum_samples, 4, kMaxSpectrumSamples);
-  const float n_s_max = std::clamp(params.max_image_spp, 1e-6f, 1e6f);
-  const float rho_min = std::clamp(params.min_image_spp, 1e-9f, n_s_max);
+  // The command line refuses what is out of range; callers that pass it anyway (the viewer, the
+  // library's users) get the nearest valid value, and NaN its default, rather than NaN maps.
+  const auto clamp_or = [](float v, float lo, float hi, float fallback) { return std::isnan(v) ? fallback : std::clamp(v, lo, hi); };
+  const float n_s_max = clamp_or(params.max_image_spp, 1e-6f, 1e6f, AnalysisParams{}.max_image_spp);
+  const float rho_min = clamp_or(params.min_image_spp, 1e-9f, n_s_max, std::min(AnalysisParams{}.min_image_spp, n_s_max));
   const float n_l_max = float(std::clamp(params.max_lens_spp, 1, 1 << 24));
-  const float target = std::clamp(params.target_error, 1e-6f, 1e9f);
+  const float target = clamp_or(params.target_error, 1e-6f, 1e9f, AnalysisParams{}.target_error);
   const float k = std::pow(target, -4.0f / 3.0f);
   const bool lens = camera.aperture_radius > 0.0f;
   const float aperture = 2.0f * camera.aperture_radius;
-  const float z_f = camera.focus_distance;
+  // Past these the analysis' answers no longer change (at 1e-15 m every circle of confusion is
+  // 1e15 times the aperture in pixels, beyond any image; at 1e30 m, 1 / z_f is 0 against any
+  // depth a scene holds), while 1 / z_f and z / z_f stay finite in float. Before, a focus of
+  // 1.2e-38 m (or 0 or negative from a Camera filled in by hand) made the circles of confusion
+  // infinite and the lens variance NaN.
+  const float z_f = std::clamp(valid_focus_distance(camera.focus_distance), 1e-15f, 1e30f);
   const float ppr = pixels_per_radian(camera);
   // Image angular frequencies past what N_s samples per pixel can represent are not worth telling apart.
   const float b_max = ppr * std::sqrt(n_s_max) * 0.5f * 2.0f;  // cycles per radian, with a factor 2 of margin
@@ -461,8 +493,10 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   std::vector<CellRay>& cell_rays = cache.data->cell_rays;
   cell_rays.assign(cells, CellRay{});
   {
-    const float miss_coc = lens ? aperture / z_f * ppr : 0.0f;  // seen nothing: the blur of a point at infinity
-    const float coc_scale = lens ? aperture * ppr / z_f : 0.0f;   // coc = A |z - z_f| / (z z_f) ppr
+    // coc = A ppr |1/z - 1/z_f|, in double and capped at 1e30 pixels: A ppr / z_f overflows a
+    // float for a 1e15 m aperture at a 1e-15 m focus.
+    const double a_ppr = lens ? double(aperture) * double(ppr) : 0.0, inv_zf = 1.0 / double(z_f);
+    const float miss_coc = float(std::min(a_ppr * inv_zf, 1e30));  // seen nothing: the blur of a point at infinity
     const int bands = (h + 3) / 4;
     // Per column and row: the cell whose centre pixel it holds, or -1.
     std::vector<int> rep_col(size_t(w), -1), rep_row(size_t(h), -1);
@@ -498,7 +532,9 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
               float z = kMissDepth;
               if (hits[i].valid()) z = std::isfinite(hits[i].t) ? std::max(hits[i].t, 0.0f) : kMissDepth;
               maps.depth.pixels[p] = z;
-              if (lens) maps.coc.pixels[p] = z < kMissDepth ? (z > 0.0f ? coc_scale * std::abs(z - z_f) / z : 0.0f) : miss_coc;
+              if (lens)
+                maps.coc.pixels[p] = z < kMissDepth ? (z > 0.0f ? float(std::min(a_ppr * std::abs(1.0 / double(z) - inv_zf), 1e30)) : 0.0f)
+                                                    : miss_coc;
               if (rep_col[size_t(px[i])] >= 0 && rep_row[size_t(py[i])] >= 0) {
                 CellRay& cr = cell_rays[size_t(rep_row[size_t(py[i])]) * cx_n + size_t(rep_col[size_t(px[i])])];
                 cr.hit = hits[i];

@@ -31,7 +31,8 @@ Image coc_from_depth(const Camera& camera, const Image& depth) {
       c = z >= kMissDepth ? 2.0f * camera.aperture_radius / camera.focus_distance * pixels_per_radian(camera)
                           : coc_diameter_pixels(camera, std::max(z, 1e-6f));
     }
-    out.pixels[p] = std::isfinite(c) ? c : 0.0f;
+    // An overflowing diameter (a focus of 1e-38 m) is the widest blur, not none.
+    out.pixels[p] = std::isnan(c) ? 0.0f : std::min(c, 3.0e38f);
   }
   return out;
 }

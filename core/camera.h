@@ -37,7 +37,19 @@ struct Camera {
   float znear = 0.0f;            // rays start this far along the view axis (glTF znear)
 };
 
-// The aspect ratio is the image's (width / height); yfov is kept.
+// The lens settings a camera can trace: a focus within the normal floats (a focus of 1e-39 m is
+// a denormal that flush-to-zero turns into 0) and an aperture whose lens points stay within the
+// scene coordinates' limit (core/scene.cpp, kMaxCoordinate; Embree refuses ray origins past
+// 1.8e18). The command line refuses values outside them (core/setup.cpp).
+constexpr float kMinFocusDistance = 1.17549435e-38f;  // metres, FLT_MIN
+constexpr float kMaxFocusDistance = 3.40282347e38f;   // metres, FLT_MAX
+constexpr float kMaxApertureDiameter = 1e15f;         // metres
+// The nearest of those to a value out of them: NaN focus = the farthest, NaN aperture = 0.
+float valid_focus_distance(float focus_m);
+float valid_aperture_diameter(float aperture_m);
+
+// The aspect ratio is the image's (width / height); yfov is kept. Focus and aperture go through
+// valid_focus_distance and valid_aperture_diameter.
 Camera make_camera(const SceneCamera& scene_camera, int width, int height, const LensSettings& lens);
 
 struct Ray {

@@ -2,11 +2,14 @@
 // accessor is read here with its bounds checked, because tinygltf leaves that to the caller.
 #include <tiny_gltf.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <thread>
 #include <tuple>
@@ -23,6 +26,9 @@ constexpr double kPi = 3.14159265358979323846;
 // Far beyond any real scene, and small enough that uint32 vertex indices and size_t byte
 // arithmetic cannot overflow.
 constexpr size_t kMaxAccessorCount = size_t(1) << 30;
+// Vertices, and indices, over every mesh instance of the scene: 2^26 vertices are already
+// 2 GiB of positions, normals and uvs, far beyond any scene this renderer is meant for.
+constexpr size_t kMaxSceneElements = size_t(1) << 26;
 
 std::string accessor_item(int index) { return "accessors[" + std::to_string(index) + "]"; }
 
@@ -612,6 +618,18 @@ class GltfReader {
       if (pos.components != 3) {
         throw InputError(path_, accessor_item(pos_it->second), std::string("POSITION must be VEC3, not ") + type_name(model_.accessors[size_t(pos_it->second)].type));
       }
+      // FLOAT in core glTF; 8- and 16-bit integers with KHR_mesh_quantization. 32-bit integers
+      // are never valid attribute data and usually mean an index accessor given by mistake.
+      if (pos.component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT) {
+        throw InputError(path_, accessor_item(pos_it->second),
+                         "POSITION componentType 5125 (UNSIGNED_INT) is not allowed; it must be FLOAT (5126)");
+      }
+      // Every node that instances a mesh copies it: a small file can ask for billions of triangles.
+      vertex_budget_used_ += pos.count;
+      if (vertex_budget_used_ > kMaxSceneElements) {
+        throw InputError(path_, item, "the scene instances more than " + std::to_string(kMaxSceneElements) +
+                                          " vertices in all (each node that uses a mesh copies it)");
+      }
       Mesh mesh;
       mesh.name = gm.name.empty() ? (node.name.empty() ? item : node.name) : gm.name;
       if (gm.primitives.size() > 1) mesh.name += "#" + std::to_string(p);
@@ -622,6 +640,12 @@ class GltfReader {
       if (nrm_it != prim.attributes.end()) {
         const AccessorView nrm = view_accessor(model_, nrm_it->second, path_);
         if (nrm.components != 3) throw InputError(path_, accessor_item(nrm_it->second), "NORMAL must be VEC3");
+        if (nrm.component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT ||
+            (nrm.component_type != TINYGLTF_COMPONENT_TYPE_FLOAT && !nrm.normalized)) {
+          throw InputError(path_, accessor_item(nrm_it->second),
+                           "NORMAL componentType " + std::to_string(nrm.component_type) +
+                               " must be FLOAT or normalized BYTE/SHORT");
+        }
         if (nrm.count != pos.count) {
           throw InputError(path_, accessor_item(nrm_it->second), "NORMAL has " + std::to_string(nrm.count) +
                                                                     " elements but POSITION has " + std::to_string(pos.count));
@@ -649,6 +673,11 @@ class GltfReader {
       } else {
         indices.resize(pos.count);
         for (size_t i = 0; i < pos.count; ++i) indices[i] = uint32_t(i);
+      }
+      triangle_budget_used_ += indices.size();
+      if (triangle_budget_used_ > kMaxSceneElements) {
+        throw InputError(path_, item, "the scene instances more than " + std::to_string(kMaxSceneElements) +
+                                          " triangles in all (each node that uses a mesh copies it)");
       }
       build_triangles(mode, indices, item, mesh.triangles);
       if (flip) {
@@ -818,6 +847,8 @@ class GltfReader {
   int default_material_ = -1;
   std::vector<TextureRequest> requests_;
   std::map<std::tuple<int, bool, int>, int> texture_cache_;
+  size_t vertex_budget_used_ = 0;
+  size_t triangle_budget_used_ = 0;  // counted as indices: an upper bound on the triangles
 };
 
 bool has_extension_ci(const std::string& path, const char* ext) {
@@ -829,38 +860,371 @@ bool has_extension_ci(const std::string& path, const char* ext) {
   return true;
 }
 
+// tinygltf turns JSON into its Value tree (extras, extensions) by recursion, and nested
+// arrays a few hundred thousand deep overflow the stack. Real files nest a dozen levels.
+constexpr int kMaxJsonDepth = 256;
+
+// Deepest nesting of arrays and objects in JSON text, strings skipped; stops counting once
+// past `limit`.
+int json_depth(const unsigned char* text, size_t size, int limit) {
+  int depth = 0, deepest = 0;
+  bool in_string = false;
+  for (size_t i = 0; i < size; ++i) {
+    const unsigned char c = text[i];
+    if (in_string) {
+      if (c == '\\') {
+        ++i;
+      } else if (c == '"') {
+        in_string = false;
+      }
+      continue;
+    }
+    if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+      if (deepest > limit) return deepest;
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
+void check_json_depth(const std::string& name, const char* item, const unsigned char* text, size_t size) {
+  if (json_depth(text, size, kMaxJsonDepth) > kMaxJsonDepth) {
+    throw InputError(name, item, "JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+  }
+}
+
+// --- a light schema check ------------------------------------------------------------------
+// tinygltf silently ignores an optional property of the wrong JSON type ("mesh": "floor"
+// loads as a node without a mesh), and a scene then renders with parts missing and no word
+// said. The properties fdof reads are checked here first, each error naming its JSON path.
+
+enum class Kind { index, number, string, boolean, object, index_array, number_array, object_array };
+
+const char* kind_text(Kind k) {
+  switch (k) {
+    case Kind::index: return "an integer";
+    case Kind::number: return "a number";
+    case Kind::string: return "a string";
+    case Kind::boolean: return "true or false";
+    case Kind::object: return "an object";
+    case Kind::index_array: return "an array of integers";
+    case Kind::number_array: return "an array of numbers";
+    case Kind::object_array: return "an array of objects";
+  }
+  return "";
+}
+
+const char* json_type_text(const nlohmann::json& v) {
+  if (v.is_null()) return "null";
+  if (v.is_boolean()) return "a boolean";
+  if (v.is_number()) return "a number";
+  if (v.is_string()) return "a string";
+  if (v.is_array()) return "an array";
+  if (v.is_object()) return "an object";
+  return "something else";
+}
+
+bool is_integer(const nlohmann::json& v) {
+  if (v.is_number_integer()) return true;
+  if (!v.is_number_float()) return false;
+  const double d = v.get<double>();
+  return std::isfinite(d) && d == std::floor(d);
+}
+
+bool matches(const nlohmann::json& v, Kind k) {
+  auto all = [&v](auto pred) {
+    for (const nlohmann::json& e : v)
+      if (!pred(e)) return false;
+    return true;
+  };
+  switch (k) {
+    case Kind::index: return is_integer(v);
+    case Kind::number: return v.is_number();
+    case Kind::string: return v.is_string();
+    case Kind::boolean: return v.is_boolean();
+    case Kind::object: return v.is_object();
+    case Kind::index_array: return v.is_array() && all(is_integer);
+    case Kind::number_array: return v.is_array() && all([](const nlohmann::json& e) { return e.is_number(); });
+    case Kind::object_array: return v.is_array() && all([](const nlohmann::json& e) { return e.is_object(); });
+  }
+  return false;
+}
+
+class SchemaCheck {
+ public:
+  explicit SchemaCheck(const std::string& name) : name_(name) {}
+
+  void document(const nlohmann::json& d) {
+    if (!d.is_object()) throw InputError(name_, "", std::string("the JSON document is ") + json_type_text(d) + ", not an object");
+    expect(d, "", {{"scene", Kind::index}, {"scenes", Kind::object_array}, {"nodes", Kind::object_array},
+                   {"meshes", Kind::object_array}, {"accessors", Kind::object_array}, {"bufferViews", Kind::object_array},
+                   {"buffers", Kind::object_array}, {"materials", Kind::object_array}, {"textures", Kind::object_array},
+                   {"images", Kind::object_array}, {"samplers", Kind::object_array}, {"cameras", Kind::object_array},
+                   {"extensions", Kind::object}, {"asset", Kind::object}});
+    each(d, "scenes", {{"nodes", Kind::index_array}});
+    each(d, "nodes", {{"camera", Kind::index}, {"mesh", Kind::index}, {"children", Kind::index_array},
+                      {"matrix", Kind::number_array}, {"translation", Kind::number_array},
+                      {"rotation", Kind::number_array}, {"scale", Kind::number_array}, {"extensions", Kind::object},
+                      {"name", Kind::string}});
+    each(d, "meshes", {{"primitives", Kind::object_array}, {"name", Kind::string}});
+    if (d.contains("meshes")) {
+      for (size_t m = 0; m < d["meshes"].size(); ++m) {
+        const nlohmann::json& mesh = d["meshes"][m];
+        if (!mesh.contains("primitives")) continue;
+        const std::string at = "meshes[" + std::to_string(m) + "].primitives";
+        for (size_t p = 0; p < mesh["primitives"].size(); ++p) {
+          const nlohmann::json& prim = mesh["primitives"][p];
+          const std::string item = at + "[" + std::to_string(p) + "]";
+          expect(prim, item, {{"attributes", Kind::object}, {"indices", Kind::index}, {"material", Kind::index},
+                              {"mode", Kind::index}});
+          if (prim.contains("attributes")) {
+            for (const auto& [key, value] : prim["attributes"].items()) {
+              if (!is_integer(value)) mismatch(item + ".attributes." + key, Kind::index, value);
+            }
+          }
+        }
+      }
+    }
+    each(d, "accessors", {{"bufferView", Kind::index}, {"byteOffset", Kind::index}, {"componentType", Kind::index},
+                          {"count", Kind::index}, {"type", Kind::string}, {"normalized", Kind::boolean},
+                          {"sparse", Kind::object}});
+    each(d, "bufferViews", {{"buffer", Kind::index}, {"byteOffset", Kind::index}, {"byteLength", Kind::index},
+                            {"byteStride", Kind::index}});
+    each(d, "buffers", {{"byteLength", Kind::index}, {"uri", Kind::string}});
+    each(d, "textures", {{"source", Kind::index}, {"sampler", Kind::index}});
+    each(d, "images", {{"uri", Kind::string}, {"bufferView", Kind::index}, {"mimeType", Kind::string}});
+    each(d, "samplers", {{"magFilter", Kind::index}, {"minFilter", Kind::index}, {"wrapS", Kind::index},
+                         {"wrapT", Kind::index}});
+    each(d, "cameras", {{"type", Kind::string}, {"perspective", Kind::object}});
+    if (d.contains("cameras")) {
+      for (size_t i = 0; i < d["cameras"].size(); ++i) {
+        const nlohmann::json& c = d["cameras"][i];
+        if (c.contains("perspective")) {
+          expect(c["perspective"], "cameras[" + std::to_string(i) + "].perspective",
+                 {{"yfov", Kind::number}, {"aspectRatio", Kind::number}, {"znear", Kind::number}, {"zfar", Kind::number}});
+        }
+      }
+    }
+    materials(d);
+    lights(d);
+  }
+
+ private:
+  struct Rule {
+    const char* key;
+    Kind kind;
+  };
+
+  [[noreturn]] void mismatch(const std::string& item, Kind k, const nlohmann::json& v) const {
+    throw InputError(name_, item, std::string("must be ") + kind_text(k) + ", not " + json_type_text(v) +
+                                      (v.is_number() ? " " + v.dump() : ""));
+  }
+
+  void expect(const nlohmann::json& object, const std::string& at, std::initializer_list<Rule> rules) const {
+    if (!object.is_object()) return;
+    for (const Rule& r : rules) {
+      const auto it = object.find(r.key);
+      if (it != object.end() && !matches(*it, r.kind)) mismatch(at.empty() ? r.key : at + "." + r.key, r.kind, *it);
+    }
+  }
+
+  void each(const nlohmann::json& d, const char* array, std::initializer_list<Rule> rules) const {
+    if (!d.contains(array)) return;
+    const nlohmann::json& a = d[array];
+    for (size_t i = 0; i < a.size(); ++i) expect(a[i], std::string(array) + "[" + std::to_string(i) + "]", rules);
+  }
+
+  void texture_info(const nlohmann::json& m, const std::string& at, const char* key) const {
+    if (!m.is_object() || !m.contains(key)) return;
+    const nlohmann::json& t = m[key];
+    const std::string item = at + "." + key;
+    if (!t.is_object()) mismatch(item, Kind::object, t);
+    expect(t, item, {{"index", Kind::index}, {"texCoord", Kind::index}, {"scale", Kind::number}});
+  }
+
+  void materials(const nlohmann::json& d) const {
+    if (!d.contains("materials")) return;
+    for (size_t i = 0; i < d["materials"].size(); ++i) {
+      const nlohmann::json& m = d["materials"][i];
+      const std::string at = "materials[" + std::to_string(i) + "]";
+      expect(m, at, {{"pbrMetallicRoughness", Kind::object}, {"emissiveFactor", Kind::number_array},
+                     {"doubleSided", Kind::boolean}, {"name", Kind::string}, {"extensions", Kind::object}});
+      texture_info(m, at, "normalTexture");
+      texture_info(m, at, "emissiveTexture");
+      if (m.contains("pbrMetallicRoughness")) {
+        const nlohmann::json& pbr = m["pbrMetallicRoughness"];
+        const std::string p = at + ".pbrMetallicRoughness";
+        expect(pbr, p, {{"baseColorFactor", Kind::number_array}, {"metallicFactor", Kind::number},
+                        {"roughnessFactor", Kind::number}});
+        texture_info(pbr, p, "baseColorTexture");
+        texture_info(pbr, p, "metallicRoughnessTexture");
+      }
+    }
+  }
+
+  void lights(const nlohmann::json& d) const {
+    if (!d.contains("extensions") || !d["extensions"].is_object()) return;
+    const nlohmann::json& e = d["extensions"];
+    if (!e.contains("KHR_lights_punctual")) return;
+    const nlohmann::json& k = e["KHR_lights_punctual"];
+    if (!k.is_object()) mismatch("extensions.KHR_lights_punctual", Kind::object, k);
+    expect(k, "extensions.KHR_lights_punctual", {{"lights", Kind::object_array}});
+    if (!k.contains("lights")) return;
+    for (size_t i = 0; i < k["lights"].size(); ++i) {
+      const nlohmann::json& l = k["lights"][i];
+      const std::string at = "KHR_lights_punctual.lights[" + std::to_string(i) + "]";
+      expect(l, at, {{"type", Kind::string}, {"color", Kind::number_array}, {"intensity", Kind::number},
+                     {"range", Kind::number}, {"spot", Kind::object}});
+      if (l.contains("spot")) expect(l["spot"], at + ".spot", {{"innerConeAngle", Kind::number}, {"outerConeAngle", Kind::number}});
+    }
+  }
+
+  const std::string& name_;
+};
+
+// Parses the JSON (for its syntax errors, reported uniformly) and checks the property types.
+void check_json(const std::string& name, const char* item, const unsigned char* text, size_t size) {
+  check_json_depth(name, item, text, size);
+  nlohmann::json d;
+  try {
+    d = nlohmann::json::parse(text, text + size);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(name, item, std::string("malformed JSON: ") + e.what());
+  }
+  SchemaCheck(name).document(d);
+}
+
+uint32_t read_u32le(const unsigned char* p) {
+  return uint32_t(p[0]) | (uint32_t(p[1]) << 8) | (uint32_t(p[2]) << 16) | (uint32_t(p[3]) << 24);
+}
+
+// The GLB container (glTF 2.0 spec, section 4.4), checked here so that a bad file gets a
+// message that says which part is wrong rather than tinygltf's "Invalid glTF binary".
+void check_glb(const std::string& name, const unsigned char* bytes, size_t size) {
+  if (size < 20) throw InputError(name, "GLB header", "file of " + std::to_string(size) + " bytes is shorter than the 20-byte header");
+  if (std::memcmp(bytes, "glTF", 4) != 0) throw InputError(name, "GLB header", "wrong magic (not a binary glTF file)");
+  const uint32_t version = read_u32le(bytes + 4);
+  if (version != 2) throw InputError(name, "GLB header", "version " + std::to_string(version) + " is not 2");
+  const uint32_t length = read_u32le(bytes + 8);
+  if (length > size) {
+    throw InputError(name, "GLB header", "length " + std::to_string(length) + " exceeds the file's " + std::to_string(size) + " bytes (truncated?)");
+  }
+  const uint32_t json_length = read_u32le(bytes + 12);
+  if (read_u32le(bytes + 16) != 0x4E4F534Au) throw InputError(name, "GLB chunk 0", "is not a JSON chunk");
+  if (json_length == 0 || uint64_t(json_length) + 20 > length) {
+    throw InputError(name, "GLB JSON chunk", "length " + std::to_string(json_length) + " runs past the end of the " +
+                                                 std::to_string(length) + "-byte file");
+  }
+  const uint64_t bin_start = 20 + uint64_t(json_length);
+  if (bin_start < length) {
+    if (bin_start + 8 > length) throw InputError(name, "GLB BIN chunk", "header is truncated");
+    const uint32_t bin_length = read_u32le(bytes + bin_start);
+    if (bin_start + 8 + bin_length > length) {
+      throw InputError(name, "GLB BIN chunk", "length " + std::to_string(bin_length) + " runs past the end of the " +
+                                                  std::to_string(length) + "-byte file");
+    }
+  }
+  check_json(name, "GLB JSON chunk", bytes + 20, json_length);
+}
+
+// File access for tinygltf: only regular files inside the scene's folder (tinygltf would also
+// try the working directory), of bounded size; never a write.
+struct FileAccess {
+  std::string prefix;  // JoinPath(folder, "") as tinygltf builds it; empty: no file access
+};
+
+bool fs_file_exists(const std::string& path, void* user) {
+  const auto* access = static_cast<const FileAccess*>(user);
+  if (access == nullptr || access->prefix.empty() || path.rfind(access->prefix, 0) != 0) return false;
+  std::error_code ec;
+  return std::filesystem::is_regular_file(path, ec);
+}
+
+std::string fs_expand(const std::string& path, void*) { return path; }
+
+bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user) {
+  std::string why;
+  if (!fs_file_exists(path, user)) {
+    if (err) *err += "not a readable file inside the scene's folder";
+    return false;
+  }
+  if (!read_input_file(path, kMaxInputFileBytes, *out, why)) {
+    if (err) *err += why;
+    return false;
+  }
+  return true;
+}
+
+bool fs_write(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+  if (err) *err += "fdof never writes through tinygltf";
+  return false;
+}
+
 }  // namespace
 
-Scene load_gltf(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "", "no such file");
+Scene load_gltf_bytes(const std::string& name, const std::uint8_t* bytes, std::size_t size_bytes, bool binary,
+                      const std::string& folder) {
+  if (size_bytes > std::numeric_limits<unsigned int>::max()) {
+    throw InputError(name, "", "files of 4 GiB or more are not supported");
+  }
+  if (bytes == nullptr || size_bytes == 0) throw InputError(name, "", "the file is empty");
+  if (binary) {
+    check_glb(name, bytes, size_bytes);
+  } else {
+    check_json(name, "", bytes, size_bytes);
+  }
 
+  FileAccess access;
+  if (!folder.empty()) access.prefix = folder.back() == '/' ? folder : folder + "/";
   tinygltf::TinyGLTF loader;
+  tinygltf::FsCallbacks fs;
+  fs.FileExists = &fs_file_exists;
+  fs.ExpandFilePath = &fs_expand;
+  fs.ReadWholeFile = &fs_read;
+  fs.WriteWholeFile = &fs_write;
+  fs.user_data = &access;
+  loader.SetFsCallbacks(fs);
   tinygltf::Model model;
   loader.SetImageLoader(&keep_encoded_image, &model);
   std::string err, warn_text;
   bool ok = false;
   try {
-    if (has_extension_ci(path, ".glb")) {
-      ok = loader.LoadBinaryFromFile(&model, &err, &warn_text, path);
+    if (binary) {
+      ok = loader.LoadBinaryFromMemory(&model, &err, &warn_text, bytes, static_cast<unsigned int>(size_bytes), folder);
     } else {
-      ok = loader.LoadASCIIFromFile(&model, &err, &warn_text, path);
+      ok = loader.LoadASCIIFromString(&model, &err, &warn_text, reinterpret_cast<const char*>(bytes),
+                                      static_cast<unsigned int>(size_bytes), folder);
     }
   } catch (const std::exception& e) {
-    throw InputError(path, "", std::string("malformed glTF (") + e.what() + ")");
+    throw InputError(name, "", std::string("malformed glTF (") + e.what() + ")");
   }
-  forward_warnings(path, warn_text);
+  forward_warnings(name, warn_text);
   if (!ok) {
     // Some tinygltf failures (an empty embedded image, say) only explain themselves in the warnings.
     const std::string why = !err.empty() ? err : !warn_text.empty() ? warn_text : "malformed glTF";
-    throw InputError(path, "", trimmed(why));
+    throw InputError(name, "", trimmed(why));
   }
-  if (!err.empty()) forward_warnings(path, err);  // non-fatal complaints tinygltf filed as errors
+  if (!err.empty()) forward_warnings(name, err);  // non-fatal complaints tinygltf filed as errors
 
   Scene scene;
-  scene.path = path;
-  GltfReader(path, model, scene).read();
+  scene.path = name;
+  GltfReader(name, model, scene).read();
   return scene;
+}
+
+Scene load_gltf(const std::string& path) {
+  const bool binary = has_extension_ci(path, ".glb");
+  std::vector<std::uint8_t> bytes;
+  std::string why;
+  // glTF JSON beyond 1 GiB would need many times that as a parsed tree; GLB is capped at 4 GiB by its format.
+  const size_t limit = binary ? kMaxInputFileBytes : (size_t(1) << 30);
+  if (!read_input_file(path, limit, bytes, why)) throw InputError(path, "", why);
+  const std::string folder = parent_folder(path);
+  return load_gltf_bytes(path, bytes.data(), bytes.size(), binary, folder.empty() ? "." : folder);
 }
 
 }  // namespace fdof

@@ -744,6 +744,110 @@ TEST(LoadGltf, HostileHierarchyDoesNotHang) {
   EXPECT_GE(fdof::testing::captured_warnings().size(), 2u);
 }
 
+// --- hostile input (tests/bad_input_test.cpp runs more of it through the command line) -----
+
+std::string bytes_error(const std::string& text, bool binary, const std::string& folder = "") {
+  try {
+    load_gltf_bytes("mem.gltf", reinterpret_cast<const std::uint8_t*>(text.data()), text.size(), binary, folder);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(LoadGltf, BytesInMemoryLoadLikeTheFile) {
+  Gltf g;
+  g.scene_with({g.push("nodes", {{"mesh", g.triangle_mesh()}})});
+  Gltf copy = g;
+  const std::string path = g.write("in_memory");
+  std::ifstream in(path, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  Scene a = load_gltf_bytes("a.gltf", reinterpret_cast<const std::uint8_t*>(text.data()), text.size(), false, "");
+  const std::string glb = copy.glb_bytes();
+  Scene b = load_gltf_bytes("b.glb", reinterpret_cast<const std::uint8_t*>(glb.data()), glb.size(), true, "");
+  for (Scene* s : {&a, &b}) {
+    finalize_scene(*s);
+    ASSERT_EQ(s->meshes.size(), 1u);
+    EXPECT_EQ(s->meshes[0].triangles.size(), 1u);
+    EXPECT_EQ(s->meshes[0].positions[1], glm::vec3(1, 0, 0));
+  }
+}
+
+TEST(LoadGltf, DeepJsonIsRefusedBeforeTinygltfRecursesIntoIt) {
+  // Regression (fuzz_gltf and bad_input_test): 200000 nested arrays in extras overflowed the stack.
+  const std::string deep = "{\"asset\":{\"version\":\"2.0\"},\"extras\":" + std::string(200000, '[') + std::string(200000, ']') + "}";
+  EXPECT_NE(bytes_error(deep, false).find("nested deeper than 256 levels"), std::string::npos);
+  // Brackets inside strings do not count, escaped quotes do not end them.
+  const std::string quoted = "{\"asset\":{\"version\":\"2.0\"},\"extras\":{\"a\":\"\\\"" + std::string(1000, '[') + "\"}}";
+  EXPECT_EQ(bytes_error(quoted, false), "");
+  const std::string ok = "{\"asset\":{\"version\":\"2.0\"},\"extras\":" + std::string(200, '[') + std::string(200, ']') + "}";
+  EXPECT_EQ(bytes_error(ok, false), "");
+}
+
+TEST(LoadGltf, WrongJsonTypesNameTheirPath) {
+  Gltf g;
+  g.scene_with({g.push("nodes", {{"mesh", g.triangle_mesh()}})});
+  g.doc["nodes"][0]["mesh"] = "0";  // tinygltf alone loads this as a node without a mesh
+  const std::string err = error_of(g.write("mesh_string"));
+  EXPECT_NE(err.find("nodes[0].mesh: must be an integer, not a string"), std::string::npos) << err;
+  EXPECT_NE(bytes_error("[1]", false).find("the JSON document is an array"), std::string::npos);
+  EXPECT_NE(bytes_error("{\"asset\":{\"version\":\"2.0\"},\"accessors\":[{\"count\":1.5}]}", false)
+                .find("accessors[0].count: must be an integer, not a number 1.5"),
+            std::string::npos);
+  EXPECT_NE(bytes_error("{\"asset\":", false).find("malformed JSON"), std::string::npos);
+}
+
+TEST(LoadGltf, GlbContainerErrorsNameThePart) {
+  Gltf g;
+  g.scene_with({g.push("nodes", {{"mesh", g.triangle_mesh()}})});
+  const std::string glb = g.glb_bytes();
+  EXPECT_NE(bytes_error(glb.substr(0, 19), true).find("GLB header: file of 19 bytes"), std::string::npos);
+  EXPECT_NE(bytes_error("GLTF" + glb.substr(4), true).find("wrong magic"), std::string::npos);
+  std::string long_json = glb;
+  const uint32_t huge = 0xfffffff0u;
+  std::memcpy(&long_json[12], &huge, 4);
+  EXPECT_NE(bytes_error(long_json, true).find("GLB JSON chunk: length 4294967280 runs past the end"), std::string::npos);
+  uint32_t json_length;
+  std::memcpy(&json_length, &glb[12], 4);
+  std::string long_bin = glb;
+  std::memcpy(&long_bin[20 + json_length], &huge, 4);
+  EXPECT_NE(bytes_error(long_bin, true).find("GLB BIN chunk: length 4294967280 runs past the end"), std::string::npos);
+}
+
+TEST(LoadGltf, ExternalFilesComeOnlyFromTheSceneFolder) {
+  // The same document with its buffer beside it: found in its folder, not from anywhere else.
+  Gltf g;
+  g.scene_with({g.push("nodes", {{"mesh", g.triangle_mesh()}})});
+  const std::string path = g.write("external_only", /*external_bin=*/true);
+  std::ifstream in(path, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(bytes_error(text, false, ::testing::TempDir()), "");
+  EXPECT_NE(bytes_error(text, false, ""), "");  // no folder: nothing external is read
+  EXPECT_NE(bytes_error(text, false, "/nonexistent"), "");
+  Gltf dev;
+  dev.scene_with({dev.push("nodes", {{"mesh", dev.triangle_mesh()}})});
+  dev.write("dev_zero", true);
+  dev.doc["buffers"][0]["uri"] = "/dev/zero";
+  const std::string dev_text = dev.doc.dump();
+  EXPECT_NE(bytes_error(dev_text, false, "/"), "");  // a device is not a file, even inside the folder
+}
+
+TEST(LoadGltf, PositionsAndNormalsOfIntegerTypesAreRefused) {
+  Gltf g;
+  const uint32_t ints[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  const int pos = g.accessor(g.view(ints, sizeof ints), kUint, 3, "VEC3");
+  g.scene_with({g.push("nodes", {{"mesh", g.mesh({{"POSITION", pos}})}})});
+  EXPECT_NE(error_of(g.write("uint_positions")).find("POSITION componentType 5125 (UNSIGNED_INT) is not allowed"),
+            std::string::npos);
+  Gltf h;
+  const int p2 = h.vec3s({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}});
+  const uint16_t n16[9] = {0, 0, 1, 0, 0, 1, 0, 0, 1};
+  const int n = h.accessor(h.view(n16, sizeof n16), kShort, 3, "VEC3");  // not normalized
+  h.scene_with({h.push("nodes", {{"mesh", h.mesh({{"POSITION", p2}, {"NORMAL", n}})}})});
+  EXPECT_NE(error_of(h.write("short_normals")).find("NORMAL componentType 5123 must be FLOAT or normalized"),
+            std::string::npos);
+}
+
 // --- the shared real scenes -----------------------------------------------------------------
 
 const std::string kScenes = std::string(FDOF_SHARED_DIR) + "/scenes";

@@ -9,6 +9,7 @@
 #include <iterator>
 #include <limits>
 #include <map>
+#include <sstream>
 #include <unordered_map>
 
 #include "core/error.h"
@@ -60,36 +61,81 @@ std::string one_line(std::string s) {
   return s;
 }
 
-bool read_file(const std::string& path, std::vector<std::uint8_t>& out) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return false;
-  out.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  return !in.bad();
-}
+// MTL files are text a few kilobytes long; the cap only stops a hostile mtllib naming a huge file.
+constexpr size_t kMaxMtlBytes = size_t(256) << 20;
+// Textures: the largest encoded image decode_image_file_bytes is asked to look at.
+constexpr size_t kMaxImageFileBytes = size_t(1) << 30;
+
+// tinyobjloader's own reader opens whatever path mtllib names with an ifstream: a directory
+// throws, /dev/zero or a FIFO never ends. This one reads regular files of bounded size only,
+// relative to the OBJ's folder, or serves text held in memory.
+class MaterialReader : public tinyobj::MaterialReader {
+ public:
+  MaterialReader(const std::string& obj_path, const std::string& folder, const std::string* text)
+      : obj_path_(obj_path), folder_(folder), text_(text) {}
+
+  bool operator()(const std::string& mat_id, std::vector<tinyobj::material_t>* materials,
+                  std::map<std::string, int>* mat_map, std::string* warn_text, std::string* err) override {
+    std::string content;
+    if (text_ != nullptr) {
+      content = *text_;
+    } else {
+      std::string relative = mat_id;
+      for (char& c : relative) {
+        if (c == '\\') c = '/';
+      }
+      const std::string file = join_path(folder_, relative);
+      std::vector<std::uint8_t> bytes;
+      std::string why;
+      if (mat_id.empty()) {
+        why = "no file name";
+      } else if (folder_.empty()) {
+        why = "no folder to read it from";
+      } else {
+        read_input_file(file, kMaxMtlBytes, bytes, why);
+      }
+      if (!why.empty()) {
+        if (warn_text) *warn_text += "mtllib '" + file + "': " + why + "\n";
+        return false;
+      }
+      content.assign(bytes.begin(), bytes.end());
+    }
+    std::istringstream in(content);
+    tinyobj::LoadMtl(mat_map, materials, &in, warn_text, err);
+    return true;
+  }
+
+ private:
+  std::string obj_path_;
+  std::string folder_;
+  const std::string* text_;
+};
 
 class ObjReader {
  public:
-  ObjReader(const std::string& path, Scene& scene) : path_(path), folder_(parent_folder(path)), scene_(scene) {}
+  // folder: where mtllib and map_Kd paths resolve; "" = read no file at all.
+  ObjReader(const std::string& path, const std::string& folder, Scene& scene) : path_(path), folder_(folder), scene_(scene) {}
 
-  void read() {
-    tinyobj::ObjReaderConfig config;
-    config.triangulate = true;
-    config.vertex_color = false;
-    // tinyobjloader splits the search path at ':'; an empty path means "next to the OBJ".
-    config.mtl_search_path = folder_;
-    tinyobj::ObjReader reader;
+  // `mtl_text`: served for every mtllib instead of reading files (nullptr: read them).
+  void read(std::istream& obj, const std::string* mtl_text) {
+    MaterialReader materials(path_, folder_, mtl_text);
+    tinyobj::attrib_t attrib;
+    std::vector<tinyobj::shape_t> shapes;
+    std::vector<tinyobj::material_t> mats;
+    std::string warn_text, err;
     bool ok = false;
     try {
-      ok = reader.ParseFromFile(path_, config);
+      ok = tinyobj::LoadObj(&attrib, &shapes, &mats, &warn_text, &err, &obj, &materials, /*triangulate=*/true,
+                            /*default_vcols_fallback=*/false);
     } catch (const std::exception& e) {
       throw InputError(path_, "", std::string("malformed OBJ (") + e.what() + ")");
     }
-    forward_warnings(path_, reader.Warning());
-    if (!ok) throw InputError(path_, "", reader.Error().empty() ? "malformed OBJ" : one_line(reader.Error()));
-    if (!reader.Error().empty()) forward_warnings(path_, reader.Error());
+    forward_warnings(path_, warn_text);
+    if (!ok) throw InputError(path_, "", err.empty() ? "malformed OBJ" : one_line(err));
+    if (!err.empty()) forward_warnings(path_, err);
 
-    read_materials(reader.GetMaterials());
-    read_faces(reader.GetAttrib(), reader.GetShapes());
+    read_materials(mats);
+    read_faces(attrib, shapes);
   }
 
  private:
@@ -128,8 +174,12 @@ class ObjReader {
     std::string why;
     std::vector<std::uint8_t> bytes;
     bool ok = false;
-    if (!read_file(file, bytes) || bytes.empty()) {
-      why = "cannot read the file";
+    if (folder_.empty()) {
+      why = "no folder to read it from";
+    } else if (!read_input_file(file, kMaxImageFileBytes, bytes, why)) {
+      // why says what is wrong with the file
+    } else if (bytes.empty()) {
+      why = "the file is empty";
     } else {
       ok = decode_image_file_bytes(file, bytes.data(), bytes.size(), /*srgb=*/true, texture, why);
     }
@@ -162,6 +212,7 @@ class ObjReader {
     std::map<int, size_t> builder_of_material;  // ordered: meshes come out in material order
     std::vector<MeshBuilder> builders;
     size_t bad_faces = 0;
+    std::vector<uint32_t> corner_vertex;
 
     for (const tinyobj::shape_t& shape : shapes) {
       const tinyobj::mesh_t& m = shape.mesh;
@@ -191,7 +242,7 @@ class ObjReader {
         }
         MeshBuilder& b = builders[it->second];
 
-        uint32_t corner_vertex[256];
+        corner_vertex.resize(count);
         for (size_t k = 0; k < count; ++k) {
           const tinyobj::index_t& c = face[k];
           const Corner key{c.vertex_index, c.normal_index, c.texcoord_index};
@@ -245,10 +296,23 @@ class ObjReader {
 
 Scene load_obj(const std::string& path) {
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "", "no such file");
+  if (!std::filesystem::exists(path, ec)) throw InputError(path, "", "no such file");
+  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "", "not a regular file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "", "cannot open the file");
+  const std::string folder = parent_folder(path);
   Scene scene;
   scene.path = path;
-  ObjReader(path, scene).read();
+  ObjReader(path, folder.empty() ? "." : folder, scene).read(in, nullptr);
+  return scene;
+}
+
+Scene load_obj_text(const std::string& name, const std::string& obj_text, const std::string* mtl_text,
+                    const std::string& folder) {
+  std::istringstream in(obj_text);
+  Scene scene;
+  scene.path = name;
+  ObjReader(name, folder, scene).read(in, mtl_text);
   return scene;
 }
 

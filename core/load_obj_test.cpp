@@ -189,6 +189,55 @@ TEST(LoadObj, BadIndexSkippedOrRefusedNeverCrashes) {
   }
 }
 
+TEST(LoadObj, TextInMemoryWithItsMtl) {
+  const std::string obj = "mtllib any.mtl\nusemtl red\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  const std::string mtl = "newmtl red\nKd 1 0 0\n";
+  Scene s = load_obj_text("mem.obj", obj, &mtl, "");
+  finalize_scene(s);
+  ASSERT_EQ(s.meshes.size(), 1u);
+  EXPECT_EQ(s.materials[size_t(s.meshes[0].material)].name, "red");
+  expect_vec3_near(s.materials[size_t(s.meshes[0].material)].base_color, {1, 0, 0});
+}
+
+TEST(LoadObj, DevicesAndDirectoriesAreNeverRead) {
+  // Regression: map_Kd /dev/zero was read without end, and map_Kd naming a directory threw
+  // out of the ifstream (exit code 1). mtllib went through tinyobjloader's own reader, the same.
+  WarningCapture capture;
+  const std::string dir = ::testing::TempDir() + "/fdof_obj_test_devices";
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream(dir + "/d.mtl") << "newmtl a\nmap_Kd /dev/zero\nnewmtl b\nmap_Kd .\n";
+    std::ofstream(dir + "/d.obj") << "mtllib d.mtl\nmtllib ../../../../../../../../../dev/zero\nmtllib .\n"
+                                     "v 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\nusemtl b\nf 3 2 1\n";
+  }
+  const Scene s = load_scene(dir + "/d.obj");
+  EXPECT_EQ(s.meshes.size(), 2u);
+  EXPECT_EQ(capture.count_containing("map_Kd '/dev/zero': not a regular file"), 1u) << capture.all();
+  EXPECT_EQ(capture.count_containing("map_Kd '" + dir + "/.': not a regular file"), 1u) << capture.all();
+  for (const Texture& t : s.textures) EXPECT_EQ(t.width, 8);  // fallbacks
+  // With no folder nothing is read at all.
+  const Scene m = load_obj_text("mem.obj", "mtllib d.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", nullptr, "");
+  EXPECT_GE(capture.count_containing("mtllib 'd.mtl': no folder to read it from"), 1u) << capture.all();
+}
+
+TEST(LoadObj, PolygonsOfManyCornersBecomeTriangles) {
+  // 300 corners: more than the 256-entry corner array the loader once had on its stack.
+  std::string obj;
+  const int n = 300;
+  for (int i = 0; i < n; ++i) {
+    const double a = 2.0 * 3.14159265358979 * i / n;
+    obj += "v " + std::to_string(std::cos(a)) + " " + std::to_string(std::sin(a)) + " 0\n";
+  }
+  obj += "f";
+  for (int i = 1; i <= n; ++i) obj += " " + std::to_string(i);
+  obj += "\n";
+  Scene s = load_obj_text("poly.obj", obj, nullptr, "");
+  finalize_scene(s);
+  ASSERT_EQ(s.meshes.size(), 1u);
+  EXPECT_EQ(s.meshes[0].triangles.size(), size_t(n - 2));
+  EXPECT_EQ(s.meshes[0].positions.size(), size_t(n));
+}
+
 // --- the shared real scenes -----------------------------------------------------------------
 
 // Brute-force triangle count: a polygon face of n corners is n - 2 triangles.

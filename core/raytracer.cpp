@@ -4,6 +4,7 @@
 
 #include <tbb/enumerable_thread_specific.h>
 
+#include <cmath>
 #include <mutex>
 #include <stdexcept>
 
@@ -91,6 +92,16 @@ std::string RayTracer::last_error() const {
   return impl_->error;
 }
 
+// What Embree accepts (its RayK::valid(): coordinates and tnear within 1.844e18, tfar above
+// -1.844e18); its Debian build asserts on anything else and aborts the process. Rays outside it
+// (a NaN from a degenerate camera or shading frame) are answered as misses instead.
+static bool traceable(glm::vec3 o, glm::vec3 d, float tmin, float tmax) {
+  constexpr float kLarge = 1.8e18f;
+  const bool finite_o = std::abs(o.x) <= kLarge && std::abs(o.y) <= kLarge && std::abs(o.z) <= kLarge;
+  const bool finite_d = std::abs(d.x) <= kLarge && std::abs(d.y) <= kLarge && std::abs(d.z) <= kLarge;
+  return finite_o && finite_d && std::abs(tmin) <= kLarge && tmax > -kLarge;
+}
+
 static void fill_ray(RTCRay& ray, glm::vec3 o, glm::vec3 d, float tmin, float tmax) {
   ray.org_x = o.x;
   ray.org_y = o.y;
@@ -108,6 +119,7 @@ static void fill_ray(RTCRay& ray, glm::vec3 o, glm::vec3 d, float tmin, float tm
 
 Hit RayTracer::intersect(glm::vec3 origin, glm::vec3 direction, float tmin, float tmax) const {
   if (log_) log_ray(log_, LoggedRay::closest, 1, origin, direction, tmin, tmax);
+  if (!traceable(origin, direction, tmin, tmax)) return Hit{};
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rayhit;
@@ -128,6 +140,7 @@ Hit RayTracer::intersect(glm::vec3 origin, glm::vec3 direction, float tmin, floa
 
 bool RayTracer::occluded(glm::vec3 origin, glm::vec3 direction, float tmin, float tmax) const {
   if (log_) log_ray(log_, LoggedRay::shadow, 1, origin, direction, tmin, tmax);
+  if (!traceable(origin, direction, tmin, tmax)) return false;
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRay ray;
@@ -147,16 +160,18 @@ void RayTracer::intersect16(const RayPacket16& packet, Hit hits[16]) const {
   alignas(64) RTCRayHit16 rh;
   alignas(64) int valid[16];
   for (int i = 0; i < 16; ++i) {
-    valid[i] = i < packet.active ? -1 : 0;
-    const glm::vec3 o = packet.origin[i < packet.active ? i : 0];
-    const glm::vec3 d = packet.direction[i < packet.active ? i : 0];
+    // Inactive lanes repeat lane 0; untraceable lanes are inactive (and so misses).
+    const int src = i < packet.active ? i : 0;
+    valid[i] = i < packet.active && traceable(packet.origin[i], packet.direction[i], packet.tmin[i], 3.0e38f) ? -1 : 0;
+    const glm::vec3 o = packet.origin[src];
+    const glm::vec3 d = packet.direction[src];
     rh.ray.org_x[i] = o.x;
     rh.ray.org_y[i] = o.y;
     rh.ray.org_z[i] = o.z;
     rh.ray.dir_x[i] = d.x;
     rh.ray.dir_y[i] = d.y;
     rh.ray.dir_z[i] = d.z;
-    rh.ray.tnear[i] = packet.tmin[i < packet.active ? i : 0];
+    rh.ray.tnear[i] = packet.tmin[src];
     rh.ray.tfar[i] = 3.0e38f;
     rh.ray.time[i] = 0.0f;
     rh.ray.mask[i] = 0xffffffffu;

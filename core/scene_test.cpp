@@ -285,6 +285,165 @@ TEST(LoadScene, MissingFileIsInputError) {
   }
 }
 
+// --- hostile values that finalize_scene repairs or refuses (tests/bad_input_test.cpp runs the
+// same through the command line) ----------------------------------------------------------------
+
+const float kInf = std::numeric_limits<float>::infinity();
+
+TEST(FinalizeScene, NonFiniteAndNegativeMaterialFactorsAreRepaired) {
+  WarningCapture capture;
+  Scene s;
+  s.path = "m.gltf";
+  Material m;
+  m.name = "bad";
+  m.base_color = {kNan, 0.5f, 0.5f};
+  m.specular_color = {-1.0f, 0.25f, 0.0f};
+  m.metallic = kInf;
+  m.roughness = -3.0f;
+  m.phong_exponent = kNan;
+  m.normal_scale = -kInf;
+  m.emissive_factor = {kInf, 1.0f, -2.0f};
+  m.emissive_strength = kNan;
+  m.base_color_texture = 5;  // no textures at all
+  Material fine;
+  fine.name = "fine";
+  fine.base_color = {1.1f, 1.05f, 0.8f};  // above 1 on purpose (the kitchen does this): left alone
+  s.materials = {m, fine};
+  Mesh quad = unit_quad_xy();
+  s.meshes = {quad};
+  finalize_scene(s);
+  const Material& a = s.materials[0];
+  EXPECT_EQ(a.base_color, glm::vec3(0.8f));
+  EXPECT_EQ(a.specular_color, glm::vec3(0.0f, 0.25f, 0.0f));
+  EXPECT_EQ(a.metallic, 0.0f);
+  EXPECT_EQ(a.roughness, 0.0f);
+  EXPECT_EQ(a.phong_exponent, 0.0f);
+  EXPECT_EQ(a.normal_scale, 1.0f);
+  EXPECT_EQ(a.emissive_strength, 1.0f);
+  EXPECT_EQ(a.emissive_factor, glm::vec3(0.0f));  // non-finite: the whole factor is dropped
+  EXPECT_EQ(a.base_color_texture, -1);
+  EXPECT_EQ(s.materials[1].base_color, glm::vec3(1.1f, 1.05f, 0.8f));
+  // One warning for the bad material, naming the file and the material, none for the fine one.
+  EXPECT_EQ(capture.count_containing("m.gltf: material 0 'bad': base colour (nan"), 1u) << capture.all();
+  EXPECT_EQ(capture.count_containing("'fine'"), 0u) << capture.all();
+  EXPECT_EQ(capture.count_containing("base colour texture 5 does not exist"), 1u) << capture.all();
+}
+
+TEST(FinalizeScene, NonFiniteFloatTexelsAndShortTexturesAreRepaired) {
+  WarningCapture capture;
+  Scene s;
+  Texture t;
+  t.name = "hdr";
+  t.width = 2;
+  t.height = 1;
+  t.texels = {{kNan, 0.5f, kInf, 1.0f}, {0.25f, 0.5f, 0.75f, 1.0f}};
+  Texture short_one;
+  short_one.name = "short";
+  short_one.width = 4;
+  short_one.height = 4;
+  short_one.texels.resize(3);
+  s.textures = {t, short_one};
+  finalize_scene(s);
+  EXPECT_EQ(texture_texel_at(s.textures[0], 0), glm::vec4(0, 0, 0, 1));
+  EXPECT_EQ(texture_texel_at(s.textures[0], 1), glm::vec4(0.25f, 0.5f, 0.75f, 1.0f));
+  EXPECT_EQ(s.textures[1].width, 8);  // the 8x8 fallback checker
+  EXPECT_EQ(texture_texel_count(s.textures[1]), 64u);
+  EXPECT_EQ(capture.count_containing("'hdr': 1 non-finite texels"), 1u) << capture.all();
+  EXPECT_EQ(capture.count_containing("'short': 3 texels for 4x4"), 1u) << capture.all();
+}
+
+TEST(FinalizeScene, UnusableLightsAndCamerasAreDropped) {
+  WarningCapture capture;
+  Scene s;
+  PunctualLight good, far, bright, dark;
+  good.name = "good";
+  good.direction = {0, 0, -2};
+  far.name = "far";
+  far.position = {2e15f, 0, 0};
+  bright.name = "bright";
+  bright.intensity = kInf;
+  dark.name = "negative";
+  dark.intensity = -1.0f;
+  PunctualLight spot = good;
+  spot.name = "spot";
+  spot.type = LightType::spot;
+  spot.inner_cone_angle = kNan;
+  spot.range = -kInf;
+  s.lights = {good, far, bright, dark, spot};
+  SceneCamera cam, nan_cam, far_cam;
+  cam.name = "cam";
+  cam.yfov = kInf;
+  cam.znear = 0.0f;
+  cam.focus_distance = kNan;
+  nan_cam.name = "nan";
+  nan_cam.camera_to_world[1][1] = kNan;
+  far_cam.name = "far";
+  far_cam.camera_to_world[3] = glm::vec4(0, 0, 1e16f, 1);
+  s.cameras = {nan_cam, cam, far_cam};
+  finalize_scene(s);
+  ASSERT_EQ(s.lights.size(), 2u);
+  EXPECT_EQ(s.lights[0].name, "good");
+  expect_vec3_near(s.lights[0].direction, {0, 0, -1});  // normalised
+  EXPECT_EQ(s.lights[1].name, "spot");
+  EXPECT_EQ(s.lights[1].inner_cone_angle, 0.0f);
+  EXPECT_EQ(s.lights[1].range, 0.0f);
+  ASSERT_EQ(s.cameras.size(), 1u);
+  EXPECT_EQ(s.cameras[0].name, "cam");
+  EXPECT_EQ(s.cameras[0].yfov, SceneCamera().yfov);
+  EXPECT_EQ(s.cameras[0].znear, SceneCamera().znear);
+  EXPECT_EQ(s.cameras[0].focus_distance, 0.0f);
+  EXPECT_EQ(capture.count_containing("the light is ignored"), 3u) << capture.all();
+  EXPECT_EQ(capture.count_containing("the camera is ignored"), 2u) << capture.all();
+}
+
+TEST(FinalizeScene, FarAwayVerticesAreDroppedLikeNonFiniteOnes) {
+  WarningCapture capture;
+  Scene s;
+  Mesh m = unit_quad_xy();
+  m.positions.push_back({0, 0, 3e38f});  // finite, but beyond what a ray can reach
+  m.triangles.push_back({0, 1, 4});
+  s.meshes = {m};
+  finalize_scene(s);
+  ASSERT_EQ(s.meshes.size(), 1u);
+  EXPECT_EQ(s.meshes[0].triangles.size(), 2u);
+  EXPECT_EQ(s.meshes[0].positions.size(), 4u);
+  EXPECT_EQ(capture.count_containing("1 with positions beyond 1e15 m"), 1u) << capture.all();
+  const Bounds b = scene_bounds(s);
+  EXPECT_EQ(b.max, glm::vec3(1, 1, 0));
+}
+
+TEST(ReadInputFile, RefusesDevicesDirectoriesAndOversizedFiles) {
+  std::vector<std::uint8_t> bytes;
+  std::string why;
+  EXPECT_FALSE(read_input_file("/dev/zero", 1 << 20, bytes, why));
+  EXPECT_EQ(why, "not a regular file");
+  EXPECT_FALSE(read_input_file(::testing::TempDir(), 1 << 20, bytes, why));
+  EXPECT_EQ(why, "not a regular file");
+  EXPECT_FALSE(read_input_file("/nonexistent/x", 1 << 20, bytes, why));
+  EXPECT_EQ(why, "no such file");
+  const std::string path = ::testing::TempDir() + "/fdof_scene_test_read.bin";
+  {
+    std::ofstream f(path, std::ios::binary);
+    f << "0123456789";
+  }
+  EXPECT_FALSE(read_input_file(path, 9, bytes, why));
+  EXPECT_NE(why.find("larger than the limit of 9"), std::string::npos) << why;
+  ASSERT_TRUE(read_input_file(path, 10, bytes, why)) << why;
+  EXPECT_EQ(std::string(bytes.begin(), bytes.end()), "0123456789");
+}
+
+TEST(LoadScene, AnEmptySceneWarns) {
+  WarningCapture capture;
+  const std::string path = ::testing::TempDir() + "/fdof_scene_test_empty.obj";
+  {
+    std::ofstream f(path);
+    f << "# nothing\n";
+  }
+  const Scene s = load_scene(path);
+  EXPECT_TRUE(s.meshes.empty());
+  EXPECT_EQ(capture.count_containing(path + ": the scene has no renderable triangles"), 1u) << capture.all();
+}
+
 TEST(Paths, JoinAndParent) {
   EXPECT_EQ(parent_folder("/a/b/c.obj"), "/a/b");
   EXPECT_EQ(parent_folder("c.obj"), "");

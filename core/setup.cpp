@@ -72,12 +72,25 @@ ResolvedCamera resolve_camera(const Scene& scene, const SceneContext& context, c
     const float aspect = sc.aspect_ratio > 0.0f ? sc.aspect_ratio : 4.0f / 3.0f;
     height = s.width > 0 || sc.aspect_ratio > 0.0f ? std::max(1, int(std::lround(float(width) / aspect))) : 480;
   }
+  // A render keeps a few hundred bytes per pixel (beauty, depth, normals, albedo, the analysis
+  // maps, the samples): 2^25 pixels, 8K UHD (7680x4320) and a little more, stay within memory.
+  constexpr long long kMaxPixels = 1LL << 25;
+  require((long long)width * height <= kMaxPixels, s.height > 0 ? "--height" : "--width",
+          std::to_string(width) + "x" + std::to_string(height),
+          "gives too many pixels: at most 33554432 (2^25, e.g. 7680x4320)");
   require(std::isfinite(sc.yfov) && sc.yfov > 0.0f && sc.yfov < 3.14159f, "--camera", sc.name,
           "the camera's yfov must be in (0, pi) radians");
   if (s.fstop) require(std::isfinite(*s.fstop) && *s.fstop > 0.0f, "--fstop", str(*s.fstop), "must be a positive f-number");
-  if (s.aperture) require(std::isfinite(*s.aperture) && *s.aperture >= 0.0f, "--aperture", str(*s.aperture),
-                          "must be a diameter >= 0 metres");
+  // Lens points beyond kMaxApertureDiameter would leave the coordinates Embree traces.
+  if (s.fstop && !s.aperture)
+    require(aperture_from_fstop(sc.yfov, *s.fstop) <= kMaxApertureDiameter, "--fstop", str(*s.fstop),
+            ("must be a positive f-number of at least " + str(focal_length_from_yfov(sc.yfov) / kMaxApertureDiameter) +
+             " (an aperture of at most 1e15 metres)").c_str());
+  if (s.aperture) require(std::isfinite(*s.aperture) && *s.aperture >= 0.0f && *s.aperture <= kMaxApertureDiameter,
+                          "--aperture", str(*s.aperture), "must be a diameter >= 0 metres, at most 1e15");
   if (s.focus) require(std::isfinite(*s.focus) && *s.focus > 0.0f, "--focus", str(*s.focus), "must be a distance > 0 metres");
+  if (s.focus) require(*s.focus >= kMinFocusDistance, "--focus", str(*s.focus),
+                       "must be a distance > 0 metres of at least 1.2e-38 (the smallest normal float)");
   require(s.blades == 0 || (s.blades >= 3 && s.blades <= 64), "--blades", std::to_string(s.blades),
           "must be 0 (a disk) or 3 to 64");
   require(std::isfinite(s.blade_rotation), "--blade-rotation", str(s.blade_rotation), "must be finite (degrees)");
@@ -121,8 +134,8 @@ ResolvedCamera resolve_camera(const Scene& scene, const SceneContext& context, c
       out.autofocused = true;
     }
   }
-  out.lens.focus_distance = focus;
-  out.camera.focus_distance = focus;
+  out.lens.focus_distance = valid_focus_distance(focus);
+  out.camera.focus_distance = out.lens.focus_distance;
   return out;
 }
 

@@ -251,7 +251,13 @@ bool decode_image_file_bytes(const std::string& name, const std::uint8_t* bytes,
   }
   int bits = 8;
   void* data = nullptr;
-  if (stbi_is_16_bit_from_memory(bytes, size)) {
+  const bool sixteen = stbi_is_16_bit_from_memory(bytes, size) != 0;
+  // 16-bit images are kept as float RGBA, 16 bytes a texel: 2^26 texels are 1 GiB already.
+  if (sixteen && size_t(w) * size_t(h) > (size_t(1) << 26)) {
+    why = "16-bit image dimensions " + std::to_string(w) + "x" + std::to_string(h) + " out of range";
+    return false;
+  }
+  if (sixteen) {
     data = stbi_load_16_from_memory(bytes, size, &w, &h, &comp, 0);
     bits = 16;
   }

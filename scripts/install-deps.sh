@@ -4,7 +4,8 @@ set -euo pipefail
 packages=(build-essential cmake pkg-config git python3
   libglfw3-dev libimgui-dev libembree-dev libglm-dev libopenexr-dev libtbb-dev
   libgtest-dev libbenchmark-dev libtinygltf-dev libtinyobjloader-dev nlohmann-json3-dev libstb-dev
-  openexr xvfb xauth mesa-utils xdotool imagemagick gnuplot-nox libgl1-mesa-dri)
+  openexr xvfb xauth mesa-utils xdotool imagemagick gnuplot-nox libgl1-mesa-dri
+  clang libclang-rt-14-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

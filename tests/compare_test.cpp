@@ -86,7 +86,8 @@ class KitchenCompare : public ::testing::Test {
     run = new CliRun(run_fdof("compare " + kKitchen + " --width 160 --height 120 --time-budget 3.5 --reference-spp 4096 " +
                               "--cache-dir " + cache.string() + " -o " + (*dir / "out").string()));
     std::printf("%s", run->output.c_str());
-    curves = new std::vector<MethodCurve>(read_curves(*dir / "out" / "errors.csv", *new std::string));
+    std::string csv_header;
+    curves = new std::vector<MethodCurve>(read_curves(*dir / "out" / "errors.csv", csv_header));
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir);

@@ -65,16 +65,33 @@ ParsedArgs parse_flags(const std::string& command, const std::vector<std::string
   return out;
 }
 
+// An integer written as a number ("1e6", "2.5e3", "64.0"): its value when it is exactly an
+// integer, else nullopt. Hexadecimal, infinities and NaN are not integers here.
+static std::optional<double> integral_number(const std::string& v) {
+  if (v.empty() || v.find_first_of("xXnNiI") != std::string::npos) return std::nullopt;
+  char* end = nullptr;
+  const double d = std::strtod(v.c_str(), &end);
+  if (*end != '\0' || !std::isfinite(d) || d != std::floor(d)) return std::nullopt;
+  return d;
+}
+
 std::optional<int> get_int(const ParsedArgs& a, const std::string& flag, long min, long max) {
   const std::string* v = a.value(flag);
   if (!v) return std::nullopt;
   errno = 0;
   char* end = nullptr;
   const long x = std::strtol(v->c_str(), &end, 10);
-  if (v->empty() || *end != '\0' || errno == ERANGE) throw InputError(flag, *v, "is not an integer");
-  if (x < min || x > max)
-    throw InputError(flag, *v, "must be between " + std::to_string(min) + " and " + std::to_string(max));
-  return int(x);
+  if (!v->empty() && *end == '\0' && errno != ERANGE) {
+    if (x < min || x > max)
+      throw InputError(flag, *v, "must be between " + std::to_string(min) + " and " + std::to_string(max));
+    return int(x);
+  }
+  // "1e6" means a million, as the README's examples write counts.
+  const std::optional<double> d = integral_number(*v);
+  if (!d) throw InputError(flag, *v, "is not an integer");
+  if (*d < double(min) || *d > double(max))
+    throw InputError(flag, *v, "is not an integer between " + std::to_string(min) + " and " + std::to_string(max));
+  return int(*d);
 }
 
 std::optional<uint64_t> get_u64(const ParsedArgs& a, const std::string& flag) {
@@ -82,10 +99,15 @@ std::optional<uint64_t> get_u64(const ParsedArgs& a, const std::string& flag) {
   if (!v) return std::nullopt;
   errno = 0;
   char* end = nullptr;
-  const unsigned long long x = std::strtoull(v->c_str(), &end, 10);
-  if (v->empty() || (*v)[0] == '-' || *end != '\0' || errno == ERANGE)
-    throw InputError(flag, *v, "is not a non-negative integer");
-  return uint64_t(x);
+  if (!v->empty() && (*v)[0] != '-') {
+    const unsigned long long x = std::strtoull(v->c_str(), &end, 10);
+    if (*end == '\0' && errno != ERANGE) return uint64_t(x);
+  }
+  // "2e6" primary rays, as docs/adaptive.md writes the ray budget; below 2^64.
+  const std::optional<double> d = integral_number(*v);
+  if (!d || *d < 0.0 || (*v)[0] == '-' || *d >= 18446744073709551616.0)
+    throw InputError(flag, *v, "is not a non-negative integer below 2^64");
+  return uint64_t(*d);
 }
 
 std::optional<double> get_double(const ParsedArgs& a, const std::string& flag) {
@@ -229,16 +251,21 @@ CameraSettings parse_camera_settings(const ParsedArgs& a) {
   if (auto h = get_int(a, "--height", 1, 65536)) s.height = *h;
   if (auto f = get_double(a, "--focus")) {
     if (!(*f > 0.0)) throw InputError("--focus", *a.value("--focus"), "must be a distance > 0 metres");
+    // Checked here as typed: as a float, 1e-60 would be 0 and 1e39 infinite.
+    if (*f < double(kMinFocusDistance) || *f > double(kMaxFocusDistance))
+      throw InputError("--focus", *a.value("--focus"), "must be a distance > 0 metres, from 1.2e-38 to 3.4e38 (a float's normal range)");
     s.focus = float(*f);
   }
   if (auto p = get_pair(a, "--focus-at")) s.focus_at = *p;
   if (s.focus && s.focus_at) throw InputError("--focus-at", "", "give either --focus or --focus-at, not both");
   if (auto n = get_double(a, "--fstop")) {
-    if (!(*n > 0.0)) throw InputError("--fstop", *a.value("--fstop"), "must be a positive f-number");
+    if (!(*n > 0.0) || !(float(*n) > 0.0f)) throw InputError("--fstop", *a.value("--fstop"), "must be a positive f-number");
     s.fstop = float(*n);
   }
   if (auto ap = get_double(a, "--aperture")) {
     if (*ap < 0.0) throw InputError("--aperture", *a.value("--aperture"), "must be a diameter >= 0 metres");
+    if (float(*ap) > kMaxApertureDiameter)
+      throw InputError("--aperture", *a.value("--aperture"), "must be a diameter >= 0 metres, at most 1e15 (the scene coordinates' limit)");
     s.aperture = float(*ap);
   }
   if (auto b = get_int(a, "--blades", 0, 64)) {
