@@ -18,15 +18,7 @@ if(FDOF_SANITIZE)
   add_link_options(-fsanitize=${FDOF_SANITIZE})
 endif()
 
-find_package(embree 3 CONFIG REQUIRED)
-find_package(TBB CONFIG REQUIRED)
-find_package(OpenEXR 3 CONFIG REQUIRED)
-find_package(glm CONFIG REQUIRED)
-find_package(TinyGLTF CONFIG REQUIRED)
-find_package(tinyobjloader CONFIG REQUIRED)
-find_package(nlohmann_json 3 CONFIG REQUIRED)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+include(${CMAKE_SOURCE_DIR}/cmake/packages.cmake)
 
 # core: the renderer library. No GL here.
 file(GLOB FDOF_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/core/*.cpp)
@@ -35,8 +27,7 @@ add_library(fdof_core STATIC ${FDOF_CORE_SOURCES})
 target_include_directories(fdof_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_options(fdof_core PRIVATE -Wall -Wextra -Wno-missing-field-initializers)
 target_compile_definitions(fdof_core PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
-target_link_libraries(fdof_core PUBLIC embree TBB::tbb OpenEXR::OpenEXR glm::glm
-  TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader nlohmann_json::nlohmann_json PkgConfig::STB)
+target_link_libraries(fdof_core PUBLIC ${FDOF_PACKAGE_TARGETS})
 
 # fdof: the command line. Its parsing and commands are a library so tests and fuzzers reach them.
 file(GLOB FDOF_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/cli/*.cpp)

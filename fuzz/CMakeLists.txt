@@ -21,16 +21,7 @@ get_filename_component(FDOF_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/.. ABSOLUTE)
 set(FDOF_SANITIZERS address,undefined)
 set(FDOF_SANITIZE_FLAGS -fsanitize=${FDOF_SANITIZERS} -fno-sanitize-recover=all -fno-omit-frame-pointer)
 
-# The same packages as the top-level CMakeLists.txt.
-find_package(embree 3 CONFIG REQUIRED)
-find_package(TBB CONFIG REQUIRED)
-find_package(OpenEXR 3 CONFIG REQUIRED)
-find_package(glm CONFIG REQUIRED)
-find_package(TinyGLTF CONFIG REQUIRED)
-find_package(tinyobjloader CONFIG REQUIRED)
-find_package(nlohmann_json 3 CONFIG REQUIRED)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+include(${FDOF_ROOT}/cmake/packages.cmake)
 
 # The sources the loaders and the option parser are made of (not the renderer, which the
 # targets never reach), instrumented for coverage and the sanitizers.
@@ -41,8 +32,7 @@ add_library(fdof_fuzz_lib STATIC ${FDOF_FUZZ_SOURCES})
 target_include_directories(fdof_fuzz_lib PUBLIC ${FDOF_ROOT})
 target_compile_definitions(fdof_fuzz_lib PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
 target_compile_options(fdof_fuzz_lib PUBLIC -fsanitize=fuzzer-no-link ${FDOF_SANITIZE_FLAGS})
-target_link_libraries(fdof_fuzz_lib PUBLIC embree TBB::tbb OpenEXR::OpenEXR glm::glm
-  TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader nlohmann_json::nlohmann_json PkgConfig::STB)
+target_link_libraries(fdof_fuzz_lib PUBLIC ${FDOF_PACKAGE_TARGETS})
 
 foreach(target fuzz_gltf fuzz_obj fuzz_cli)
   add_executable(${target} ${CMAKE_CURRENT_SOURCE_DIR}/${target}.cpp)
