@@ -385,6 +385,19 @@ void expect_render_layers_finite(const RenderResult& r, int width, int height) {
   }
 }
 
+void expect_analysis_layers_finite(const AnalysisMaps& maps) {
+  for (const auto& [name, image] : analysis_layers(maps)) EXPECT_TRUE(all_finite(*image, name.c_str()));
+}
+
+// A cheap stratified render (2 spp), for its finiteness only.
+void expect_stratified_finite(const SceneContext& context, const Camera& camera, int width, int height) {
+  RenderParams rp;
+  rp.width = width;
+  rp.height = height;
+  rp.spp = 2;
+  expect_render_layers_finite(render_stratified(context, camera, rp), width, height);
+}
+
 double mean_rgb(const Image& rgba) {
   double s = 0.0;
   for (size_t i = 0; i < rgba.pixel_count(); ++i)
@@ -563,238 +576,88 @@ void run_case(const Case& c) {
 }
 
 std::vector<Case> matrix() {
-  std::vector<Case> cases;
-  const auto add = [&](Case c) { cases.push_back(std::move(c)); };
-  Case c;
-  // The lens.
-  c = {};
-  c.name = "aperture 0 (pinhole)";
-  c.aperture_m = 0.0f;
-  add(c);
-  c = {};
-  c.name = "aperture 1e-9 m";
-  c.aperture_m = 1e-9f;
-  add(c);
-  c = {};
-  c.name = "aperture 100 m (larger than the scene)";
-  c.aperture_m = 100.0f;
-  // Only the rectangle in the focal plane is seen (every other lens ray misses the scene); its
-  // sharp edges against black bleed by 0.1 to 0.2 into the black in fourier's reconstruction:
-  // measured 0.0555 against 0.0032 for stratified (an accuracy limit at this extreme, not a
-  // stability one).
-  c.relmse_bound = 0.1;
-  add(c);
-  c = {};
-  c.name = "aperture 100 m, 5 blades";
-  c.aperture_m = 100.0f;
-  c.blades = 5;
-  c.relmse_bound = 0.1;  // as above: measured 0.0551 against 0.0054
-  add(c);
-  c = {};
-  c.name = "f-number 0.01";
-  c.fstop = 0.01f;
-  add(c);
-  // Focus.
-  c = {};
-  c.name = "focus at the near clip (0.01 m)";
-  c.scene = "box-environment";  // rays that miss see the environment
-  c.focus_m = 0.01f;
-  add(c);
-  c = {};
-  c.name = "focus 1e-6 m";
-  c.scene = "box-environment";  // rays that miss see the environment
-  c.focus_m = 1e-6f;
-  add(c);
-  c = {};
-  c.name = "focus 1e9 m";
-  c.focus_m = 1e9f;
-  add(c);
-  c = {};
-  c.name = "focus 1.2e-38 m (the smallest normal float)";
-  c.scene = "box-environment";
-  c.focus_m = kMinFocusDistance;
-  add(c);
-  c = {};
-  c.name = "focus 3.4e38 m (the largest float)";
-  c.focus_m = kMaxFocusDistance;
-  add(c);
-  c = {};
-  c.name = "aperture 1e15 m (the largest accepted)";
-  c.scene = "box-environment";
-  c.aperture_m = kMaxApertureDiameter;
-  add(c);
-  c = {};
-  c.name = "focus behind every object (50 m)";
-  c.focus_m = 50.0f;
-  add(c);
-  c = {};
-  c.name = "focus exactly on a surface (3 m)";
-  c.focus_m = 3.0f;
-  c.aperture_m = 0.2f;
-  add(c);
-  // Ten decades of depth.
-  c = {};
-  c.name = "depth 1e-4 to 1e6 m, focus 1 m";
-  c.scene = "depth-range";
-  c.focus_m = 1.0f;
-  add(c);
-  c = {};
-  c.name = "depth 1e-4 to 1e6 m, focus 1e-4 m";
-  c.scene = "depth-range";
-  c.focus_m = 1e-4f;
-  c.aperture_m = 1e-3f;
-  add(c);
-  c = {};
-  c.name = "depth 1e-4 to 1e6 m, focus 1e6 m";
-  c.scene = "depth-range";
-  c.focus_m = 1e6f;
-  c.aperture_m = 10.0f;
-  add(c);
-  // Materials.
-  c = {};
-  c.name = "roughness 0 (dielectric)";
-  c.scene = "roughness-0";
-  add(c);
-  c = {};
-  c.name = "roughness 1 (metal)";
-  c.scene = "roughness-1";
-  add(c);
-  c = {};
-  c.name = "mirror, in focus";
-  c.scene = "mirror";
-  add(c);
-  c = {};
-  c.name = "mirror, defocused";
-  c.scene = "mirror";
-  c.focus_m = 1.0f;
-  c.aperture_m = 0.2f;
-  add(c);
-  c = {};
-  c.name = "mirror glint of a point light";
-  c.scene = "mirror-glint";
-  c.expect = Expect::finite;  // the glint holds most of the image's mean; 4096 spp do not resolve it
-  add(c);
-  c = {};
-  c.name = "tiny specular spheres, in focus";
-  c.scene = "tiny-spheres";
-  c.focus_m = 1.0f;
-  add(c);
-  c = {};
-  c.name = "tiny specular spheres, pinhole";
-  c.scene = "tiny-spheres";
-  c.aperture_m = 0.0f;
-  add(c);
-  // Textures.
-  c = {};
-  c.name = "16k texture, minified";
-  c.scene = "16k-minified";
-  c.focus_m = 2.0f;
-  add(c);
-  c = {};
-  c.name = "16k texture, single texels magnified";
-  c.scene = "16k-magnified";
-  c.focus_m = 2.0f;
-  add(c);
-  // Lights.
-  c = {};
-  c.name = "emitters only";
-  c.scene = "emitters-only";
-  add(c);
-  c = {};
-  c.name = "no light (black)";
-  c.scene = "unlit";
-  c.expect = Expect::constant;
-  c.value = 0.0f;
-  add(c);
-  c = {};
-  c.name = "empty scene (environment 1)";
-  c.scene = "empty";
-  c.expect = Expect::constant;
-  c.value = kDefaultEnvironmentRadiance;
-  add(c);
-  c = {};
-  c.name = "empty scene with a light (black)";
-  c.scene = "empty-lit";
-  c.expect = Expect::constant;
-  c.value = 0.0f;
-  add(c);
-  // Image size and field of view.
-  c = {};
-  c.name = "1x1 image";
-  c.width = c.height = 1;
-  // One pixel holding the whole field: 3 image samples (4 rays) against the reference's 256.
-  // Its relMSE is its squared relative error, measured 0.148 (0.38^2); the seeds' spread of
-  // that error is 0.11, and the mean test above bounds it by 4 of those.
-  c.relmse_bound = 0.3;
-  add(c);
-  c = {};
-  c.name = "7x3 image";
-  c.width = 7;
-  c.height = 3;
-  add(c);
-  c = {};
-  c.name = "field of view 0.1 degrees";
-  c.scene = "box-environment";  // rays that miss see the environment
-  c.yfov_degrees = 0.1f;
-  add(c);
-  c = {};
-  c.name = "field of view 170 degrees";
-  c.scene = "box-environment";  // rays that miss see the environment
-  c.yfov_degrees = 170.0f;
-  add(c);
-  // Geometry.
-  c = {};
-  c.name = "degenerate and zero-area triangles";
-  c.scene = "degenerate";
-  c.focus_m = 2.0f;
-  add(c);
-  // N_s, N_l and E.
-  c = {};
-  c.name = "N_s 1";
-  c.max_image_spp = 1.0f;
-  // At most one image sample per pixel: the 12-neighbour reconstruction spreads over ~2 pixels
-  // and blurs the edges of the 8-radiance emitter (its 6 edge pixels hold most of the measured
-  // 0.381; the mean agrees to 0.2%).
-  c.relmse_bound = 0.6;
-  add(c);
-  c = {};
-  c.name = "N_s 1e6";
-  c.max_image_spp = 1e6f;
-  add(c);
-  c = {};
-  c.name = "N_l 1";
-  c.max_lens_spp = 1;
-  add(c);
-  c = {};
-  c.name = "N_l 1e6";
-  c.max_lens_spp = 1000000;
-  add(c);
-  c = {};
-  c.name = "target error 1e9";
-  c.target_error = 1e9f;
-  c.expect = Expect::finite;  // an error of 1e9 allows any image
-  add(c);
-  c = {};
-  c.name = "every extreme at once, 7x3";
-  c.scene = "box-environment";
-  c.width = 7;
-  c.height = 3;
-  c.yfov_degrees = 170.0f;
-  c.aperture_m = 100.0f;
-  c.focus_m = 1e-6f;
-  c.max_image_spp = 1e6f;
-  c.max_lens_spp = 1000000;
-  add(c);
-  c = {};
-  c.name = "N_l 1e6, N_s 1e6, E 0.05, wide aperture";
-  c.max_image_spp = 1e6f;
-  c.max_lens_spp = 1000000;
-  c.target_error = 0.05f;
-  c.aperture_m = 0.5f;
-  c.width = 16;
-  c.height = 12;
-  add(c);
-  return cases;
+  return {
+      // The lens.
+      {.name = "aperture 0 (pinhole)", .aperture_m = 0.0f},
+      {.name = "aperture 1e-9 m", .aperture_m = 1e-9f},
+      // Only the rectangle in the focal plane is seen (every other lens ray misses the scene); its
+      // sharp edges against black bleed by 0.1 to 0.2 into the black in fourier's reconstruction:
+      // measured 0.0555 against 0.0032 for stratified (an accuracy limit at this extreme, not a
+      // stability one).
+      {.name = "aperture 100 m (larger than the scene)", .aperture_m = 100.0f, .relmse_bound = 0.1},
+      // As above: measured 0.0551 against 0.0054.
+      {.name = "aperture 100 m, 5 blades", .aperture_m = 100.0f, .blades = 5, .relmse_bound = 0.1},
+      {.name = "f-number 0.01", .fstop = 0.01f},
+      // Focus. In "box-environment" the rays that miss see the environment.
+      {.name = "focus at the near clip (0.01 m)", .scene = "box-environment", .focus_m = 0.01f},
+      {.name = "focus 1e-6 m", .scene = "box-environment", .focus_m = 1e-6f},
+      {.name = "focus 1e9 m", .focus_m = 1e9f},
+      {.name = "focus 1.2e-38 m (the smallest normal float)", .scene = "box-environment", .focus_m = kMinFocusDistance},
+      {.name = "focus 3.4e38 m (the largest float)", .focus_m = kMaxFocusDistance},
+      {.name = "aperture 1e15 m (the largest accepted)", .scene = "box-environment", .aperture_m = kMaxApertureDiameter},
+      {.name = "focus behind every object (50 m)", .focus_m = 50.0f},
+      {.name = "focus exactly on a surface (3 m)", .focus_m = 3.0f, .aperture_m = 0.2f},
+      // Ten decades of depth.
+      {.name = "depth 1e-4 to 1e6 m, focus 1 m", .scene = "depth-range", .focus_m = 1.0f},
+      {.name = "depth 1e-4 to 1e6 m, focus 1e-4 m", .scene = "depth-range", .focus_m = 1e-4f, .aperture_m = 1e-3f},
+      {.name = "depth 1e-4 to 1e6 m, focus 1e6 m", .scene = "depth-range", .focus_m = 1e6f, .aperture_m = 10.0f},
+      // Materials.
+      {.name = "roughness 0 (dielectric)", .scene = "roughness-0"},
+      {.name = "roughness 1 (metal)", .scene = "roughness-1"},
+      {.name = "mirror, in focus", .scene = "mirror"},
+      {.name = "mirror, defocused", .scene = "mirror", .focus_m = 1.0f, .aperture_m = 0.2f},
+      // The glint holds most of the image's mean; 4096 spp do not resolve it.
+      {.name = "mirror glint of a point light", .scene = "mirror-glint", .expect = Expect::finite},
+      {.name = "tiny specular spheres, in focus", .scene = "tiny-spheres", .focus_m = 1.0f},
+      {.name = "tiny specular spheres, pinhole", .scene = "tiny-spheres", .aperture_m = 0.0f},
+      // Textures.
+      {.name = "16k texture, minified", .scene = "16k-minified", .focus_m = 2.0f},
+      {.name = "16k texture, single texels magnified", .scene = "16k-magnified", .focus_m = 2.0f},
+      // Lights.
+      {.name = "emitters only", .scene = "emitters-only"},
+      {.name = "no light (black)", .scene = "unlit", .expect = Expect::constant, .value = 0.0f},
+      {.name = "empty scene (environment 1)",
+       .scene = "empty",
+       .expect = Expect::constant,
+       .value = kDefaultEnvironmentRadiance},
+      {.name = "empty scene with a light (black)", .scene = "empty-lit", .expect = Expect::constant, .value = 0.0f},
+      // Image size and field of view (box-environment, as for focus, where the rays miss).
+      // One pixel holding the whole field: 3 image samples (4 rays) against the reference's 256.
+      // Its relMSE is its squared relative error, measured 0.148 (0.38^2); the seeds' spread of
+      // that error is 0.11, and the mean test above bounds it by 4 of those.
+      {.name = "1x1 image", .width = 1, .height = 1, .relmse_bound = 0.3},
+      {.name = "7x3 image", .width = 7, .height = 3},
+      {.name = "field of view 0.1 degrees", .scene = "box-environment", .yfov_degrees = 0.1f},
+      {.name = "field of view 170 degrees", .scene = "box-environment", .yfov_degrees = 170.0f},
+      // Geometry.
+      {.name = "degenerate and zero-area triangles", .scene = "degenerate", .focus_m = 2.0f},
+      // N_s, N_l and E.
+      // At most one image sample per pixel: the 12-neighbour reconstruction spreads over ~2 pixels
+      // and blurs the edges of the 8-radiance emitter (its 6 edge pixels hold most of the measured
+      // 0.381; the mean agrees to 0.2%).
+      {.name = "N_s 1", .max_image_spp = 1.0f, .relmse_bound = 0.6},
+      {.name = "N_s 1e6", .max_image_spp = 1e6f},
+      {.name = "N_l 1", .max_lens_spp = 1},
+      {.name = "N_l 1e6", .max_lens_spp = 1000000},
+      // An error of 1e9 allows any image.
+      {.name = "target error 1e9", .target_error = 1e9f, .expect = Expect::finite},
+      {.name = "every extreme at once, 7x3",
+       .scene = "box-environment",
+       .width = 7,
+       .height = 3,
+       .yfov_degrees = 170.0f,
+       .focus_m = 1e-6f,
+       .aperture_m = 100.0f,
+       .max_image_spp = 1e6f,
+       .max_lens_spp = 1000000},
+      {.name = "N_l 1e6, N_s 1e6, E 0.05, wide aperture",
+       .width = 16,
+       .height = 12,
+       .aperture_m = 0.5f,
+       .max_image_spp = 1e6f,
+       .max_lens_spp = 1000000,
+       .target_error = 0.05f},
+  };
 }
 
 TEST(StabilityMatrix, EveryCaseIsFiniteClampedQuickAndAgreesWithTheReference) {
@@ -817,43 +680,26 @@ TEST(StabilityMatrix, ValuesTheCommandLineRefusesAreClampedByTheLibrary) {
     float focus_m = 3.0f, aperture_m = 0.05f;
   };
   const float nan = std::nanf("");
-  std::vector<Invalid> cases(18);
-  cases[0].what = "E 0";
-  cases[0].target_error = 0.0f;
-  cases[1].what = "E -1";
-  cases[1].target_error = -1.0f;
-  cases[2].what = "E NaN";
-  cases[2].target_error = nan;
-  cases[3].what = "E inf";
-  cases[3].target_error = INFINITY;
-  cases[4].what = "N_s 0";
-  cases[4].max_image_spp = 0.0f;
-  cases[5].what = "N_s -1";
-  cases[5].max_image_spp = -1.0f;
-  cases[6].what = "N_s NaN";
-  cases[6].max_image_spp = nan;
-  cases[7].what = "rho_min NaN";
-  cases[7].min_image_spp = nan;
-  cases[8].what = "N_l 0";
-  cases[8].max_lens_spp = 0;
-  cases[9].what = "N_l -5";
-  cases[9].max_lens_spp = -5;
-  cases[10].what = "grid 0";
-  cases[10].grid = 0;
-  cases[11].what = "focus 0";
-  cases[11].focus_m = 0.0f;
-  cases[12].what = "focus -3 m";
-  cases[12].focus_m = -3.0f;
-  cases[13].what = "aperture -0.1 m";
-  cases[13].aperture_m = -0.1f;
-  cases[14].what = "focus NaN";
-  cases[14].focus_m = nan;
-  cases[15].what = "aperture NaN";
-  cases[15].aperture_m = nan;
-  cases[16].what = "aperture 1e30 m";
-  cases[16].aperture_m = 1e30f;
-  cases[17].what = "focus 1e-40 m (a denormal)";
-  cases[17].focus_m = 1e-40f;
+  const std::vector<Invalid> cases = {
+      {.what = "E 0", .target_error = 0.0f},
+      {.what = "E -1", .target_error = -1.0f},
+      {.what = "E NaN", .target_error = nan},
+      {.what = "E inf", .target_error = INFINITY},
+      {.what = "N_s 0", .max_image_spp = 0.0f},
+      {.what = "N_s -1", .max_image_spp = -1.0f},
+      {.what = "N_s NaN", .max_image_spp = nan},
+      {.what = "rho_min NaN", .min_image_spp = nan},
+      {.what = "N_l 0", .max_lens_spp = 0},
+      {.what = "N_l -5", .max_lens_spp = -5},
+      {.what = "grid 0", .grid = 0},
+      {.what = "focus 0", .focus_m = 0.0f},
+      {.what = "focus -3 m", .focus_m = -3.0f},
+      {.what = "aperture -0.1 m", .aperture_m = -0.1f},
+      {.what = "focus NaN", .focus_m = nan},
+      {.what = "aperture NaN", .aperture_m = nan},
+      {.what = "aperture 1e30 m", .aperture_m = 1e30f},
+      {.what = "focus 1e-40 m (a denormal)", .focus_m = 1e-40f},
+  };
   for (const Invalid& c : cases) {
     SCOPED_TRACE(c.what);
     LensSettings lens;
@@ -875,17 +721,13 @@ TEST(StabilityMatrix, ValuesTheCommandLineRefusesAreClampedByTheLibrary) {
     const RenderResult r = render.result();
     EXPECT_LT(seconds_since(t0), kMaxSecondsPerRender);
     expect_render_layers_finite(r, 32, 24);
-    for (const auto& [name, image] : analysis_layers(render.maps())) EXPECT_TRUE(all_finite(*image, name.c_str()));
+    expect_analysis_layers_finite(render.maps());
     const float n_s = std::isnan(c.max_image_spp) ? 4.0f : std::clamp(c.max_image_spp, 1e-6f, 1e6f);
     EXPECT_TRUE(all_within(render.maps().density, "density", 0.0f, n_s * 1.001f));
     EXPECT_TRUE(all_within(render.maps().lens_spp, "lens spp", 1.0f, float(std::max(1, c.max_lens_spp))));
     for (uint32_t n : render.sample_lens_counts()) ASSERT_LE(n, uint32_t(std::max(1, c.max_lens_spp)));
     EXPECT_GT(r.stats.image_samples, 0u);
-    RenderParams rp;
-    rp.width = 32;
-    rp.height = 24;
-    rp.spp = 2;
-    expect_render_layers_finite(render_stratified(*loaded.context, camera, rp), 32, 24);
+    expect_stratified_finite(*loaded.context, camera, 32, 24);
   }
 }
 
@@ -908,17 +750,13 @@ TEST(StabilityMatrix, CamerasBuiltDirectlyGiveFiniteRays) {
           ASSERT_NEAR(glm::length(ray.direction), 1.0f, 1e-5f);
         }
       EXPECT_TRUE(std::isfinite(coc_diameter_pixels(camera, 2.0f)));
-      RenderParams rp;
-      rp.width = 16;
-      rp.height = 12;
-      rp.spp = 2;
-      expect_render_layers_finite(render_stratified(*loaded.context, camera, rp), 16, 12);
+      expect_stratified_finite(*loaded.context, camera, 16, 12);
       FourierParams fp;
       fp.analysis.target_error = 0.2f;
       FourierRender render(*loaded.context, camera, fp);
       render.run();
       expect_render_layers_finite(render.result(), 16, 12);
-      for (const auto& [name, image] : analysis_layers(render.maps())) EXPECT_TRUE(all_finite(*image, name.c_str()));
+      expect_analysis_layers_finite(render.maps());
     }
 }
 
