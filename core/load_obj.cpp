@@ -3,6 +3,7 @@
 // shared and generated normals come out smooth.
 #include <tiny_obj_loader.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -111,13 +112,59 @@ class MaterialReader : public tinyobj::MaterialReader {
   const std::string* text_;
 };
 
+// tinyobjloader parses face indices into int without an overflow check, so an index such as
+// 99999999999999999999 wraps to some in-range vertex and the face is drawn where it should not
+// be. Such faces are blanked out of the text (the line count stays) before it sees them.
+struct OverflowingFaces {
+  int count = 0;
+  int first_line = 0;  // 1-based
+};
+OverflowingFaces blank_overflowing_faces(std::string& text) {
+  OverflowingFaces found;
+  int line = 0;
+  for (size_t start = 0; start < text.size();) {
+    size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    ++line;
+    size_t i = start;
+    while (i < end && (text[i] == ' ' || text[i] == '\t')) ++i;
+    const bool face = i + 1 < end && (text[i] == 'f' || text[i] == 'l') && (text[i + 1] == ' ' || text[i + 1] == '\t');
+    bool overflows = false;
+    for (size_t j = i + 1; face && j < end && !overflows;) {
+      if (text[j] < '0' || text[j] > '9') {
+        ++j;
+        continue;
+      }
+      size_t digits_end = j;
+      while (digits_end < end && text[digits_end] >= '0' && text[digits_end] <= '9') ++digits_end;
+      // Leading zeros aside, more than 10 digits or a value past INT_MAX does not fit an int.
+      size_t first = j;
+      while (first + 1 < digits_end && text[first] == '0') ++first;
+      overflows = digits_end - first > 10 ||
+                  (digits_end - first == 10 && text.compare(first, 10, "2147483647") > 0);
+      j = digits_end;
+    }
+    if (overflows) {
+      if (found.count++ == 0) found.first_line = line;
+      std::fill(text.begin() + ptrdiff_t(start), text.begin() + ptrdiff_t(end), ' ');
+    }
+    start = end + 1;
+  }
+  return found;
+}
+
 class ObjReader {
  public:
   // folder: where mtllib and map_Kd paths resolve; "" = read no file at all.
   ObjReader(const std::string& path, const std::string& folder, Scene& scene) : path_(path), folder_(folder), scene_(scene) {}
 
   // `mtl_text`: served for every mtllib instead of reading files (nullptr: read them).
-  void read(std::istream& obj, const std::string* mtl_text) {
+  void read(std::string obj_text, const std::string* mtl_text) {
+    const OverflowingFaces overflowing = blank_overflowing_faces(obj_text);
+    if (overflowing.count > 0)
+      warn(path_ + ": skipped " + std::to_string(overflowing.count) + " faces with an index too large for a " +
+           "32-bit integer (the first on line " + std::to_string(overflowing.first_line) + ")");
+    std::istringstream obj(obj_text);
     MaterialReader materials(path_, folder_, mtl_text);
     tinyobj::attrib_t attrib;
     std::vector<tinyobj::shape_t> shapes;
@@ -298,21 +345,21 @@ Scene load_obj(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw InputError(path, "", "no such file");
   if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "", "not a regular file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "cannot open the file");
+  std::vector<std::uint8_t> bytes;
+  std::string why;
+  if (!read_input_file(path, kMaxInputFileBytes, bytes, why)) throw InputError(path, "", why);
   const std::string folder = parent_folder(path);
   Scene scene;
   scene.path = path;
-  ObjReader(path, folder.empty() ? "." : folder, scene).read(in, nullptr);
+  ObjReader(path, folder.empty() ? "." : folder, scene).read(std::string(bytes.begin(), bytes.end()), nullptr);
   return scene;
 }
 
 Scene load_obj_text(const std::string& name, const std::string& obj_text, const std::string* mtl_text,
                     const std::string& folder) {
-  std::istringstream in(obj_text);
   Scene scene;
   scene.path = name;
-  ObjReader(name, folder, scene).read(in, mtl_text);
+  ObjReader(name, folder, scene).read(obj_text, mtl_text);
   return scene;
 }
 

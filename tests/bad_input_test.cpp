@@ -604,6 +604,9 @@ TEST(BadInputObj, BadFacesAndNumbersWarnAndRenderTheRest) {
       {"index past the end", kQuad + "f 1 2 99\n" + good, {"Vertex indices out of bounds", "skipped 1 faces"}},
       {"huge negative index", kQuad + "f -99999999999 1 2\n" + good, {"skipped 1 faces"}},
       {"INT_MIN index", kQuad + "f -2147483648 1 2\n" + good, {"skipped 1 faces"}},
+      // 2^32 + 1 wraps to vertex 1 in a 32-bit parse: the face must be skipped, not drawn.
+      {"index wrapping past 2^32", kQuad + "f 4294967297 2 3\n" + good, {"skipped 1 faces", "32-bit integer", "line 12"}},
+      {"20-digit index", kQuad + "f 1/99999999999999999999 2 3\n" + good, {"skipped 1 faces", "32-bit integer"}},
       {"texcoord index past the end", kQuad + "f 1/99 2/1 3/1\n" + good, {"texcoord indices out of bounds", "skipped 1 faces"}},
       {"normal index past the end", kQuad + "f 1//7 2//1 3//1\n" + good, {"skipped 1 faces"}},
       {"truncated vertex lines", "v 0 0\nv 1\nv\n" + kQuad + "f 4 5 6\n", {}},
