@@ -75,13 +75,16 @@ OcclusionGrid find_occluders(const Image& depth, const Camera& camera, int grid,
   // Scatter each source over its circle, in parallel over bands of target rows (each band
   // writes only its own rows, so no two threads touch the same cell).
   const float slack = 0.7071f * float(grid);  // half the cell diagonal: the edge may be anywhere in its cell
+  const float max_reach = float(grid) * float(out.cells_x + out.cells_y);  // pixels
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<int>(0, out.cells_y, 4), [&](const tbb::blocked_range<int>& band) {
       for (int s : sources) {
         const int sx = s % out.cells_x, sy = s / out.cells_x;
         const OccluderRef& wide = src_wide[size_t(s)];
         const OccluderRef& sharp = src_sharp[size_t(s)];
-        const float reach = wide.radius + slack;  // pixels
+        // Past the grid's extent a circle covers all of it; the clamp also keeps a huge circle
+        // of confusion (a focus near 0) from overflowing the cell arithmetic below.
+        const float reach = std::min(wide.radius + slack, max_reach);  // pixels
         const float inv_r2 = 1.0f / std::max(wide.radius * wide.radius, 0.25f);
         const int r_cells = int(std::ceil(reach / float(grid)));
         const int y0 = std::max(band.begin(), sy - r_cells), y1 = std::min(band.end() - 1, sy + r_cells);
