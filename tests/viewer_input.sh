@@ -6,7 +6,9 @@
 #  3. a press on the depth view focuses there and dragging up moves the focus farther.
 # The script only waits, screenshots and exports: what changes the focus is the mouse. The
 # mouse waits for a flag file the script's `wait file` is blocked on, so no step depends on how
-# fast the machine is.
+# fast the machine is. The pointer moves, then rests, then presses, as a hand does: a press in
+# the same frame as the move would be judged by where the pointer was the frame before (over
+# the panel, which takes the mouse).
 set -euo pipefail
 viewer=$1
 source_dir=$2
@@ -43,7 +45,7 @@ wait_for() { for i in \$(seq 1 600); do [ -e "\$1" ] && return 0; kill -0 \$pid 
 if wait_for "$work/before.exr"; then
   sleep 0.5
   # 1. Press on the focus slider and drag its grab to the left end of the track.
-  xdotool mousemove 150 76 mousedown 1
+  xdotool mousemove 150 76; sleep 0.3; xdotool mousedown 1
   for x in 145 140 135 130 125; do xdotool mousemove \$x 76; sleep 0.05; done
   xdotool mouseup 1
   sleep 0.3
@@ -52,14 +54,14 @@ fi
 if wait_for "$work/after.exr"; then
   sleep 0.5
   # 2. Click the back wall at image pixel (258, 48).
-  xdotool mousemove 1100 150 click 1
+  xdotool mousemove 1100 150; sleep 0.3; xdotool click 1
   sleep 0.3
   touch "$work/clicked"
 fi
 if wait_for "$work/clicked.exr"; then
   sleep 0.5
   # 3. On the depth view: press on the grey cube (image pixel 75, 188) and drag up 100 px.
-  xdotool mousemove 560 560 mousedown 1
+  xdotool mousemove 560 560; sleep 0.3; xdotool mousedown 1
   for i in 1 2 3 4 5 6 7 8 9 10; do xdotool mousemove_relative -- 0 -10; sleep 0.05; done
   xdotool mouseup 1
   sleep 0.3
