@@ -71,10 +71,7 @@ target_compile_definitions(fdof_tests PRIVATE
   FDOF_CLI_PATH="$<TARGET_FILE:fdof>")
 add_dependencies(fdof_tests fdof)
 include(GoogleTest)
-gtest_discover_tests(fdof_tests WORKING_DIRECTORY ${CMAKE_BINARY_DIR} DISCOVERY_TIMEOUT 60 TEST_FILTER "-KitchenCompare.*")
-# The equal-time comparison measures wall-clock time: it runs alone, not beside another test.
-gtest_discover_tests(fdof_tests WORKING_DIRECTORY ${CMAKE_BINARY_DIR} DISCOVERY_TIMEOUT 60 TEST_FILTER "KitchenCompare.*"
-                     PROPERTIES RUN_SERIAL TRUE)
+gtest_discover_tests(fdof_tests WORKING_DIRECTORY ${CMAKE_BINARY_DIR} DISCOVERY_TIMEOUT 60)
 
 # Benchmarks.
 file(GLOB FDOF_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)

@@ -8,9 +8,9 @@ cd "$(dirname "$0")/.."
 jobs=${JOBS:-2}
 root=$(pwd)
 
-# Tests that compare methods within wall-clock time budgets: a sanitizer's slowdown, not a bug,
-# would fail them. They run in the plain build.
-timing_tests='KitchenCompare.FourierHasTheLowestErrorAtEqualTime|Compare.BlursErrorStopsFallingWhileStratifiedAndFourierConverge'
+# A test that compares methods within wall-clock time budgets: a sanitizer's slowdown, not a
+# bug, would fail it. It runs in the plain build.
+timing_tests='Compare.BlursErrorStopsFallingWhileStratifiedAndFourierConverge'
 
 echo "== AddressSanitizer + UndefinedBehaviorSanitizer: the whole suite"
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFDOF_SANITIZE=address,undefined > build-asan.configure.log 2>&1 ||

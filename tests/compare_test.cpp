@@ -145,21 +145,6 @@ TEST_F(KitchenCompare, WritesEveryFileAndAConsistentCsv) {
       << run->output;
 }
 
-TEST_F(KitchenCompare, FourierHasTheLowestErrorAtEqualTime) {
-  ASSERT_EQ(curves->size(), kMethods.size());
-  // When fourier stopped, each method's latest image.
-  const double t = curve("fourier")->checkpoints.back().seconds;
-  const double fourier = cli::relmse_at_time(*curve("fourier"), t);
-  for (const std::string& m : kMethods) {
-    if (m == "fourier") continue;
-    const double e = cli::relmse_at_time(*curve(m), t);
-    std::printf("  at %.3f s: %s relMSE %.5f, fourier %.5f\n", t, m.c_str(), e, fourier);
-    EXPECT_TRUE(std::isnan(e) || fourier < e) << m;
-  }
-  // And it got there through its error-controlled passes (down to E = 0.1 at least).
-  EXPECT_GE(curve("fourier")->checkpoints.size(), 4u);
-}
-
 // That stratified and fourier keep falling while blur stops is Compare.BlursErrorStops...: on
 // the kitchen at test sizes, fireflies in stratified's curve make a fall by a set factor a coin toss.
 

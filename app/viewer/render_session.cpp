@@ -152,7 +152,7 @@ void RenderSession::render_fourier_generation(const RenderRequest& request, uint
   fp.analysis.threads = request.params.threads;
   fp.bounces = request.params.bounces;
   fp.stop_at_target = true;
-  FourierRender render(context_, request.camera, fp);
+  FourierRender render(context_, request.camera, fp, &analysis_cache_);
   if (cancel_) return;
   const auto [zmin, zmax] = depth_range(render.maps().depth);
   int passes = 0;

@@ -120,6 +120,9 @@ class RenderSession {
   std::atomic<uint64_t> generation_{0};
   std::atomic<bool> cancel_{false};
   std::atomic<int> max_spp_{1};
+  // The analysis' texture pyramids and scratch memory, kept for the scene's life so that a
+  // focus or aperture change does not rebuild them. Only the worker touches it.
+  AnalysisCache analysis_cache_;
   std::thread worker_;
 };
 

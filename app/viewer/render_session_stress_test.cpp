@@ -3,6 +3,7 @@
 // crash (the sanitizer builds run this too), deadlock (every wait has a deadline) or leak.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <random>
@@ -78,20 +79,28 @@ TEST(RenderSessionStress, AThousandRandomChangesWhileRenderingEndOnTheLastReques
     const int pause_us = change % 25 == 24 ? 20000 + int(rng() % 40000) : int(rng() % 3000);
     std::this_thread::sleep_for(std::chrono::microseconds(pause_us));
   }
-  // The last request renders to its end, within a deadline (a deadlock fails here).
+  // The last request renders to its end, within a deadline (a deadlock fails here). It is kept
+  // small, and the deadline is 10x longer under a sanitizer, which slows the render 5-15x.
   last.params.spp = 4;
   last.fourier.analysis.target_error = 0.4f;
+  last.fourier.analysis.max_image_spp = std::min(last.fourier.analysis.max_image_spp, 4.0f);
+  last.fourier.analysis.max_lens_spp = std::min(last.fourier.analysis.max_lens_spp, 64);
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  const auto deadline = std::chrono::seconds(600);
+#else
+  const auto deadline = std::chrono::seconds(60);
+#endif
   const uint64_t g = session.restart(last);
   std::optional<Snapshot> final_snapshot;
   const auto t0 = std::chrono::steady_clock::now();
-  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60)) {
+  while (std::chrono::steady_clock::now() - t0 < deadline) {
     if (auto snap = session.take_snapshot(); snap && snap->generation == g && snap->finished) {
       final_snapshot = std::move(snap);
       break;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
-  ASSERT_TRUE(final_snapshot) << "the last request did not finish within 60 s";
+  ASSERT_TRUE(final_snapshot) << "the last request did not finish within " << deadline.count() << " s";
   EXPECT_EQ(session.error(), "");
   EXPECT_EQ(final_snapshot->result.beauty.width, last.params.width);
   EXPECT_EQ(final_snapshot->method, last.method);
