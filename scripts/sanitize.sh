@@ -6,7 +6,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=${JOBS:-2}
-root=$(pwd)
 
 # A test that compares methods within wall-clock time budgets: a sanitizer's slowdown, not a
 # bug, would fail it. It runs in the plain build.
@@ -24,6 +23,10 @@ echo "== ThreadSanitizer: the viewer's render worker"
 cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFDOF_SANITIZE=thread -DFDOF_BUILD_VIEWER=OFF > build-tsan.configure.log 2>&1 ||
   { cat build-tsan.configure.log; exit 1; }
 cmake --build build-tsan -j"$jobs" --target fdof_tests
-export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=$root/scripts/tsan.supp
-build-tsan/fdof_tests --gtest_filter='RenderSession*:Script*'
+# oneTBB's scheduler is not instrumented, so TSan cannot see that a parallel_for's join orders
+# its workers' writes before the caller's reads, and reports them (seen: StratifiedRender's
+# result read after the pass). ONE_THREAD=1 gives every render a one-thread arena, so the
+# threads TSan checks are the viewer's own: the UI thread, the render worker, their hand-offs.
+export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1
+ONE_THREAD=1 build-tsan/fdof_tests --gtest_filter='RenderSession*:Script*'
 echo "sanitizers: no report"

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <random>
 #include <thread>
 
@@ -39,7 +40,7 @@ RenderRequest random_request(const fdof::ResolvedCamera& cam, std::mt19937& rng)
   r.params.spp = 1 + int(rng() % 64);
   r.params.bounces = int(rng() % 3);
   r.params.seed = rng() % 1000;
-  r.params.threads = 0;
+  r.params.threads = std::getenv("ONE_THREAD") ? 1 : 0;  // ThreadSanitizer runs: see scripts/sanitize.sh
   r.method = rng() % 2 ? fdof::Method::fourier : fdof::Method::stratified;
   r.fourier.analysis.target_error = log_uniform(0.02f, 0.8f);
   r.fourier.analysis.max_image_spp = log_uniform(1.0f / 256.0f, 64.0f);
