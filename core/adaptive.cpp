@@ -15,6 +15,14 @@
 namespace fdof {
 namespace {
 
+// Runs `f` in an arena of `threads` threads (0 = all), so that the placement and the
+// reconstruction, whose parallel loops take no thread count of their own, honour --threads.
+template <class F>
+auto with_threads(int threads, F&& f) {
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  return arena.execute(std::forward<F>(f));
+}
+
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
@@ -126,8 +134,10 @@ const FourierRender::PlanCache& FourierRender::planned() const {
   c.plan = PassPlan();
   c.plan.target_error = error_of_pass(pass);
   c.plan.density_scale = density_scale(c.plan.target_error);
-  c.density = reconstruction_safe_density(maps_.density, c.plan.density_scale, params_.reconstruction.neighbours);
-  std::vector<PlacedSample> placed = place_image_samples(sampled_density_, c.density, params_.analysis.seed);
+  std::vector<PlacedSample> placed = with_threads(params_.analysis.threads, [&] {
+    c.density = reconstruction_safe_density(maps_.density, c.plan.density_scale, params_.reconstruction.neighbours);
+    return place_image_samples(sampled_density_, c.density, params_.analysis.seed);
+  });
   // An image smaller than a tile can draw no sample at a low density: the first pass then
   // takes one at the image centre (an id no tile point has), so that there is an image.
   if (pass == 0 && placed.empty() && maps_.width > 0 && maps_.height > 0)
@@ -343,8 +353,10 @@ RenderResult FourierRender::reconstruct() const {
   // Each sample's mean has variance sigma^2 / n_l: its inverse-variance weight is n_l.
   std::vector<float> confidence(samples_.size());
   for (size_t i = 0; i < samples_.size(); ++i) confidence[i] = float(std::max(1u, samples_[i].lens_done));
-  const SampleIndex index(positions, w, h, confidence);
-  const Image all = reconstruct_image(index, values, kChannels, params_.reconstruction);
+  const Image all = with_threads(params_.analysis.threads, [&] {
+    const SampleIndex index(positions, w, h, confidence);
+    return reconstruct_image(index, values, kChannels, params_.reconstruction);
+  });
   out.beauty = Image(w, h, 4);
   out.normal = Image(w, h, 3);
   out.albedo = Image(w, h, 3);
