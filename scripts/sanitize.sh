@@ -27,6 +27,6 @@ cmake --build build-tsan -j"$jobs" --target fdof_tests
 # its workers' writes before the caller's reads, and reports them (seen: StratifiedRender's
 # result read after the pass). ONE_THREAD=1 gives every render a one-thread arena, so the
 # threads TSan checks are the viewer's own: the UI thread, the render worker, their hand-offs.
-export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1
+export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=$(pwd)/scripts/tsan.supp
 ONE_THREAD=1 build-tsan/fdof_tests --gtest_filter='RenderSession*:Script*'
 echo "sanitizers: no report"

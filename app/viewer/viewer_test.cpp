@@ -290,6 +290,7 @@ TEST(RenderSession, FourierPassesPublishTheMapsAndMatchTheOneShotRender) {
   // The viewer's passes are the command line's: the same image.
   fdof::FourierParams fp = r.fourier;
   fp.bounces = 0;
+  fp.analysis.threads = r.params.threads;
   const fdof::RenderResult ref = fdof::render_fourier(*f.context, r.camera, fp);
   EXPECT_EQ(ref.beauty.pixels, snap->result.beauty.pixels);
 }
