@@ -51,7 +51,12 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 // Generous: a case takes well under a second here; 20 s means a hang or a runaway count.
+// A hang fails this; a sanitizer build, 5-15x slower on a loaded machine, gets 10x the time.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr double kMaxSecondsPerRender = 200.0;
+#else
 constexpr double kMaxSecondsPerRender = 20.0;
+#endif
 
 // ---------------------------------------------------------------------------------------------
 // Scenes.

@@ -6,9 +6,12 @@
 #  3. a press on the depth view focuses there and dragging up moves the focus farther.
 # The script only waits, screenshots and exports: what changes the focus is the mouse. The
 # mouse waits for a flag file the script's `wait file` is blocked on, so no step depends on how
-# fast the machine is. The pointer moves, then rests, then presses, as a hand does: a press in
-# the same frame as the move would be judged by where the pointer was the frame before (over
-# the panel, which takes the mouse).
+# fast the machine is. The pointer moves, then presses only once the viewer has drawn a frame
+# with it there (the script's screenshot after the move is the sign), and a drag's press, moves
+# and release each wait for such a frame: a press in the same frame
+# as the move would be judged by where the pointer was before (over the panel, which takes the
+# mouse), which happened under AddressSanitizer on a loaded machine. Each export waits for a
+# pass of the render the mouse started, since an export writes the render on screen.
 set -euo pipefail
 viewer=$1
 source_dir=$2
@@ -27,12 +30,29 @@ wait passes 2
 screenshot $work/after.png
 export $work/after.exr
 view beauty
+wait file $work/moved1 120
+wait seconds 0.2
+screenshot $work/ack1.png
+wait file $work/click_pressed 120
+wait seconds 0.2
+screenshot $work/ack1b.png
 wait file $work/clicked 120
 wait seconds 0.5
+wait passes 1
 export $work/clicked.exr
 view depth
+wait file $work/moved2 120
+wait seconds 0.2
+screenshot $work/ack2.png
+wait file $work/pressed 120
+wait seconds 0.2
+screenshot $work/ack3.png
+wait file $work/moved3 120
+wait seconds 0.2
+screenshot $work/ack4.png
 wait file $work/dragged 120
 wait seconds 0.5
+wait passes 1
 export $work/dragged.exr
 quit
 SCRIPT
@@ -54,15 +74,28 @@ fi
 if wait_for "$work/after.exr"; then
   sleep 0.5
   # 2. Click the back wall at image pixel (258, 48).
-  xdotool mousemove 1100 150; sleep 0.3; xdotool click 1
+  xdotool mousemove 1100 150
+  touch "$work/moved1"
+  wait_for "$work/ack1.png"
+  xdotool mousedown 1
+  touch "$work/click_pressed"
+  wait_for "$work/ack1b.png"
+  xdotool mouseup 1
   sleep 0.3
   touch "$work/clicked"
 fi
 if wait_for "$work/clicked.exr"; then
   sleep 0.5
   # 3. On the depth view: press on the grey cube (image pixel 75, 188) and drag up 100 px.
-  xdotool mousemove 560 560; sleep 0.3; xdotool mousedown 1
+  xdotool mousemove 560 560
+  touch "$work/moved2"
+  wait_for "$work/ack2.png"
+  xdotool mousedown 1
+  touch "$work/pressed"
+  wait_for "$work/ack3.png"
   for i in 1 2 3 4 5 6 7 8 9 10; do xdotool mousemove_relative -- 0 -10; sleep 0.05; done
+  touch "$work/moved3"
+  wait_for "$work/ack4.png"
   xdotool mouseup 1
   sleep 0.3
   touch "$work/dragged"
