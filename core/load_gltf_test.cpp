@@ -1,6 +1,8 @@
 // glTF loading: small files written by the tests (JSON built with nlohmann::json, buffers
 // embedded as base64 data: URIs or written beside as .bin), and the shared real scenes.
 #include <gtest/gtest.h>
+
+#include "tests/png16.h"
 #include <stb/stb_image_write.h>
 
 #include <chrono>
@@ -501,61 +503,9 @@ TEST(LoadGltf, SameImageSrgbAndLinearAreTwoTextures) {
   EXPECT_EQ(normal.mag_filter, TextureFilter::linear);
 }
 
-// A 16-bit greyscale PNG written by hand (zlib "stored" blocks need no compressor):
-// stb_image_write only writes 8-bit files.
-std::string png16_grey(int width, int height, const std::vector<uint16_t>& samples) {
-  auto be32 = [](std::string& s, uint32_t v) {
-    for (int k = 3; k >= 0; --k) s += char((v >> (8 * k)) & 0xFF);
-  };
-  auto crc32 = [](const std::string& data) {
-    uint32_t c = 0xFFFFFFFFu;
-    for (unsigned char b : data) {
-      c ^= b;
-      for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
-    }
-    return c ^ 0xFFFFFFFFu;
-  };
-  auto chunk = [&](std::string& out, const char* type, const std::string& data) {
-    be32(out, uint32_t(data.size()));
-    const std::string body = std::string(type) + data;
-    out += body;
-    be32(out, crc32(body));
-  };
-  std::string raw;  // scanlines: filter byte 0, then big-endian samples
-  for (int y = 0; y < height; ++y) {
-    raw += '\0';
-    for (int x = 0; x < width; ++x) {
-      const uint16_t v = samples[size_t(y * width + x)];
-      raw += char(v >> 8);
-      raw += char(v & 0xFF);
-    }
-  }
-  uint32_t a = 1, b = 0;
-  for (unsigned char c : raw) {
-    a = (a + c) % 65521;
-    b = (b + a) % 65521;
-  }
-  std::string z = "\x78\x01";
-  z += '\x01';  // final stored block
-  z += char(raw.size() & 0xFF);
-  z += char(raw.size() >> 8);
-  z += char(~raw.size() & 0xFF);
-  z += char((~raw.size() >> 8) & 0xFF);
-  z += raw;
-  be32(z, (b << 16) | a);
-  std::string ihdr;
-  be32(ihdr, uint32_t(width));
-  be32(ihdr, uint32_t(height));
-  ihdr += std::string("\x10\x00\x00\x00\x00", 5);  // 16 bit, greyscale, deflate, no filter/interlace
-  std::string png = "\x89PNG\r\n\x1a\n";
-  chunk(png, "IHDR", ihdr);
-  chunk(png, "IDAT", z);
-  chunk(png, "IEND", "");
-  return png;
-}
 
 TEST(LoadGltf, SixteenBitGreyImage) {
-  write_file(temp_path("grey16.png"), png16_grey(2, 1, {0xFFFF, 0x8000}));
+  write_file(temp_path("grey16.png"), fdof::test::encode_png16(2, 1, 1, {0xFFFF, 0x8000}));
   Gltf g;
   g.push("images", {{"uri", "fdof_gltf_test_grey16.png"}});
   g.push("textures", {{"source", 0}});

@@ -5,6 +5,8 @@
 // behind on failure. The broken files are made here from the shipped cubes scene.
 #include <gtest/gtest.h>
 
+#include "tests/png16.h"
+
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -368,52 +370,11 @@ TEST(BadInputGltf, MissingAndCorruptTexturesWarnAndFallBack) {
                    scene.string() + ": images[1]", "cannot decode image", scene.string() + ": images[2] '/dev/zero'"});
 }
 
-// Writes a 2x2 RGB PNG of 16-bit channels (stored, uncompressed deflate blocks).
-std::string png16(const std::vector<uint16_t>& rgb) {
-  auto crc32 = [](const std::string& s) {
-    uint32_t c = 0xffffffffu;
-    for (unsigned char b : s) {
-      c ^= b;
-      for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
-    }
-    return ~c;
-  };
-  auto be32 = [](uint32_t v) {
-    return std::string{char(v >> 24), char(v >> 16), char(v >> 8), char(v)};
-  };
-  auto chunk = [&](const std::string& type, const std::string& data) {
-    return be32(uint32_t(data.size())) + type + data + be32(crc32(type + data));
-  };
-  std::string raw;
-  for (int y = 0; y < 2; ++y) {
-    raw += '\0';  // filter: none
-    for (int x = 0; x < 2 * 3; ++x) {
-      const uint16_t v = rgb[size_t(y * 6 + x)];
-      raw += char(v >> 8);
-      raw += char(v & 0xff);
-    }
-  }
-  uint32_t a = 1, b = 0;
-  for (unsigned char ch : raw) {
-    a = (a + ch) % 65521;
-    b = (b + a) % 65521;
-  }
-  std::string z = "\x78\x01";
-  z += '\x01';  // final stored block
-  const uint16_t len = uint16_t(raw.size()), nlen = uint16_t(~len);
-  z += char(len & 0xff);
-  z += char(len >> 8);
-  z += char(nlen & 0xff);
-  z += char(nlen >> 8);
-  z += raw + be32((b << 16) | a);
-  const std::string ihdr = be32(2) + be32(2) + std::string{16, 2, 0, 0, 0};
-  return std::string("\x89PNG\r\n\x1a\n", 8) + chunk("IHDR", ihdr) + chunk("IDAT", z) + chunk("IEND", "");
-}
 
 TEST(BadInputGltf, SixteenBitAndHdrTexturesRenderFinite) {
   CubesCopy c("texels");
   // Extreme texels: 16-bit full scale and zero; an RGBE texel with the largest exponent.
-  write_text(c.dir / c.doc["images"][0]["uri"].get<std::string>(), png16({65535, 0, 65535, 0, 65535, 0, 1, 2, 3, 65535, 65535, 65535}));
+  write_text(c.dir / c.doc["images"][0]["uri"].get<std::string>(), fdof::test::encode_png16(2, 2, 3, {65535, 0, 65535, 0, 65535, 0, 1, 2, 3, 65535, 65535, 65535}));
   std::string hdr = "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 1 +X 2\n";
   hdr += std::string("\xff\xff\xff\xff\x80\x80\x80\x81", 8);
   write_text(c.dir / "huge.hdr", hdr);
