@@ -142,11 +142,18 @@ void bench_fourier(const std::string& root, const std::string& shared);
 int main(int argc, char** argv) {
   const std::string root = FDOF_SOURCE_DIR;
   // `fdof_bench fourier` runs the method comparison alone.
+  // `fdof_bench analysis [SCENE]` the analysis alone.
   const bool fourier_only = argc > 1 && std::string(argv[1]) == "fourier";
-  const std::string scene = argc > 1 && !fourier_only ? argv[1] : root + "/assets/scenes/kitchen/kitchen.gltf";
+  const bool analysis_only = argc > 1 && std::string(argv[1]) == "analysis";
+  const int scene_arg = analysis_only ? 2 : 1;
+  const std::string scene = argc > scene_arg && !fourier_only ? argv[scene_arg] : root + "/assets/scenes/kitchen/kitchen.gltf";
   try {
     if (fourier_only) {
       fdof::bench::bench_fourier(root, FDOF_SHARED_DIR);
+      return 0;
+    }
+    if (analysis_only) {
+      fdof::bench::bench_analysis(scene);
       return 0;
     }
     bench_ray_rate(scene);
