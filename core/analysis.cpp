@@ -36,7 +36,9 @@ constexpr float kDiffuseAngularBandwidth = 1.0f;  // cycles per radian
 constexpr float kShadingContrast2 = 0.01f;
 constexpr int kMaxLightPoints = 4;
 constexpr int kMaxSpectrumSamples = 1024;
-constexpr int kBins = 64;  // of the 98th-percentile search: 16 octaves below b_max
+constexpr int kBins = 64;
+// Cosine between shading normals below which two cells on one surface meet at a crease (18 deg).
+constexpr float kCreaseCos = 0.95f;  // of the 98th-percentile search: 16 octaves below b_max
 
 // A light as seen by the illumination stage: a point (or a direction) and its size.
 struct LightPoint {
@@ -122,6 +124,9 @@ struct CellPoint {
   float curvature = 0.0f;    // 1/m, from the variation of the vertex normals
   float texture_bandwidth = 0.0f;  // cycles per metre on the surface
   float texture_contrast = 0.0f;   // std / mean
+  // Variance of the texture over the blur's footprint on the surface, over its local mean
+  // squared: what the lens sees of the texture (0 without a lens).
+  float texture_lens_variance = 0.0f;
   // The texture's local spectrum by octave: relative detail energy (over the mean luminance
   // squared) and the octave's top frequency in cycles per metre; octave l spans [hi/2, hi].
   static constexpr int kOctaves = 10;
@@ -133,7 +138,20 @@ struct CellPoint {
   float light_contrib[kMaxLightPoints] = {};  // luminance each light point adds, unshadowed
   uint8_t visible = 0;             // bit j: light point j visible
   float shadow_distance[kMaxLightPoints] = {};  // distance from the surface to what blocks light j
+  glm::vec3 normal{0.0f};          // shading normal, facing the viewer
   float light_distance[kMaxLightPoints] = {};   // distance from the surface to light j
+};
+
+// What the splat needs to read, per pixel, the texture a cell's surface carries: the pixel's
+// ray meets the cell's triangle plane at a point whose uv the plane's affine uv map gives.
+struct CellTexel {
+  int texture = -1;             // the texture whose variance over the blur is largest at the cell
+  float texels_per_metre = 0.0f;
+  float rel = 0.0f;             // L^2 / (L^2 + 0.01) at the cell: the relMSE normalisation
+  float inv_cos = 1.0f;
+  glm::vec3 p{0.0f}, n{0.0f};   // the plane: a point (the cell's hit) and its normal
+  glm::vec2 uv{0.0f};           // at p
+  glm::vec3 grad_u{0.0f}, grad_v{0.0f};  // du = dot(grad_u, P - p) on the plane
 };
 
 // Detail energy of each pyramid level at the texel of that level containing uv (repeat wrap).
@@ -151,6 +169,17 @@ void add_texture_octaves(const TextureBandwidth& tb, glm::vec2 uv, float texels_
     energy[l] = std::max(energy[l], e);
     top[l] = std::max(top[l], 0.5f / float(1 << l) * texels_per_metre);
   }
+}
+
+// Relative variance of a texture over a disk `blur_texels` across around uv: its variance over
+// the square of equal area centred there, scaled down as (blur / 2)^2 below two texels, where
+// an interpolated texture varies about linearly across the blur. 0 in focus.
+float texture_variance_over(const TextureBandwidth& tb, glm::vec2 uv, float blur_texels) {
+  if (!(blur_texels > 0.0f)) return 0.0f;
+  const float side = 0.886f * blur_texels;  // sqrt(pi) / 2
+  const float small = std::min(side * 0.5f, 1.0f);
+  const float v = local_texture_variance(tb, uv, std::max(side, 2.0f)) * small * small;
+  return std::isfinite(v) ? v : 0.0f;
 }
 
 // Texels per metre on a triangle along the direction where the texture is most compressed: the
@@ -580,6 +609,8 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   // traces few rays; a shadow narrower than two cells can be missed (one cell could miss it too).
   std::vector<ShadowQuery>& queries = cache.data->queries;
   queries.assign(cells, ShadowQuery{});
+  // With a lens and textures, each cell's plane and uv map, for the per-pixel texture variance.
+  std::vector<CellTexel> cell_texels(lens && !scene.textures.empty() ? cells : 0);
   arena.execute([&] {
     tbb::parallel_for(0, cy_n, [&](int cy) {
       set_ftz_daz();
@@ -608,6 +639,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         cp.hit = true;
         cp.depth = std::max(view_depth(camera, p), 1e-30f);
         cp.cos_view = std::max(std::abs(glm::dot(ns, dir)), 1e-3f);
+        cp.normal = ns;
         cp.curvature = mesh_curvature(mesh, tri);
         glm::vec3 base = mat.base_color;
         float metallic = mat.metallic, roughness = mat.roughness;
@@ -615,6 +647,11 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         // material reads (base colour, metallic-roughness, normal, emission).
         if (!cache.data->textures.empty()) {
           const float footprint_m = float(grid) * cp.depth / ppr / cp.cos_view;  // metres on the surface
+          // The lens's rays through the point's pixel cross the surface within a disk of
+          // diameter A |1 - z / z_f| (metres across the ray), stretched by 1 / cos on it.
+          const float blur_m = aperture * std::abs(1.0f - cp.depth / z_f) / cp.cos_view;
+          int lens_texture = -1;
+          float lens_tpm = 0.0f;
           for (int tex : {mat.base_color_texture, mat.metallic_roughness_texture, mat.normal_texture, mat.emissive_texture}) {
             if (tex < 0) continue;
             const float tpm = texels_per_metre(mesh, tri, scene.textures[size_t(tex)]);
@@ -623,7 +660,34 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             const float footprint_texels = std::max(footprint_m * tpm, 1.0f);
             cp.texture_bandwidth = std::max(cp.texture_bandwidth, local_texture_bandwidth(tb, uv, footprint_texels) * tpm);
             cp.texture_contrast = std::max(cp.texture_contrast, local_texture_contrast(tb, uv, footprint_texels));
+            if (lens) {
+              const float v = texture_variance_over(tb, uv, blur_m * tpm);
+              if (lens_texture < 0 || v > cp.texture_lens_variance) {
+                cp.texture_lens_variance = v;
+                lens_texture = tex;
+                lens_tpm = tpm;
+              }
+            }
             add_texture_octaves(tb, uv, tpm, cp.octave_energy, cp.octave_top);
+          }
+          if (lens_texture >= 0 && !mesh.uvs.empty()) {
+            // The plane's uv map: the dual basis of the edges turns uv differences into gradients.
+            const glm::vec3 e1 = mesh.positions[tri.y] - mesh.positions[tri.x], e2 = mesh.positions[tri.z] - mesh.positions[tri.x];
+            const glm::vec3 nn = glm::cross(e1, e2);
+            const float n2 = glm::dot(nn, nn);
+            if (n2 > 0.0f && std::isfinite(n2)) {
+              const glm::vec3 b1 = glm::cross(e2, nn) / n2, b2 = glm::cross(nn, e1) / n2;
+              const glm::vec2 d1 = mesh.uvs[tri.y] - mesh.uvs[tri.x], d2 = mesh.uvs[tri.z] - mesh.uvs[tri.x];
+              CellTexel& ct = cell_texels[c];
+              ct.texture = lens_texture;
+              ct.texels_per_metre = lens_tpm;
+              ct.inv_cos = 1.0f / cp.cos_view;
+              ct.p = p;
+              ct.n = nn / std::sqrt(n2);
+              ct.uv = uv;
+              ct.grad_u = d1.x * b1 + d2.x * b2;
+              ct.grad_v = d1.y * b1 + d2.y * b2;
+            }
           }
           if (mat.base_color_texture >= 0) base *= glm::vec3(eval_texture(scene.textures[size_t(mat.base_color_texture)], uv));
           if (mat.metallic_roughness_texture >= 0) {
@@ -754,7 +818,15 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   const ApertureTable aperture_table(make_aperture_spectrum(aperture, camera.blades, camera.blade_rotation));
   const EdgeTable edge_table(aperture_table, aperture);
   const UniformTable uniform_table(aperture_table, aperture);
-  std::vector<float> cell_xi(cells, 0.0f), cell_var(cells, 0.0f);
+  std::vector<float> cell_xi(cells, 0.0f), cell_var(cells, 0.0f), cell_occ_var(cells, 0.0f), cell_tex_var(lens ? cells : 0, 0.0f);
+  // Per cell and light with a shadow edge there (lens only): its contrast squared (relative, as
+  // the spectra's) and the penumbra's width in pixels (0 for a point light). The splat places
+  // the edge between the cells that disagree.
+  struct CellShadow {
+    float contrast2[kMaxLightPoints] = {};
+    float penumbra_px[kMaxLightPoints] = {};
+  };
+  std::vector<CellShadow> cell_shadow(lens ? cells : 0);
   // Per cell and occluder (nearest, widest): the relative contrast squared D of the blocker
   // against the cell's surface; a pixel whose lens sees a fraction f of it has variance
   // D f (1 - f). At least 0.04: a silhouette against a like background still has texture and
@@ -800,16 +872,22 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         }
         if (cp.specular_share > 0.0f && omega_spec > kDiffuseAngularBandwidth)
           comps[nc++] = {2, cp.specular_share * cp.specular_share * std::min(0.1f / cp.alpha, 10.0f) * rel, omega_spec, 0.0f};
-        // Shadow edges: a light whose visibility differs from a neighbouring cell's.
+        // Shadow edges: a light whose visibility differs from a neighbouring cell's on the same
+        // surface, both facing the light. Across a depth step, or where one side turns away from
+        // the light, the difference is the geometry's, not a shadow on this surface: before,
+        // every cube's silhouette on the floor counted as a shadow edge of full contrast.
         int shadow_edges = 0;
         for (int j = 0; j < n_lights; ++j) {
           const uint8_t bit = uint8_t(1u << j);
+          if (!(queries[c].wanted & bit)) continue;
           bool edge = false;
           for (const auto& [dx, dy] : {std::pair{-1, 0}, std::pair{1, 0}, std::pair{0, -1}, std::pair{0, 1}}) {
             const int nx = cx + dx, ny = cy + dy;
             if (nx < 0 || ny < 0 || nx >= cx_n || ny >= cy_n) continue;
-            const CellPoint& q = points[size_t(ny) * cx_n + nx];
-            if (q.hit && ((q.visible ^ cp.visible) & bit)) edge = true;
+            const size_t n = size_t(ny) * cx_n + nx;
+            const CellPoint& q = points[n];
+            if (q.hit && (queries[n].wanted & bit) && std::abs(q.depth - z) <= kDepthJump * z && ((q.visible ^ cp.visible) & bit))
+              edge = true;
           }
           if (!edge) continue;
           const float contrast = std::max(cp.light_contrib[j], cp.radiance) / std::sqrt(norm);
@@ -820,6 +898,10 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           if (lp.size > 0.0f && t > 0.0f && d_light > t) {
             const float penumbra = lp.size * t / (d_light - t);  // metres on the surface
             bound = std::min(nu_max, 1.0f / std::max(penumbra, 1e-9f));
+          }
+          if (lens) {
+            cell_shadow[c].contrast2[j] = contrast * contrast;
+            cell_shadow[c].penumbra_px[j] = bound < nu_max ? ppr * cp.cos_view / (bound * z) : 0.0f;
           }
           if (shadow_edges < 3) {
             comps[nc++] = {3, contrast * contrast, bound, 0.0f};
@@ -861,7 +943,16 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         // parts (shading, specular lobe) the lens's angle: u = omega_a (2 kappa (1 - z / z_f) /
         // cos - 1 / z_f), curvature turning directions into positions. The small angular term of
         // a spatial sample is left out.
+        // Texture (kinds 1 and 6, which serve the bandwidth): its variance over the blur's
+        // footprint, read off the pyramid, rather than the octaves' energies at P.
         float cell_variance = 0.0f;
+        if (lens) {
+          // The texture's share is kept apart: the splat reads it again per pixel where it can.
+          cell_tex_var[c] = cp.texture_lens_variance * rel;
+          if (!cell_texels.empty()) cell_texels[c].rel = rel;
+        }
+        // The occluders' share, kept apart: it belongs only to the pixels within their reach.
+        float occluder_variance = 0.0f;
         const float defocus = (1.0f - z / z_f) / cp.cos_view;
         const float angular_u = 2.0f * cp.curvature * defocus - 1.0f / z_f;
         if (lens)
@@ -871,16 +962,9 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
               cell_variance += e.energy * uniform_table.removed(0.0f, kDiffuseAngularBandwidth * angular_u);
             } else if (e.kind == 2) {
               cell_variance += e.energy * uniform_table.removed(0.0f, e.bound * angular_u);
-            } else if (e.kind == 1) {
-              cell_variance += e.energy * uniform_table.removed(0.5f * e.bound * defocus, e.bound * defocus);
-            } else if (e.kind == 6) {
-              cell_variance += e.energy * uniform_table.removed(0.0f, e.bound * defocus);
-            } else if (e.kind == 3) {
-              const float cell_m = float(grid) * z / ppr / cp.cos_view;  // metres on the surface
-              cell_variance += e.energy * edge_table.removed(0.6f / cell_m, e.bound, (1.0f - z / z_f) / cp.cos_view);
             } else if (e.kind == 4 || e.kind == 5) {
               const float cell_m = float(grid) * e.depth / ppr;  // metres across the ray at the occluder
-              cell_variance += e.energy * edge_table.removed(0.6f / cell_m, e.bound, 1.0f - e.depth / z_f);
+              occluder_variance += e.energy * edge_table.removed(0.6f / cell_m, e.bound, 1.0f - e.depth / z_f);
             }
           }
         if (!(total_energy > 0.0f) || !std::isfinite(total_energy)) continue;
@@ -976,6 +1060,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         }
         cell_xi[c] = xi;
         cell_var[c] = lens ? cell_variance : 0.0f;
+        cell_occ_var[c] = lens ? occluder_variance : 0.0f;
       }
     });
   });
@@ -996,7 +1081,10 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   const double fov_h = 2.0 * std::atan(double(camera.tan_half_x)), fov_v = 2.0 * std::atan(double(camera.tan_half_y));
   std::vector<float> cell_bw(cells), cell_rho(cells);
   struct CellSplat {
-    float variance, depth, inv_tolerance;
+    float variance, texture_variance, depth, inv_tolerance;
+    float radiance;
+    glm::vec3 normal;
+    uint8_t visible;
   };
   std::vector<CellSplat> cell_splat(cells);
   arena.execute([&] {
@@ -1014,10 +1102,25 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         cell_bw[c] = xi / ppr;
         cell_rho[c] = float(std::clamp(rho, double(rho_min), double(n_s_max)));
         const float depth = points[c].hit ? points[c].depth : kMissDepth;
-        cell_splat[c] = {cell_var[c], depth, 1.0f / (kDepthJump * depth)};
+        cell_splat[c] = {cell_var[c], lens ? cell_tex_var[c] : 0.0f, depth, 1.0f / (kDepthJump * depth),
+                         points[c].radiance, points[c].normal, points[c].visible};
       }
     });
   });
+  // The variance over the lens of a unit step between the cells around a pixel, the step placed
+  // d pixels away by the blend of the cells and seen through a blur of radius r: a step at
+  // distance d' covers the fraction f of the blur's disk, with f (1 - f) ~ (1 - (d'/r)^2)^1.5 / 4.
+  // The blend places the step only to within half a cell; the profile widens by a tenth of a
+  // cell, keeping its area, so that an in-focus pixel that happens to sit on the estimated place
+  // does not take a step's whole variance (widening by the whole half cell ranked worse on the
+  // kitchen: Spearman 0.80 against 0.83; docs/method.md). 0 in focus.
+  const auto step_variance = [&](float d, float r) {
+    if (!(r > 0.0f)) return 0.0f;
+    const float r_e = r + 0.1f * float(grid);
+    if (d >= r_e) return 0.0f;
+    const float s = 1.0f - (d / r_e) * (d / r_e);
+    return 0.25f * (r / r_e) * s * std::sqrt(s);
+  };
   std::vector<double> row_samples(size_t(h), 0.0), row_rays(size_t(h), 0.0);
   const float inv_grid = 1.0f / float(grid);
   // Per column: its cell, the cells whose centres bracket it and the bilinear weight.
@@ -1039,6 +1142,8 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
       const int cy0 = std::clamp(int(std::floor(fy)), 0, cy_n - 1), cy1 = std::min(cy0 + 1, cy_n - 1);
       const float ty = std::clamp(fy - float(cy0), 0.0f, 1.0f);
       const float* zrow = &maps.depth.pixels[size_t(y) * w];
+      const float* coc_row = &maps.coc.pixels[size_t(y) * w];
+      const float fy_film = (1.0f - 2.0f * (float(y) + 0.5f) / float(h)) * camera.tan_half_y;
       float* bw = &maps.bandwidth.pixels[size_t(y) * w];
       float* de = &maps.density.pixels[size_t(y) * w];
       float* va = &maps.lens_variance.pixels[size_t(y) * w];
@@ -1063,17 +1168,106 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           // what either saw, the rule of the bandwidth. If none sees it (a feature thinner than a
           // cell), the bilinear mean weighted by depth similarity, which favours the nearest in
           // depth.
-          float best = -1.0f, sum_w = 0.0f, sum_v = 0.0f;
+          float best = -1.0f, sum_w = 0.0f, sum_v = 0.0f, sum_t = 0.0f, same_w[4];
+          uint8_t lit_any = 0, lit_all = 0xff;
           for (int i = 0; i < 4; ++i) {
             const CellSplat& cs = cell_splat[q[i]];
             const float dz = (cs.depth - z) * cs.inv_tolerance;
             const float similar = std::max(0.0f, 1.0f - dz * dz);
-            if (similar > 0.0f) best = std::max(best, cs.variance);
+            same_w[i] = bilinear[i] * similar;
+            if (similar > 0.0f) {
+              best = std::max(best, cs.variance);
+              lit_any |= cs.visible;
+              lit_all &= cs.visible;
+            }
             const float wi = bilinear[i] * similar + 1e-6f;
             sum_w += wi;
             sum_v += wi * cs.variance;
+            sum_t += wi * cs.texture_variance;
           }
-          var = best >= 0.0f ? best : sum_v / sum_w;
+          var = sum_v / sum_w;
+          float texture_var = sum_t / sum_w;  // the cells' own, where the pixel's cannot be read
+          // The texture as this pixel's own lens sees it: the pixel's ray meets the plane of
+          // the cell around it whose plane it lies on (the depth there is the pixel's own, within
+          // 1%: a cell on the other face of a crease is no guide), which gives its uv, and the
+          // blur there its window.
+          if (!cell_texels.empty()) {
+            const float fx = (2.0f * (float(x) + 0.5f) / float(w) - 1.0f) * camera.tan_half_x;
+            // Not normalised: its camera-space z is -1, so the ray's t is the view depth.
+            const glm::vec3 dir = camera.rotation * glm::vec3(fx, fy_film, -1.0f);
+            int pick = -1;
+            float pick_t = 0.0f, pick_error = 0.01f * z;
+            for (int i = 0; i < 4; ++i) {
+              const CellTexel& ct = cell_texels[q[i]];
+              if (ct.texture < 0) continue;
+              const float denom = glm::dot(dir, ct.n);
+              if (!(std::abs(denom) > 1e-12f)) continue;
+              const float t = glm::dot(ct.p - camera.origin, ct.n) / denom;
+              if (std::abs(t - z) <= pick_error) {
+                pick = i;
+                pick_t = t;
+                pick_error = std::abs(t - z);
+              }
+            }
+            if (pick >= 0) {
+              const CellTexel& ct = cell_texels[q[pick]];
+              const float blur_texels = aperture * std::abs(1.0f - z / z_f) * ct.inv_cos * ct.texels_per_metre;
+              texture_var = 0.0f;  // in focus, or unlit
+              if (blur_texels > 1e-3f && ct.rel > 0.0f) {
+                const glm::vec3 d = camera.origin + pick_t * dir - ct.p;
+                const glm::vec2 uv = ct.uv + glm::vec2(glm::dot(ct.grad_u, d), glm::dot(ct.grad_v, d));
+                if (std::isfinite(uv.x) && std::isfinite(uv.y))
+                  texture_var = ct.rel * texture_variance_over(cache.data->textures[size_t(ct.texture)], uv, blur_texels);
+              }
+            }
+          }
+          var += texture_var;
+
+          // Creases: where the cells around the pixel lie on one surface but face different ways
+          // (a cube's edge), the shading steps between them as a shadow edge does, from the
+          // least to the most radiant, placed where the blend of their radiance crosses the middle.
+          if (best >= 0.0f) {
+            float l_min = 3e38f, l_max = -3e38f, l_sum = 0.0f, total = 0.0f;
+            bool crease = false;
+            for (int i = 0; i < 4; ++i) {
+              if (!(same_w[i] > 0.0f)) continue;
+              const CellSplat& cs = cell_splat[q[i]];
+              for (int k = 0; k < i; ++k)
+                if (same_w[k] > 0.0f && glm::dot(cs.normal, cell_splat[q[k]].normal) < kCreaseCos) crease = true;
+              l_min = std::min(l_min, cs.radiance);
+              l_max = std::max(l_max, cs.radiance);
+              l_sum += same_w[i] * cs.radiance;
+              total += same_w[i];
+            }
+            if (crease && total > 0.0f && l_max > l_min) {
+              const float blend = l_sum / total;
+              const float d = std::abs((blend - l_min) / (l_max - l_min) - 0.5f) * float(grid);
+              var += (l_max - l_min) * (l_max - l_min) / (blend * blend + 0.01f) * step_variance(d, 0.5f * coc_row[x]);
+            }
+          }
+          // Shadow edges: one passes between the cells around the pixel (on its surface) only
+          // where they disagree on a light, at about where the bilinear blend of their
+          // visibility crosses 1/2 (step_variance), and a penumbra of width p wider than the
+          // blur's radius r leaves (r / p)^2 of its variance. In focus the lens sees one point.
+          if (lit_any != lit_all && best >= 0.0f) {
+            const float r = 0.5f * coc_row[x];
+            for (int j = 0; j < n_lights && r > 0.0f; ++j) {
+              const uint8_t bit = uint8_t(1u << j);
+              if (!((lit_any ^ lit_all) & bit)) continue;
+              float lit = 0.0f, total = 0.0f, c2 = 0.0f, penumbra = 0.0f;
+              for (int i = 0; i < 4; ++i) {
+                if (!(same_w[i] > 0.0f)) continue;
+                total += same_w[i];
+                if (cell_splat[q[i]].visible & bit) lit += same_w[i];
+                c2 = std::max(c2, cell_shadow[q[i]].contrast2[j]);
+                penumbra = std::max(penumbra, cell_shadow[q[i]].penumbra_px[j]);
+              }
+              if (!(total > 0.0f) || !(c2 > 0.0f)) continue;
+              const float d = std::abs(lit / total - 0.5f) * float(grid);
+              const float soft = penumbra > r ? (r / penumbra) * (r / penumbra) : 1.0f;
+              var += c2 * step_variance(d, r) * soft;
+            }
+          }
           // Occluders: a blurred edge at distance d covers, of the pixel's disk of rays at the
           // occluder's depth (radius r = coc / 2), the fraction f of a circular segment; the
           // variance over the lens is D f (1 - f), with f (1 - f) ~ (1 - (d/r)^2)^1.5 / 4.
@@ -1085,10 +1279,15 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
               const OccluderRef& o = *refs[i];
               if (o.source_cell < 0) continue;
               const float r = std::max(o.radius, 0.5f);
-              const float rho2 = ((px - o.x) * (px - o.x) + (py - o.y) * (py - o.y)) / (r * r);
+              // The distance to the edge's line where its direction is known (the edge runs
+              // half a pixel past the blocker's edge pixels), else to its place.
+              const float ex = px - o.x, ey = py - o.y;
+              const float along = ex * o.normal_x + ey * o.normal_y - 0.5f;
+              const bool line = o.normal_x != 0.0f || o.normal_y != 0.0f;
+              const float rho2 = (line ? along * along : ex * ex + ey * ey) / (r * r);
               if (rho2 >= 1.0f) continue;
               const float s = 1.0f - rho2;
-              occ_var = std::max(occ_var, 0.25f * cell_occ_contrast[c][size_t(i)] * s * std::sqrt(s));
+              occ_var = std::max(occ_var, std::max(0.25f * cell_occ_contrast[c][size_t(i)], cell_occ_var[c]) * s * std::sqrt(s));
             }
             var += occ_var;
           }
@@ -1113,6 +1312,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   // scratch, freed before, is smaller than its output).
   auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
   maps.transient_bytes = bytes(cell_rays) + bytes(points) + bytes(queries) + bytes(cell_xi) + bytes(cell_var) +
+                         bytes(cell_occ_var) + bytes(cell_tex_var) + bytes(cell_shadow) + bytes(cell_texels) +
                          bytes(cell_occ_contrast) + bytes(cell_bw) + bytes(cell_rho) + bytes(cell_splat) + bytes(columns) +
                          bytes(row_samples) + bytes(row_rays) + bytes(occ.count) + bytes(occ.widest) + bytes(occ.sharpest) +
                          bytes(occ.nearest);

@@ -351,6 +351,56 @@ void trace_camera_samples(const SceneContext& context, const Camera& camera, con
   }
 }
 
+glm::vec3 trace_direct_light(const SceneContext& context, const Ray& ray, std::span<const glm::vec3> area_numbers,
+                             RayCounts& rays) {
+  if (!context.shading || context.shading->meshes.size() != context.scene->meshes.size())
+    throw std::invalid_argument("trace_direct_light: SceneContext not built by make_scene_context");
+  const Scene& scene = *context.scene;
+  const LightSet& lights = context.lights;
+  const RayTracer& tracer = *context.tracer;
+  ++rays.camera;
+  const Hit hit = tracer.intersect(ray.origin, ray.direction, ray.tmin);
+  if (!hit.valid()) return lights.has_environment() ? lights.environment : glm::vec3(0.0f);
+  const MeshShading& ms = context.shading->meshes[hit.mesh];
+  const glm::vec3 wo = -ray.direction;
+  const SurfacePoint sp = make_surface_point(ms, hit, ray.direction);
+  glm::vec3 radiance(0.0f);
+  // prev_bsdf_pdf = 0: the emission seen directly takes its full weight.
+  add_emission(context, ms, hit, wo, glm::vec3(1.0f), 0.0f, [&] { return sp.uv; }, radiance);
+  if (lights.empty()) return radiance;
+  const Bsdf bsdf = eval_material(ms, sp.uv);
+  const auto add_light = [&](const LightSample& ls, float weight) {
+    if (!(ls.pdf > 0.0f) || glm::dot(ls.wi, sp.ng) <= 0.0f) return;
+    const glm::vec3 f = eval_bsdf(bsdf, sp.frame, wo, ls.wi).f_cos;
+    if (!(f.x > 0.0f || f.y > 0.0f || f.z > 0.0f)) return;
+    ++rays.shadow;
+    const float tmax = ls.distance >= kInfinity ? kInfinity : ls.distance * (1.0f - 1e-4f);
+    if (tracer.occluded(offset_ray_origin(sp.p, sp.ng, ls.wi, tracer.min_offset()), ls.wi, 0.0f, tmax)) return;
+    const glm::vec3 c = f * ls.radiance * (weight / ls.pdf);
+    if (finite(c)) radiance += c;
+  };
+  // Punctual lights: sample_light picks light i for u_select in [cdf[i] - pmf[i], cdf[i]); its
+  // pdf is pmf[i], which the weight undoes.
+  const size_t n_punctual = lights.punctual.size();
+  for (size_t i = 0; i < n_punctual; ++i) {
+    const float pmf = lights.pmf[i];
+    if (pmf > 0.0f) add_light(sample_light(lights, scene, sp.p, lights.cdf[i] - 0.5f * pmf, glm::vec2(0.5f)), pmf);
+  }
+  // The rest of the distribution (emitters, environment), by the numbers given: u_select in
+  // [cdf of the last punctual light, 1) picks within it with probability pmf / rest, so each
+  // sample is weighted by rest / count.
+  const float punctual_mass = n_punctual > 0 ? lights.cdf[n_punctual - 1] : 0.0f;
+  const float rest = 1.0f - punctual_mass;
+  if (rest > 1e-6f && !area_numbers.empty()) {
+    const float weight = rest / float(area_numbers.size());
+    for (const glm::vec3& u : area_numbers) {
+      const float u_select = std::min(punctual_mass + u.x * rest, std::nextafter(1.0f, 0.0f));
+      add_light(sample_light(lights, scene, sp.p, u_select, glm::vec2(u.y, u.z)), weight);
+    }
+  }
+  return finite(radiance) ? radiance : glm::vec3(0.0f);
+}
+
 RadianceEstimate estimate_radiance(const SceneContext& context, const Camera& camera, const TraceSettings& settings,
                                    std::span<const CameraSample> samples, uint64_t rng_key, uint32_t first_index) {
   if (!context.shading || context.shading->meshes.size() != context.scene->meshes.size())

@@ -96,6 +96,16 @@ struct PathRadiance {
 void trace_camera_samples(const SceneContext& context, const Camera& camera, const TraceSettings& settings,
                           std::span<const KeyedCameraSample> samples, std::span<PathRadiance> out, RayCounts& rays);
 
+// The direct light along one camera ray, with little noise, for measurements of the radiance
+// field itself (the lens variance of `fdof validate`): the emission seen at the first hit plus
+// next-event estimation of every light there, without BSDF sampling: each punctual light once,
+// exactly, and the emitters and environment by one light sample per entry of `area_numbers`
+// (u_select, u.x, u.y in [0, 1)), drawn within their share of the light distribution. Passing
+// the same stratified numbers for every ray of a pixel makes the noise common to all of them.
+// Unbiased for the direct light of any non-delta BSDF, as the path tracer with bounces = 0.
+glm::vec3 trace_direct_light(const SceneContext& context, const Ray& ray, std::span<const glm::vec3> area_numbers,
+                             RayCounts& rays);
+
 // Depth written where a pixel's ray escapes the scene: finite, larger than any scene depth.
 constexpr float kMissDepth = 3.0e38f;
 

@@ -34,7 +34,7 @@ OcclusionGrid find_occluders(const Image& depth, const Camera& camera, int grid,
         const size_t c = size_t(cy) * out.cells_x + cx;
         OccluderRef wide, sharp;
         sharp.radius = 3e38f;
-        float far = 0.0f, sum_x = 0.0f, sum_y = 0.0f;
+        float far = 0.0f, sum_x = 0.0f, sum_y = 0.0f, dir_x = 0.0f, dir_y = 0.0f;
         int edges = 0;
         for (int y = cy * grid; y < std::min(h, (cy + 1) * grid); ++y) {
           const float* row = &depth.pixels[size_t(y) * size_t(w)];
@@ -45,9 +45,11 @@ OcclusionGrid find_occluders(const Image& depth, const Camera& camera, int grid,
             far = std::max(far, z);
             if (z >= kMissDepth) continue;
             const float threshold = z * (1.0f + kDepthJump);
-            const bool edge = (x > 0 && row[x - 1] > threshold) || (x + 1 < w && row[x + 1] > threshold) ||
-                              (up && up[x] > threshold) || (down && down[x] > threshold);
-            if (!edge) continue;
+            const bool left = x > 0 && row[x - 1] > threshold, right = x + 1 < w && row[x + 1] > threshold;
+            const bool above = up && up[x] > threshold, below = down && down[x] > threshold;
+            if (!(left || right || above || below)) continue;
+            dir_x += float(right) - float(left);
+            dir_y += float(below) - float(above);
             sum_x += float(x) + 0.5f;
             sum_y += float(y) + 0.5f;
             ++edges;
@@ -60,6 +62,11 @@ OcclusionGrid find_occluders(const Image& depth, const Camera& camera, int grid,
         if (edges > 0) {
           wide.x = sharp.x = sum_x / float(edges);
           wide.y = sharp.y = sum_y / float(edges);
+          const float len = std::sqrt(dir_x * dir_x + dir_y * dir_y);
+          if (len > 0.0f) {
+            wide.normal_x = sharp.normal_x = dir_x / len;
+            wide.normal_y = sharp.normal_y = dir_y / len;
+          }
         }
         src_wide[c] = wide;
         src_sharp[c] = sharp.source_cell >= 0 ? sharp : OccluderRef{};

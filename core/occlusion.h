@@ -17,6 +17,9 @@ struct OccluderRef {
   float radius = 0.0f;  // its circle-of-confusion radius, pixels
   int source_cell = -1; // grid cell that holds the discontinuity
   float x = 0.0f, y = 0.0f;  // where the discontinuity lies: the mean of its cell's edge pixel centres, pixels
+  // Unit normal of the edge in the image, pointing from the blocker to what lies behind it (the
+  // mean direction to the far neighbours of the cell's edge pixels); 0 if they cancel out.
+  float normal_x = 0.0f, normal_y = 0.0f;
 };
 
 struct OcclusionGrid {

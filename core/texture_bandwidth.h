@@ -65,6 +65,15 @@ float local_texture_bandwidth(const TextureBandwidth& bw, glm::vec2 uv, float fo
 // (a region of at least 2x2 texels), divided by max(mean, 0) + 1e-4. 0 for 1x1 textures.
 float local_texture_contrast(const TextureBandwidth& bw, glm::vec2 uv, float footprint_texels);
 
+// Relative variance of the luminance over a square window of side `window_texels` level-0
+// texels centred on uv (repeat wrap): (E[l^2] - E[l]^2) / (E[l]^2 + 1e-8) over the window,
+// what a defocused lens sees of the texture. Read from the level whose texels are 1/4 to 1/2 of
+// the window (at least level 1), each texel weighted by its overlap with the window and bringing
+// its own block's variance, so that a window inside a flat patch reads 0 even next to an edge
+// (the aligned blocks of local_texture_contrast see up to four windows around uv). Windows
+// below two texels read as two; 0 for textures smaller than 2x2 or a window that is not positive.
+float local_texture_variance(const TextureBandwidth& bw, glm::vec2 uv, float window_texels);
+
 // The bandwidth assigned to level l's detail: 0.5 / 2^l cycles per level-0 texel.
 float detail_level_bandwidth(int level);
 

@@ -487,5 +487,53 @@ TEST(TextureBandwidth, BuildTime2048) {
   EXPECT_EQ(local_texture_bandwidth(bw, {0.5f, 0.5f}, 1.0f), 0.5f);
 }
 
+// The window variance a defocused lens sees: exact where the window's edges fall on the level's
+// texel boundaries, 0 inside a flat patch next to an edge, the analytic two-colour variance
+// across an edge.
+TEST(TextureBandwidth, WindowVarianceOfChecker) {
+  // Squares of 8 texels, values 0.2 and 1.0.
+  const TextureBandwidth bw = make_texture_bandwidth(
+      make_texture(64, 64, [](int x, int y) { return ((x / 8 + y / 8) % 2) ? 1.0f : 0.2f; }));
+  // Centred in a square, a window of 4 texels sees one colour.
+  EXPECT_FLOAT_EQ(local_texture_variance(bw, glm::vec2(4.0f / 64.0f, 4.0f / 64.0f), 4.0f), 0.0f);
+  // Centred on the edge at x = 8 (and inside a row of squares), a window of 8 is half and half:
+  // variance (0.8 / 2)^2 about the mean 0.6.
+  EXPECT_NEAR(local_texture_variance(bw, glm::vec2(8.0f / 64.0f, 4.0f / 64.0f), 8.0f), 0.16 / 0.36, 1e-5);
+  // A window of two squares centred on a corner holds two squares of each colour.
+  EXPECT_NEAR(local_texture_variance(bw, glm::vec2(8.0f / 64.0f, 8.0f / 64.0f), 16.0f), 0.16 / 0.36, 1e-5);
+  // A non-positive window reads 0.
+  EXPECT_EQ(local_texture_variance(bw, glm::vec2(0.1f), 0.0f), 0.0f);
+  EXPECT_EQ(local_texture_variance(bw, glm::vec2(0.1f), -3.0f), 0.0f);
+}
+
+TEST(TextureBandwidth, WindowVarianceMatchesBruteForceOnAlignedWindows) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> value(0.05f, 1.0f);
+  std::vector<float> texels(128 * 64);
+  for (float& t : texels) t = value(rng);
+  const TextureBandwidth bw = make_texture_bandwidth(make_texture(128, 64, [&](int x, int y) { return texels[size_t(y) * 128 + x]; }));
+  for (const float window : {4.0f, 8.0f, 16.0f}) {
+    // The level read has texels of half a power-of-two window, so windows centred on multiples
+    // of that are unions of whole texels: exact.
+    const int step = int(window) / 2;
+    for (int trial = 0; trial < 40; ++trial) {
+      const int cx = step * int(rng() % (128 / step)), cy = step * int(rng() % (64 / step));
+      const int h = int(window) / 2;
+      double sum = 0.0, sum2 = 0.0;
+      for (int y = cy - h; y < cy + h; ++y)
+        for (int x = cx - h; x < cx + h; ++x) {
+          const double t = texels[size_t((y + 64) % 64) * 128 + size_t((x + 128) % 128)];
+          sum += t;
+          sum2 += t * t;
+        }
+      const double n = double(window) * double(window), mean = sum / n;
+      const double expected = (sum2 / n - mean * mean) / (mean * mean + 1e-8);
+      EXPECT_NEAR(local_texture_variance(bw, glm::vec2(float(cx) / 128.0f, float(cy) / 64.0f), window), expected,
+                  1e-4 * expected + 1e-6)
+          << "window " << window << " at " << cx << "," << cy;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace fdof

@@ -422,6 +422,15 @@ LensPixel measure_lens_pixel(const SceneContext& context, const Camera& camera, 
   const size_t n = lens.size();
   double total = 0.0, pooled_m2 = 0.0;
   size_t pooled_dof = 0;
+  // The stratified light samples of LensRandom::direct, the same for every lens point.
+  std::array<glm::vec3, kDirectLightSamples> light_numbers;
+  if (random == LensRandom::direct) {
+    const uint64_t key = hash_keys(rng_key, 0xd14ec7ULL);
+    const uint32_t s0 = sobol_dimension_seed(0, key), s1 = sobol_dimension_seed(1, key), s2 = sobol_dimension_seed(2, key);
+    for (int k = 0; k < kDirectLightSamples; ++k)
+      light_numbers[size_t(k)] = glm::vec3(sobol_owen_seeded(uint32_t(k), 0, s0), sobol_owen_seeded(uint32_t(k), 1, s1),
+                                           sobol_owen_seeded(uint32_t(k), 2, s2));
+  }
   for (int s = 0; s < streams; ++s) {
     const size_t begin = n * size_t(s) / size_t(streams), end = n * size_t(s + 1) / size_t(streams);
     const uint64_t stream_key = hash_keys(rng_key, uint64_t(s), 0xc0117a0ULL);
@@ -433,13 +442,18 @@ LensPixel measure_lens_pixel(const SceneContext& context, const Camera& camera, 
       // Common: every lens sample of the stream replays the same path random numbers (key
       // (stream_key, 0)), so light sampling and bounces are the same across the lens.
       const CameraSample sample{film_pixels, lens[i]};
-      const RadianceEstimate est =
-          random == LensRandom::common
-              ? estimate_radiance(context, camera, settings, std::span<const CameraSample>(&sample, 1), stream_key, 0)
-              : estimate_radiance(context, camera, settings, std::span<const CameraSample>(&sample, 1), rng_key,
-                                  uint32_t(i));
-      out.rays += est.rays;
-      const double l = luminance(est.mean);
+      double l = 0.0;
+      if (random == LensRandom::direct) {
+        l = luminance(trace_direct_light(context, generate_camera_ray(camera, sample.film, sample.lens), light_numbers, out.rays));
+      } else {
+        const RadianceEstimate est =
+            random == LensRandom::common
+                ? estimate_radiance(context, camera, settings, std::span<const CameraSample>(&sample, 1), stream_key, 0)
+                : estimate_radiance(context, camera, settings, std::span<const CameraSample>(&sample, 1), rng_key,
+                                    uint32_t(i));
+        out.rays += est.rays;
+        l = luminance(est.mean);
+      }
       ++count;
       const double delta = l - mean;
       mean += delta / count;

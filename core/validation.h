@@ -137,7 +137,14 @@ enum class LensRandom {
   // Each lens sample its own stream (rng_key, index): the variance includes the path
   // tracer's noise, as the paper's measurement over "the rays converging to each pixel".
   independent,
+  // Direct light only (the bounces are ignored): trace_direct_light at every lens point, each
+  // punctual light exactly and the emitters by kDirectLightSamples stratified samples common to
+  // the pixel's lens points. What remains of the noise is only how those samples' error changes
+  // with the shading point; with `common`, one light choice per stream decides a stream's whole
+  // variance (a pixel lit by a light of small selection probability measured 0 in most streams).
+  direct,
 };
+constexpr int kDirectLightSamples = 16;
 
 // Luminance of one path per lens point, all through film point `film_pixels` (continuous pixel
 // coordinates; a pixel centre is x + 0.5). The lens points are split into `streams`
@@ -167,7 +174,7 @@ bool occlusion_truth(const SceneContext& context, const Camera& camera, glm::vec
 struct LensMeasureParams {
   int samples = 256;         // lens samples per pixel (all of them for the occlusion truth)
   int streams = 4;           // independent path streams the samples are split over
-  LensRandom random = LensRandom::common;
+  LensRandom random = LensRandom::direct;
   uint64_t seed = 0;         // per-pixel seeds: lens_pixel_seed(seed, x, y)
   int threads = 0;           // 0 = all cores
 };

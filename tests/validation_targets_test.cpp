@@ -1,9 +1,7 @@
 // The analysis against measurement on small renders of the built-in scenes and HelmetRow
-// (`fdof validate`, the paper's Figs. 6 and 7 plus occlusion). The thresholds are the issue's;
-// where the analysis does not meet one (the lens-variance rank correlation on cubes, snooker and
-// kitchen), the test asserts the measured level less a small margin, so that a regression shows,
-// instead of a target it would fail (see docs/method.md: on those scenes the measurement's own
-// noise caps the correlation near or below the target).
+// (`fdof validate`, the paper's Figs. 6 and 7 plus occlusion), with the issue's thresholds on
+// every scene: bandwidth conservative at 90% of interior pixels with a median ratio of at most
+// 3, lens-variance Spearman at least 0.7, occlusion recall at least 0.95.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -32,7 +30,6 @@ nlohmann::json validate(const std::string& scene, const std::string& name) {
 struct Expect {
   const char* name;
   std::string path;
-  double lens_spearman_floor;  // 0.7 (the issue's target) where met; else the measured level less ~0.03
 };
 
 class ValidationTargets : public ::testing::TestWithParam<Expect> {};
@@ -50,15 +47,15 @@ TEST_P(ValidationTargets, MeetTheIssueThresholds) {
   EXPECT_LE(ratio, 3.0);         // but not wasteful
   EXPECT_GE(ratio, 1.0);
   EXPECT_GE(recall, 0.95);
-  EXPECT_GE(spearman, e.lens_spearman_floor);
+  EXPECT_GE(spearman, 0.7);
 }
 
 INSTANTIATE_TEST_SUITE_P(
     Scenes, ValidationTargets,
-    ::testing::Values(Expect{"cubes", std::string(FDOF_SOURCE_DIR) + "/assets/scenes/cubes/cubes.gltf", 0.28},        // measured 0.30
-                      Expect{"snooker", std::string(FDOF_SOURCE_DIR) + "/assets/scenes/snooker/snooker.gltf", 0.61},  // measured 0.64
-                      Expect{"kitchen", std::string(FDOF_SOURCE_DIR) + "/assets/scenes/kitchen/kitchen.gltf", 0.40},  // measured 0.43
-                      Expect{"helmet_row", std::string(FDOF_SHARED_DIR) + "/scenes/damaged-helmet/HelmetRow.gltf", 0.7}),  // met: 0.87
+    ::testing::Values(Expect{"cubes", std::string(FDOF_SOURCE_DIR) + "/assets/scenes/cubes/cubes.gltf"},
+                      Expect{"snooker", std::string(FDOF_SOURCE_DIR) + "/assets/scenes/snooker/snooker.gltf"},
+                      Expect{"kitchen", std::string(FDOF_SOURCE_DIR) + "/assets/scenes/kitchen/kitchen.gltf"},
+                      Expect{"helmet_row", std::string(FDOF_SHARED_DIR) + "/scenes/damaged-helmet/HelmetRow.gltf"}),
     [](const ::testing::TestParamInfo<Expect>& i) { return std::string(i.param.name); });
 
 }  // namespace

@@ -154,7 +154,7 @@ const std::vector<FlagSpec>& validate_flags() {
         {"--reference2", "B.exr", "second reference, rendered with another seed than --reference (independent noise): the bandwidth is measured on their cross spectrum"},
         {"--reference-spp", "N", "samples per pixel of each of the two rendered references (default 512)"},
         {"--lens-samples", "N", "stratified lens samples per pixel centre for the lens variance and occlusion truth, >= 256 (default 256)"},
-        {"--lens-streams", "K", "independent path random streams the lens samples are split over; within a stream every lens sample replays the same path random numbers (default 4)"},
+        {"--lens-streams", "K", "with --bounces > 0: independent path random streams the lens samples are split over; within a stream every lens sample replays the same path random numbers (default 4). Direct light (--bounces 0) needs none: every light is sampled at every lens point"},
         {"--fft-stride", "S", "measure the 64x64 FFT bandwidth every S pixels (default: 1, or the smallest S that keeps it to 262144 windows: 1 up to 640x480)"},
         {"--bounces", "N", "indirect bounces of the reference and lens paths (default 0: direct light, as the paper's figures; match a --reference's)"},
         {"--seed", "S", "seed of the reference, the analysis and the lens samples (default 0)"},
@@ -273,16 +273,21 @@ int run_validate(const std::vector<std::string>& args) {
     warn("the image has no interior pixel (at least 32 pixels from every border): no bandwidth measured");
 
   // 4 and 5. Lens variance and the occlusion truth, from the same lens rays.
-  say(std::to_string(o.lens_samples) + " lens samples per pixel in " + std::to_string(o.lens_streams) +
-      " common-random-number streams");
+  // Direct light is measured with every light at every lens point; paths with bounces need
+  // common random numbers.
+  const bool direct = o.bounces == 0;
+  say(std::to_string(o.lens_samples) + " lens samples per pixel" +
+      (direct ? std::string(", direct light from every light at each (") + std::to_string(kDirectLightSamples) +
+                    " stratified samples of the emitters, common to the pixel)"
+              : std::string(" in ") + std::to_string(o.lens_streams) + " common-random-number streams"));
   t0 = Clock::now();
   LensMaps lens;
   {
     ProgressBar bar(o.quiet, "lens");
     LensMeasureParams lp;
     lp.samples = o.lens_samples;
-    lp.streams = o.lens_streams;
-    lp.random = LensRandom::common;
+    lp.streams = direct ? 1 : o.lens_streams;
+    lp.random = direct ? LensRandom::direct : LensRandom::common;
     lp.seed = o.params.seed;
     lp.threads = o.params.threads;
     lens = measure_lens_maps(*context, camera, TraceSettings{o.bounces}, reference_lum, lp, [&](float f) { bar.update(f); });
@@ -316,6 +321,7 @@ int run_validate(const std::vector<std::string>& args) {
 
   samples["lens_samples_per_pixel"] = lens.samples;
   samples["lens_streams_per_pixel"] = lens.streams;
+  samples["lens_light_samples"] = direct ? kDirectLightSamples : 0;
   samples["lens_paths"] = uint64_t(w) * uint64_t(h) * uint64_t(lens.samples);
   samples["lens_rays"] = rays_json(lens.rays);
   samples["occlusion_rays"] = lens.occlusion_rays;
@@ -359,11 +365,15 @@ int run_validate(const std::vector<std::string>& args) {
       "cross power is below 1e-6 of the mean squared luminance or not above 2 times the sum of |negative bins| (the "
       "noise's symmetric share). Hann leakage puts a pure tone on bin (k, 0) at |(k+1, 1)|/64, about one bin high");
   notes.push_back(
-      "lens variance: pooled sample variance of the path luminance over the lens samples through the pixel centre, with "
-      "common random numbers: the lens samples are split into lens_streams_per_pixel blocks and every sample of a block "
-      "replays the same path random stream, so the light-sampling choices are the same across the lens and the variance "
-      "is the lens variation, not the path tracer's noise; divided by (L^2 + 0.01), L the mean of the two references' "
-      "luminance");
+      direct ? "lens variance: sample variance of the direct light's luminance over the lens samples through the pixel "
+               "centre, each lens sample lit by every punctual light exactly and by the same stratified samples of the "
+               "emitters (see lens_light_samples), so that the variance is that of the radiance over the lens, not the "
+               "light sampler's noise; divided by (L^2 + 0.01), L the mean of the two references' luminance"
+             : "lens variance: pooled sample variance of the path luminance over the lens samples through the pixel "
+               "centre, with common random numbers: the lens samples are split into lens_streams_per_pixel blocks and "
+               "every sample of a block replays the same path random stream, so the light-sampling choices are the same "
+               "across the lens and the variance is the lens variation, not the path tracer's noise; divided by "
+               "(L^2 + 0.01), L the mean of the two references' luminance");
   notes.push_back("occlusion truth: some lens ray's first hit is more than 10% nearer in view depth than the centre ray's "
                   "(a blocker) or more than 10% farther (the centre's point is in front: seeing past an edge); a miss is "
                   "infinitely far; which mesh is hit is irrelevant, so contact lines do not count");
