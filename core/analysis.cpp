@@ -10,6 +10,8 @@
 #include <cmath>
 #include <cstring>
 #include <ctime>
+#include <initializer_list>
+#include <limits>
 
 #include "core/aperture_spectrum.h"
 #include "core/material.h"
@@ -223,7 +225,15 @@ struct Sampler {
   // |nu| log-uniform in [1e-3 hi, hi] with a random sign: the 1/|nu| spectrum of an edge.
   float edge(float hi) {
     const float m = hi * std::exp2(-9.9657843f * uniform());  // 2^-9.97 = 1e-3
-    return uniform() < 0.5f ? -m : m;
+    return negated_if(m, uniform() < 0.5f);
+  }
+  // The sign by a bit flip: a coin-flip branch mispredicts on every other sample.
+  static float negated_if(float v, bool negate) {
+    uint32_t bits;
+    std::memcpy(&bits, &v, 4);
+    bits ^= uint32_t(negate) << 31;
+    std::memcpy(&v, &bits, 4);
+    return v;
   }
 };
 
@@ -364,12 +374,25 @@ class UniformTable {
       c_[size_t(i)] = float(acc);
     }
   }
+  // The last integral evaluated: a texture's octaves share their bounds (one's bottom is the
+  // next one's top), so a cell's run of octaves reads each bound once.
+  struct Last {
+    float t = -1.0f, c = 0.0f;
+  };
   // The band |u| in [lo, hi], cycles per metre across the aperture.
+  float removed(float lo, float hi, Last& last) const {
+    if (c_.empty()) return 0.0f;
+    const float t_lo = capped(lo), t_hi = capped(hi);
+    if (!(t_hi > t_lo)) return removed(lo, hi);
+    const auto c_last = [&](float t) {
+      if (t != last.t) last = {t, c(t)};
+      return last.c;
+    };
+    const float c_hi = c_last(t_hi);
+    return std::clamp((c_hi - c_last(t_lo)) / (t_hi - t_lo), 0.0f, 1.0f);
+  }
   float removed(float lo, float hi) const {
     if (c_.empty()) return 0.0f;
-    // Capped, NaN (inf * 0 upstream) taken as the cap: past the grid the aperture removes all,
-    // and c() and the differences below stay finite (before, an infinite band gave inf / inf).
-    const auto capped = [&](float v) { return std::isnan(v) ? 1e30f : std::min(std::abs(v) * x_per_u_, 1e30f); };
     const float t_lo = capped(lo), t_hi = capped(hi);
     if (!(t_hi > t_lo)) {
       // A single frequency.
@@ -384,6 +407,9 @@ class UniformTable {
   static constexpr int kSize = 512;
   static constexpr double kBottom = 1e-3, kTop = 1e4;
   static double at(int i) { return kBottom * std::pow(kTop / kBottom, double(i) / double(kSize - 1)); }
+  // Capped, NaN (inf * 0 upstream) taken as the cap: past the grid the aperture removes all,
+  // and c() and the differences in removed() stay finite (before, an infinite band gave inf / inf).
+  float capped(float v) const { return std::isnan(v) ? 1e30f : std::min(std::abs(v) * x_per_u_, 1e30f); }
   float c(float t) const {
     if (t <= float(kBottom)) return t * t * t / 12.0f;
     if (t >= float(kTop)) return c_.back() + (t - float(kTop));  // past the grid the aperture removes all
@@ -397,6 +423,16 @@ class UniformTable {
 };
 
 namespace {
+
+// Single-channel images filled with their values. Each map's fresh memory is faulted in and
+// filled as it is made, about a millisecond per map at 1280x720: one after the other on the
+// calling thread that was a serial stretch of the analysis, so they are made in parallel.
+void make_images(tbb::task_arena& arena, std::initializer_list<std::pair<Image*, float>> images, int w, int h) {
+  const std::vector<std::pair<Image*, float>> list(images);
+  arena.execute([&] {
+    tbb::parallel_for(size_t(0), list.size(), [&](size_t i) { *list[i].first = Image(w, h, 1, list[i].second); });
+  });
+}
 
 // A cell's analysis ray: the depth map's ray through the cell's centre pixel, and its hit.
 struct CellRay {
@@ -484,8 +520,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   // the same depths up to rounding), with the circles of confusion computed in the same pass, and each cell's
   // analysis ray taken from it: the hit of the cell's centre pixel.
   auto t0 = Clock::now();
-  maps.depth = Image(w, h, 1, kMissDepth);
-  maps.coc = Image(w, h, 1, 0.0f);
+  make_images(arena, {{&maps.depth, kMissDepth}, {&maps.coc, 0.0f}}, w, h);
   if (cache.data == nullptr || cache.data->scene != &scene) {
     cache.data = std::make_shared<AnalysisCacheData>();
     cache.data->scene = &scene;
@@ -502,6 +537,10 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
     std::vector<int> rep_col(size_t(w), -1), rep_row(size_t(h), -1);
     for (int cx = 0; cx < cx_n; ++cx) rep_col[size_t(rep_x(cx))] = cx;
     for (int cy = 0; cy < cy_n; ++cy) rep_row[size_t(rep_y(cy))] = cy;
+    // The film coordinates of each column and row, divided once rather than per pixel.
+    std::vector<float> film_x(static_cast<size_t>(w)), film_y(static_cast<size_t>(h));
+    for (int x = 0; x < w; ++x) film_x[size_t(x)] = (2.0f * (float(x) + 0.5f) / float(w) - 1.0f) * camera.tan_half_x;
+    for (int y = 0; y < h; ++y) film_y[size_t(y)] = (1.0f - 2.0f * (float(y) + 0.5f) / float(h)) * camera.tan_half_y;
     arena.execute([&] {
       tbb::parallel_for(tbb::blocked_range<int>(0, bands, 1), [&](const tbb::blocked_range<int>& r) {
         set_ftz_daz();
@@ -514,8 +553,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             int n = 0;
             for (int y = y0; y < y1; ++y)
               for (int x = bx; x < std::min(bx + 4, w); ++x) {
-                const float fx = (2.0f * (float(x) + 0.5f) / float(w) - 1.0f) * camera.tan_half_x;
-                const float fy = (1.0f - 2.0f * (float(y) + 0.5f) / float(h)) * camera.tan_half_y;
+                const float fx = film_x[size_t(x)], fy = film_y[size_t(y)];
                 // Not normalised: the camera-space z of the direction is -1, so the hit's
                 // distance t is its view depth (the tracer does not need unit directions).
                 packet.origin[n] = camera.origin;
@@ -583,6 +621,13 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   arena.execute([&] {
     tbb::parallel_for(0, cy_n, [&](int cy) {
       set_ftz_daz();
+      // Neighbouring cells mostly see the same triangle: its curvature and texel densities
+      // (double-precision geometry) are kept from the cell before.
+      struct TriangleFacts {
+        uint32_t mesh = kNoHit, triangle = 0;
+        float curvature = 0.0f;
+        float texels_per_metre[4] = {};
+      } facts;
       for (int cx = 0; cx < cx_n; ++cx) {
         const size_t c = size_t(cy) * cx_n + cx;
         CellPoint& cp = points[c];
@@ -594,6 +639,14 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         const Mesh& mesh = scene.meshes[hit.mesh];
         const glm::uvec3 tri = mesh.triangles[hit.triangle];
         const Material& mat = scene.materials[mesh.material];
+        const int textures[4] = {mat.base_color_texture, mat.metallic_roughness_texture, mat.normal_texture, mat.emissive_texture};
+        if (hit.mesh != facts.mesh || hit.triangle != facts.triangle) {
+          facts.mesh = hit.mesh;
+          facts.triangle = hit.triangle;
+          facts.curvature = mesh_curvature(mesh, tri);
+          for (int i = 0; i < 4; ++i)
+            facts.texels_per_metre[i] = textures[i] >= 0 ? texels_per_metre(mesh, tri, scene.textures[size_t(textures[i])]) : 0.0f;
+        }
         const float b0 = 1.0f - hit.b1 - hit.b2;
         const glm::vec3 p = b0 * mesh.positions[tri.x] + hit.b1 * mesh.positions[tri.y] + hit.b2 * mesh.positions[tri.z];
         glm::vec3 ng = glm::cross(mesh.positions[tri.y] - mesh.positions[tri.x], mesh.positions[tri.z] - mesh.positions[tri.x]);
@@ -608,17 +661,17 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         cp.hit = true;
         cp.depth = std::max(view_depth(camera, p), 1e-30f);
         cp.cos_view = std::max(std::abs(glm::dot(ns, dir)), 1e-3f);
-        cp.curvature = mesh_curvature(mesh, tri);
+        cp.curvature = facts.curvature;
         glm::vec3 base = mat.base_color;
         float metallic = mat.metallic, roughness = mat.roughness;
         // Texture: local bandwidth around uv over the cell's footprint, for every texture the
         // material reads (base colour, metallic-roughness, normal, emission).
         if (!cache.data->textures.empty()) {
           const float footprint_m = float(grid) * cp.depth / ppr / cp.cos_view;  // metres on the surface
-          for (int tex : {mat.base_color_texture, mat.metallic_roughness_texture, mat.normal_texture, mat.emissive_texture}) {
-            if (tex < 0) continue;
-            const float tpm = texels_per_metre(mesh, tri, scene.textures[size_t(tex)]);
-            if (tpm <= 0.0f) continue;
+          for (int i = 0; i < 4; ++i) {
+            const int tex = textures[i];
+            const float tpm = facts.texels_per_metre[i];
+            if (tex < 0 || tpm <= 0.0f) continue;
             const TextureBandwidth& tb = cache.data->textures[size_t(tex)];
             const float footprint_texels = std::max(footprint_m * tpm, 1.0f);
             cp.texture_bandwidth = std::max(cp.texture_bandwidth, local_texture_bandwidth(tb, uv, footprint_texels) * tpm);
@@ -864,6 +917,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         float cell_variance = 0.0f;
         const float defocus = (1.0f - z / z_f) / cp.cos_view;
         const float angular_u = 2.0f * cp.curvature * defocus - 1.0f / z_f;
+        UniformTable::Last last_octave;
         if (lens)
           for (int i = 0; i < nc; ++i) {
             const Component& e = comps[i];
@@ -872,7 +926,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             } else if (e.kind == 2) {
               cell_variance += e.energy * uniform_table.removed(0.0f, e.bound * angular_u);
             } else if (e.kind == 1) {
-              cell_variance += e.energy * uniform_table.removed(0.5f * e.bound * defocus, e.bound * defocus);
+              cell_variance += e.energy * uniform_table.removed(0.5f * e.bound * defocus, e.bound * defocus, last_octave);
             } else if (e.kind == 6) {
               cell_variance += e.energy * uniform_table.removed(0.0f, e.bound * defocus);
             } else if (e.kind == 3) {
@@ -901,8 +955,9 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           switch (comp.kind) {
             case 1: {  // an octave [bound / 2, bound]
               const float r = rng.uniform();
-              const float m = comp.bound * (0.5f + 0.5f * (r < 0.5f ? 2.0f * r : 2.0f * r - 1.0f));
-              omega_s = r < 0.5f ? -m : m;
+              const bool negative = r < 0.5f;
+              const float m = comp.bound * (0.5f + 0.5f * (2.0f * r - float(!negative)));
+              omega_s = Sampler::negated_if(m, negative);
               break;
             }
             case 6: omega_s = rng.symmetric(comp.bound); break;
@@ -988,11 +1043,9 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   // variance belongs to the surface the pixel sees), so that it varies per pixel where the
   // cells differ instead of in blocks.
   t0 = Clock::now();
-  maps.bandwidth = Image(w, h, 1, 0.0f);
-  maps.density = Image(w, h, 1, rho_min);
-  maps.lens_variance = Image(w, h, 1, 0.0f);
-  maps.lens_spp = Image(w, h, 1, 1.0f);
-  maps.occlusion = Image(w, h, 1, 0.0f);
+  make_images(arena, {{&maps.bandwidth, 0.0f}, {&maps.density, rho_min}, {&maps.lens_variance, 0.0f}, {&maps.lens_spp, 1.0f},
+                      {&maps.occlusion, 0.0f}},
+              w, h);
   const double fov_h = 2.0 * std::atan(double(camera.tan_half_x)), fov_v = 2.0 * std::atan(double(camera.tan_half_y));
   std::vector<float> cell_bw(cells), cell_rho(cells);
   struct CellSplat {
@@ -1045,6 +1098,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
       float* nl = &maps.lens_spp.pixels[size_t(y) * w];
       float* oc = &maps.occlusion.pixels[size_t(y) * w];
       float samples = 0.0f, rays = 0.0f;  // one row's sums: float is exact enough for 1e4 terms
+      float run_var = std::numeric_limits<float>::quiet_NaN(), run_n_l = 1.0f;
       for (int x = 0; x < w; ++x) {
         const Column& col = columns[size_t(x)];
         const size_t c = size_t(cy) * cx_n + size_t(col.cell);
@@ -1093,9 +1147,15 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             var += occ_var;
           }
         }
-        const float n_l = lens ? std::clamp(k * pow_two_thirds(var), 1.0f, n_l_max) : 1.0f;
+        // Runs of pixels share a variance (the largest of the cells that see their surface): the
+        // sample count is the previous pixel's unless it changed.
+        if (!(var == run_var)) {
+          run_var = var;
+          const float n_l = lens ? std::clamp(k * pow_two_thirds(var), 1.0f, n_l_max) : 1.0f;
+          run_n_l = std::isfinite(n_l) ? n_l : n_l_max;
+        }
         va[x] = var;
-        nl[x] = std::isfinite(n_l) ? n_l : n_l_max;
+        nl[x] = run_n_l;
         oc[x] = lens ? float(occ.count[c]) : 0.0f;
         samples += de[x];
         rays += de[x] * nl[x];

@@ -76,17 +76,35 @@ OcclusionGrid find_occluders(const Image& depth, const Camera& camera, int grid,
   // writes only its own rows, so no two threads touch the same cell).
   const float slack = 0.7071f * float(grid);  // half the cell diagonal: the edge may be anywhere in its cell
   const float max_reach = float(grid) * float(out.cells_x + out.cells_y);  // pixels
+  // Each source's circle, set up once rather than once per band.
+  struct Circle {
+    int sx, sy, r_cells;
+    float reach, inv_r2;
+  };
+  std::vector<Circle> circles(sources.size());
+  int max_r_cells = 0;
+  for (size_t i = 0; i < sources.size(); ++i) {
+    const int s = sources[i];
+    const float radius = src_wide[size_t(s)].radius;
+    // Past the grid's extent a circle covers all of it; the clamp also keeps a huge circle
+    // of confusion (a focus near 0) from overflowing the cell arithmetic below.
+    const float reach = std::min(radius + slack, max_reach);  // pixels
+    circles[i] = {s % out.cells_x, s / out.cells_x, int(std::ceil(reach / float(grid))), reach,
+                  1.0f / std::max(radius * radius, 0.25f)};
+    max_r_cells = std::max(max_r_cells, circles[i].r_cells);
+  }
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<int>(0, out.cells_y, 4), [&](const tbb::blocked_range<int>& band) {
-      for (int s : sources) {
-        const int sx = s % out.cells_x, sy = s / out.cells_x;
+      // The sources are in row order: only those within the largest reach of the band can touch it.
+      const auto first = std::lower_bound(circles.begin(), circles.end(), band.begin() - max_r_cells,
+                                          [](const Circle& c, int row) { return c.sy < row; });
+      for (auto it = first; it != circles.end() && it->sy <= band.end() - 1 + max_r_cells; ++it) {
+        const Circle& circle = *it;
+        const int s = sources[size_t(it - circles.begin())];
+        const int sx = circle.sx, sy = circle.sy, r_cells = circle.r_cells;
         const OccluderRef& wide = src_wide[size_t(s)];
         const OccluderRef& sharp = src_sharp[size_t(s)];
-        // Past the grid's extent a circle covers all of it; the clamp also keeps a huge circle
-        // of confusion (a focus near 0) from overflowing the cell arithmetic below.
-        const float reach = std::min(wide.radius + slack, max_reach);  // pixels
-        const float inv_r2 = 1.0f / std::max(wide.radius * wide.radius, 0.25f);
-        const int r_cells = int(std::ceil(reach / float(grid)));
+        const float reach = circle.reach, inv_r2 = circle.inv_r2;
         const int y0 = std::max(band.begin(), sy - r_cells), y1 = std::min(band.end() - 1, sy + r_cells);
         for (int ty = y0; ty <= y1; ++ty) {
           const float dy = float(ty - sy) * float(grid);
