@@ -1180,6 +1180,9 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
       const float* zrow = &maps.depth.pixels[size_t(y) * w];
       const float* coc_row = &maps.coc.pixels[size_t(y) * w];
       const float fy_film = (1.0f - 2.0f * (float(y) + 0.5f) / float(h)) * camera.tan_half_y;
+      // The view ray of pixel (x, y) is dir_row + x dir_step (the depth pass's rays).
+      const glm::vec3 dir_row = camera.rotation * glm::vec3((1.0f / float(w) - 1.0f) * camera.tan_half_x, fy_film, -1.0f);
+      const glm::vec3 dir_step = camera.rotation * glm::vec3(2.0f / float(w) * camera.tan_half_x, 0.0f, 0.0f);
       float* bw = &maps.bandwidth.pixels[size_t(y) * w];
       float* de = &maps.density.pixels[size_t(y) * w];
       float* va = &maps.lens_variance.pixels[size_t(y) * w];
@@ -1206,6 +1209,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           // cell), the bilinear mean weighted by depth similarity, which favours the nearest in
           // depth.
           float best = -1.0f, sum_w = 0.0f, sum_v = 0.0f, sum_t = 0.0f, same_w[4];
+          float t_min = 3e38f, t_max = 0.0f;  // the texture variances of the cells on the pixel's surface
           uint8_t lit_any = 0, lit_all = 0xff;
           for (int i = 0; i < 4; ++i) {
             const CellSplat& cs = cell_splat[q[i]];
@@ -1221,17 +1225,22 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             sum_w += wi;
             sum_v += wi * cs.variance;
             sum_t += wi * cs.texture_variance;
+            if (similar > 0.0f) {
+              t_min = std::min(t_min, cs.texture_variance);
+              t_max = std::max(t_max, cs.texture_variance);
+            }
           }
           var = sum_v / sum_w;
           float texture_var = sum_t / sum_w;  // the cells' own, where the pixel's cannot be read
           // The texture as this pixel's own lens sees it: the pixel's ray meets the plane of
           // the cell around it whose plane it lies on (the depth there is the pixel's own, within
           // 1%: a cell on the other face of a crease is no guide), which gives its uv, and the
-          // blur there its window.
-          if (!cell_texels.empty()) {
-            const float fx = (2.0f * (float(x) + 0.5f) / float(w) - 1.0f) * camera.tan_half_x;
+          // blur there its window. Where the blur spans two cells or more, the window hardly
+          // changes from pixel to pixel, and the cells' own values serve. (Read at every other
+          // pixel only, the kitchen's Spearman fell from 0.82 to 0.74.)
+          if (!cell_texels.empty() && coc_row[x] < 2.0f * float(grid)) {
             // Not normalised: its camera-space z is -1, so the ray's t is the view depth.
-            const glm::vec3 dir = camera.rotation * glm::vec3(fx, fy_film, -1.0f);
+            const glm::vec3 dir = dir_row + float(x) * dir_step;
             int pick = -1;
             float pick_t = 0.0f, pick_error = 0.01f * z;
             for (int i = 0; i < 4; ++i) {

@@ -295,37 +295,61 @@ float local_texture_variance(const TextureBandwidth& bw, glm::vec2 uv, float win
   const int levels = int(bw.level_mean.size());
   if (bw.width <= 0 || bw.height <= 0 || levels < 2 || !(window_texels > 0.0f)) return 0.0f;
   const float window = std::min(std::max(window_texels, 2.0f), float(std::max(bw.width, bw.height)));
-  // 2 to 4 texels of level l across the window.
-  const int l = std::clamp(int(std::floor(std::log2(window))) - 1, 1, levels - 1);
+  // 2 to 4 texels of level l across the window (ilogb: the exponent, floor(log2) for a normal float).
+  const int l = std::clamp(std::ilogb(window) - 1, 1, levels - 1);
   const int nx = bw.level_width[size_t(l)], ny = bw.level_height[size_t(l)];
-  const std::vector<float>& means = bw.level_mean[size_t(l)];
-  const std::vector<float>& variances = bw.level_variance[size_t(l)];
-  // The window in level-l texel units (a texel of level l spans width / nx level-0 texels).
-  const double u = double(uv.x) - std::floor(double(uv.x)), v = double(uv.y) - std::floor(double(uv.y));
-  const double half_x = 0.5 * double(window) * double(nx) / double(bw.width);
-  const double half_y = 0.5 * double(window) * double(ny) / double(bw.height);
-  const double x0 = u * nx - half_x, x1 = u * nx + half_x, y0 = v * ny - half_y, y1 = v * ny + half_y;
-  double weight = 0.0, sum = 0.0, sum2 = 0.0;
-  const double ref = means[size_t(std::min(int(v * ny), ny - 1)) * size_t(nx) + size_t(std::min(int(u * nx), nx - 1))];
-  for (int j = int(std::floor(y0)); j < int(std::ceil(y1)); ++j) {
-    const double wy = std::min(y1, double(j + 1)) - std::max(y0, double(j));
-    if (!(wy > 0.0)) continue;
-    const size_t row = size_t(((j % ny) + ny) % ny) * size_t(nx);
-    for (int i = int(std::floor(x0)); i < int(std::ceil(x1)); ++i) {
-      const double wx = std::min(x1, double(i + 1)) - std::max(x0, double(i));
-      if (!(wx > 0.0)) continue;
-      const size_t t = row + size_t(((i % nx) + nx) % nx);
-      // Offsets from the centre texel's mean keep a flat window at exactly 0.
-      const double d = double(means[t]) - ref;
-      weight += wx * wy;
-      sum += wx * wy * d;
-      sum2 += wx * wy * (d * d + double(variances[t]));
+  const float* means = bw.level_mean[size_t(l)].data();
+  const float* variances = bw.level_variance[size_t(l)].data();
+  // Per axis, the texels the window overlaps (wrapped) and by how much, in level-l texel units
+  // (a texel of level l spans width / nx level-0 texels). At most 6 per axis: the window spans
+  // under 4 texels.
+  struct Axis {
+    int index[6];
+    float weight[6];
+    int count = 0;
+    int centre = 0;
+  };
+  const auto axis = [](float coordinate, float half, int n) {
+    Axis a;
+    const float c = (coordinate - std::floor(coordinate)) * float(n);
+    a.centre = std::min(int(c), n - 1);
+    const float lo = c - half, hi = c + half;
+    const int first = int(std::floor(lo));
+    int i = ((first % n) + n) % n;
+    for (int k = first; float(k) < hi && a.count < 6; ++k) {
+      const float w = std::min(hi, float(k + 1)) - std::max(lo, float(k));
+      if (w > 0.0f) {
+        a.index[a.count] = i;
+        a.weight[a.count] = w;
+        ++a.count;
+      }
+      if (++i == n) i = 0;
     }
+    return a;
+  };
+  const Axis ax = axis(uv.x, 0.5f * window * float(nx) / float(bw.width), nx);
+  const Axis ay = axis(uv.y, 0.5f * window * float(ny) / float(bw.height), ny);
+  // Offsets from the centre texel's mean keep a flat window at exactly 0.
+  const float ref = means[size_t(ay.centre) * size_t(nx) + size_t(ax.centre)];
+  float weight = 0.0f, sum = 0.0f, sum2 = 0.0f;
+  for (int j = 0; j < ay.count; ++j) {
+    const float* m = means + size_t(ay.index[j]) * size_t(nx);
+    const float* v = variances + size_t(ay.index[j]) * size_t(nx);
+    float row = 0.0f, row2 = 0.0f, row_w = 0.0f;
+    for (int i = 0; i < ax.count; ++i) {
+      const float d = m[ax.index[i]] - ref, w = ax.weight[i];
+      row_w += w;
+      row += w * d;
+      row2 += w * (d * d + v[ax.index[i]]);
+    }
+    weight += ay.weight[j] * row_w;
+    sum += ay.weight[j] * row;
+    sum2 += ay.weight[j] * row2;
   }
-  if (!(weight > 0.0)) return 0.0f;
-  const double mean_offset = sum / weight;
-  const double variance = std::max(0.0, sum2 / weight - mean_offset * mean_offset);
-  const double mean = ref + mean_offset;
+  if (!(weight > 0.0f)) return 0.0f;
+  const double mean_offset = double(sum) / double(weight);
+  const double variance = std::max(0.0, double(sum2) / double(weight) - mean_offset * mean_offset);
+  const double mean = double(ref) + mean_offset;
   const double relative = variance / (mean * mean + 1e-8);
   return std::isfinite(relative) ? float(std::min(relative, 1e30)) : 0.0f;
 }
