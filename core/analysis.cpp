@@ -152,6 +152,7 @@ struct CellTexel {
   float rel = 0.0f;             // L^2 / (L^2 + 0.01) at the cell: the relMSE normalisation
   float inv_cos = 1.0f;
   glm::vec3 p{0.0f}, n{0.0f};   // the plane: a point (the cell's hit) and its normal
+  float plane_offset = 0.0f;    // dot(p - camera origin, n): a view ray dir meets it at t = offset / dot(dir, n)
   glm::vec2 uv{0.0f};           // at p
   glm::vec3 grad_u{0.0f}, grad_v{0.0f};  // du = dot(grad_u, P - p) on the plane
 };
@@ -721,6 +722,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
               ct.inv_cos = 1.0f / cp.cos_view;
               ct.p = p;
               ct.n = nn / std::sqrt(n2);
+              ct.plane_offset = glm::dot(p - camera.origin, ct.n);
               ct.uv = uv;
               ct.grad_u = d1.x * b1 + d2.x * b2;
               ct.grad_v = d1.y * b1 + d2.y * b2;
@@ -1209,7 +1211,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           // cell), the bilinear mean weighted by depth similarity, which favours the nearest in
           // depth.
           float best = -1.0f, sum_w = 0.0f, sum_v = 0.0f, sum_t = 0.0f, same_w[4];
-          float t_min = 3e38f, t_max = 0.0f;  // the texture variances of the cells on the pixel's surface
+          float t_max = 0.0f;  // the largest texture variance of the cells on the pixel's surface
           uint8_t lit_any = 0, lit_all = 0xff;
           for (int i = 0; i < 4; ++i) {
             const CellSplat& cs = cell_splat[q[i]];
@@ -1225,10 +1227,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             sum_w += wi;
             sum_v += wi * cs.variance;
             sum_t += wi * cs.texture_variance;
-            if (similar > 0.0f) {
-              t_min = std::min(t_min, cs.texture_variance);
-              t_max = std::max(t_max, cs.texture_variance);
-            }
+            if (similar > 0.0f) t_max = std::max(t_max, cs.texture_variance);
           }
           var = sum_v / sum_w;
           float texture_var = sum_t / sum_w;  // the cells' own, where the pixel's cannot be read
@@ -1236,9 +1235,10 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           // the cell around it whose plane it lies on (the depth there is the pixel's own, within
           // 1%: a cell on the other face of a crease is no guide), which gives its uv, and the
           // blur there its window. Where the blur spans two cells or more, the window hardly
-          // changes from pixel to pixel, and the cells' own values serve. (Read at every other
-          // pixel only, the kitchen's Spearman fell from 0.82 to 0.74.)
-          if (!cell_texels.empty() && coc_row[x] < 2.0f * float(grid)) {
+          // changes from pixel to pixel, and the cells' own values serve; where none of them sees
+          // any variance, neither does the pixel. (Read at every other pixel only, the kitchen's
+          // Spearman fell from 0.82 to 0.74.)
+          if (!cell_texels.empty() && coc_row[x] < 2.0f * float(grid) && t_max > 0.0f) {
             // Not normalised: its camera-space z is -1, so the ray's t is the view depth.
             const glm::vec3 dir = dir_row + float(x) * dir_step;
             int pick = -1;
@@ -1248,7 +1248,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
               if (ct.texture < 0) continue;
               const float denom = glm::dot(dir, ct.n);
               if (!(std::abs(denom) > 1e-12f)) continue;
-              const float t = glm::dot(ct.p - camera.origin, ct.n) / denom;
+              const float t = ct.plane_offset / denom;
               if (std::abs(t - z) <= pick_error) {
                 pick = i;
                 pick_t = t;
