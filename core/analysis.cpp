@@ -153,6 +153,7 @@ struct CellTexel {
   float inv_cos = 1.0f;
   glm::vec3 p{0.0f}, n{0.0f};   // the plane: a point (the cell's hit) and its normal
   float plane_offset = 0.0f;    // dot(p - camera origin, n): a view ray dir meets it at t = offset / dot(dir, n)
+  bool textured_around = true;  // some variance within a cell of p, the blur included
   glm::vec2 uv{0.0f};           // at p
   glm::vec3 grad_u{0.0f}, grad_v{0.0f};  // du = dot(grad_u, P - p) on the plane
 };
@@ -698,7 +699,10 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             const float footprint_texels = std::max(footprint_m * tpm, 1.0f);
             cp.texture_bandwidth = std::max(cp.texture_bandwidth, local_texture_bandwidth(tb, uv, footprint_texels) * tpm);
             cp.texture_contrast = std::max(cp.texture_contrast, local_texture_contrast(tb, uv, footprint_texels));
-            if (lens) {
+            // The lens sees the radiance vary with the albedo and the emission; the luminance of a
+            // normal or metallic-roughness map is no radiance (with them, no Spearman changed by
+            // more than 0.002).
+            if (lens && (i == 0 || i == 3)) {
               const float v = texture_variance_over(tb, uv, blur_m * tpm);
               if (lens_texture < 0 || v > cp.texture_lens_variance) {
                 cp.texture_lens_variance = v;
@@ -719,6 +723,8 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
               CellTexel& ct = cell_texels[c];
               ct.texture = lens_texture;
               ct.texels_per_metre = lens_tpm;
+              ct.textured_around =
+                  local_texture_variance(cache.data->textures[size_t(lens_texture)], uv, (blur_m + 2.0f * footprint_m) * lens_tpm) > 0.0f;
               ct.inv_cos = 1.0f / cp.cos_view;
               ct.p = p;
               ct.n = nn / std::sqrt(n2);
@@ -1211,7 +1217,6 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           // cell), the bilinear mean weighted by depth similarity, which favours the nearest in
           // depth.
           float best = -1.0f, sum_w = 0.0f, sum_v = 0.0f, sum_t = 0.0f, same_w[4];
-          float t_max = 0.0f;  // the largest texture variance of the cells on the pixel's surface
           uint8_t lit_any = 0, lit_all = 0xff;
           for (int i = 0; i < 4; ++i) {
             const CellSplat& cs = cell_splat[q[i]];
@@ -1227,7 +1232,6 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             sum_w += wi;
             sum_v += wi * cs.variance;
             sum_t += wi * cs.texture_variance;
-            if (similar > 0.0f) t_max = std::max(t_max, cs.texture_variance);
           }
           var = sum_v / sum_w;
           float texture_var = sum_t / sum_w;  // the cells' own, where the pixel's cannot be read
@@ -1235,10 +1239,11 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           // the cell around it whose plane it lies on (the depth there is the pixel's own, within
           // 1%: a cell on the other face of a crease is no guide), which gives its uv, and the
           // blur there its window. Where the blur spans two cells or more, the window hardly
-          // changes from pixel to pixel, and the cells' own values serve; where none of them sees
-          // any variance, neither does the pixel. (Read at every other pixel only, the kitchen's
-          // Spearman fell from 0.82 to 0.74.)
-          if (!cell_texels.empty() && coc_row[x] < 2.0f * float(grid) && t_max > 0.0f) {
+          // changes from pixel to pixel, and the cells' own values serve. A cell whose texture is
+          // flat over its whole neighbourhood (the window reaching a cell past it) reads 0 for
+          // every pixel around it without a lookup. (Read at every other pixel only, the
+          // kitchen's Spearman fell from 0.82 to 0.74.)
+          if (!cell_texels.empty() && coc_row[x] < 2.0f * float(grid)) {
             // Not normalised: its camera-space z is -1, so the ray's t is the view depth.
             const glm::vec3 dir = dir_row + float(x) * dir_step;
             int pick = -1;
@@ -1258,8 +1263,8 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             if (pick >= 0) {
               const CellTexel& ct = cell_texels[q[pick]];
               const float blur_texels = aperture * std::abs(1.0f - z / z_f) * ct.inv_cos * ct.texels_per_metre;
-              texture_var = 0.0f;  // in focus, or unlit
-              if (blur_texels > 1e-3f && ct.rel > 0.0f) {
+              texture_var = 0.0f;  // in focus, unlit, or flat all around
+              if (blur_texels > 1e-3f && ct.rel > 0.0f && ct.textured_around) {
                 const glm::vec3 d = camera.origin + pick_t * dir - ct.p;
                 const glm::vec2 uv = ct.uv + glm::vec2(glm::dot(ct.grad_u, d), glm::dot(ct.grad_v, d));
                 if (std::isfinite(uv.x) && std::isfinite(uv.y))

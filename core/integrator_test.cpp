@@ -139,5 +139,38 @@ TEST(Integrator, ContextWithoutShadingTablesIsRefused) {
   EXPECT_THROW(estimate_radiance(ctx, box_camera(), TraceSettings{}, samples, 0), std::invalid_argument);
 }
 
+// trace_direct_light: every light at the hit, no BSDF sampling. The emissive box's floor is lit
+// by uniform radiance 2 from five walls (the whole hemisphere): 0.5 * 2 = 1 at every point, here
+// from 64 stratified emitter samples; a point light alone gives albedo / pi * I / r^2 exactly.
+TEST(Integrator, DirectLightOfEveryLightMatchesTheAnalyticRadiance) {
+  const Scene box = make_emissive_box({1.0f, 1.0f, 1.0f, 1.0f});
+  const auto box_ctx = make_scene_context(box);
+  std::vector<glm::vec3> numbers;
+  const uint32_t s0 = sobol_dimension_seed(0, 5), s1 = sobol_dimension_seed(1, 5), s2 = sobol_dimension_seed(2, 5);
+  for (uint32_t k = 0; k < 64; ++k)
+    numbers.emplace_back(sobol_owen_seeded(k, 0, s0), sobol_owen_seeded(k, 1, s1), sobol_owen_seeded(k, 2, s2));
+  const Camera cam = box_camera();
+  for (const glm::vec2 film : {glm::vec2(8.0f), glm::vec2(2.5f, 13.5f), glm::vec2(15.0f, 1.0f)}) {
+    RayCounts rays;
+    const glm::vec3 l = trace_direct_light(*box_ctx, generate_camera_ray(cam, film, glm::vec2(0.5f)), numbers, rays);
+    EXPECT_NEAR(l.x, 1.0f, 0.05f) << film.x << "," << film.y;
+    EXPECT_EQ(rays.camera, 1u);
+    EXPECT_LE(rays.shadow, 64u);
+  }
+  // A point light of 9 W/sr at the camera over a Lambertian plane 3 m away, albedo 0.8.
+  Scene plane;
+  plane.materials.push_back(lambertian(0.8f));
+  plane.meshes.push_back(make_quad({-5, -5, -3}, {5, -5, -3}, {5, 5, -3}, {-5, 5, -3}, {0, 0, 1}, 0));
+  PunctualLight light;
+  light.intensity = 9.0f;
+  plane.lights.push_back(light);
+  finalize_scene(plane);
+  const auto plane_ctx = make_scene_context(plane);
+  RayCounts rays;
+  const glm::vec3 l = trace_direct_light(*plane_ctx, generate_camera_ray(cam, glm::vec2(8.0f), glm::vec2(0.5f)), {}, rays);
+  EXPECT_NEAR(l.x, 0.8f / 3.14159265f, 1e-4f);
+  EXPECT_EQ(rays.shadow, 1u);
+}
+
 }  // namespace
 }  // namespace fdof

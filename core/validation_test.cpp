@@ -499,6 +499,47 @@ TEST(Validation, CommonRandomNumbersRemoveThePathTracersNoiseFromTheLensVariance
   }
 }
 
+// LensRandom::direct measures the radiance over the lens itself. On the uniform plane it is the
+// same from every lens point (variance exactly 0, in focus or not); across a step in albedo under
+// a point light, through a film point on the step, half the lens sees each side: the variance is
+// f (1 - f) (L2 - L1)^2 with f = 1/2, L = albedo / pi (the irradiance is 1 at the centre, and
+// within 0.2% of it over the 0.1 m the blur covers).
+TEST(Validation, DirectLightLensVarianceIsTheRadiancesOwn) {
+  const UniformPlane plane;
+  for (float focus : {3.0f, 1.0f}) {
+    const Camera camera = make_camera(make_origin_camera(0.5f), 16, 12, LensSettings{focus, 0.05f, 0, 0.0f});
+    const uint64_t seed = lens_pixel_seed(4, 8, 6);
+    const LensPixel p = measure_lens_pixel(*plane.context, camera, TraceSettings{0}, glm::vec2(8.5f, 6.5f),
+                                           lens_points(256, seed), seed, LensRandom::direct);
+    EXPECT_NEAR(p.mean, 0.5, 0.05);  // 16 stratified samples of the environment
+    EXPECT_LT(p.variance, 1e-12);
+  }
+  Scene step;
+  for (float albedo : {0.2f, 0.8f}) {
+    Material m;
+    m.model = MaterialModel::specular_glossy;
+    m.base_color = glm::vec3(albedo);
+    m.specular_color = glm::vec3(0.0f);
+    step.materials.push_back(m);
+  }
+  step.meshes.push_back(make_facing_rect(-5.0f, 0.0f, -5.0f, 5.0f, 3.0f, 0));
+  step.meshes.push_back(make_facing_rect(0.0f, 5.0f, -5.0f, 5.0f, 3.0f, 1));
+  PunctualLight light;
+  light.intensity = 9.0f;
+  step.lights.push_back(light);
+  finalize_scene(step);
+  const auto context = make_scene_context(step);
+  // Focus 1 m: the lens rays through the image centre cover a disk of 0.05 * (3 - 1) / 1 = 0.1 m on the plane.
+  const Camera camera = make_camera(make_origin_camera(0.5f), 16, 12, LensSettings{1.0f, 0.05f, 0, 0.0f});
+  const uint64_t seed = lens_pixel_seed(4, 8, 6);
+  const LensPixel p = measure_lens_pixel(*context, camera, TraceSettings{0}, glm::vec2(8.0f, 6.0f), lens_points(256, seed),
+                                         seed, LensRandom::direct);
+  const double dl = 0.6 / 3.14159265358979;
+  EXPECT_NEAR(p.variance, 0.25 * dl * dl * 256.0 / 255.0, 0.05 * 0.25 * dl * dl);
+  EXPECT_NEAR(p.mean, 0.5 / 3.14159265358979, 0.01);
+  EXPECT_EQ(p.rays.shadow, 256u);  // one shadow ray per lens point: the point light, exactly
+}
+
 TEST(Validation, LensVarianceAndOcclusionComparisons) {
   Image m(2, 2, 1), p(2, 2, 1);
   m.pixels = {0.0f, 1.0f, 2.0f, 3.0f};

@@ -163,6 +163,50 @@ TEST(Analysis, LensVarianceIsPerPixelAndFollowsTheSurfaceAcrossADepthEdge) {
   EXPECT_GT(a.lens_variance.at(w / 2 - 1, h / 2, 0), 0.5f * near_v);
 }
 
+TEST(Analysis, LensVarianceOfATextureIsPlacedPerPixelAtItsEdges) {
+  // A plane at 3 m with a checker of 8-texel squares (albedo 0.2 and 1.0, 64x64 texels per
+  // repeat, 0.18 m a square: 16 pixels), under a point light at the camera, focus 1.6 m: the
+  // lens rays through a pixel cover a disk of 0.05 * (3 / 1.6 - 1) = 0.044 m (4 px) on the plane.
+  // The analysis points (every 4th pixel) fall inside squares, yet a pixel on an edge sees both
+  // colours: the variance of a half-and-half step, relative to L^2 + 0.01. A pixel at a
+  // square's centre, 8 px from every edge, sees one colour: about nothing.
+  Scene scene;
+  Texture t;
+  t.name = "checker8";
+  t.width = t.height = 64;
+  t.mag_filter = t.min_filter = TextureFilter::nearest;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) {
+      const float v = ((x / 8 + y / 8) % 2) ? 1.0f : 0.2f;
+      t.texels.push_back(glm::vec4(v, v, v, 1.0f));
+    }
+  scene.textures.push_back(t);
+  Material m;
+  m.model = MaterialModel::specular_glossy;
+  m.base_color = glm::vec3(1.0f);
+  m.specular_color = glm::vec3(0.0f);
+  m.base_color_texture = 0;
+  scene.materials.push_back(m);
+  Mesh plane = make_facing_rect(-1.44f, 1.44f, -1.44f, 1.44f, 3.0f, 0);
+  for (glm::vec2& uv : plane.uvs) uv *= 2.0f;  // square edges at x, y = 0
+  scene.meshes.push_back(plane);
+  PunctualLight light;
+  light.intensity = 9.0f;
+  scene.lights.push_back(light);
+  finalize_scene(scene);
+  const AnalysisMaps a = run(scene, 0.3f, 160, 120, 1.6f, 0.05f);
+  // The image centre (80, 60) is the corner where four squares meet; squares' centres are 8 px
+  // off both edges: (72, 52) and (88, 68). Pixel 79 (centre 79.5) lies on the vertical edge.
+  const float edge = std::max(a.lens_variance.at(79, 52, 0), a.lens_variance.at(80, 52, 0));
+  const float inside = std::max(a.lens_variance.at(72, 52, 0), a.lens_variance.at(88, 68, 0));
+  const double l1 = 0.2 / M_PI, l2 = 1.0 / M_PI, mean = 0.5 * (l1 + l2);
+  const double step = 0.25 * (l2 - l1) * (l2 - l1) / (mean * mean + 0.01);
+  std::printf("checker edge: predicted %.4g (a step seen half and half: %.4g), square centre %.4g\n", edge, step, inside);
+  EXPECT_GT(edge, 0.25 * step);
+  EXPECT_LT(edge, 2.0 * step);
+  EXPECT_LT(inside, 0.02 * edge);
+}
+
 TEST(Analysis, TargetErrorScalesLensSamplesByTheFourThirdsLaw) {
   const Scene scene = make_plane_scene(3.0f, 40, true);
   AnalysisParams p;
