@@ -40,7 +40,9 @@ constexpr int kMaxLightPoints = 4;
 constexpr int kMaxSpectrumSamples = 1024;
 constexpr int kBins = 64;
 // Cosine between shading normals below which two cells on one surface meet at a crease (18 deg).
-constexpr float kCreaseCos = 0.95f;  // of the 98th-percentile search: 16 octaves below b_max
+constexpr float kCreaseCos = 0.95f;
+// The neighbours a cell's crease bits refer to.
+constexpr uint8_t kCreaseRight = 1, kCreaseDown = 2, kCreaseDiagonal = 4, kCreaseAntiDiagonal = 8;  // of the 98th-percentile search: 16 octaves below b_max
 
 // A light as seen by the illumination stage: a point (or a direction) and its size.
 struct LightPoint {
@@ -1127,8 +1129,8 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   struct CellSplat {
     float variance, texture_variance, depth, inv_tolerance;
     float radiance;
-    glm::vec3 normal;
     uint8_t visible;
+    uint8_t creases;  // kCrease* bits: its normal and a neighbour's meet at a crease
   };
   std::vector<CellSplat> cell_splat(cells);
   arena.execute([&] {
@@ -1146,8 +1148,17 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         cell_bw[c] = xi / ppr;
         cell_rho[c] = float(std::clamp(rho, double(rho_min), double(n_s_max)));
         const float depth = points[c].hit ? points[c].depth : kMissDepth;
+        uint8_t creases = 0;
+        const auto crease_with = [&](int nx, int ny, uint8_t bit) {
+          if (nx >= 0 && nx < cx_n && ny < cy_n && glm::dot(points[c].normal, points[size_t(ny) * cx_n + nx].normal) < kCreaseCos)
+            creases |= bit;
+        };
+        crease_with(cx + 1, cy, kCreaseRight);
+        crease_with(cx, cy + 1, kCreaseDown);
+        crease_with(cx + 1, cy + 1, kCreaseDiagonal);
+        crease_with(cx - 1, cy + 1, kCreaseAntiDiagonal);
         cell_splat[c] = {cell_var[c], lens ? cell_tex_var[c] : 0.0f, depth, 1.0f / (kDepthJump * depth),
-                         points[c].radiance, points[c].normal, points[c].visible};
+                         points[c].radiance, points[c].visible, creases};
       }
     });
   });
@@ -1211,11 +1222,10 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           const float z = zrow[x];
           const size_t q[4] = {size_t(cy0) * cx_n + cx0, size_t(cy0) * cx_n + cx1, size_t(cy1) * cx_n + cx0, size_t(cy1) * cx_n + cx1};
           const float bilinear[4] = {(1.0f - tx) * (1.0f - ty), tx * (1.0f - ty), (1.0f - tx) * ty, tx * ty};
-          // The largest variance among the bracketing cells that see the pixel's surface (depth
-          // within 5% of the cell's): the pixel lies between their analysis points and may hold
-          // what either saw, the rule of the bandwidth. If none sees it (a feature thinner than a
-          // cell), the bilinear mean weighted by depth similarity, which favours the nearest in
-          // depth.
+          // The surface's shading: the bilinear mean of the bracketing cells weighted by how
+          // close their depth is to the pixel's (within 5%: they see its surface), so that each
+          // pixel takes the variance of the surface it sees; if none sees it (a feature thinner
+          // than a cell), the plain bilinear mean.
           float best = -1.0f, sum_w = 0.0f, sum_v = 0.0f, sum_t = 0.0f, same_w[4];
           uint8_t lit_any = 0, lit_all = 0xff;
           for (int i = 0; i < 4; ++i) {
@@ -1279,12 +1289,15 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           // least to the most radiant, placed where the blend of their radiance crosses the middle.
           if (best >= 0.0f) {
             float l_min = 3e38f, l_max = -3e38f, l_sum = 0.0f, total = 0.0f;
-            bool crease = false;
+            // The pairs of bracketing cells whose normals meet at a crease, both on the surface.
+            const bool on[4] = {same_w[0] > 0.0f, same_w[1] > 0.0f, same_w[2] > 0.0f, same_w[3] > 0.0f};
+            const uint8_t f0 = cell_splat[q[0]].creases, f1 = cell_splat[q[1]].creases, f2 = cell_splat[q[2]].creases;
+            const bool crease = (on[0] && on[1] && (f0 & kCreaseRight)) || (on[2] && on[3] && (f2 & kCreaseRight)) ||
+                                (on[0] && on[2] && (f0 & kCreaseDown)) || (on[1] && on[3] && (f1 & kCreaseDown)) ||
+                                (on[0] && on[3] && (f0 & kCreaseDiagonal)) || (on[1] && on[2] && (f1 & kCreaseAntiDiagonal));
             for (int i = 0; i < 4; ++i) {
-              if (!(same_w[i] > 0.0f)) continue;
+              if (!on[i]) continue;
               const CellSplat& cs = cell_splat[q[i]];
-              for (int k = 0; k < i; ++k)
-                if (same_w[k] > 0.0f && glm::dot(cs.normal, cell_splat[q[k]].normal) < kCreaseCos) crease = true;
               l_min = std::min(l_min, cs.radiance);
               l_max = std::max(l_max, cs.radiance);
               l_sum += same_w[i] * cs.radiance;
@@ -1343,8 +1356,8 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             var += occ_var;
           }
         }
-        // Runs of pixels share a variance (the largest of the cells that see their surface): the
-        // sample count is the previous pixel's unless it changed.
+        // Runs of pixels share a variance (in focus, flat): the sample count is the previous
+        // pixel's unless it changed.
         if (!(var == run_var)) {
           run_var = var;
           const float n_l = lens ? std::clamp(k * pow_two_thirds(var), 1.0f, n_l_max) : 1.0f;

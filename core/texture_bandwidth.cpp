@@ -315,7 +315,7 @@ float local_texture_variance(const TextureBandwidth& bw, glm::vec2 uv, float win
     a.centre = std::min(int(c), n - 1);
     const float lo = c - half, hi = c + half;
     const int first = int(std::floor(lo));
-    int i = ((first % n) + n) % n;
+    int i = first >= 0 && first < n ? first : ((first % n) + n) % n;
     for (int k = first; float(k) < hi && a.count < 6; ++k) {
       const float w = std::min(hi, float(k + 1)) - std::max(lo, float(k));
       if (w > 0.0f) {
@@ -347,11 +347,12 @@ float local_texture_variance(const TextureBandwidth& bw, glm::vec2 uv, float win
     sum2 += ay.weight[j] * row2;
   }
   if (!(weight > 0.0f)) return 0.0f;
-  const double mean_offset = double(sum) / double(weight);
-  const double variance = std::max(0.0, double(sum2) / double(weight) - mean_offset * mean_offset);
-  const double mean = double(ref) + mean_offset;
-  const double relative = variance / (mean * mean + 1e-8);
-  return std::isfinite(relative) ? float(std::min(relative, 1e30)) : 0.0f;
+  const float inv_weight = 1.0f / weight;
+  const float mean_offset = sum * inv_weight;
+  const float variance = std::max(0.0f, sum2 * inv_weight - mean_offset * mean_offset);
+  const float mean = ref + mean_offset;
+  const float relative = variance / (mean * mean + 1e-8f);
+  return std::isfinite(relative) ? std::min(relative, 1e30f) : 0.0f;
 }
 
 }  // namespace fdof
