@@ -355,7 +355,9 @@ RenderResult FourierRender::reconstruct() const {
   for (size_t i = 0; i < samples_.size(); ++i) confidence[i] = float(std::max(1u, samples_[i].lens_done));
   const Image all = with_threads(params_.analysis.threads, [&] {
     const SampleIndex index(positions, w, h, confidence);
-    return reconstruct_image(index, values, kChannels, params_.reconstruction);
+    ReconstructionParams rp = params_.reconstruction;
+    rp.radiance_channels = 3;  // the bright-neighbour limit: an emitter's edge does not bleed
+    return reconstruct_image(index, values, kChannels, rp);
   });
   out.beauty = Image(w, h, 4);
   out.normal = Image(w, h, 3);

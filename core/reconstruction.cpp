@@ -232,13 +232,46 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
     std::vector<float> grid;
     // The fit at pixel (x, y), clamped to the neighbours' range (the linear term may overshoot
     // at an edge), into `value`.
+    std::vector<float> scale;  // per neighbour: the factor its radiance enters the fit with
     const auto evaluate = [&](int x, int y, float* value) {
       reconstruction_filter(index, x, y, params, filter, scratch);
+      const size_t n = filter.samples.size();
+      scale.assign(n, 1.0f);
+      if (params.radiance_channels == 3 && channels >= 3) {
+        const auto lum = [&](uint32_t s) {
+          const float* v = &values[size_t(s) * size_t(channels)];
+          return 0.2126f * v[0] + 0.7152f * v[1] + 0.0722f * v[2];
+        };
+        const auto inside = [&](uint32_t s) {
+          const glm::vec2 p = index.position(s);
+          return int(p.x) == x && int(p.y) == y;
+        };
+        float brightest = -1.0f;
+        int own = 0;
+        for (size_t i = 0; i < n; ++i)
+          if (inside(filter.samples[i])) {
+            brightest = std::max(brightest, lum(filter.samples[i]));
+            ++own;
+          }
+        // Only where the samples are denser than one per pixel (spacing below a pixel) are a
+        // pixel's own samples a witness of it; sparser, a dark sample may sit in a pixel that a
+        // bright feature half covers (magnified single texels then lost 9% of their mean,
+        // `tests/stability_test.cpp`; with this condition 4.5%).
+        const float spacing = scratch.empty() ? 1e30f : std::sqrt(3.14159265f * scratch.back() / float(n));
+        if (own >= 1 && spacing < 1.0f) {
+          const float limit = params.bright_limit * brightest + params.bright_floor;
+          for (size_t i = 0; i < n; ++i) {
+            const float l = lum(filter.samples[i]);
+            if (l > limit && !inside(filter.samples[i])) scale[i] = limit / l;
+          }
+        }
+      }
       for (int c = 0; c < channels; ++c) {
         double v = 0.0;
         float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
-        for (size_t i = 0; i < filter.samples.size(); ++i) {
-          const float s = values[size_t(filter.samples[i]) * channels + c];
+        const bool radiance = c < params.radiance_channels;
+        for (size_t i = 0; i < n; ++i) {
+          const float s = values[size_t(filter.samples[i]) * channels + c] * (radiance ? scale[i] : 1.0f);
           v += double(filter.weights[i]) * double(s);
           lo = std::min(lo, s);
           hi = std::max(hi, s);

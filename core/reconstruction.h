@@ -21,6 +21,14 @@ namespace fdof {
 struct ReconstructionParams {
   int neighbours = 12;            // K: samples per pixel fit (more are taken where a pixel holds more)
   float width_in_spacings = 0.5f;  // Gaussian standard deviation, in units of the local spacing
+  // The first `radiance_channels` channels are RGB radiance (0 or 3): where samples are denser
+  // than one per pixel, a neighbour outside a pixel that holds samples of its own enters the fit
+  // no brighter than `bright_limit` times the brightest of them (in luminance, plus
+  // `bright_floor`), so that a bright edge (an emitter, a glint) does not bleed into the dark
+  // pixels beside it.
+  int radiance_channels = 0;
+  float bright_limit = 4.0f;
+  float bright_floor = 0.01f;
 };
 
 // Samples bucketed in grids of 1, 2, 4, ... pixel cells, so that a K-nearest query scans a few

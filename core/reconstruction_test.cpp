@@ -327,5 +327,38 @@ TEST(Reconstruction, HighDensityTendsToPixelBox) {
   }
 }
 
+// A strip 1000 times brighter than the dark region beside it (an emitter's edge), 2 samples per
+// pixel: without the bright-neighbour limit the Gaussian (x) box reaches across the edge and the
+// dark pixels beside it read 3 to 4 orders of magnitude too bright; with it, a pixel that holds
+// samples of its own takes its neighbours at most 4 times its brightest plus 0.01. Away from the
+// edge, and on the strip, nothing changes.
+TEST(Reconstruction, BrightNeighboursDoNotBleedIntoDarkPixels) {
+  const int w = 32, h = 16;
+  const std::vector<glm::vec2> pts = blue_noise(w, h, 2.0f, 9);
+  const auto radiance = [](glm::vec2 p) { return p.x >= 16.0f ? 1000.0f : 0.001f; };
+  std::vector<float> values;
+  for (const glm::vec2& p : pts)
+    for (int c = 0; c < 3; ++c) values.push_back(radiance(p));
+  const SampleIndex index(pts, w, h);
+  ReconstructionParams plain;
+  ReconstructionParams limited;
+  limited.radiance_channels = 3;
+  const Image a = reconstruct_image(index, values, 3, plain);
+  const Image b = reconstruct_image(index, values, 3, limited);
+  float bleed = 0.0f, kept = 0.0f;
+  for (int y = 2; y < h - 2; ++y) {
+    if (index.count_in_pixel(15, y) == 0) continue;
+    bleed = std::max(bleed, a.at(15, y, 0));
+    kept = std::max(kept, b.at(15, y, 0));
+  }
+  std::printf("dark pixel beside the strip: %.4g without the limit, %.4g with it (truth 0.001)\n", bleed, kept);
+  EXPECT_GT(bleed, 1.0f);                      // the bleed the limit is for
+  EXPECT_LE(kept, 4.0f * 0.001f + 0.01f + 1e-6f);  // a pixel never exceeds its neighbours' limit
+  for (int y = 2; y < h - 2; ++y) {
+    EXPECT_FLOAT_EQ(b.at(8, y, 0), a.at(8, y, 0));     // far from the edge: the same fit
+    EXPECT_FLOAT_EQ(b.at(20, y, 0), a.at(20, y, 0));   // on the strip, darker neighbours are not limited
+  }
+}
+
 }  // namespace
 }  // namespace fdof
