@@ -1356,6 +1356,8 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             var += occ_var;
           }
         }
+        // Finite whatever the parts (a contrast squared of radiances near the float limit).
+        if (!(var < 3e38f)) var = 3e38f;
         // Runs of pixels share a variance (in focus, flat): the sample count is the previous
         // pixel's unless it changed.
         if (!(var == run_var)) {

@@ -294,6 +294,7 @@ float local_texture_contrast(const TextureBandwidth& bw, glm::vec2 uv, float foo
 float local_texture_variance(const TextureBandwidth& bw, glm::vec2 uv, float window_texels) {
   const int levels = int(bw.level_mean.size());
   if (bw.width <= 0 || bw.height <= 0 || levels < 2 || !(window_texels > 0.0f)) return 0.0f;
+  if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) return 0.0f;
   const float window = std::min(std::max(window_texels, 2.0f), float(std::max(bw.width, bw.height)));
   // 2 to 4 texels of level l across the window (ilogb: the exponent, floor(log2) for a normal float).
   const int l = std::clamp(std::ilogb(window) - 1, 1, levels - 1);

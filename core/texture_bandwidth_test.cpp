@@ -504,6 +504,13 @@ TEST(TextureBandwidth, WindowVarianceOfChecker) {
   // A non-positive window reads 0.
   EXPECT_EQ(local_texture_variance(bw, glm::vec2(0.1f), 0.0f), 0.0f);
   EXPECT_EQ(local_texture_variance(bw, glm::vec2(0.1f), -3.0f), 0.0f);
+  // Non-finite uvs and windows: 0 or a finite value, never NaN.
+  EXPECT_EQ(local_texture_variance(bw, glm::vec2(std::nanf(""), 0.5f), 4.0f), 0.0f);
+  EXPECT_EQ(local_texture_variance(bw, glm::vec2(0.5f, std::numeric_limits<float>::infinity()), 4.0f), 0.0f);
+  EXPECT_EQ(local_texture_variance(bw, glm::vec2(0.5f), std::nanf("")), 0.0f);
+  // An infinite window is the whole texture: the checker's variance 0.16 about 0.6.
+  EXPECT_NEAR(local_texture_variance(bw, glm::vec2(0.3f), std::numeric_limits<float>::infinity()), 0.16 / 0.36, 1e-5);
+  EXPECT_TRUE(std::isfinite(local_texture_variance(bw, glm::vec2(1e30f, -1e30f), 8.0f)));
 }
 
 TEST(TextureBandwidth, WindowVarianceMatchesBruteForceOnAlignedWindows) {

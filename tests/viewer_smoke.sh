@@ -48,9 +48,11 @@ for f in near.png depth.png density.png relerror.png plain.png overlay.png view.
 header=$(exrheader "$work/view.exr")
 # The viewer renders with fourier by default: the maps and samples.Y are exported too.
 for layer in R G B A Z N.X albedo.R coc.Y bandwidth.Y density.Y lens_spp.Y occlusion.Y samples.Y; do
-  echo "$header" | grep -q "^ *$layer," || { echo "exported EXR lacks layer $layer"; exit 1; }
+  # A here-string, not a pipe: under pipefail, grep -q quitting at its first match could kill
+  # echo with SIGPIPE and fail the test (it did, once, in a loaded fresh clone).
+  grep -q "^ *$layer," <<<"$header" || { echo "exported EXR lacks layer $layer"; exit 1; }
 done
-echo "$header" | grep -q "focusDistance" || { echo "exported EXR lacks focusDistance"; exit 1; }
+grep -q "focusDistance" <<<"$header" || { echo "exported EXR lacks focusDistance"; exit 1; }
 # The click refocused: the exported focus is no longer the scripted 1.0 m.
 focus=$(echo "$header" | sed -n 's/^focusDistance (type float): //p')
 awk -v f="$focus" 'BEGIN { exit !(f > 1.05 || f < 0.95) }' || { echo "click did not refocus (focus $focus)"; exit 1; }
@@ -65,7 +67,8 @@ read -r _ lens_max _ < <("$screenshot_check" layer-range "$work/capped.exr" lens
 awk -v d="$density_max" -v l="$lens_max" 'BEGIN { exit !(d <= 0.5 * 1.0001 && d > 0.1 && l <= 3 && l >= 2) }' ||
   { echo "N_s = 0.5, N_l = 3 did not clamp the maps: density up to $density_max, lens samples up to $lens_max"; exit 1; }
 # `open` loaded another scene: its export names it.
-exrheader "$work/cubes.exr" | grep -q 'scene (type string): ".*cubes.gltf"' || { echo "open did not load cubes.gltf"; exit 1; }
+cubes_header=$(exrheader "$work/cubes.exr")
+grep -q 'scene (type string): ".*cubes.gltf"' <<<"$cubes_header" || { echo "open did not load cubes.gltf"; exit 1; }
 # While the workers render, no UI frame stalls: the budget is 50 ms; the test holds 10x that
 # (500 ms) so that a busy machine cannot break it. The benchmark figure is the log's maximum.
 max_frame=$(sort -g "$work/frames.txt" | tail -1)
