@@ -38,11 +38,11 @@ constexpr float kDiffuseAngularBandwidth = 1.0f;  // cycles per radian
 constexpr float kShadingContrast2 = 0.01f;
 constexpr int kMaxLightPoints = 4;
 constexpr int kMaxSpectrumSamples = 1024;
-constexpr int kBins = 64;
+constexpr int kBins = 64;  // of the 98th-percentile search: 16 octaves below b_max
 // Cosine between shading normals below which two cells on one surface meet at a crease (18 deg).
 constexpr float kCreaseCos = 0.95f;
 // The neighbours a cell's crease bits refer to.
-constexpr uint8_t kCreaseRight = 1, kCreaseDown = 2, kCreaseDiagonal = 4, kCreaseAntiDiagonal = 8;  // of the 98th-percentile search: 16 octaves below b_max
+constexpr uint8_t kCreaseRight = 1, kCreaseDown = 2, kCreaseDiagonal = 4, kCreaseAntiDiagonal = 8;
 
 // A light as seen by the illumination stage: a point (or a direction) and its size.
 struct LightPoint {
@@ -1226,7 +1226,8 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           // close their depth is to the pixel's (within 5%: they see its surface), so that each
           // pixel takes the variance of the surface it sees; if none sees it (a feature thinner
           // than a cell), the plain bilinear mean.
-          float best = -1.0f, sum_w = 0.0f, sum_v = 0.0f, sum_t = 0.0f, same_w[4];
+          float sum_w = 0.0f, sum_v = 0.0f, sum_t = 0.0f, same_w[4];
+          bool on_surface = false;  // some cell around sees the pixel's surface
           uint8_t lit_any = 0, lit_all = 0xff;
           for (int i = 0; i < 4; ++i) {
             const CellSplat& cs = cell_splat[q[i]];
@@ -1234,7 +1235,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             const float similar = std::max(0.0f, 1.0f - dz * dz);
             same_w[i] = bilinear[i] * similar;
             if (similar > 0.0f) {
-              best = std::max(best, cs.variance);
+              on_surface = true;
               lit_any |= cs.visible;
               lit_all &= cs.visible;
             }
@@ -1287,7 +1288,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           // Creases: where the cells around the pixel lie on one surface but face different ways
           // (a cube's edge), the shading steps between them as a shadow edge does, from the
           // least to the most radiant, placed where the blend of their radiance crosses the middle.
-          if (best >= 0.0f) {
+          if (on_surface) {
             float l_min = 3e38f, l_max = -3e38f, l_sum = 0.0f, total = 0.0f;
             // The pairs of bracketing cells whose normals meet at a crease, both on the surface.
             const bool on[4] = {same_w[0] > 0.0f, same_w[1] > 0.0f, same_w[2] > 0.0f, same_w[3] > 0.0f};
@@ -1313,7 +1314,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           // where they disagree on a light, at about where the bilinear blend of their
           // visibility crosses 1/2 (step_variance), and a penumbra of width p wider than the
           // blur's radius r leaves (r / p)^2 of its variance. In focus the lens sees one point.
-          if (lit_any != lit_all && best >= 0.0f) {
+          if (lit_any != lit_all && on_surface) {
             const float r = 0.5f * coc_row[x];
             for (int j = 0; j < n_lights && r > 0.0f; ++j) {
               const uint8_t bit = uint8_t(1u << j);
