@@ -640,12 +640,15 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   arena.execute([&] {
     tbb::parallel_for(0, cy_n, [&](int cy) {
       set_ftz_daz();
-      // Neighbouring cells mostly see the same triangle: its curvature and texel densities
-      // (double-precision geometry) are kept from the cell before.
+      // Neighbouring cells mostly see the same triangle: its curvature, texel densities
+      // (double-precision geometry) and, for the per-pixel texture read, its plane's unit normal
+      // and affine uv map are kept from the cell before.
       struct TriangleFacts {
         uint32_t mesh = kNoHit, triangle = 0;
         float curvature = 0.0f;
         float texels_per_metre[4] = {};
+        bool uv_map = false;  // the triangle has uvs and a non-degenerate plane
+        glm::vec3 normal{0.0f}, grad_u{0.0f}, grad_v{0.0f};  // du = dot(grad_u, P - P0) on the plane
       } facts;
       for (int cx = 0; cx < cx_n; ++cx) {
         const size_t c = size_t(cy) * cx_n + cx;
@@ -665,6 +668,21 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           facts.curvature = mesh_curvature(mesh, tri);
           for (int i = 0; i < 4; ++i)
             facts.texels_per_metre[i] = textures[i] >= 0 ? texels_per_metre(mesh, tri, scene.textures[size_t(textures[i])]) : 0.0f;
+          facts.uv_map = false;
+          if (!cell_texels.empty() && !mesh.uvs.empty()) {
+            // The dual basis of the edges turns uv differences into gradients.
+            const glm::vec3 e1 = mesh.positions[tri.y] - mesh.positions[tri.x], e2 = mesh.positions[tri.z] - mesh.positions[tri.x];
+            const glm::vec3 nn = glm::cross(e1, e2);
+            const float n2 = glm::dot(nn, nn);
+            if (n2 > 0.0f && std::isfinite(n2)) {
+              const glm::vec3 b1 = glm::cross(e2, nn) / n2, b2 = glm::cross(nn, e1) / n2;
+              const glm::vec2 d1 = mesh.uvs[tri.y] - mesh.uvs[tri.x], d2 = mesh.uvs[tri.z] - mesh.uvs[tri.x];
+              facts.uv_map = true;
+              facts.normal = nn / std::sqrt(n2);
+              facts.grad_u = d1.x * b1 + d2.x * b2;
+              facts.grad_v = d1.y * b1 + d2.y * b2;
+            }
+          }
         }
         const float b0 = 1.0f - hit.b1 - hit.b2;
         const glm::vec3 p = b0 * mesh.positions[tri.x] + hit.b1 * mesh.positions[tri.y] + hit.b2 * mesh.positions[tri.z];
@@ -714,27 +732,19 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             }
             add_texture_octaves(tb, uv, tpm, cp.octave_energy, cp.octave_top);
           }
-          if (lens_texture >= 0 && !mesh.uvs.empty()) {
-            // The plane's uv map: the dual basis of the edges turns uv differences into gradients.
-            const glm::vec3 e1 = mesh.positions[tri.y] - mesh.positions[tri.x], e2 = mesh.positions[tri.z] - mesh.positions[tri.x];
-            const glm::vec3 nn = glm::cross(e1, e2);
-            const float n2 = glm::dot(nn, nn);
-            if (n2 > 0.0f && std::isfinite(n2)) {
-              const glm::vec3 b1 = glm::cross(e2, nn) / n2, b2 = glm::cross(nn, e1) / n2;
-              const glm::vec2 d1 = mesh.uvs[tri.y] - mesh.uvs[tri.x], d2 = mesh.uvs[tri.z] - mesh.uvs[tri.x];
-              CellTexel& ct = cell_texels[c];
-              ct.texture = lens_texture;
-              ct.texels_per_metre = lens_tpm;
-              ct.textured_around =
-                  local_texture_variance(cache.data->textures[size_t(lens_texture)], uv, (blur_m + 2.0f * footprint_m) * lens_tpm) > 0.0f;
-              ct.inv_cos = 1.0f / cp.cos_view;
-              ct.p = p;
-              ct.n = nn / std::sqrt(n2);
-              ct.plane_offset = glm::dot(p - camera.origin, ct.n);
-              ct.uv = uv;
-              ct.grad_u = d1.x * b1 + d2.x * b2;
-              ct.grad_v = d1.y * b1 + d2.y * b2;
-            }
+          if (lens_texture >= 0 && facts.uv_map) {
+            CellTexel& ct = cell_texels[c];
+            ct.texture = lens_texture;
+            ct.texels_per_metre = lens_tpm;
+            ct.textured_around =
+                local_texture_variance(cache.data->textures[size_t(lens_texture)], uv, (blur_m + 2.0f * footprint_m) * lens_tpm) > 0.0f;
+            ct.inv_cos = 1.0f / cp.cos_view;
+            ct.p = p;
+            ct.n = facts.normal;
+            ct.plane_offset = glm::dot(p - camera.origin, ct.n);
+            ct.uv = uv;
+            ct.grad_u = facts.grad_u;
+            ct.grad_v = facts.grad_v;
           }
           if (mat.base_color_texture >= 0) base *= glm::vec3(eval_texture(scene.textures[size_t(mat.base_color_texture)], uv));
           if (mat.metallic_roughness_texture >= 0) {
@@ -977,21 +987,15 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         }
         float total_energy = 0.0f;
         for (int i = 0; i < nc; ++i) total_energy += comps[i].energy;
-        // The variance an edge puts through the aperture, not from the samples: a step's power
-        // falls as 1/nu^2 from nu_lo = 0.6 / L (L the cell's width where the edge lies: the
-        // variance of a step at a uniform position in a window of length L is 1/6 of its
-        // contrast squared, and the share of it above nu_c is 6 / (pi^2 nu_c L)) up to the
-        // component's bound. So the variance an edge adds grows with the blur over the cell's
-        // width (the share of the cell within the blur of the edge) rather than with the log of
-        // the blur, as the 1/nu sampling of the edge (which serves the bandwidth) would give.
         // The variance over the lens in closed form per component (no sampling noise): the
-        // mean of 1 - |a_hat(u)|^2 over each component's band, u = a - b / z_f. Spatial parts
-        // (texture, shadow edges) see the defocus: u = omega_s (1 - z / z_f) / cos; angular
-        // parts (shading, specular lobe) the lens's angle: u = omega_a (2 kappa (1 - z / z_f) /
-        // cos - 1 / z_f), curvature turning directions into positions. The small angular term of
-        // a spatial sample is left out.
-        // Texture (kinds 1 and 6, which serve the bandwidth): its variance over the blur's
-        // footprint, read off the pyramid, rather than the octaves' energies at P.
+        // mean of 1 - |a_hat(u)|^2 over each component's band, u = a - b / z_f. The angular
+        // parts (shading, specular lobe) see the lens's angle: u = omega_a (2 kappa (1 - z /
+        // z_f) / cos - 1 / z_f), curvature turning directions into positions. An occluder's
+        // edge is a step, whose power falls as 1/nu^2 from nu_lo = 0.6 / L (L the cell's width
+        // where the edge lies: the variance of a step at a uniform position in a window of
+        // length L is 1/6 of its contrast squared, and the share of it above nu_c is
+        // 6 / (pi^2 nu_c L)) up to the component's bound. The texture (kinds 1 and 6 serve the
+        // bandwidth only) and the shadow edges are placed per pixel by the splat instead.
         float cell_variance = 0.0f;
         if (lens) {
           // The texture's share is kept apart: the splat reads it again per pixel where it can.
@@ -1114,12 +1118,11 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   });
   stage(lens ? "spectra+aperture" : "spectra", t0);
 
-  // Stage: from the grid to the pixels. Bandwidth and density: the max over the 3x3 cells around
-  // the pixel's cell (a frequency the analysis ray saw may lie anywhere in the cell and its
-  // blur reaches the neighbours). Lens variance: an edge-aware bilinear interpolation of the
-  // cells around the pixel, weighted by how close each cell's depth is to the pixel's own (the
-  // variance belongs to the surface the pixel sees), so that it varies per pixel where the
-  // cells differ instead of in blocks.
+  // Stage: from the grid to the pixels. Bandwidth and density: the max over the four cells whose
+  // centres bracket the pixel (a frequency the analysis ray saw may lie anywhere between them).
+  // Lens variance, per pixel: the shading's an edge-aware bilinear blend of those cells (the
+  // variance belongs to the surface the pixel sees), and the texture, creases, shadow edges
+  // and occluders each read or placed where the pixel is.
   t0 = Clock::now();
   make_images(arena, {{&maps.bandwidth, 0.0f}, {&maps.density, rho_min}, {&maps.lens_variance, 0.0f}, {&maps.lens_spp, 1.0f},
                       {&maps.occlusion, 0.0f}},

@@ -232,11 +232,12 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
     std::vector<float> grid;
     // The fit at pixel (x, y), clamped to the neighbours' range (the linear term may overshoot
     // at an edge), into `value`.
-    std::vector<float> scale;  // per neighbour: the factor its radiance enters the fit with
+    // Per neighbour: the factor its radiance enters the fit with; empty where none is limited.
+    std::vector<float> scale;
     const auto evaluate = [&](int x, int y, float* value) {
       reconstruction_filter(index, x, y, params, filter, scratch);
       const size_t n = filter.samples.size();
-      scale.assign(n, 1.0f);
+      scale.clear();
       if (params.radiance_channels == 3 && channels >= 3) {
         const auto lum = [&](uint32_t s) {
           const float* v = &values[size_t(s) * size_t(channels)];
@@ -262,16 +263,19 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
           const float limit = params.bright_limit * brightest + params.bright_floor;
           for (size_t i = 0; i < n; ++i) {
             const float l = lum(filter.samples[i]);
-            if (l > limit && !inside(filter.samples[i])) scale[i] = limit / l;
+            if (l > limit && !inside(filter.samples[i])) {
+              scale.resize(n, 1.0f);
+              scale[i] = limit / l;
+            }
           }
         }
       }
       for (int c = 0; c < channels; ++c) {
         double v = 0.0;
         float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
-        const bool radiance = c < params.radiance_channels;
+        const bool scaled = c < params.radiance_channels && !scale.empty();
         for (size_t i = 0; i < n; ++i) {
-          const float s = values[size_t(filter.samples[i]) * channels + c] * (radiance ? scale[i] : 1.0f);
+          const float s = values[size_t(filter.samples[i]) * channels + c] * (scaled ? scale[i] : 1.0f);
           v += double(filter.weights[i]) * double(s);
           lo = std::min(lo, s);
           hi = std::max(hi, s);
