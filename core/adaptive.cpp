@@ -287,30 +287,46 @@ void FourierRender::run(const std::atomic<bool>* cancel, const ProgressFn& progr
     if (!run_pass(cancel, progress)) return;
 }
 
+void NoiseTally::add(uint32_t n, double luminance_sum, double luminance_sq_sum) {
+  if (n < 1) return;
+  const double mean = luminance_sum / double(n);
+  const double sq = std::max(0.0, luminance_sq_sum - double(n) * mean * mean);
+  if (!std::isfinite(sq) || !std::isfinite(mean)) return;
+  squares += sq;
+  dof += double(n) - 1.0;
+  sum += luminance_sum;
+  count += double(n);
+}
+
+void NoiseTally::add(const NoiseTally& other) {
+  squares += other.squares;
+  dof += other.dof;
+  sum += other.sum;
+  count += other.count;
+}
+
+double NoiseTally::relative_variance() const {
+  if (!(dof > 0.0) || !(count > 0.0)) return 0.0;
+  const double mean = sum / count;
+  const double r = squares / dof / (mean * mean + 0.01);
+  return std::isfinite(r) ? r : 0.0;
+}
+
 void FourierRender::update_measured_variance() {
   const int cx_n = (maps_.width + kNoiseCell - 1) / kNoiseCell, cy_n = (maps_.height + kNoiseCell - 1) / kNoiseCell;
-  std::vector<double> sum(size_t(cx_n) * cy_n, 0.0), dof(size_t(cx_n) * cy_n, 0.0);
+  std::vector<NoiseTally> tally(size_t(cx_n) * cy_n);
   for (const ImageSample& s : samples_) {
-    if (s.lens_done < 2) continue;
-    const double n = s.lens_done, mean = s.luminance_sum / n;
-    const double var = std::max(0.0, (double(s.luminance_sq_sum) - n * mean * mean) / (n - 1.0));
-    const double relative = var / (mean * mean + 0.01);
-    if (!std::isfinite(relative)) continue;
     const int cx = std::clamp(int(s.film.x) / kNoiseCell, 0, cx_n - 1), cy = std::clamp(int(s.film.y) / kNoiseCell, 0, cy_n - 1);
-    sum[size_t(cy) * cx_n + cx] += (n - 1.0) * relative;
-    dof[size_t(cy) * cx_n + cx] += n - 1.0;
+    tally[size_t(cy) * cx_n + cx].add(s.lens_done, s.luminance_sum, s.luminance_sq_sum);
   }
   measured_variance_ = Image(cx_n, cy_n, 2, 0.0f);
   for (int cy = 0; cy < cy_n; ++cy)
     for (int cx = 0; cx < cx_n; ++cx) {
-      double s = 0.0, d = 0.0;
+      NoiseTally around;
       for (int y = std::max(0, cy - 1); y <= std::min(cy_n - 1, cy + 1); ++y)
-        for (int x = std::max(0, cx - 1); x <= std::min(cx_n - 1, cx + 1); ++x) {
-          s += sum[size_t(y) * cx_n + x];
-          d += dof[size_t(y) * cx_n + x];
-        }
-      measured_variance_.at(cx, cy, 0) = d > 0.0 ? float(std::min(s / d, 1e9)) : 0.0f;
-      measured_variance_.at(cx, cy, 1) = float(std::min(d, 1e9));
+        for (int x = std::max(0, cx - 1); x <= std::min(cx_n - 1, cx + 1); ++x) around.add(tally[size_t(y) * cx_n + x]);
+      measured_variance_.at(cx, cy, 0) = float(std::min(around.relative_variance(), 1e9));
+      measured_variance_.at(cx, cy, 1) = float(std::min(around.dof, 1e9));
     }
 }
 

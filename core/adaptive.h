@@ -130,6 +130,24 @@ class FourierRender {
 RenderResult render_fourier(const SceneContext& context, const Camera& camera, const FourierParams& params,
                             const ProgressFn& progress = {});
 
+// The light-sampling noise of a region, from the lens samples of its image samples: the
+// within-sample squared deviations and their degrees of freedom, pooled before being made
+// relative to the region's mean. Light-sampling noise is heavy-tailed (a light picked with small
+// probability that lights the region), and an image sample of 2 lens samples mostly sees none
+// of the tail: averaging per-sample relative variances read a tail of probability p about 1/p^2
+// times too low, where pooled squares are unbiased.
+struct NoiseTally {
+  double squares = 0.0;  // sum over image samples of sum_l (y_l - mean)^2
+  double dof = 0.0;      // sum of (n - 1)
+  double sum = 0.0;      // sum of every lens sample's luminance
+  double count = 0.0;    // lens samples
+  // An image sample's n lens samples by the sum and the sum of squares of their luminance.
+  void add(uint32_t n, double luminance_sum, double luminance_sq_sum);
+  void add(const NoiseTally& other);
+  // The pooled variance over (mean^2 + 0.01), the relMSE normalisation; 0 without dof.
+  double relative_variance() const;
+};
+
 // Lens samples per image sample for a measured relative variance of one path's radiance:
 // paths are not stratified against light-sampling noise, so n = sigma^2 / (rho E^2).
 float noise_samples_for(float variance, float target_error, int max_lens_spp);

@@ -169,7 +169,7 @@ void add_texture_octaves(const TextureBandwidth& tb, glm::vec2 uv, float texels_
     const int lw = tb.level_width[size_t(l)], lh = tb.level_height[size_t(l)];
     if (lw <= 0 || lh <= 0 || tb.detail_energy[size_t(l)].empty()) continue;
     const int x = std::min(int(u * float(lw)), lw - 1), y = std::min(int(v * float(lh)), lh - 1);
-    const float e = tb.detail_energy[size_t(l)][size_t(y) * size_t(lw) + size_t(x)] / (mean * mean);
+    const float e = detail_energy_at(tb, l, x, y) / (mean * mean);
     if (!(e > 0.0f) || !std::isfinite(e)) continue;
     // Octave l holds frequencies up to 0.5 / 2^l cycles per texel.
     energy[l] = std::max(energy[l], e);
@@ -615,9 +615,20 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   if (!scene.textures.empty() && cache.data->textures.empty()) {
     t0 = Clock::now();
     cache.data->textures.resize(scene.textures.size());
+    // Only the textures the analysis reads (base colour, metallic-roughness, normal, emission):
+    // an occlusion map, say, changes no radiance the lens sees. The others stay empty.
+    std::vector<size_t> read;
+    {
+      std::vector<bool> wanted(scene.textures.size(), false);
+      for (const Material& m : scene.materials)
+        for (int t : {m.base_color_texture, m.metallic_roughness_texture, m.normal_texture, m.emissive_texture})
+          if (t >= 0 && size_t(t) < wanted.size()) wanted[size_t(t)] = true;
+      for (size_t i = 0; i < wanted.size(); ++i)
+        if (wanted[i]) read.push_back(i);
+    }
     arena.execute([&] {
-      tbb::parallel_for(size_t(0), scene.textures.size(),
-                        [&](size_t i) { cache.data->textures[i] = make_texture_bandwidth(scene.textures[i]); });
+      tbb::parallel_for(size_t(0), read.size(),
+                        [&](size_t i) { cache.data->textures[read[i]] = make_texture_bandwidth(scene.textures[read[i]]); });
     });
     stage("texture", t0);
   }

@@ -294,7 +294,7 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
         index.nearest(glm::vec2(0.5f * float(x0 + x1), 0.5f * float(y0 + y1)), k, filter.samples, scratch);
         const float spacing = scratch.empty() ? 0.0f
                                               : std::sqrt(3.14159265f * scratch.back() / float(filter.samples.size()));
-        const int stride = spacing >= 12.0f ? 8 : spacing >= 6.0f ? 4 : spacing >= 3.0f ? 2 : 1;
+        const int stride = spacing >= 8.0f ? 8 : spacing >= 4.0f ? 4 : spacing >= 2.0f ? 2 : 1;
         if (stride == 1) {
           for (int y = y0; y < y1; ++y)
             for (int x = x0; x < x1; ++x) evaluate(x, y, &out.at(x, y, 0));

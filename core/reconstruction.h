@@ -77,9 +77,9 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
 
 // Reconstructs an image with values.size() / index.size() channels per sample (values laid
 // out sample-major). Pixels with no sample in the whole image are zero. In 16-pixel tiles
-// whose samples are 3 or more pixels apart, the fit is evaluated every 2, 4 or 8 pixels and
-// interpolated bilinearly: it varies over the spacing, so this changes little and makes the
-// sparse first passes cheap.
+// whose samples are 2 or more pixels apart, the fit is evaluated every 2, 4 or 8 pixels (never
+// more than the spacing) and interpolated bilinearly: it varies over the spacing, so this
+// changes little and makes the sparse first passes cheap.
 Image reconstruct_image(const SampleIndex& index, std::span<const float> values, int channels,
                         const ReconstructionParams& params);
 

@@ -146,6 +146,16 @@ glm::vec4 texture_texel_at(const Texture& texture, size_t index) {
   return texture.texels[index];
 }
 
+void texture_luminance_span(const Texture& texture, size_t first, size_t count, float* out) {
+  const auto luminance = [](glm::vec4 c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; };
+  if (!texture.texels8.empty()) {
+    const ByteTexels texels = byte_texels(texture);
+    for (size_t i = 0; i < count; ++i) out[i] = luminance(texels(first + i));
+  } else {
+    for (size_t i = 0; i < count; ++i) out[i] = luminance(texture.texels[first + i]);
+  }
+}
+
 float srgb_to_linear(float encoded) {
   if (encoded <= 0.04045f) return encoded / 12.92f;
   return std::pow((encoded + 0.055f) / 1.055f, 2.4f);

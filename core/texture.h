@@ -39,6 +39,9 @@ glm::vec4 texture_texel(const Texture& texture, int x, int y);
 // for a well-formed texture), and texel i of that order in linear RGBA.
 std::size_t texture_texel_count(const Texture& texture);
 glm::vec4 texture_texel_at(const Texture& texture, std::size_t index);
+// Luminance (0.2126 R + 0.7152 G + 0.0722 B, linear) of `count` texels from index `first` of
+// that order, into out: the pyramids' bulk read, without a call per texel.
+void texture_luminance_span(const Texture& texture, std::size_t first, std::size_t count, float* out);
 
 // sRGB transfer function (IEC 61966-2-1), exact piecewise form.
 float srgb_to_linear(float encoded);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstddef>
 #include <string>
+#include <utility>
 
 #include "core/error.h"
 
@@ -43,59 +44,83 @@ struct LevelGeometry {
 };
 
 // One reduction of level g.level to the next: for each parent, the area-weighted mean and
-// variance of its children, and the children's detail energy (their variance about the parent).
-// lum(x, y) and var(x, y) read the children.
-template <class Lum, class Var>
-void reduce_level(const LevelGeometry& g, const Lum& lum, const Var& var, std::vector<float>& parent_mean,
-                  std::vector<float>& parent_variance, std::vector<float>& child_energy,
-                  std::vector<float>& parent_energy) {
+// variance of its children, and their detail energy (their variance about the parent).
+// rows(y, slot) gives child row y's luminances and variances (nullptr: all 0); `slot` (0 to 2,
+// the row's place among its parent's children) lets it fill a scratch row of its own.
+template <class Rows>
+void reduce_level(const LevelGeometry& g, const Rows& rows, std::vector<float>& parent_mean,
+                  std::vector<float>& parent_variance, std::vector<float>& parent_energy) {
   parent_mean.assign(size_t(g.px) * size_t(g.py), 0.0f);
   parent_variance.assign(size_t(g.px) * size_t(g.py), 0.0f);
-  child_energy.assign(size_t(g.nx) * size_t(g.ny), 0.0f);
   parent_energy.assign(size_t(g.px) * size_t(g.py), 0.0f);
+  const int full = 1 << g.level;  // a texel's extent along an axis, but for the last one
   // Each parent row is independent; small levels run inline (one chunk).
   const size_t grain = std::max<size_t>(1, size_t(16384) / size_t(std::max(1, g.nx)));
-  tbb::parallel_for(tbb::blocked_range<int>(0, g.py, grain), [&](const tbb::blocked_range<int>& rows) {
-    for (int py = rows.begin(); py < rows.end(); ++py) {
+  tbb::parallel_for(tbb::blocked_range<int>(0, g.py, grain), [&](const tbb::blocked_range<int>& range) {
+    std::vector<float> scratch[3];
+    for (int py = range.begin(); py < range.end(); ++py) {
       int y0, y1;
       children(py, g.py, g.ny, y0, y1);
+      const float* lum_row[3] = {};
+      const float* var_row[3] = {};
+      for (int y = y0; y < y1; ++y) {
+        const auto [l, v] = rows(y, y - y0, scratch[y - y0]);
+        lum_row[y - y0] = l;
+        var_row[y - y0] = v;
+      }
+      const bool rows_full = y1 - y0 == 2 && texel_extent(g.size0_y, g.ny, g.level, y0 + 1) == full;
       for (int px = 0; px < g.px; ++px) {
         int x0, x1;
         children(px, g.px, g.nx, x0, x1);
-        double l[9] = {}, v[9] = {}, a[9] = {};
-        int k = 0;
-        double area = 0.0;
-        for (int y = y0; y < y1; ++y) {
-          const double ay = texel_extent(g.size0_y, g.ny, g.level, y);
-          for (int x = x0; x < x1; ++x, ++k) {
-            l[k] = lum(x, y);
-            v[k] = var(x, y);
-            a[k] = ay * double(texel_extent(g.size0_x, g.nx, g.level, x));
-            area += a[k];
+        double mean, energy, inner;
+        if (rows_full && x1 - x0 == 2 && texel_extent(g.size0_x, g.nx, g.level, x0 + 1) == full) {
+          // Four children of one area, a power of two: the general sums below with the areas
+          // cancelled, to the same bits.
+          const double l[4] = {lum_row[0][x0], lum_row[0][x0 + 1], lum_row[1][x0], lum_row[1][x0 + 1]};
+          const double ref = l[0];
+          const double shift = (l[0] - ref) + (l[1] - ref) + (l[2] - ref) + (l[3] - ref);
+          mean = ref + shift / 4.0;
+          energy = 0.0;
+          for (int i = 0; i < 4; ++i) energy += (l[i] - mean) * (l[i] - mean);
+          energy /= 4.0;
+          inner = 0.0;
+          if (var_row[0]) {
+            inner = double(var_row[0][x0]) + double(var_row[0][x0 + 1]) + double(var_row[1][x0]) + double(var_row[1][x0 + 1]);
+            inner /= 4.0;
           }
+        } else {
+          double l[9] = {}, v[9] = {}, a[9] = {};
+          int k = 0;
+          double area = 0.0;
+          for (int y = y0; y < y1; ++y) {
+            const double ay = texel_extent(g.size0_y, g.ny, g.level, y);
+            for (int x = x0; x < x1; ++x, ++k) {
+              l[k] = lum_row[y - y0][x];
+              v[k] = var_row[y - y0] ? double(var_row[y - y0][x]) : 0.0;
+              a[k] = ay * double(texel_extent(g.size0_x, g.nx, g.level, x));
+              area += a[k];
+            }
+          }
+          // Offsets from the first child: equal children give exactly that child's value and
+          // exactly zero variance, and large means do not swamp small variations.
+          const double ref = l[0];
+          double shift = 0.0;
+          for (int i = 0; i < k; ++i) shift += a[i] * (l[i] - ref);
+          mean = ref + shift / area;
+          energy = 0.0;
+          inner = 0.0;
+          for (int i = 0; i < k; ++i) {
+            const double d = l[i] - mean;
+            energy += a[i] * d * d;
+            inner += a[i] * v[i];
+          }
+          energy /= area;
+          inner /= area;
         }
-        // Offsets from the first child: equal children give exactly that child's value and
-        // exactly zero variance, and large means do not swamp small variations.
-        const double ref = l[0];
-        double shift = 0.0;
-        for (int i = 0; i < k; ++i) shift += a[i] * (l[i] - ref);
-        const double mean = ref + shift / area;
-        double energy = 0.0, inner = 0.0;
-        for (int i = 0; i < k; ++i) {
-          const double d = l[i] - mean;
-          energy += a[i] * d * d;
-          inner += a[i] * v[i];
-        }
-        energy /= area;
-        inner /= area;
         const size_t p = size_t(py) * size_t(g.px) + size_t(px);
         parent_mean[p] = float(mean);
         parent_variance[p] = float(inner + energy);
         parent_energy[p] = float(energy);
-        for (int y = y0; y < y1; ++y) {
-          float* row = child_energy.data() + size_t(y) * size_t(g.nx);
-          for (int x = x0; x < x1; ++x) row[x] = float(energy);
-        }
       }
     }
   });
@@ -192,31 +217,33 @@ TextureBandwidth make_texture_bandwidth(const Texture& texture) {
     return bw;
   }
 
-  std::vector<std::vector<float>> parent_energy(static_cast<size_t>(levels));  // per l: at level l + 1
   for (int l = 0; l + 1 < levels; ++l) {
     const LevelGeometry g{w, h, bw.level_width[l], bw.level_height[l], bw.level_width[l + 1],
                           bw.level_height[l + 1], l};
     if (l == 0) {
-      reduce_level(
-          g, [&](int x, int y) { return double(texel_luminance(texture, x, y)); },
-          [](int, int) { return 0.0; }, bw.level_mean[1], bw.level_variance[1], bw.detail_energy[0],
-          parent_energy[0]);
+      // Level 0: each child row read from the texture in one span, sanitised as texel_luminance.
+      const auto rows = [&](int y, int, std::vector<float>& scratch) {
+        scratch.resize(size_t(w));
+        texture_luminance_span(texture, size_t(y) * size_t(w), size_t(w), scratch.data());
+        for (float& v : scratch) v = std::isfinite(v) ? std::clamp(v, -kMaxLuminance, kMaxLuminance) : 0.0f;
+        return std::pair<const float*, const float*>(scratch.data(), nullptr);
+      };
+      reduce_level(g, rows, bw.level_mean[1], bw.level_variance[1], bw.detail_energy[0]);
     } else {
       const float* mean = bw.level_mean[size_t(l)].data();
       const float* variance = bw.level_variance[size_t(l)].data();
       const size_t nx = size_t(g.nx);
-      reduce_level(
-          g, [&](int x, int y) { return double(mean[size_t(y) * nx + size_t(x)]); },
-          [&](int x, int y) { return double(variance[size_t(y) * nx + size_t(x)]); },
-          bw.level_mean[size_t(l + 1)], bw.level_variance[size_t(l + 1)], bw.detail_energy[size_t(l)],
-          parent_energy[size_t(l)]);
+      const auto rows = [&](int y, int, std::vector<float>&) {
+        return std::pair<const float*, const float*>(mean + size_t(y) * nx, variance + size_t(y) * nx);
+      };
+      reduce_level(g, rows, bw.level_mean[size_t(l + 1)], bw.level_variance[size_t(l + 1)], bw.detail_energy[size_t(l)]);
     }
   }
   bw.mean_luminance = bw.level_mean[size_t(levels - 1)][0];
 
   // Max pyramids, one per detail level, from level l + 2 up; the levels are independent.
   tbb::parallel_for(0, levels - 1, [&](int l) {
-    const std::vector<float>* fine = &parent_energy[size_t(l)];
+    const std::vector<float>* fine = &bw.detail_energy[size_t(l)];
     for (int m = l + 1; m + 1 < levels; ++m) {
       bw.max_energy[size_t(l)].push_back(
           reduce_max(*fine, bw.level_width[m], bw.level_height[m], bw.level_width[m + 1], bw.level_height[m + 1]));
@@ -224,6 +251,16 @@ TextureBandwidth make_texture_bandwidth(const Texture& texture) {
     }
   });
   return bw;
+}
+
+float detail_energy_at(const TextureBandwidth& bw, int level, int x, int y) {
+  const int levels = int(bw.detail_energy.size());
+  if (level < 0 || level >= levels) return 0.0f;
+  if (level + 1 == levels) return bw.detail_energy[size_t(level)].empty() ? 0.0f : bw.detail_energy[size_t(level)][0];
+  // Texel i of level l is a child of parent min(i / 2, parents - 1): the last parent takes the leftovers.
+  const int pw = bw.level_width[size_t(level + 1)], ph = bw.level_height[size_t(level + 1)];
+  const int px = std::clamp(x / 2, 0, pw - 1), py = std::clamp(y / 2, 0, ph - 1);
+  return bw.detail_energy[size_t(level)][size_t(py) * size_t(pw) + size_t(px)];
 }
 
 float local_texture_bandwidth(const TextureBandwidth& bw, glm::vec2 uv, float footprint_texels,
@@ -244,10 +281,9 @@ float local_texture_bandwidth(const TextureBandwidth& bw, glm::vec2 uv, float fo
         const size_t x = size_t(sx.index[i]), y = size_t(sy.index[j]);
         float energy;
         if (l == m) {
-          energy = bw.detail_energy[size_t(m)][y * size_t(nx) + x];
+          energy = detail_energy_at(bw, m, int(x), int(y));
         } else if (l + 1 == m) {
-          // Constant over each parent: its first child holds the parent's value.
-          energy = bw.detail_energy[size_t(l)][2 * y * size_t(bw.level_width[l]) + 2 * x];
+          energy = bw.detail_energy[size_t(l)][y * size_t(nx) + x];  // stored per texel of level l + 1 = m
         } else {
           energy = bw.max_energy[size_t(l)][size_t(m - l - 2)][y * size_t(nx) + x];
         }

@@ -23,11 +23,12 @@ namespace fdof {
 
 struct TextureBandwidth {
   int width = 0, height = 0;  // level 0 size (the texture's)
-  // levels[l]: per texel of level l (size max(1, w >> l) x max(1, h >> l)), the energy (mean squared
-  // luminance difference) of the detail lost between level l and level l+1, pooled over the texel.
-  // Pooled over the texel's siblings: every texel of level l gets the area-weighted mean of D_l^2
-  // over the children of its parent (the variance of those children), so a single-texel feature
-  // marks its whole 2x2 block. The last (1x1) level loses nothing: 0.
+  // detail_energy[l]: the energy (mean squared luminance difference) of the detail lost between
+  // level l and level l+1, pooled over siblings: the area-weighted mean of D_l^2 over the children
+  // of each texel of level l + 1 (their variance), so a single-texel feature marks its whole 2x2
+  // block. Stored once per parent, row-major per texel of level l + 1 (a quarter of the memory of
+  // one value per texel of level l); read a texel of level l through detail_energy_at. The last
+  // (1x1) level loses nothing: one 0.
   std::vector<std::vector<float>> detail_energy;
   std::vector<int> level_width, level_height;
   float mean_luminance = 0.0f;
@@ -37,13 +38,16 @@ struct TextureBandwidth {
   // no variance; contrast reads level 1 and up), which keeps the memory under ~3 floats per texel.
   std::vector<std::vector<float>> level_mean, level_variance;
   // max_energy[l][k]: per texel of level m = l + 2 + k, the max of detail_energy[l] over the
-  // texel's block. Level l + 1 needs no table: detail_energy[l] is constant over each parent.
+  // texel's block. Level l + 1 needs no table: detail_energy[l] is stored per texel of it.
   std::vector<std::vector<std::vector<float>>> max_energy;
 };
 
 // Throws InputError for textures of more than 2^28 texels (the loaders' limit). A texture with no
 // texels (width or height <= 0) gives an empty TextureBandwidth, for which both queries return 0.
 TextureBandwidth make_texture_bandwidth(const Texture& texture);
+
+// Level l's detail energy at its texel (x, y) (the value pooled over its siblings); 0 out of range.
+float detail_energy_at(const TextureBandwidth& bw, int level, int x, int y);
 
 // Highest frequency, in cycles per texel of level 0 (0 to 0.5), whose detail is significant around
 // uv within a footprint of `footprint_texels` level-0 texels (detail energy above

@@ -358,7 +358,7 @@ TEST(TextureBandwidth, PyramidMatchesBruteForce) {
       for (int j = 0; j < bw.level_height[l]; ++j) {
         for (int i = 0; i < bw.level_width[l]; ++i) {
           const size_t p = size_t(j) * size_t(bw.level_width[l]) + size_t(i);
-          EXPECT_NEAR(bw.detail_energy[l][p], b.energy(l, i, j), 1e-6) << l << " " << i << " " << j;
+          EXPECT_NEAR(detail_energy_at(bw, l, i, j), b.energy(l, i, j), 1e-6) << l << " " << i << " " << j;
           if (l >= 1) {
             double mean, var;
             b.stats({b.rect(l, i, j)}, mean, var);
