@@ -37,7 +37,9 @@ void bench_analysis(const std::string& scene_path, int grid) {
   const ResolvedCamera cam = resolve_camera(scene, *context, settings);
   AnalysisParams params;
   params.grid = grid;
+  // The whole analysis: a cache that keeps the pyramids and the scratch memory, not the pose.
   AnalysisCache cache;
+  cache.keep_pose = false;
   const auto t_cold = Clock::now();
   AnalysisMaps maps = analyze(*context, cam.camera, params, cache);
   const double cold = seconds_since(t_cold);
@@ -55,6 +57,19 @@ void bench_analysis(const std::string& scene_path, int grid) {
     stage_cpu.resize(maps.stage_cpu_seconds.size());
     for (size_t s = 0; s < maps.stages.size(); ++s) stage_wall[s].push_back(maps.stages[s].seconds);
     for (size_t s = 0; s < maps.stage_cpu_seconds.size(); ++s) stage_cpu[s].push_back(maps.stage_cpu_seconds[s].seconds);
+  }
+  // The viewer's focus drag: the pose kept, a new focus each call (0.7 to 1.3 times the scene's).
+  AnalysisCache drag_cache;
+  AnalysisMaps drag = analyze(*context, cam.camera, params, drag_cache);
+  std::vector<double> drag_wall, drag_cpu;
+  for (int i = 0; i < 7; ++i) {
+    Camera c = cam.camera;
+    c.focus_distance *= 0.7f + 0.1f * float(i);
+    const auto t0 = Clock::now();
+    const double c0 = process_cpu_seconds();
+    drag = analyze(*context, c, params, drag_cache);
+    drag_cpu.push_back(process_cpu_seconds() - c0);
+    drag_wall.push_back(seconds_since(t0));
   }
   const double load_after = load_average();
   std::vector<double> pinhole;
@@ -87,6 +102,11 @@ void bench_analysis(const std::string& scene_path, int grid) {
               median(pinhole) * 1e3, median(warm) / median(pinhole));
   std::printf("  memory: maps %.0f B/pixel (7 float layers), transient %.1f B/pixel measured (budget 64)\n", maps_bytes,
               double(maps.transient_bytes) / px);
+  std::printf("  focus drag, pose kept (median of 7): %.1f ms wall, %.1f ms process CPU; stages:", median(drag_wall) * 1e3,
+              median(drag_cpu) * 1e3);
+  for (const StageTime& st : drag.stages) std::printf(" %s", st.name.c_str());
+  std::printf("; %llu rays; memory: transient and the kept depth map %.1f B/pixel\n", (unsigned long long)drag.analysis_rays,
+              double(drag.transient_bytes) / px);
 }
 
 }  // namespace fdof::bench

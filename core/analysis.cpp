@@ -141,6 +141,7 @@ struct CellPoint {
   float radiance = 0.0f;           // luminance of a direct-light estimate
   float light_contrib[kMaxLightPoints] = {};  // luminance each light point adds, unshadowed
   uint8_t visible = 0;             // bit j: light point j visible
+  uint8_t facing = 0;              // bit j: light point j lights the surface's side, unshadowed (a shadow ray was wanted)
   float shadow_distance[kMaxLightPoints] = {};  // distance from the surface to what blocks light j
   glm::vec3 normal{0.0f};          // shading normal, facing the viewer
   float light_distance[kMaxLightPoints] = {};   // distance from the surface to light j
@@ -474,7 +475,19 @@ struct AnalysisCacheData {
   // pages (about 17 MB at 1280x720, grid 4). A cache serves one call at a time.
   std::vector<CellRay> cell_rays;
   std::vector<CellPoint> points;
-  std::vector<ShadowQuery> queries;
+  // What depends only on where the camera is and looks (the depth map, each cell's visible point,
+  // its shading and shadows), kept for the next call with the same pose, image and grid: a drag
+  // of the focus or the aperture then traces no ray.
+  struct Pose {
+    glm::vec3 origin{0.0f};
+    glm::mat3 rotation{0.0f};
+    int width = 0, height = 0, grid = 0;
+    float tan_half_x = 0.0f, tan_half_y = 0.0f;
+    bool operator==(const Pose&) const = default;
+  };
+  bool pose_valid = false;
+  Pose pose;
+  Image depth;
 };
 
 std::vector<std::pair<std::string, const Image*>> analysis_layers(const AnalysisMaps& m) {
@@ -484,6 +497,7 @@ std::vector<std::pair<std::string, const Image*>> analysis_layers(const Analysis
 
 AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const AnalysisParams& params) {
   AnalysisCache cache;
+  cache.keep_pose = false;  // no later call to serve
   return analyze(context, camera, params, cache);
 }
 
@@ -537,17 +551,40 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   // the same depths up to rounding), with the circles of confusion computed in the same pass, and each cell's
   // analysis ray taken from it: the hit of the cell's centre pixel.
   auto t0 = Clock::now();
-  make_images(arena, {{&maps.depth, kMissDepth}, {&maps.coc, 0.0f}}, w, h);
   if (cache.data == nullptr || cache.data->scene != &scene) {
     cache.data = std::make_shared<AnalysisCacheData>();
     cache.data->scene = &scene;
   }
+  const AnalysisCacheData::Pose pose{camera.origin, camera.rotation, w, h, grid, camera.tan_half_x, camera.tan_half_y};
+  // The same pose as the call before: its depth map, visible points and shadows hold.
+  const bool posed = cache.data->pose_valid && cache.data->pose == pose;
+  cache.data->pose_valid = false;  // until this call has filled them in
   std::vector<CellRay>& cell_rays = cache.data->cell_rays;
+  const double a_ppr = lens ? double(aperture) * double(ppr) : 0.0, inv_zf = 1.0 / double(z_f);
+  if (posed) {
+    // The circles of confusion from the kept depths, as the depth pass computes them.
+    maps.depth = cache.data->depth;
+    make_images(arena, {{&maps.coc, 0.0f}}, w, h);
+    if (lens) {
+      const float miss_coc = float(std::min(a_ppr * inv_zf, 1e30));
+      arena.execute([&] {
+        tbb::parallel_for(0, h, [&](int y) {
+          const float* z_row = &maps.depth.pixels[size_t(y) * w];
+          float* coc_row = &maps.coc.pixels[size_t(y) * w];
+          for (int x = 0; x < w; ++x) {
+            const float z = z_row[x];
+            coc_row[x] = z < kMissDepth ? (z > 0.0f ? float(std::min(a_ppr * std::abs(1.0 / double(z) - inv_zf), 1e30)) : 0.0f)
+                                        : miss_coc;
+          }
+        });
+      });
+    }
+  } else {
+  make_images(arena, {{&maps.depth, kMissDepth}, {&maps.coc, 0.0f}}, w, h);
   cell_rays.assign(cells, CellRay{});
   {
     // coc = A ppr |1/z - 1/z_f|, in double and capped at 1e30 pixels: A ppr / z_f overflows a
     // float for a 1e15 m aperture at a 1e-15 m focus.
-    const double a_ppr = lens ? double(aperture) * double(ppr) : 0.0, inv_zf = 1.0 / double(z_f);
     const float miss_coc = float(std::min(a_ppr * inv_zf, 1e30));  // seen nothing: the blur of a point at infinity
     const int bands = (h + 3) / 4;
     // Per column and row: the cell whose centre pixel it holds, or -1.
@@ -602,7 +639,8 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
     });
   }
   maps.analysis_rays += uint64_t(w) * uint64_t(h);
-  stage("depth", t0);
+  }
+  stage(posed ? "coc" : "depth", t0);
 
   // Stage: occluders from the depth map's discontinuities (skipped where none). With a pinhole
   // no ray is partly blocked, but the discontinuities still are silhouettes: edges that raise
@@ -638,17 +676,17 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   const std::vector<LightPoint> light_points = collect_light_points(scene, context.lights);
   const int n_lights = int(light_points.size());
   std::vector<CellPoint>& points = cache.data->points;
-  points.assign(cells, CellPoint{});
+  if (!posed) points.assign(cells, CellPoint{});
   const RayTracer& tracer = *context.tracer;
   // The shadow rays go in two passes: first the cells on even rows and columns, then the others,
   // which trace a light only where the even cells around them (same surface) disagree on its
   // visibility, and otherwise take their visibility. Shadow edges are curves, so the second pass
   // traces few rays; a shadow narrower than two cells can be missed (one cell could miss it too).
-  std::vector<ShadowQuery>& queries = cache.data->queries;
-  queries.assign(cells, ShadowQuery{});
+  // Not kept between calls: once the shadows are traced only CellPoint::facing is read.
+  std::vector<ShadowQuery> queries(posed ? 0 : cells);
   // With a lens and textures, each cell's plane and uv map, for the per-pixel texture variance.
   std::vector<CellTexel> cell_texels(lens && !scene.textures.empty() ? cells : 0);
-  arena.execute([&] {
+  if (!posed || !cell_texels.empty()) arena.execute([&] {
     tbb::parallel_for(0, cy_n, [&](int cy) {
       set_ftz_daz();
       // Neighbouring cells mostly see the same triangle: its curvature, texel densities
@@ -716,6 +754,8 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         // Texture: local bandwidth around uv over the cell's footprint, for every texture the
         // material reads (base colour, metallic-roughness, normal, emission).
         if (!cache.data->textures.empty()) {
+          // With the pose kept, only what the lens sees of the texture is computed again.
+          if (posed) cp.texture_lens_variance = 0.0f;
           const float footprint_m = float(grid) * cp.depth / ppr / cp.cos_view;  // metres on the surface
           // The lens's rays through the point's pixel cross the surface within a disk of
           // diameter A |1 - z / z_f| (metres across the ray), stretched by 1 / cos on it.
@@ -728,8 +768,10 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             if (tex < 0 || tpm <= 0.0f) continue;
             const TextureBandwidth& tb = cache.data->textures[size_t(tex)];
             const float footprint_texels = std::max(footprint_m * tpm, 1.0f);
-            cp.texture_bandwidth = std::max(cp.texture_bandwidth, local_texture_bandwidth(tb, uv, footprint_texels) * tpm);
-            cp.texture_contrast = std::max(cp.texture_contrast, local_texture_contrast(tb, uv, footprint_texels));
+            if (!posed) {
+              cp.texture_bandwidth = std::max(cp.texture_bandwidth, local_texture_bandwidth(tb, uv, footprint_texels) * tpm);
+              cp.texture_contrast = std::max(cp.texture_contrast, local_texture_contrast(tb, uv, footprint_texels));
+            }
             // The lens sees the radiance vary with the albedo and the emission; the luminance of a
             // normal or metallic-roughness map is no radiance (with them, no Spearman changed by
             // more than 0.002).
@@ -741,7 +783,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
                 lens_tpm = tpm;
               }
             }
-            add_texture_octaves(tb, uv, tpm, cp.octave_energy, cp.octave_top);
+            if (!posed) add_texture_octaves(tb, uv, tpm, cp.octave_energy, cp.octave_top);
           }
           if (lens_texture >= 0 && facts.uv_map) {
             CellTexel& ct = cell_texels[c];
@@ -757,6 +799,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             ct.grad_u = facts.grad_u;
             ct.grad_v = facts.grad_v;
           }
+          if (posed) continue;
           if (mat.base_color_texture >= 0) base *= glm::vec3(eval_texture(scene.textures[size_t(mat.base_color_texture)], uv));
           if (mat.metallic_roughness_texture >= 0) {
             const glm::vec4 t = eval_texture(scene.textures[size_t(mat.metallic_roughness_texture)], uv);
@@ -819,7 +862,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
     }
     if (!blocked) cp.visible |= uint8_t(1u << j);
   };
-  if (n_lights > 0) {
+  if (n_lights > 0 && !posed) {
     for (int pass = 0; pass < 2; ++pass) {
       arena.execute([&] {
         tbb::parallel_for(0, cy_n, [&](int cy) {
@@ -866,16 +909,25 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
       });
     }
   }
-  for (size_t c = 0; c < cells; ++c) {
+  for (size_t c = 0; c < cells && !posed; ++c) {
     CellPoint& cp = points[c];
+    cp.facing = queries[c].wanted;
     if (!cp.hit) continue;
     float radiance = cp.radiance;
     for (int j = 0; j < n_lights; ++j)
       if (cp.visible & (1u << j)) radiance += cp.light_contrib[j];
     cp.radiance = std::isfinite(radiance) ? radiance : 0.0f;
   }
+  auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
+  // The most the analysis holds beyond the maps is here or at the splat.
+  const size_t illumination_bytes = bytes(cell_rays) + bytes(points) + bytes(queries) + bytes(cell_texels);
+  std::vector<ShadowQuery>().swap(queries);
   maps.analysis_rays += shadow_rays.load();
-  stage(light_points.empty() ? "visible-points" : "illumination", t0);
+  if (!posed) {
+    stage(light_points.empty() ? "visible-points" : "illumination", t0);
+  } else if (!cell_texels.empty()) {
+    stage("lens-texture", t0);
+  }
 
   // Stage: spectra. Each cell draws n_s frequency samples (omega_s cycles/m across the ray,
   // omega_a cycles/rad) from its local light field, carries them to the lens (shear, occluders),
@@ -947,14 +999,14 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         int shadow_edges = 0;
         for (int j = 0; j < n_lights; ++j) {
           const uint8_t bit = uint8_t(1u << j);
-          if (!(queries[c].wanted & bit)) continue;
+          if (!(cp.facing & bit)) continue;
           bool edge = false;
           for (const auto& [dx, dy] : {std::pair{-1, 0}, std::pair{1, 0}, std::pair{0, -1}, std::pair{0, 1}}) {
             const int nx = cx + dx, ny = cy + dy;
             if (nx < 0 || ny < 0 || nx >= cx_n || ny >= cy_n) continue;
             const size_t n = size_t(ny) * cx_n + nx;
             const CellPoint& q = points[n];
-            if (q.hit && (queries[n].wanted & bit) && std::abs(q.depth - z) <= kDepthJump * z && ((q.visible ^ cp.visible) & bit))
+            if (q.hit && (q.facing & bit) && std::abs(q.depth - z) <= kDepthJump * z && ((q.visible ^ cp.visible) & bit))
               edge = true;
           }
           if (!edge) continue;
@@ -1396,13 +1448,24 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   }
   stage("splat", t0);
   // What the analysis held beyond the maps, all at once at the splat (the occlusion grid's own
-  // scratch, freed before, is smaller than its output).
-  auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
-  maps.transient_bytes = bytes(cell_rays) + bytes(points) + bytes(queries) + bytes(cell_xi) + bytes(cell_var) +
+  // scratch, freed before, is smaller than its output), or at the shadows if that was more; and
+  // the depth map the cache keeps for the next call with this pose.
+  maps.transient_bytes = bytes(cell_rays) + bytes(points) + bytes(cell_xi) + bytes(cell_var) +
                          bytes(cell_occ_var) + bytes(cell_tex_var) + bytes(cell_shadow) + bytes(cell_texels) +
                          bytes(cell_occ_contrast) + bytes(cell_bw) + bytes(cell_rho) + bytes(cell_splat) + bytes(columns) +
                          bytes(row_samples) + bytes(row_rays) + bytes(occ.count) + bytes(occ.widest) + bytes(occ.sharpest) +
                          bytes(occ.nearest);
+  maps.transient_bytes = std::max(maps.transient_bytes, illumination_bytes);
+  if (cache.keep_pose) {
+    if (!posed) {
+      cache.data->depth = maps.depth;
+      cache.data->pose = pose;
+    }
+    cache.data->pose_valid = true;
+    maps.transient_bytes += bytes(cache.data->depth.pixels);
+  } else {
+    cache.data->depth = Image();
+  }
   maps.total_seconds = seconds_since(t_start);
   return maps;
 }

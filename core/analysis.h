@@ -48,9 +48,14 @@ struct AnalysisMaps {
 // What the analysis keeps between calls on one scene (texture pyramids, and its per-cell scratch
 // memory): the viewer analyses again on every change of focus or aperture and pays for these
 // once. One cache serves one call at a time.
+// With keep_pose, the cache also keeps what depends only on the camera's pose, image size and grid
+// (the depth map, the visible points, their shading and shadows): a call that changes only the
+// focus or the aperture traces no ray, and its `stages` say so (`coc` for `depth`, `lens-texture`
+// or nothing for `illumination`). Its maps are the same, bit for bit, as a fresh call's.
 struct AnalysisCacheData;
 struct AnalysisCache {
   std::shared_ptr<AnalysisCacheData> data;
+  bool keep_pose = true;
 };
 
 // Runs every stage the scene needs; `maps.stages` says which ran.

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/setup.h"
 #include "tests/test_scenes.h"
 
 namespace fdof {
@@ -407,6 +408,67 @@ TEST(AnalysisStability, ZeroAreaTrianglesAreHarmless) {
   scene.meshes.push_back(m);
   const AnalysisParams p;
   expect_finite_and_clamped(run(lit(scene), 0.3f, 40, 30, 2.0f, 0.05f, p), p);
+}
+
+}  // namespace
+}  // namespace fdof
+
+namespace fdof {
+namespace {
+
+void expect_same_maps(const AnalysisMaps& a, const AnalysisMaps& b, const char* what) {
+  const auto la = analysis_layers(a), lb = analysis_layers(b);
+  ASSERT_EQ(la.size(), lb.size());
+  for (size_t i = 0; i < la.size(); ++i) EXPECT_EQ(la[i].second->pixels, lb[i].second->pixels) << what << ": " << la[i].first;
+  EXPECT_EQ(a.image_samples, b.image_samples) << what;
+  EXPECT_EQ(a.primary_rays, b.primary_rays) << what;
+}
+
+// The viewer's focus and aperture drags: with the pose unchanged the cache's depth map, visible
+// points and shadows serve, no ray is traced, and the maps are a fresh call's, bit for bit.
+TEST(Analysis, FocusAndApertureChangesReuseThePoseAndGiveAFreshCallsMaps) {
+  const Scene scene = load_scene(std::string(FDOF_SOURCE_DIR) + "/assets/scenes/cubes/cubes.gltf");
+  const auto ctx = make_scene_context(scene);
+  CameraSettings settings;
+  settings.width = 160;
+  settings.height = 120;
+  Camera cam = resolve_camera(scene, *ctx, settings).camera;
+  ASSERT_GT(cam.aperture_radius, 0.0f);
+  AnalysisCache cache;
+  const AnalysisMaps first = analyze(*ctx, cam, {}, cache);
+  EXPECT_TRUE(ran(first, "depth") && ran(first, "illumination") && ran(first, "texture"));
+  EXPECT_GT(first.analysis_rays, 0u);
+
+  const auto check = [&](const Camera& c, const char* what, bool pose_kept) {
+    const AnalysisMaps kept = analyze(*ctx, c, {}, cache);
+    const AnalysisMaps fresh = analyze(*ctx, c, {});
+    expect_same_maps(kept, fresh, what);
+    EXPECT_EQ(ran(kept, "depth"), !pose_kept) << what;
+    EXPECT_EQ(ran(kept, "coc"), pose_kept) << what;
+    EXPECT_EQ(ran(kept, "illumination"), !pose_kept) << what;
+    EXPECT_FALSE(ran(kept, "texture")) << what << ": the pyramids are built once";
+    if (pose_kept) EXPECT_EQ(kept.analysis_rays, 0u) << what;
+    EXPECT_TRUE(ran(fresh, "depth")) << what;
+  };
+  Camera c = cam;
+  c.focus_distance = cam.focus_distance * 0.5f;
+  check(c, "nearer focus", true);
+  c.aperture_radius = cam.aperture_radius * 3.0f;
+  check(c, "wider aperture", true);
+  c.aperture_radius = 0.0f;
+  check(c, "pinhole", true);
+  c.aperture_radius = cam.aperture_radius;
+  c.focus_distance = 1e30f;
+  check(c, "focus at infinity", true);
+  // A new pose: everything again, and the cache then serves the new pose.
+  c.origin += glm::vec3(0.1f, 0.0f, 0.0f);
+  check(c, "moved camera", false);
+  c.focus_distance = cam.focus_distance;
+  check(c, "moved camera, focus back", true);
+  // Another image size is another pose.
+  c.width = 80;
+  c.height = 60;
+  check(c, "smaller image", false);
 }
 
 }  // namespace
