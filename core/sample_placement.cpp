@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <mutex>
 
@@ -189,9 +190,41 @@ Image max_filter(const Image& in, int r) {
     std::vector<int> queue;
     sliding_max(&in.pixels[size_t(y) * w], &tmp.pixels[size_t(y) * w], w, 1, r, queue);
   });
-  tbb::parallel_for(0, w, [&](int x) {
-    std::vector<int> queue;
-    sliding_max(&tmp.pixels[size_t(x)], &out.pixels[size_t(x)], h, w, r, queue);
+  // Down the columns by whole rows (van Herk / Gil-Werman in blocks of 2r + 1 rows: a prefix and
+  // a suffix max per block, the window's max the larger of the two it spans), in strips of
+  // columns: a column at a time strode through memory a row apart, and cost most of the filter.
+  constexpr int kStrip = 64;
+  const int s = 2 * r + 1, n = h + 2 * r;  // rows padded by r on both sides
+  tbb::parallel_for(0, (w + kStrip - 1) / kStrip, [&](int strip) {
+    const int x0 = strip * kStrip, nx = std::min(kStrip, w - x0);
+    std::vector<float> prefix(size_t(n) * size_t(nx)), suffix(size_t(n) * size_t(nx));
+    const auto padded_row = [&](int yp) { return yp >= r && yp < h + r ? &tmp.pixels[size_t(yp - r) * w + size_t(x0)] : nullptr; };
+    constexpr float kNone = std::numeric_limits<float>::lowest();
+    for (int yp = 0; yp < n; ++yp) {
+      const float* src = padded_row(yp);
+      float* g = &prefix[size_t(yp) * nx];
+      const float* above = yp % s == 0 ? nullptr : g - nx;
+      for (int x = 0; x < nx; ++x) {
+        const float v = src ? src[x] : kNone;
+        g[x] = above ? std::max(above[x], v) : v;
+      }
+    }
+    for (int yp = n - 1; yp >= 0; --yp) {
+      const float* src = padded_row(yp);
+      float* f = &suffix[size_t(yp) * nx];
+      const float* below = (yp % s == s - 1 || yp == n - 1) ? nullptr : f + nx;
+      for (int x = 0; x < nx; ++x) {
+        const float v = src ? src[x] : kNone;
+        f[x] = below ? std::max(below[x], v) : v;
+      }
+    }
+    // Output row y is the window of padded rows [y, y + 2r].
+    for (int y = 0; y < h; ++y) {
+      const float* f = &suffix[size_t(y) * nx];
+      const float* g = &prefix[size_t(y + 2 * r) * nx];
+      float* o = &out.pixels[size_t(y) * w + size_t(x0)];
+      for (int x = 0; x < nx; ++x) o[x] = std::max(f[x], g[x]);
+    }
   });
   return out;
 }

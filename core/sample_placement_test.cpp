@@ -334,6 +334,45 @@ TEST(SamplePlacement, SafeDensityIsBoundedAndDecays) {
   EXPECT_FLOAT_EQ(s.at(63, 47, 0), background);
 }
 
+// The construction by brute force: for r = 1, 2, 4, ..., the max over the Chebyshev window of
+// radius r (clipped to the image), capped at K / (pi (0.75 r)^2), until the cap is at or below
+// the least density. The filters' result must be the same, bit for bit (max is exact).
+TEST(SamplePlacement, SafeDensityMatchesBruteForceOnOddSizes) {
+  for (const auto [w, h] : {std::pair{37, 23}, std::pair{5, 70}, std::pair{130, 3}}) {
+    Image d(w, h, 1, 0.0f);
+    Rng rng{uint64_t(w), uint64_t(h)};
+    for (float& v : d.pixels) {
+      const float u = rng.next_float();
+      v = u < 0.02f ? 3.0f * rng.next_float() : 0.002f + 0.01f * u;  // sparse spikes on a low floor
+    }
+    const int k = 12;
+    const Image got = reconstruction_safe_density(d, 1.0f, k);
+    Image want = d;
+    float floor_rho = 3e38f;
+    for (float& v : want.pixels) {
+      v = std::clamp(v, kMinImageDensity, kMaxImageDensity);
+      floor_rho = std::min(floor_rho, v);
+    }
+    const Image base = want;
+    const float reach2 = float(k) / 3.14159265f;
+    for (int r = 1;; r *= 2) {
+      const float d75 = 0.75f * float(r);
+      const float limit = reach2 / (d75 * d75);
+      if (limit <= floor_rho || r > std::max(w, h)) break;
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+          float m = 0.0f;
+          for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy)
+            for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx) m = std::max(m, base.at(xx, yy, 0));
+          want.at(x, y, 0) = std::max(want.at(x, y, 0), std::min(m, limit));
+        }
+    }
+    ASSERT_EQ(got.pixels.size(), want.pixels.size());
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) ASSERT_EQ(got.at(x, y, 0), want.at(x, y, 0)) << w << "x" << h << " at " << x << "," << y;
+  }
+}
+
 TEST(SamplePlacement, SafeDensityMonotoneInScale) {
   const int w = 64, h = 48;
   Image d = exponential_ramp(w, h);
