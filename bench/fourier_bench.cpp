@@ -2,12 +2,14 @@
 // sampling at the same error, at 640x480, direct lighting only (as in the paper's figures).
 // For each scene: fourier's image samples, primary rays and stage seconds; the stratified
 // rays and seconds needed to reach fourier's relMSE (log-log interpolation between doubling
-// sample counts), against one high-count stratified reference; the speedups.
+// sample counts, up to a quarter of the reference's), against one high-count stratified
+// reference; the speedups.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/adaptive.h"
@@ -98,8 +100,11 @@ void bench_scene(const std::string& path, int reference_spp, float target_error)
 
 void bench_fourier(const std::string& root, const std::string& shared) {
   std::printf("\n== adaptive (fourier) against stratified at equal relMSE, 640x480, direct lighting ==\n");
-  for (const char* scene : {"cubes", "snooker", "kitchen"})
-    bench_scene(root + "/assets/scenes/" + scene + "/" + scene + ".gltf", 512, 0.1f);
+  // The reference's own noise adds to every relMSE measured against it, so each scene's is
+  // converged well past the error compared: 512 spp left the kitchen a relMSE of about 0.009, a
+  // third of fourier's 0.024 then (0.016 against 2048 spp).
+  for (const auto& [scene, reference_spp] : {std::pair{"cubes", 1024}, std::pair{"snooker", 512}, std::pair{"kitchen", 2048}})
+    bench_scene(root + "/assets/scenes/" + scene + "/" + scene + ".gltf", reference_spp, 0.1f);
   const std::string helmet = shared + "/scenes/damaged-helmet/HelmetRow.gltf";
   if (std::filesystem::exists(helmet)) bench_scene(helmet, 512, 0.1f);
 }

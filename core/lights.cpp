@@ -51,7 +51,10 @@ LightSet make_light_set(const Scene& scene) {
   set.scene_radius = bounds.empty() ? 1.0f : std::max(0.5f * glm::length(bounds.max - bounds.min), 1e-20f);
 
   std::vector<float> power;
+  std::vector<int> group;  // per entry: its emitter (a punctual light, an emissive mesh, the environment)
+  int groups = 0;
   for (const PunctualLight& light : set.punctual) {
+    group.push_back(groups++);
     const float lum = luminance(light.color) * light.intensity;
     if (light.type == LightType::directional) {
       power.push_back(lum * kPi * set.scene_radius * set.scene_radius);
@@ -70,6 +73,7 @@ LightSet make_light_set(const Scene& scene) {
     if (material.emissive_texture >= 0) mean_emission *= mean_texture_value(scene.textures[material.emissive_texture]);
     const float lum = std::max(luminance(mean_emission), 0.0f);
     set.first_emitter_of_mesh[m] = int(set.triangles.size());
+    const int mesh_group = groups++;
     for (size_t t = 0; t < mesh.triangles.size(); ++t) {
       const glm::uvec3 tri = mesh.triangles[t];
       EmissiveTriangle e;
@@ -86,22 +90,40 @@ LightSet make_light_set(const Scene& scene) {
       if (glm::dot(n_avg, e.front) < 0.0f) e.front = -e.front;  // emit on the side the normals face
       set.triangles.push_back(e);
       power.push_back(lum * kPi * e.area);
+      group.push_back(mesh_group);
     }
   }
   if (set.has_environment()) {
     power.push_back(luminance(set.environment) * kPi * 4.0f * kPi * set.scene_radius * set.scene_radius);
+    group.push_back(groups++);
   }
+  // A defensive mixture: half the samples by power, half split evenly over the emitters (each
+  // emitter's half shared by its triangles by power). Power alone starves a weak emitter that
+  // lights its surroundings alone: the kitchen's LED strip under the cabinets.
+  std::vector<double> clean(power.size()), group_power(size_t(groups), 0.0);
   double total = 0.0;
-  for (float p : power) total += std::isfinite(p) ? std::max(p, 0.0f) : 0.0f;
+  for (size_t i = 0; i < power.size(); ++i) {
+    clean[i] = std::isfinite(power[i]) ? std::max(double(power[i]), 0.0) : 0.0;
+    total += clean[i];
+    group_power[size_t(group[i])] += clean[i];
+  }
   if (total <= 0.0) return set;  // nothing emits
+  int lit_groups = 0;
+  for (double g : group_power) lit_groups += g > 0.0;
   set.pmf.resize(power.size());
   set.cdf.resize(power.size());
+  std::vector<double> mixed(power.size());
+  double mixed_total = 0.0;
+  for (size_t i = 0; i < power.size(); ++i) {
+    const double g = group_power[size_t(group[i])];
+    mixed[i] = g > 0.0 ? 0.5 * clean[i] / total + 0.5 * (clean[i] / g) / double(lit_groups) : 0.0;
+    mixed_total += mixed[i];
+  }
   double running = 0.0;
   for (size_t i = 0; i < power.size(); ++i) {
-    const double p = std::isfinite(power[i]) ? std::max(power[i], 0.0f) : 0.0f;
-    set.pmf[i] = float(p / total);
-    running += p;
-    set.cdf[i] = float(running / total);
+    set.pmf[i] = float(mixed[i] / mixed_total);
+    running += mixed[i];
+    set.cdf[i] = float(running / mixed_total);
   }
   set.cdf.back() = 1.0f;
   return set;

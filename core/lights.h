@@ -1,5 +1,6 @@
 // Everything that emits: punctual lights, emissive triangles and the uniform environment,
-// sampled for next-event estimation with one pmf proportional to each emitter's power.
+// sampled for next-event estimation with one pmf: half by each emitter's power, half split evenly
+// over the emitters (docs/renderer.md, "Lights").
 #pragma once
 #include <cstdint>
 #include <glm/glm.hpp>
