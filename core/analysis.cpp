@@ -560,85 +560,82 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   const bool posed = cache.data->pose_valid && cache.data->pose == pose;
   cache.data->pose_valid = false;  // until this call has filled them in
   std::vector<CellRay>& cell_rays = cache.data->cell_rays;
+  // coc = A ppr |1/z - 1/z_f|, in double and capped at 1e30 pixels: A ppr / z_f overflows a
+  // float for a 1e15 m aperture at a 1e-15 m focus. Seen nothing: the blur of a point at infinity.
   const double a_ppr = lens ? double(aperture) * double(ppr) : 0.0, inv_zf = 1.0 / double(z_f);
+  const float miss_coc = float(std::min(a_ppr * inv_zf, 1e30));
+  const auto coc_of = [&](float z) {
+    if (!(z < kMissDepth)) return miss_coc;
+    return z > 0.0f ? float(std::min(a_ppr * std::abs(1.0 / double(z) - inv_zf), 1e30)) : 0.0f;
+  };
   if (posed) {
     // The circles of confusion from the kept depths, as the depth pass computes them.
     maps.depth = cache.data->depth;
     make_images(arena, {{&maps.coc, 0.0f}}, w, h);
     if (lens) {
-      const float miss_coc = float(std::min(a_ppr * inv_zf, 1e30));
       arena.execute([&] {
         tbb::parallel_for(0, h, [&](int y) {
           const float* z_row = &maps.depth.pixels[size_t(y) * w];
           float* coc_row = &maps.coc.pixels[size_t(y) * w];
-          for (int x = 0; x < w; ++x) {
-            const float z = z_row[x];
-            coc_row[x] = z < kMissDepth ? (z > 0.0f ? float(std::min(a_ppr * std::abs(1.0 / double(z) - inv_zf), 1e30)) : 0.0f)
-                                        : miss_coc;
-          }
+          for (int x = 0; x < w; ++x) coc_row[x] = coc_of(z_row[x]);
         });
       });
     }
   } else {
-  make_images(arena, {{&maps.depth, kMissDepth}, {&maps.coc, 0.0f}}, w, h);
-  cell_rays.assign(cells, CellRay{});
-  {
-    // coc = A ppr |1/z - 1/z_f|, in double and capped at 1e30 pixels: A ppr / z_f overflows a
-    // float for a 1e15 m aperture at a 1e-15 m focus.
-    const float miss_coc = float(std::min(a_ppr * inv_zf, 1e30));  // seen nothing: the blur of a point at infinity
-    const int bands = (h + 3) / 4;
-    // Per column and row: the cell whose centre pixel it holds, or -1.
-    std::vector<int> rep_col(size_t(w), -1), rep_row(size_t(h), -1);
-    for (int cx = 0; cx < cx_n; ++cx) rep_col[size_t(rep_x(cx))] = cx;
-    for (int cy = 0; cy < cy_n; ++cy) rep_row[size_t(rep_y(cy))] = cy;
-    // The film coordinates of each column and row, divided once rather than per pixel.
-    std::vector<float> film_x(static_cast<size_t>(w)), film_y(static_cast<size_t>(h));
-    for (int x = 0; x < w; ++x) film_x[size_t(x)] = (2.0f * (float(x) + 0.5f) / float(w) - 1.0f) * camera.tan_half_x;
-    for (int y = 0; y < h; ++y) film_y[size_t(y)] = (1.0f - 2.0f * (float(y) + 0.5f) / float(h)) * camera.tan_half_y;
-    arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<int>(0, bands, 1), [&](const tbb::blocked_range<int>& r) {
-        set_ftz_daz();
-        RayPacket16 packet;
-        Hit hits[16];
-        int px[16], py[16];
-        for (int band = r.begin(); band != r.end(); ++band) {
-          const int y0 = band * 4, y1 = std::min(h, y0 + 4);
-          for (int bx = 0; bx < w; bx += 4) {
-            int n = 0;
-            for (int y = y0; y < y1; ++y)
-              for (int x = bx; x < std::min(bx + 4, w); ++x) {
-                const float fx = film_x[size_t(x)], fy = film_y[size_t(y)];
-                // Not normalised: the camera-space z of the direction is -1, so the hit's
-                // distance t is its view depth (the tracer does not need unit directions).
-                packet.origin[n] = camera.origin;
-                packet.direction[n] = camera.rotation * glm::vec3(fx, fy, -1.0f);
-                packet.tmin[n] = 0.0f;
-                px[n] = x;
-                py[n] = y;
-                ++n;
-              }
-            packet.active = n;
-            context.tracer->intersect16(packet, hits);
-            for (int i = 0; i < n; ++i) {
-              const size_t p = size_t(py[i]) * size_t(w) + size_t(px[i]);
-              float z = kMissDepth;
-              if (hits[i].valid()) z = std::isfinite(hits[i].t) ? std::max(hits[i].t, 0.0f) : kMissDepth;
-              maps.depth.pixels[p] = z;
-              if (lens)
-                maps.coc.pixels[p] = z < kMissDepth ? (z > 0.0f ? float(std::min(a_ppr * std::abs(1.0 / double(z) - inv_zf), 1e30)) : 0.0f)
-                                                    : miss_coc;
-              if (rep_col[size_t(px[i])] >= 0 && rep_row[size_t(py[i])] >= 0) {
-                CellRay& cr = cell_rays[size_t(rep_row[size_t(py[i])]) * cx_n + size_t(rep_col[size_t(px[i])])];
-                cr.hit = hits[i];
-                cr.direction = glm::normalize(packet.direction[i]);
+    make_images(arena, {{&maps.depth, kMissDepth}, {&maps.coc, 0.0f}}, w, h);
+    cell_rays.assign(cells, CellRay{});
+    {
+      const int bands = (h + 3) / 4;
+      // Per column and row: the cell whose centre pixel it holds, or -1.
+      std::vector<int> rep_col(size_t(w), -1), rep_row(size_t(h), -1);
+      for (int cx = 0; cx < cx_n; ++cx) rep_col[size_t(rep_x(cx))] = cx;
+      for (int cy = 0; cy < cy_n; ++cy) rep_row[size_t(rep_y(cy))] = cy;
+      // The film coordinates of each column and row, divided once rather than per pixel.
+      std::vector<float> film_x(static_cast<size_t>(w)), film_y(static_cast<size_t>(h));
+      for (int x = 0; x < w; ++x) film_x[size_t(x)] = (2.0f * (float(x) + 0.5f) / float(w) - 1.0f) * camera.tan_half_x;
+      for (int y = 0; y < h; ++y) film_y[size_t(y)] = (1.0f - 2.0f * (float(y) + 0.5f) / float(h)) * camera.tan_half_y;
+      arena.execute([&] {
+        tbb::parallel_for(tbb::blocked_range<int>(0, bands, 1), [&](const tbb::blocked_range<int>& r) {
+          set_ftz_daz();
+          RayPacket16 packet;
+          Hit hits[16];
+          int px[16], py[16];
+          for (int band = r.begin(); band != r.end(); ++band) {
+            const int y0 = band * 4, y1 = std::min(h, y0 + 4);
+            for (int bx = 0; bx < w; bx += 4) {
+              int n = 0;
+              for (int y = y0; y < y1; ++y)
+                for (int x = bx; x < std::min(bx + 4, w); ++x) {
+                  const float fx = film_x[size_t(x)], fy = film_y[size_t(y)];
+                  // Not normalised: the camera-space z of the direction is -1, so the hit's
+                  // distance t is its view depth (the tracer does not need unit directions).
+                  packet.origin[n] = camera.origin;
+                  packet.direction[n] = camera.rotation * glm::vec3(fx, fy, -1.0f);
+                  packet.tmin[n] = 0.0f;
+                  px[n] = x;
+                  py[n] = y;
+                  ++n;
+                }
+              packet.active = n;
+              context.tracer->intersect16(packet, hits);
+              for (int i = 0; i < n; ++i) {
+                const size_t p = size_t(py[i]) * size_t(w) + size_t(px[i]);
+                float z = kMissDepth;
+                if (hits[i].valid()) z = std::isfinite(hits[i].t) ? std::max(hits[i].t, 0.0f) : kMissDepth;
+                maps.depth.pixels[p] = z;
+                if (lens) maps.coc.pixels[p] = coc_of(z);
+                if (rep_col[size_t(px[i])] >= 0 && rep_row[size_t(py[i])] >= 0) {
+                  CellRay& cr = cell_rays[size_t(rep_row[size_t(py[i])]) * cx_n + size_t(rep_col[size_t(px[i])])];
+                  cr.hit = hits[i];
+                  cr.direction = glm::normalize(packet.direction[i]);
+                }
               }
             }
           }
-        }
+        });
       });
-    });
-  }
-  maps.analysis_rays += uint64_t(w) * uint64_t(h);
+    }
+    maps.analysis_rays += uint64_t(w) * uint64_t(h);
   }
   stage(posed ? "coc" : "depth", t0);
 
