@@ -463,7 +463,6 @@ struct ShadowQuery {
   glm::vec3 origin{0.0f};
   glm::vec3 wi[kMaxLightPoints];
   float tmax[kMaxLightPoints] = {};
-  uint8_t wanted = 0;  // bit j: light j faces the point and can be blocked
 };
 
 }  // namespace
@@ -679,7 +678,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   // which trace a light only where the even cells around them (same surface) disagree on its
   // visibility, and otherwise take their visibility. Shadow edges are curves, so the second pass
   // traces few rays; a shadow narrower than two cells can be missed (one cell could miss it too).
-  // Not kept between calls: once the shadows are traced only CellPoint::facing is read.
+  // Not kept between calls: once the shadows are traced, nothing reads them.
   std::vector<ShadowQuery> queries(posed ? 0 : cells);
   // With a lens and textures, each cell's plane and uv map, for the per-pixel texture variance.
   std::vector<CellTexel> cell_texels(lens && !scene.textures.empty() ? cells : 0);
@@ -839,7 +838,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           if (glm::dot(wi, ng) <= 0.0f) continue;
           q.wi[j] = wi;
           q.tmax[j] = dist >= 3e38f ? 3e38f : dist * (1.0f - 1e-3f) - (lp.area ? 0.5f * lp.size * 1e-3f : 0.0f);
-          q.wanted |= uint8_t(1u << j);
+          cp.facing |= uint8_t(1u << j);
         }
       }
     });
@@ -869,8 +868,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             const bool even = (cx % 2 == 0) && (cy % 2 == 0);
             if (even != (pass == 0)) continue;
             const size_t c = size_t(cy) * cx_n + cx;
-            const ShadowQuery& q = queries[c];
-            if (q.wanted == 0) continue;
+            if (points[c].facing == 0) continue;
             // The even cells around this one: 2 along a row or column, 4 diagonally.
             size_t around[4];
             int na = 0;
@@ -885,11 +883,10 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             }
             for (int j = 0; j < n_lights; ++j) {
               const uint8_t bit = uint8_t(1u << j);
-              if (!(q.wanted & bit)) continue;
+              if (!(points[c].facing & bit)) continue;
               bool agree = coherent;
               for (int i = 0; i < na && agree; ++i) {
-                const ShadowQuery& eq = queries[around[i]];
-                agree = (eq.wanted & bit) && ((points[around[i]].visible ^ points[around[0]].visible) & bit) == 0;
+                agree = (points[around[i]].facing & bit) && ((points[around[i]].visible ^ points[around[0]].visible) & bit) == 0;
               }
               if (agree) {
                 CellPoint& cp = points[c];
@@ -908,7 +905,6 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   }
   for (size_t c = 0; c < cells && !posed; ++c) {
     CellPoint& cp = points[c];
-    cp.facing = queries[c].wanted;
     if (!cp.hit) continue;
     float radiance = cp.radiance;
     for (int j = 0; j < n_lights; ++j)

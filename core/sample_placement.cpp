@@ -3,8 +3,8 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <limits>
 #include <cmath>
+#include <limits>
 #include <mutex>
 
 #include "core/sampling.h"
@@ -167,18 +167,18 @@ namespace {
 
 // Max of in[0..n) over the window [i - r, i + r] for each i, in O(n) (a monotonic queue of
 // indices whose values decrease).
-void sliding_max(const float* in, float* out, int n, int stride, int r, std::vector<int>& queue) {
+void sliding_max(const float* in, float* out, int n, int r, std::vector<int>& queue) {
   queue.resize(size_t(n));
   int head = 0, tail = 0;
   int next = 0;  // next index to enter the window
   for (int i = 0; i < n; ++i) {
     for (; next < n && next <= i + r; ++next) {
-      const float v = in[size_t(next) * stride];
-      while (tail > head && in[size_t(queue[size_t(tail - 1)]) * stride] <= v) --tail;
+      const float v = in[next];
+      while (tail > head && in[queue[size_t(tail - 1)]] <= v) --tail;
       queue[size_t(tail++)] = next;
     }
     while (queue[size_t(head)] < i - r) ++head;
-    out[size_t(i) * stride] = in[size_t(queue[size_t(head)]) * stride];
+    out[i] = in[queue[size_t(head)]];
   }
 }
 
@@ -188,7 +188,7 @@ Image max_filter(const Image& in, int r) {
   Image tmp(w, h, 1), out(w, h, 1);
   tbb::parallel_for(0, h, [&](int y) {
     std::vector<int> queue;
-    sliding_max(&in.pixels[size_t(y) * w], &tmp.pixels[size_t(y) * w], w, 1, r, queue);
+    sliding_max(&in.pixels[size_t(y) * w], &tmp.pixels[size_t(y) * w], w, r, queue);
   });
   // Down the columns by whole rows (van Herk / Gil-Werman in blocks of 2r + 1 rows: a prefix and
   // a suffix max per block, the window's max the larger of the two it spans), in strips of

@@ -9,6 +9,7 @@
 #include <cstring>
 
 #include "core/loaders.h"
+#include "core/material.h"
 
 namespace fdof {
 namespace {
@@ -147,12 +148,11 @@ glm::vec4 texture_texel_at(const Texture& texture, size_t index) {
 }
 
 void texture_luminance_span(const Texture& texture, size_t first, size_t count, float* out) {
-  const auto luminance = [](glm::vec4 c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; };
   if (!texture.texels8.empty()) {
     const ByteTexels texels = byte_texels(texture);
-    for (size_t i = 0; i < count; ++i) out[i] = luminance(texels(first + i));
+    for (size_t i = 0; i < count; ++i) out[i] = luminance(glm::vec3(texels(first + i)));
   } else {
-    for (size_t i = 0; i < count; ++i) out[i] = luminance(texture.texels[first + i]);
+    for (size_t i = 0; i < count; ++i) out[i] = luminance(glm::vec3(texture.texels[first + i]));
   }
 }
 

@@ -18,11 +18,10 @@ namespace {
 constexpr float kMaxLuminance = 1e15f;
 constexpr size_t kMaxTexels = size_t(1) << 28;
 
-float texel_luminance(const Texture& texture, int x, int y) {
-  const glm::vec4 c = texture_texel(texture, x, y);
-  const float l = 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z;
-  if (!std::isfinite(l)) return 0.0f;
-  return std::clamp(l, -kMaxLuminance, kMaxLuminance);
+// Texels `first` to first + count - 1 (row-major), their luminance made finite and bounded.
+void texel_luminances(const Texture& texture, size_t first, size_t count, float* out) {
+  texture_luminance_span(texture, first, count, out);
+  for (size_t i = 0; i < count; ++i) out[i] = std::isfinite(out[i]) ? std::clamp(out[i], -kMaxLuminance, kMaxLuminance) : 0.0f;
 }
 
 // Number of level-0 texels that texel i of a level with n texels (along one axis) covers.
@@ -45,8 +44,8 @@ struct LevelGeometry {
 
 // One reduction of level g.level to the next: for each parent, the area-weighted mean and
 // variance of its children, and their detail energy (their variance about the parent).
-// rows(y, slot) gives child row y's luminances and variances (nullptr: all 0); `slot` (0 to 2,
-// the row's place among its parent's children) lets it fill a scratch row of its own.
+// rows(y, scratch) gives child row y's luminances and variances (nullptr: all 0), filling
+// `scratch` if it has to (a parent's 1 to 3 child rows each get their own).
 template <class Rows>
 void reduce_level(const LevelGeometry& g, const Rows& rows, std::vector<float>& parent_mean,
                   std::vector<float>& parent_variance, std::vector<float>& parent_energy) {
@@ -64,7 +63,7 @@ void reduce_level(const LevelGeometry& g, const Rows& rows, std::vector<float>& 
       const float* lum_row[3] = {};
       const float* var_row[3] = {};
       for (int y = y0; y < y1; ++y) {
-        const auto [l, v] = rows(y, y - y0, scratch[y - y0]);
+        const auto [l, v] = rows(y, scratch[y - y0]);
         lum_row[y - y0] = l;
         var_row[y - y0] = v;
       }
@@ -213,7 +212,7 @@ TextureBandwidth make_texture_bandwidth(const Texture& texture) {
   bw.detail_energy[size_t(levels - 1)].assign(1, 0.0f);
 
   if (levels == 1) {
-    bw.mean_luminance = texel_luminance(texture, 0, 0);
+    texel_luminances(texture, 0, 1, &bw.mean_luminance);
     return bw;
   }
 
@@ -221,11 +220,10 @@ TextureBandwidth make_texture_bandwidth(const Texture& texture) {
     const LevelGeometry g{w, h, bw.level_width[l], bw.level_height[l], bw.level_width[l + 1],
                           bw.level_height[l + 1], l};
     if (l == 0) {
-      // Level 0: each child row read from the texture in one span, sanitised as texel_luminance.
-      const auto rows = [&](int y, int, std::vector<float>& scratch) {
+      // Level 0: each child row read from the texture in one span.
+      const auto rows = [&](int y, std::vector<float>& scratch) {
         scratch.resize(size_t(w));
-        texture_luminance_span(texture, size_t(y) * size_t(w), size_t(w), scratch.data());
-        for (float& v : scratch) v = std::isfinite(v) ? std::clamp(v, -kMaxLuminance, kMaxLuminance) : 0.0f;
+        texel_luminances(texture, size_t(y) * size_t(w), size_t(w), scratch.data());
         return std::pair<const float*, const float*>(scratch.data(), nullptr);
       };
       reduce_level(g, rows, bw.level_mean[1], bw.level_variance[1], bw.detail_energy[0]);
@@ -233,7 +231,7 @@ TextureBandwidth make_texture_bandwidth(const Texture& texture) {
       const float* mean = bw.level_mean[size_t(l)].data();
       const float* variance = bw.level_variance[size_t(l)].data();
       const size_t nx = size_t(g.nx);
-      const auto rows = [&](int y, int, std::vector<float>&) {
+      const auto rows = [&](int y, std::vector<float>&) {
         return std::pair<const float*, const float*>(mean + size_t(y) * nx, variance + size_t(y) * nx);
       };
       reduce_level(g, rows, bw.level_mean[size_t(l + 1)], bw.level_variance[size_t(l + 1)], bw.detail_energy[size_t(l)]);
