@@ -16,7 +16,7 @@
 namespace fdof {
 
 struct AnalysisParams {
-  int grid = 4;                   // one analysis ray per grid x grid pixels (2 to 10: 1/4 to 1/100 of them)
+  int grid = 4;                   // one analysis ray per grid x grid pixels, 1 to 64 (the paper: 2 to 10, 1/4 to 1/100 of them)
   float max_image_spp = 4.0f;     // N_s: image samples per pixel at most (paper: 4)
   float min_image_spp = 1.0f / 64.0f;  // rho_min: image samples per pixel at least
   int max_lens_spp = 256;         // N_l: lens samples per image sample at most (paper: up to 2500)

@@ -185,7 +185,7 @@ const std::vector<FlagSpec>& render_flags() {
 
 const std::vector<FlagSpec>& analysis_flags() {
   static const std::vector<FlagSpec> flags = {
-      {"--grid", "G", "one analysis ray per GxG pixels, 2..10 (default 4)"},
+      {"--grid", "G", "one analysis ray per GxG pixels, 1..64 (default 4; the paper used 2..10)"},
       {"--max-image-spp", "Ns", "image samples per pixel at most, N_s (default 4)"},
       {"--max-lens-spp", "Nl", "lens samples per image sample at most, N_l (default 256)"},
       {"--target-error", "E", "target relative standard error per pixel; k = E^(-4/3) (default 0.05)"},
