@@ -931,7 +931,9 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   const ApertureTable aperture_table(make_aperture_spectrum(aperture, camera.blades, camera.blade_rotation));
   const EdgeTable edge_table(aperture_table, aperture);
   const UniformTable uniform_table(aperture_table, aperture);
-  std::vector<float> cell_xi(cells, 0.0f), cell_var(cells, 0.0f), cell_occ_var(cells, 0.0f), cell_tex_var(lens ? cells : 0, 0.0f);
+  // cell_xi: the image's bandwidth (through the pixel box); cell_xi_sampled: the light field's,
+  // which the sample density follows.
+  std::vector<float> cell_xi(cells, 0.0f), cell_xi_sampled(cells, 0.0f), cell_var(cells, 0.0f), cell_occ_var(cells, 0.0f), cell_tex_var(lens ? cells : 0, 0.0f);
   // Per cell and light with a shadow edge there (lens only): its contrast squared (relative, as
   // the spectra's) and the penumbra's width in pixels (0 for a point light). The splat places
   // the edge between the cells that disagree.
@@ -947,7 +949,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   std::vector<std::array<float, 2>> cell_occ_contrast(lens ? cells : 0);
   arena.execute([&] {
     tbb::parallel_for(0, cy_n, [&](int cy) {
-      float freq[kMaxSpectrumSamples], weight[kMaxSpectrumSamples];
+      float freq[kMaxSpectrumSamples], weight[kMaxSpectrumSamples], image_weight[kMaxSpectrumSamples];
       for (int cx = 0; cx < cx_n; ++cx) {
         const size_t c = size_t(cy) * cx_n + cx;
         const CellPoint& cp = points[c];
@@ -1080,7 +1082,8 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         // the summed spectrum with less noise than independent picks).
         const float offset = rng.uniform();
         const float curv2 = 2.0f * cp.curvature, inv_cos = 1.0f / cp.cos_view, inv_zf = 1.0f / z_f;
-        float kept = 0.0f, cumulative = comps[0].energy;
+        const float inv_ppr = 1.0f / ppr;
+        float kept = 0.0f, image_kept = 0.0f, cumulative = comps[0].energy;
         int ci = 0, ns = 0;
         for (int s = 0; s < n_s; ++s) {
           const float pick = (float(s) + offset) * (total_energy / float(n_s));
@@ -1127,28 +1130,37 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           // Weighting by |a_hat|^2 is the paper's rejection without its noise.
           freq[ns] = std::abs(b);
           weight[ns] = keep;
+          // The pixel integrates its area: the image a render makes (and the reference measures)
+          // is the light field's times the box's transfer, sinc^2 of the frequency in cycles
+          // per pixel. The sample density keeps the unfiltered weight: energy past the pixel
+          // Nyquist (a glint, a sub-pixel texture) is what more samples per pixel integrate.
+          const float x = 3.14159265f * std::abs(b_lens) * inv_ppr;
+          const float box = x > 1e-3f ? std::sin(x) / x : 1.0f;
+          image_weight[ns] = keep * box * box;
           ++ns;
           kept += keep;
+          image_kept += keep * box * box;
         }
         // xi: the 98th percentile of the kept energy over |b|: the largest |b| such that the
         // samples at or above it hold more than 2% of the kept weight. Without a sort: the
         // weights go into bins of a quarter octave below b_max (read off the float's exponent
         // and top mantissa bits), the bins are scanned from the top to the one where the tail's
         // weight is crossed, and only that bin's few samples are sorted.
-        float xi = 0.0f;
-        if (kept > 0.0f && ns > 0) {
-          const float tail = 0.02f * kept;
-          uint32_t top_bits;
-          std::memcpy(&top_bits, &b_max, 4);
+        uint32_t top_bits;
+        std::memcpy(&top_bits, &b_max, 4);
+        uint8_t bin[kMaxSpectrumSamples];
+        for (int i = 0; i < ns; ++i) {
+          uint32_t fb;
+          std::memcpy(&fb, &freq[i], 4);
+          const uint32_t d = fb >= top_bits ? 0u : (top_bits - fb) >> 21;  // 4 bins per octave
+          bin[i] = uint8_t(std::min<uint32_t>(d, kBins - 1));
+        }
+        const auto percentile98 = [&](const float* wt, float total) {
+          float xi = 0.0f;
+          if (!(total > 0.0f) || ns == 0) return xi;
+          const float tail = 0.02f * total;
           float hist[kBins] = {};
-          uint8_t bin[kMaxSpectrumSamples];
-          for (int i = 0; i < ns; ++i) {
-            uint32_t fb;
-            std::memcpy(&fb, &freq[i], 4);
-            const uint32_t d = fb >= top_bits ? 0u : (top_bits - fb) >> 21;  // 4 bins per octave
-            bin[i] = uint8_t(std::min<uint32_t>(d, kBins - 1));
-            hist[bin[i]] += weight[i];
-          }
+          for (int i = 0; i < ns; ++i) hist[bin[i]] += wt[i];
           float acc = 0.0f;
           int crossing = 0;
           for (; crossing < kBins - 1 && acc + hist[crossing] <= tail; ++crossing) acc += hist[crossing];
@@ -1161,12 +1173,14 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
               members[j] = i;
             }
           for (int m = 0; m < nm; ++m) {
-            acc += weight[members[m]];
+            acc += wt[members[m]];
             xi = freq[members[m]];
             if (acc > tail) break;
           }
-        }
-        cell_xi[c] = xi;
+          return xi;
+        };
+        cell_xi[c] = percentile98(image_weight, image_kept);
+        cell_xi_sampled[c] = percentile98(weight, kept);
         cell_var[c] = lens ? cell_variance : 0.0f;
         cell_occ_var[c] = lens ? occluder_variance : 0.0f;
       }
@@ -1197,12 +1211,16 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
       for (int cx = 0; cx < cx_n; ++cx) {
         // Cell (cx, cy) here stands for the pixels between its centre and the next cells'
         // centres: the max over the four cells whose centres bracket them.
-        float xi = 0.0f;
+        float xi = 0.0f, xi_sampled = 0.0f;
         for (int ny = cy; ny <= std::min(cy_n - 1, cy + 1); ++ny)
-          for (int nx = cx; nx <= std::min(cx_n - 1, cx + 1); ++nx) xi = std::max(xi, cell_xi[size_t(ny) * cx_n + nx]);
+          for (int nx = cx; nx <= std::min(cx_n - 1, cx + 1); ++nx) {
+            xi = std::max(xi, cell_xi[size_t(ny) * cx_n + nx]);
+            xi_sampled = std::max(xi_sampled, cell_xi_sampled[size_t(ny) * cx_n + nx]);
+          }
         // Past sqrt(N_s)/2 cycles per pixel no sampling rate on offer resolves the image.
         xi = std::min(xi, 0.5f * std::sqrt(n_s_max) * ppr);
-        const double rho = 4.0 * double(xi) * double(xi) * fov_h * fov_v / (double(w) * double(h));
+        xi_sampled = std::min(xi_sampled, 0.5f * std::sqrt(n_s_max) * ppr);
+        const double rho = 4.0 * double(xi_sampled) * double(xi_sampled) * fov_h * fov_v / (double(w) * double(h));
         const size_t c = size_t(cy) * cx_n + cx;
         cell_bw[c] = xi / ppr;
         cell_rho[c] = float(std::clamp(rho, double(rho_min), double(n_s_max)));
@@ -1443,7 +1461,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   // What the analysis held beyond the maps, all at once at the splat (the occlusion grid's own
   // scratch, freed before, is smaller than its output), or at the shadows if that was more; and
   // the depth map the cache keeps for the next call with this pose.
-  maps.transient_bytes = bytes(cell_rays) + bytes(points) + bytes(cell_xi) + bytes(cell_var) +
+  maps.transient_bytes = bytes(cell_rays) + bytes(points) + bytes(cell_xi) + bytes(cell_xi_sampled) + bytes(cell_var) +
                          bytes(cell_occ_var) + bytes(cell_tex_var) + bytes(cell_shadow) + bytes(cell_texels) +
                          bytes(cell_occ_contrast) + bytes(cell_bw) + bytes(cell_rho) + bytes(cell_splat) + bytes(columns) +
                          bytes(row_samples) + bytes(row_rays) + bytes(occ.count) + bytes(occ.widest) + bytes(occ.sharpest) +

@@ -3,6 +3,7 @@
 #include <pmmintrin.h>
 #include <xmmintrin.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <vector>
@@ -174,10 +175,12 @@ Bsdf eval_material(const MeshShading& ms, glm::vec2 uv) {
 }
 
 // Adds the emission seen from direction -wo at a hit (zero from the back of an emitter), with
-// its MIS weight against light sampling. `uv_of_hit` is only called for textured emission.
+// its MIS weight against light sampling from the previous vertex `prev`. `uv_of_hit` is only
+// called for textured emission.
 template <class UvFn>
 inline void add_emission(const SceneContext& ctx, const MeshShading& ms, const Hit& hit, glm::vec3 wo,
-                         glm::vec3 beta, float prev_bsdf_pdf, UvFn&& uv_of_hit, glm::vec3& radiance) {
+                         glm::vec3 beta, float prev_bsdf_pdf, const ShadingSite& prev, UvFn&& uv_of_hit,
+                         glm::vec3& radiance) {
   if (ms.first_emitter < 0) return;
   const LightSet& lights = ctx.lights;
   const glm::vec3 front = lights.triangles[size_t(ms.first_emitter) + hit.triangle].front;
@@ -188,7 +191,7 @@ inline void add_emission(const SceneContext& ctx, const MeshShading& ms, const H
   if (le.x > 0.0f || le.y > 0.0f || le.z > 0.0f) {
     float w = 1.0f;
     if (prev_bsdf_pdf > 0.0f) {
-      w = power_heuristic(prev_bsdf_pdf, pdf_emissive_triangle(lights, hit.mesh, hit.triangle, hit.t, cos_light));
+      w = power_heuristic(prev_bsdf_pdf, pdf_emissive_triangle(lights, hit.mesh, hit.triangle, prev, hit.t, cos_light));
     }
     radiance += beta * le * w;
   }
@@ -222,6 +225,7 @@ PathState trace_path(const SceneContext& ctx, const TraceSettings& settings, glm
   PathState out;
   glm::vec3 beta(1.0f);
   float prev_bsdf_pdf = 0.0f;  // 0 for the camera ray: emission seen directly takes full weight
+  ShadingSite prev;            // the vertex the BSDF ray left from, where light sampling was done
   const int max_vertices = settings.bounces + 1;
   PendingShadow shadow;
   const auto flush_shadow = [&] {
@@ -234,7 +238,7 @@ PathState trace_path(const SceneContext& ctx, const TraceSettings& settings, glm
   for (int vertex = 1;; ++vertex) {
     if (!hit.valid()) {
       if (lights.has_environment()) {
-        const float w = prev_bsdf_pdf > 0.0f ? power_heuristic(prev_bsdf_pdf, pdf_environment(lights)) : 1.0f;
+        const float w = prev_bsdf_pdf > 0.0f ? power_heuristic(prev_bsdf_pdf, pdf_environment(lights, prev)) : 1.0f;
         out.radiance += beta * lights.environment * w;
       }
       break;
@@ -243,11 +247,11 @@ PathState trace_path(const SceneContext& ctx, const TraceSettings& settings, glm
     const MeshShading& ms = tables.meshes[hit.mesh];
     if (vertex > max_vertices) {
       // The path ends here: only emission counts, and most surfaces have none.
-      add_emission(ctx, ms, hit, wo, beta, prev_bsdf_pdf, [&] { return hit_uv(ms, hit); }, out.radiance);
+      add_emission(ctx, ms, hit, wo, beta, prev_bsdf_pdf, prev, [&] { return hit_uv(ms, hit); }, out.radiance);
       break;
     }
     const SurfacePoint sp = make_surface_point(ms, hit, direction);
-    add_emission(ctx, ms, hit, wo, beta, prev_bsdf_pdf, [&] { return sp.uv; }, out.radiance);
+    add_emission(ctx, ms, hit, wo, beta, prev_bsdf_pdf, prev, [&] { return sp.uv; }, out.radiance);
 
     const Bsdf bsdf = eval_material(ms, sp.uv);
     if (vertex == 1) {
@@ -260,7 +264,7 @@ PathState trace_path(const SceneContext& ctx, const TraceSettings& settings, glm
     if (!lights.empty()) {
       const float u_select = rng.next_float();
       const glm::vec2 u(rng.next_float(), rng.next_float());
-      const LightSample ls = sample_light(lights, scene, sp.p, u_select, u);
+      const LightSample ls = sample_light(lights, scene, ShadingSite{sp.p, sp.ng}, u_select, u);
       if (ls.pdf > 0.0f && glm::dot(ls.wi, sp.ng) > 0.0f) {
         const BsdfEval be = eval_bsdf(bsdf, sp.frame, wo, ls.wi);
         const glm::vec3 f = be.f_cos;
@@ -293,6 +297,7 @@ PathState trace_path(const SceneContext& ctx, const TraceSettings& settings, glm
       beta /= q;
     }
     prev_bsdf_pdf = bs.pdf;
+    prev = ShadingSite{sp.p, sp.ng};
     origin = offset_ray_origin(sp.p, sp.ng, bs.wi, min_offset);
     direction = bs.wi;
     ++rays.bounce;
@@ -366,7 +371,7 @@ glm::vec3 trace_direct_light(const SceneContext& context, const Ray& ray, std::s
   const SurfacePoint sp = make_surface_point(ms, hit, ray.direction);
   glm::vec3 radiance(0.0f);
   // prev_bsdf_pdf = 0: the emission seen directly takes its full weight.
-  add_emission(context, ms, hit, wo, glm::vec3(1.0f), 0.0f, [&] { return sp.uv; }, radiance);
+  add_emission(context, ms, hit, wo, glm::vec3(1.0f), 0.0f, ShadingSite{}, [&] { return sp.uv; }, radiance);
   if (lights.empty()) return radiance;
   const Bsdf bsdf = eval_material(ms, sp.uv);
   const auto add_light = [&](const LightSample& ls, float weight) {
@@ -379,23 +384,22 @@ glm::vec3 trace_direct_light(const SceneContext& context, const Ray& ray, std::s
     const glm::vec3 c = f * ls.radiance * (weight / ls.pdf);
     if (finite(c)) radiance += c;
   };
-  // Punctual lights: sample_light picks light i for u_select in [cdf[i] - pmf[i], cdf[i]); its
-  // pdf is pmf[i], which the weight undoes.
+  // Every punctual light that emits, once.
   const size_t n_punctual = lights.punctual.size();
-  for (size_t i = 0; i < n_punctual; ++i) {
-    const float pmf = lights.pmf[i];
-    if (pmf > 0.0f) add_light(sample_light(lights, scene, sp.p, lights.cdf[i] - 0.5f * pmf, glm::vec2(0.5f)), pmf);
-  }
-  // The rest of the distribution (emitters, environment), by the numbers given: u_select in
-  // [cdf of the last punctual light, 1) picks within it with probability pmf / rest, so each
-  // sample is weighted by rest / count.
+  for (size_t i = 0; i < n_punctual; ++i)
+    if (lights.pmf[i] > 0.0f) add_light(sample_light_entry(lights, scene, i, sp.p, glm::vec2(0.5f)), 1.0f);
+  // The rest of the global distribution (emitters, environment), by the numbers given: u.x in
+  // [0, 1) picks entry i past the punctual lights with probability pmf[i] / rest.
   const float punctual_mass = n_punctual > 0 ? lights.cdf[n_punctual - 1] : 0.0f;
   const float rest = 1.0f - punctual_mass;
   if (rest > 1e-6f && !area_numbers.empty()) {
     const float weight = rest / float(area_numbers.size());
     for (const glm::vec3& u : area_numbers) {
       const float u_select = std::min(punctual_mass + u.x * rest, std::nextafter(1.0f, 0.0f));
-      add_light(sample_light(lights, scene, sp.p, u_select, glm::vec2(u.y, u.z)), weight);
+      size_t index = size_t(std::upper_bound(lights.cdf.begin(), lights.cdf.end(), u_select) - lights.cdf.begin());
+      index = std::min(std::max(index, n_punctual), lights.cdf.size() - 1);
+      if (lights.pmf[index] > 0.0f)
+        add_light(sample_light_entry(lights, scene, index, sp.p, glm::vec2(u.y, u.z)), weight / lights.pmf[index]);
     }
   }
   return finite(radiance) ? radiance : glm::vec3(0.0f);

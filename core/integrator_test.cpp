@@ -92,6 +92,26 @@ TEST(Integrator, LambertianFloorInAnEmissiveBoxReflectsAlbedoTimesRadiance) {
   EXPECT_GT(est.rays.bounce, 0u);
 }
 
+// Five emitting walls and a point light of 4.5 W/sr 1.5 m above the floor's centre: the light
+// picked per shading point from all six, each wall sampled in its solid angle and MIS with BSDF
+// rays, the centre still reflects 0.5 * 2 from the walls plus 0.5 / pi * 4.5 / 1.5^2.
+TEST(Integrator, FloorInAnEmissiveBoxUnderAPointLightMatchesTheAnalyticRadiance) {
+  Scene scene = make_emissive_box({1.0f, 1.0f, 1.0f, 1.0f});
+  PunctualLight light;
+  light.position = glm::vec3(0.0f, 0.0f, 0.5f);
+  light.intensity = 4.5f;
+  scene.lights.push_back(light);
+  finalize_scene(scene);
+  const auto ctx = make_scene_context(scene);
+  ASSERT_EQ(ctx->lights.groups.size(), 6u);
+  std::vector<CameraSample> samples(8192, CameraSample{glm::vec2(8.0f), glm::vec2(0.5f)});
+  const RadianceEstimate est = estimate_radiance(*ctx, box_camera(), TraceSettings{0}, samples, 5);
+  const float expected = 1.0f + 0.5f / 3.14159265f * 4.5f / 2.25f;
+  const float sigma = std::sqrt(est.variance.x / float(est.count));
+  EXPECT_NEAR(est.mean.x, expected, 4.0f * sigma + 1e-4f) << "sigma " << sigma;
+  EXPECT_NEAR(est.mean.x, expected, 0.02f);
+}
+
 // With black walls a path ends at its first wall hit whatever the bounce limit: as the last
 // vertex of a 0-bounce path (emission only) or as a full vertex of a 1-bounce path that then
 // dies. Both must add the very same emission, textured by the hit's uv, with the same weight.

@@ -1,6 +1,7 @@
 #include "core/lights.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "core/material.h"
@@ -33,6 +34,94 @@ float range_window(const PunctualLight& light, float distance) {
   const float r = distance / light.range;
   const float w = std::clamp(1.0f - r * r * r * r, 0.0f, 1.0f);
   return w * w;
+}
+
+// Below this solid angle (steradians) a triangle is sampled by area: its 1/d^2 and cosine barely
+// vary over it, and Arvo's angle sum loses float precision (pbrt-v4 takes 3e-4). Above the upper
+// bound, near a hemisphere, the spherical map loses it too.
+constexpr float kMinSampledSolidAngle = 5e-4f;
+constexpr float kMaxSampledSolidAngle = 6.0f;
+
+// The solid angle the triangle subtends from p when it is sampled by solid angle, else 0. The
+// sampler and the MIS pdf both call it with the same shading point, so they agree exactly.
+float solid_angle_for_sampling(const EmissiveTriangle& e, glm::vec3 p) {
+  const glm::vec3 a = e.p0 - p, b = e.p0 + e.e1 - p, c = e.p0 + e.e2 - p;
+  const float la = glm::length(a), lb = glm::length(b), lc = glm::length(c);
+  if (!(la > 0.0f && lb > 0.0f && lc > 0.0f)) return 0.0f;
+  const float omega = spherical_triangle_solid_angle(a / la, b / lb, c / lc);
+  return omega >= kMinSampledSolidAngle && omega <= kMaxSampledSolidAngle ? omega : 0.0f;
+}
+
+// Barycentrics (b1, b2) of a point in the triangle's plane, clamped into the triangle.
+glm::vec2 barycentrics_on(const EmissiveTriangle& e, glm::vec3 q) {
+  const glm::vec3 d = q - e.p0;
+  const float d11 = glm::dot(e.e1, e.e1), d12 = glm::dot(e.e1, e.e2), d22 = glm::dot(e.e2, e.e2);
+  const float r1 = glm::dot(d, e.e1), r2 = glm::dot(d, e.e2);
+  const float det = d11 * d22 - d12 * d12;
+  if (!(det > 0.0f)) return glm::vec2(0.0f);
+  float b1 = std::clamp((d22 * r1 - d12 * r2) / det, 0.0f, 1.0f);
+  float b2 = std::clamp((d11 * r2 - d12 * r1) / det, 0.0f, 1.0f);
+  if (b1 + b2 > 1.0f) {
+    const float sum = b1 + b2;
+    b1 /= sum;
+    b2 /= sum;
+  }
+  return glm::vec2(b1, b2);
+}
+
+bool site_selection(const LightSet& lights) {
+  return lights.groups.size() > 1 && lights.groups.size() <= LightSet::kMaxSiteEmitters;
+}
+
+// Unshadowed irradiance (luminance) an emitter can bring to the site, estimated from above:
+// exact for punctual lights, L A / d^2 to the nearest point of its bounds capped at pi L (a
+// whole hemisphere of it) for a mesh, pi L for the environment. Zero only where the emitter
+// cannot contribute at all: wholly below the site's plane, the site behind a flat one-sided
+// emitter, outside a spot's cone or a light's range.
+float site_irradiance(const LightSet& lights, const EmitterGroup& eg, const ShadingSite& site) {
+  const bool sided = site.n != glm::vec3(0.0f);
+  if (eg.first < lights.punctual.size()) {
+    const PunctualLight& light = lights.punctual[eg.first];
+    const float lum = std::max(luminance(light.color) * light.intensity, 0.0f);
+    if (light.type == LightType::directional) return sided && glm::dot(-light.direction, site.n) <= 0.0f ? 0.0f : lum;
+    const glm::vec3 d = light.position - site.p;
+    if (sided && glm::dot(d, site.n) <= 0.0f) return 0.0f;
+    const float floor = 1e-6f * lights.scene_radius;
+    const float dist2 = std::max(glm::dot(d, d), floor * floor);
+    float e = lum * range_window(light, std::sqrt(dist2)) / dist2;
+    if (light.type == LightType::spot) e *= spot_falloff(light, -d / std::sqrt(dist2));
+    return e;
+  }
+  if (eg.first >= lights.environment_index()) return kPi * luminance(lights.environment);
+  if (eg.flat && glm::dot(eg.front, site.p) <= eg.front_offset) return 0.0f;
+  if (sided) {
+    bool any_above = false;
+    for (int corner = 0; corner < 8 && !any_above; ++corner) {
+      const glm::vec3 q((corner & 1) ? eg.box_max.x : eg.box_min.x, (corner & 2) ? eg.box_max.y : eg.box_min.y,
+                        (corner & 4) ? eg.box_max.z : eg.box_min.z);
+      any_above = glm::dot(q - site.p, site.n) > 0.0f;
+    }
+    if (!any_above) return 0.0f;
+  }
+  const glm::vec3 d = glm::clamp(site.p, eg.box_min, eg.box_max) - site.p;
+  const float dist2 = glm::dot(d, d);
+  const float cap = kPi * eg.luminance;
+  return dist2 > 0.0f ? std::min(eg.luminance_area / dist2, cap) : cap;
+}
+
+// Each emitter's probability at the site: half its global share, half its share of the
+// estimated irradiance (the global pmf alone where nothing is estimated to arrive).
+void site_group_pmf(const LightSet& lights, const ShadingSite& site, std::array<float, LightSet::kMaxSiteEmitters>& out) {
+  const size_t n = lights.groups.size();
+  float total = 0.0f;
+  for (size_t g = 0; g < n; ++g) {
+    const float e = lights.groups[g].global_pmf > 0.0f ? site_irradiance(lights, lights.groups[g], site) : 0.0f;
+    out[g] = std::isfinite(e) ? std::max(e, 0.0f) : 0.0f;
+    total += out[g];
+  }
+  const bool estimated = total > 0.0f && std::isfinite(total);
+  for (size_t g = 0; g < n; ++g)
+    out[g] = estimated ? 0.5f * lights.groups[g].global_pmf + 0.5f * out[g] / total : lights.groups[g].global_pmf;
 }
 
 }  // namespace
@@ -126,21 +215,61 @@ LightSet make_light_set(const Scene& scene) {
     set.cdf[i] = float(running / mixed_total);
   }
   set.cdf.back() = 1.0f;
+
+  // The emitters, with what the per-site estimate needs.
+  set.groups.resize(size_t(groups));
+  set.group_of.resize(power.size());
+  set.share_in_group.resize(power.size());
+  set.share_cdf.resize(power.size());
+  std::vector<double> running_share(size_t(groups), 0.0);
+  for (size_t i = 0; i < power.size(); ++i) {
+    const size_t g = size_t(group[i]);
+    EmitterGroup& eg = set.groups[g];
+    if (eg.count == 0) eg.first = uint32_t(i);
+    ++eg.count;
+    eg.global_pmf += set.pmf[i];
+    set.group_of[i] = uint32_t(g);
+    const double share = group_power[g] > 0.0 ? clean[i] / group_power[g] : 0.0;
+    set.share_in_group[i] = float(share);
+    running_share[g] += share;
+    set.share_cdf[i] = float(running_share[g]);
+  }
+  for (EmitterGroup& eg : set.groups) {
+    if (eg.count > 0) set.share_cdf[eg.first + eg.count - 1] = 1.0f;
+    if (eg.first < set.punctual.size() || eg.first >= set.environment_index()) continue;
+    const EmissiveTriangle& t0 = set.triangles[eg.first - set.punctual.size()];
+    Bounds box;
+    double luminance_area = 0.0, area = 0.0;
+    eg.flat = true;
+    for (uint32_t k = 0; k < eg.count; ++k) {
+      const EmissiveTriangle& t = set.triangles[eg.first + k - set.punctual.size()];
+      box.extend(t.p0);
+      box.extend(t.p0 + t.e1);
+      box.extend(t.p0 + t.e2);
+      luminance_area += clean[eg.first + k] / kPi;
+      area += t.area;
+      const float off_plane = std::max({std::abs(glm::dot(t0.front, t.p0 - t0.p0)), std::abs(glm::dot(t0.front, t.p0 + t.e1 - t0.p0)),
+                                        std::abs(glm::dot(t0.front, t.p0 + t.e2 - t0.p0))});
+      if (glm::dot(t.front, t0.front) < 0.9999f || off_plane > 1e-5f * set.scene_radius) eg.flat = false;
+    }
+    eg.box_min = box.min;
+    eg.box_max = box.max;
+    eg.luminance_area = float(luminance_area);
+    eg.luminance = area > 0.0 ? float(luminance_area / area) : 0.0f;
+    eg.front = t0.front;
+    eg.front_offset = glm::dot(t0.front, t0.p0);
+  }
   return set;
 }
 
-LightSample sample_light(const LightSet& lights, const Scene& scene, glm::vec3 p, float u_select, glm::vec2 u) {
+LightSample sample_light_entry(const LightSet& lights, const Scene& scene, size_t index, glm::vec3 p, glm::vec2 u) {
   LightSample s;
-  if (lights.empty()) return s;
-  size_t index = size_t(std::upper_bound(lights.cdf.begin(), lights.cdf.end(), u_select) - lights.cdf.begin());
-  index = std::min(index, lights.cdf.size() - 1);
-  const float pmf = lights.pmf[index];
-  if (pmf <= 0.0f) return s;
+  if (index >= lights.pmf.size()) return s;
 
   if (index < lights.punctual.size()) {
     const PunctualLight& light = lights.punctual[index];
     s.delta = true;
-    s.pdf = pmf;
+    s.pdf = 1.0f;
     if (light.type == LightType::directional) {
       s.wi = -light.direction;
       s.distance = 3.0e38f;
@@ -163,20 +292,38 @@ LightSample sample_light(const LightSet& lights, const Scene& scene, glm::vec3 p
     s.wi = square_to_uniform_sphere(u);
     s.distance = 3.0e38f;
     s.radiance = lights.environment;
-    s.pdf = pmf / (4.0f * kPi);
+    s.pdf = 1.0f / (4.0f * kPi);
     return s;
   }
 
   const EmissiveTriangle& e = lights.triangles[index - lights.punctual.size()];
-  const glm::vec2 b = square_to_triangle(u);
-  const glm::vec3 q = e.p0 + b.x * e.e1 + b.y * e.e2;
-  const glm::vec3 d = q - p;
-  const float dist2 = glm::dot(d, d);
-  if (!(dist2 > 0.0f) || e.area <= 0.0f) return LightSample{};
-  const float dist = std::sqrt(dist2);
-  s.wi = d / dist;
-  const float cos_light = -glm::dot(e.front, s.wi);
-  if (cos_light <= 0.0f) return LightSample{};  // the back of a one-sided emitter
+  if (e.area <= 0.0f || glm::dot(p - e.p0, e.front) <= 0.0f) return s;  // behind a one-sided emitter
+  const float omega = solid_angle_for_sampling(e, p);
+  glm::vec2 b;
+  float dist;
+  if (omega > 0.0f) {
+    // Uniform in the solid angle the triangle subtends: no 1/d^2 or cos_light in the weight,
+    // which near a long thin emitter (the kitchen's LED strip over the backsplash) swing wildly.
+    const glm::vec3 wi = square_to_spherical_triangle(glm::normalize(e.p0 - p), glm::normalize(e.p0 + e.e1 - p),
+                                                      glm::normalize(e.p0 + e.e2 - p), u);
+    const float cos_light = -glm::dot(e.front, wi);
+    if (!(cos_light > 0.0f)) return s;
+    dist = glm::dot(e.p0 - p, e.front) / -cos_light;
+    b = barycentrics_on(e, p + dist * wi);
+    s.wi = wi;
+    s.pdf = 1.0f / omega;
+  } else {
+    b = square_to_triangle(u);
+    const glm::vec3 d = e.p0 + b.x * e.e1 + b.y * e.e2 - p;
+    const float dist2 = glm::dot(d, d);
+    if (!(dist2 > 0.0f)) return s;
+    dist = std::sqrt(dist2);
+    s.wi = d / dist;
+    const float cos_light = -glm::dot(e.front, s.wi);
+    if (cos_light <= 0.0f) return LightSample{};
+    s.pdf = dist2 / (cos_light * e.area);
+  }
+  if (!std::isfinite(s.pdf) || !(dist > 0.0f) || !std::isfinite(dist)) return LightSample{};
   s.distance = dist;
   const Mesh& mesh = scene.meshes[e.mesh];
   glm::vec2 uv(0.0f);
@@ -185,25 +332,64 @@ LightSample sample_light(const LightSet& lights, const Scene& scene, glm::vec3 p
     uv = (1.0f - b.x - b.y) * mesh.uvs[tri.x] + b.x * mesh.uvs[tri.y] + b.y * mesh.uvs[tri.z];
   }
   s.radiance = eval_emission(scene, scene.materials[mesh.material], uv);
-  s.pdf = pmf * dist2 / (cos_light * e.area);
+  return s;
+}
+
+LightSample sample_light(const LightSet& lights, const Scene& scene, const ShadingSite& site, float u_select, glm::vec2 u) {
+  if (lights.empty()) return LightSample{};
+  size_t index;
+  float pmf;
+  if (!site_selection(lights)) {
+    index = size_t(std::upper_bound(lights.cdf.begin(), lights.cdf.end(), u_select) - lights.cdf.begin());
+    index = std::min(index, lights.cdf.size() - 1);
+    pmf = lights.pmf[index];
+  } else {
+    std::array<float, LightSet::kMaxSiteEmitters> group_pmf;
+    site_group_pmf(lights, site, group_pmf);
+    size_t g = 0;
+    float start = 0.0f;
+    for (; g + 1 < lights.groups.size(); ++g) {
+      if (u_select < start + group_pmf[g]) break;
+      start += group_pmf[g];
+    }
+    const EmitterGroup& eg = lights.groups[g];
+    const float within = group_pmf[g] > 0.0f ? std::clamp((u_select - start) / group_pmf[g], 0.0f, 1.0f) : 0.0f;
+    const auto first = lights.share_cdf.begin() + eg.first, last = first + eg.count;
+    index = size_t(std::min(std::upper_bound(first, last, within), last - 1) - lights.share_cdf.begin());
+    pmf = group_pmf[g] * lights.share_in_group[index];
+  }
+  if (!(pmf > 0.0f)) return LightSample{};
+  LightSample s = sample_light_entry(lights, scene, index, site.p, u);
+  s.pdf *= pmf;
   if (!std::isfinite(s.pdf)) return LightSample{};
   return s;
 }
 
-float pdf_emissive_triangle(const LightSet& lights, uint32_t mesh, uint32_t triangle, float t, float cos_light) {
+float light_pmf_at(const LightSet& lights, const ShadingSite& site, size_t index) {
+  if (index >= lights.pmf.size()) return 0.0f;
+  if (!site_selection(lights)) return lights.pmf[index];
+  std::array<float, LightSet::kMaxSiteEmitters> group_pmf;
+  site_group_pmf(lights, site, group_pmf);
+  return group_pmf[lights.group_of[index]] * lights.share_in_group[index];
+}
+
+float pdf_emissive_triangle(const LightSet& lights, uint32_t mesh, uint32_t triangle, const ShadingSite& from,
+                            float t, float cos_light) {
   if (lights.empty() || mesh >= lights.first_emitter_of_mesh.size()) return 0.0f;
   const int first = lights.first_emitter_of_mesh[mesh];
   if (first < 0) return 0.0f;
   const size_t index = size_t(first) + triangle;
   const EmissiveTriangle& e = lights.triangles[index];
   if (cos_light <= 0.0f || e.area <= 0.0f) return 0.0f;
-  const float pdf = lights.pmf[lights.punctual.size() + index] * t * t / (cos_light * e.area);
+  const float pmf = light_pmf_at(lights, from, lights.punctual.size() + index);
+  const float omega = solid_angle_for_sampling(e, from.p);
+  const float pdf = omega > 0.0f ? pmf / omega : pmf * t * t / (cos_light * e.area);
   return std::isfinite(pdf) ? pdf : 0.0f;
 }
 
-float pdf_environment(const LightSet& lights) {
+float pdf_environment(const LightSet& lights, const ShadingSite& from) {
   if (lights.empty() || !lights.has_environment()) return 0.0f;
-  return lights.pmf[lights.environment_index()] / (4.0f * kPi);
+  return light_pmf_at(lights, from, lights.environment_index()) / (4.0f * kPi);
 }
 
 }  // namespace fdof

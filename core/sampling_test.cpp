@@ -370,6 +370,53 @@ TEST(Warp, TriangleUniformChiSquare) {
   EXPECT_LT(chi2, chi2_critical(k * k - 1));
 }
 
+// The octant's spherical triangle covers an eighth of the sphere; a small far triangle subtends
+// area cos / d^2.
+TEST(SphericalTriangle, SolidAngleOfTheOctantAndOfAFarTriangle) {
+  EXPECT_NEAR(spherical_triangle_solid_angle({1, 0, 0}, {0, 1, 0}, {0, 0, 1}), std::numbers::pi / 2.0, 1e-6);
+  // Legs of 0.01 at distance 10, facing the origin: area 5e-5, solid angle 5e-7.
+  const glm::vec3 p0(0, 0, 10), p1(0.01f, 0, 10), p2(0, 0.01f, 10);
+  EXPECT_NEAR(spherical_triangle_solid_angle(glm::normalize(p0), glm::normalize(p1), glm::normalize(p2)), 5e-7, 5e-9);
+  EXPECT_EQ(spherical_triangle_solid_angle({1, 0, 0}, {1, 0, 0}, {0, 1, 0}), 0.0f);
+}
+
+// Directions land inside the triangle, and each of the three sub-triangles about an inner point
+// receives samples in proportion to its solid angle (binomial, 5 sigma).
+TEST(SphericalTriangle, SamplesAreInsideAndUniformInSolidAngle) {
+  const glm::vec3 p(0.2f, 0.3f, 0.0f);
+  const glm::vec3 a = glm::normalize(glm::vec3(-1.0f, -0.5f, 1.0f) - p), b = glm::normalize(glm::vec3(2.0f, 0.0f, 1.5f) - p),
+                  c = glm::normalize(glm::vec3(0.3f, 1.5f, 0.8f) - p);
+  const float omega = spherical_triangle_solid_angle(a, b, c);
+  ASSERT_GT(omega, 0.5f);
+  const glm::vec3 m = glm::normalize(a + b + c);
+  const std::array<std::array<glm::vec3, 3>, 3> parts = {{{a, b, m}, {b, c, m}, {c, a, m}}};
+  const float orientation = glm::dot(a, glm::cross(b, c)) > 0.0f ? 1.0f : -1.0f;
+  const auto inside = [&](glm::vec3 w, glm::vec3 x, glm::vec3 y, glm::vec3 z) {
+    return orientation * glm::dot(w, glm::cross(x, y)) >= -1e-5f && orientation * glm::dot(w, glm::cross(y, z)) >= -1e-5f &&
+           orientation * glm::dot(w, glm::cross(z, x)) >= -1e-5f;
+  };
+  const int n = 200000;
+  std::array<int, 3> counts{};
+  Rng rng(17);
+  int outside = 0;
+  for (int i = 0; i < n; ++i) {
+    const glm::vec3 w = square_to_spherical_triangle(a, b, c, {rng.next_float(), rng.next_float()});
+    EXPECT_NEAR(glm::length(w), 1.0f, 1e-5f);
+    if (!inside(w, a, b, c)) ++outside;
+    for (int k = 0; k < 3; ++k)
+      if (inside(w, parts[k][0], parts[k][1], parts[k][2])) {
+        ++counts[k];
+        break;
+      }
+  }
+  EXPECT_EQ(outside, 0);
+  for (int k = 0; k < 3; ++k) {
+    const double share = spherical_triangle_solid_angle(parts[k][0], parts[k][1], parts[k][2]) / omega;
+    const double sigma = std::sqrt(n * share * (1.0 - share));
+    EXPECT_NEAR(counts[k], n * share, 5.0 * sigma) << "sub-triangle " << k;
+  }
+}
+
 TEST(Sobol, ConvergesFasterThanRandomOnTheLens) {
   // exp(x) cos(y) is harmonic (mean over the disk = value at the centre = 1); mean of r^2 is 1/2.
   auto f = [](glm::vec2 p) { return std::exp(double(p.x)) * std::cos(double(p.y)) + p.x * p.x + p.y * p.y; };
