@@ -37,19 +37,29 @@ float range_window(const PunctualLight& light, float distance) {
 }
 
 // Below this solid angle (steradians) a triangle is sampled by area: its 1/d^2 and cosine barely
-// vary over it, and Arvo's angle sum loses float precision (pbrt-v4 takes 3e-4). Above the upper
+// vary over it, and Arvo's map loses float precision (pbrt-v4 takes 3e-4). Above the upper
 // bound, near a hemisphere, the spherical map loses it too.
 constexpr float kMinSampledSolidAngle = 5e-4f;
 constexpr float kMaxSampledSolidAngle = 6.0f;
 
-// The solid angle the triangle subtends from p when it is sampled by solid angle, else 0. The
-// sampler and the MIS pdf both call it with the same shading point, so they agree exactly.
-float solid_angle_for_sampling(const EmissiveTriangle& e, glm::vec3 p) {
+// The triangle seen from p: unit vectors to its corners and the solid angle it subtends when it
+// is sampled by solid angle, else 0. The sampler and the MIS pdf both call it with the same
+// shading point, so they agree exactly.
+struct SeenTriangle {
+  glm::vec3 a{0.0f}, b{0.0f}, c{0.0f};
+  float solid_angle = 0.0f;
+};
+SeenTriangle see_triangle(const EmissiveTriangle& e, glm::vec3 p) {
+  SeenTriangle s;
   const glm::vec3 a = e.p0 - p, b = e.p0 + e.e1 - p, c = e.p0 + e.e2 - p;
   const float la = glm::length(a), lb = glm::length(b), lc = glm::length(c);
-  if (!(la > 0.0f && lb > 0.0f && lc > 0.0f)) return 0.0f;
-  const float omega = spherical_triangle_solid_angle(a / la, b / lb, c / lc);
-  return omega >= kMinSampledSolidAngle && omega <= kMaxSampledSolidAngle ? omega : 0.0f;
+  if (!(la > 0.0f && lb > 0.0f && lc > 0.0f)) return s;
+  s.a = a / la;
+  s.b = b / lb;
+  s.c = c / lc;
+  const float omega = spherical_triangle_solid_angle(s.a, s.b, s.c);
+  s.solid_angle = omega >= kMinSampledSolidAngle && omega <= kMaxSampledSolidAngle ? omega : 0.0f;
+  return s;
 }
 
 // Barycentrics (b1, b2) of a point in the triangle's plane, clamped into the triangle.
@@ -298,14 +308,14 @@ LightSample sample_light_entry(const LightSet& lights, const Scene& scene, size_
 
   const EmissiveTriangle& e = lights.triangles[index - lights.punctual.size()];
   if (e.area <= 0.0f || glm::dot(p - e.p0, e.front) <= 0.0f) return s;  // behind a one-sided emitter
-  const float omega = solid_angle_for_sampling(e, p);
+  const SeenTriangle seen = see_triangle(e, p);
+  const float omega = seen.solid_angle;
   glm::vec2 b;
   float dist;
   if (omega > 0.0f) {
     // Uniform in the solid angle the triangle subtends: no 1/d^2 or cos_light in the weight,
     // which near a long thin emitter (the kitchen's LED strip over the backsplash) swing wildly.
-    const glm::vec3 wi = square_to_spherical_triangle(glm::normalize(e.p0 - p), glm::normalize(e.p0 + e.e1 - p),
-                                                      glm::normalize(e.p0 + e.e2 - p), u);
+    const glm::vec3 wi = square_to_spherical_triangle(seen.a, seen.b, seen.c, omega, u);
     const float cos_light = -glm::dot(e.front, wi);
     if (!(cos_light > 0.0f)) return s;
     dist = glm::dot(e.p0 - p, e.front) / -cos_light;
@@ -382,7 +392,7 @@ float pdf_emissive_triangle(const LightSet& lights, uint32_t mesh, uint32_t tria
   const EmissiveTriangle& e = lights.triangles[index];
   if (cos_light <= 0.0f || e.area <= 0.0f) return 0.0f;
   const float pmf = light_pmf_at(lights, from, lights.punctual.size() + index);
-  const float omega = solid_angle_for_sampling(e, from.p);
+  const float omega = see_triangle(e, from.p).solid_angle;
   const float pdf = omega > 0.0f ? pmf / omega : pmf * t * t / (cos_light * e.area);
   return std::isfinite(pdf) ? pdf : 0.0f;
 }

@@ -231,14 +231,6 @@ namespace {
 // The unit component of v perpendicular to the unit vector n (v not parallel to n).
 glm::vec3 unit_perpendicular(glm::vec3 v, glm::vec3 n) { return glm::normalize(v - glm::dot(v, n) * n); }
 
-// The angle at vertex a between the great arcs toward b and toward c.
-float vertex_angle(glm::vec3 a, glm::vec3 b, glm::vec3 c) {
-  const glm::vec3 n_ab = glm::cross(a, b), n_ac = glm::cross(a, c);
-  const float len = glm::length(n_ab) * glm::length(n_ac);
-  if (!(len > 0.0f)) return 0.0f;
-  return std::acos(std::clamp(glm::dot(n_ab, n_ac) / len, -1.0f, 1.0f));
-}
-
 }  // namespace
 
 float spherical_triangle_solid_angle(glm::vec3 a, glm::vec3 b, glm::vec3 c) {
@@ -248,21 +240,28 @@ float spherical_triangle_solid_angle(glm::vec3 a, glm::vec3 b, glm::vec3 c) {
   return std::isfinite(omega) ? std::max(omega, 0.0f) : 0.0f;
 }
 
-glm::vec3 square_to_spherical_triangle(glm::vec3 a, glm::vec3 b, glm::vec3 c, glm::vec2 u) {
-  const float alpha = vertex_angle(a, b, c), beta = vertex_angle(b, c, a), gamma = vertex_angle(c, a, b);
+glm::vec3 square_to_spherical_triangle(glm::vec3 a, glm::vec3 b, glm::vec3 c, float solid_angle, glm::vec2 u) {
+  // The angle alpha at vertex a, between the great arcs toward b and c, as its cosine and sine:
+  // no inverse trigonometry (the area comes in as the solid angle, alpha + beta + gamma - pi).
+  const glm::vec3 n_ab = glm::cross(a, b), n_ac = glm::cross(a, c);
+  const float len = glm::length(n_ab) * glm::length(n_ac);
+  if (!(len > 0.0f) || !(solid_angle > 0.0f)) return a;
+  const float cos_alpha = std::clamp(glm::dot(n_ab, n_ac) / len, -1.0f, 1.0f);
+  const float sin_alpha = std::sqrt(std::max(0.0f, 1.0f - cos_alpha * cos_alpha));
   // The sub-triangle a, b, c_hat with c_hat on the arc from a to c has area u.x times the whole.
-  const float area_hat = u.x * (alpha + beta + gamma - kPi);
-  const float s = std::sin(area_hat - alpha), t = std::cos(area_hat - alpha);
-  const float cos_alpha = std::cos(alpha), sin_alpha = std::sin(alpha);
+  const float area_hat = u.x * solid_angle;
+  const float sin_hat = std::sin(area_hat), cos_hat = std::cos(area_hat);
+  const float s = sin_hat * cos_alpha - cos_hat * sin_alpha;  // sin(area_hat - alpha)
+  const float t = cos_hat * cos_alpha + sin_hat * sin_alpha;  // cos(area_hat - alpha)
   const float p = t - cos_alpha;                                      // Arvo's u
   const float q = s + sin_alpha * glm::dot(a, b);                     // Arvo's v (cos of arc ab)
   const float denom = (q * s + p * t) * sin_alpha;
   const float cos_b_hat = denom != 0.0f ? std::clamp(((q * t - p * s) * cos_alpha - q) / denom, -1.0f, 1.0f) : 1.0f;
   const glm::vec3 c_hat = cos_b_hat * a + std::sqrt(std::max(0.0f, 1.0f - cos_b_hat * cos_b_hat)) * unit_perpendicular(c, a);
   // Along the arc from b to c_hat, with z = cos of the arc from b uniform in the area.
-  const float z = 1.0f - u.y * (1.0f - glm::dot(c_hat, b));
   const float cos_bc = glm::dot(c_hat, b);
   if (cos_bc > 1.0f - 1e-7f) return b;
+  const float z = 1.0f - u.y * (1.0f - cos_bc);
   const glm::vec3 w = z * b + std::sqrt(std::max(0.0f, 1.0f - z * z)) * unit_perpendicular(c_hat, b);
   return glm::normalize(w);
 }

@@ -48,10 +48,11 @@ glm::vec2 square_to_triangle(glm::vec2 u);
 
 // The spherical triangle of unit vectors a, b, c: its solid angle (steradians, in [0, 2pi)),
 // by Van Oosterom and Strackee's formula, and a direction uniform in it (Arvo 1995, "Stratified
-// Sampling of Spherical Triangles"): u.x picks the sub-triangle of area u.x times the whole, u.y
-// the point along its far edge. Degenerate triangles give solid angle 0; callers fall back to
-// area sampling there, as below a small solid angle, where the uniform-area pdf is as good.
+// Sampling of Spherical Triangles"), given that solid angle: u.x picks the sub-triangle of area
+// u.x times the whole, u.y the point along its far edge. Degenerate triangles give solid angle 0;
+// callers fall back to area sampling there, as below a small solid angle, where the uniform-area
+// pdf is as good.
 float spherical_triangle_solid_angle(glm::vec3 a, glm::vec3 b, glm::vec3 c);
-glm::vec3 square_to_spherical_triangle(glm::vec3 a, glm::vec3 b, glm::vec3 c, glm::vec2 u);
+glm::vec3 square_to_spherical_triangle(glm::vec3 a, glm::vec3 b, glm::vec3 c, float solid_angle, glm::vec2 u);
 
 }  // namespace fdof

@@ -400,7 +400,7 @@ TEST(SphericalTriangle, SamplesAreInsideAndUniformInSolidAngle) {
   Rng rng(17);
   int outside = 0;
   for (int i = 0; i < n; ++i) {
-    const glm::vec3 w = square_to_spherical_triangle(a, b, c, {rng.next_float(), rng.next_float()});
+    const glm::vec3 w = square_to_spherical_triangle(a, b, c, omega, {rng.next_float(), rng.next_float()});
     EXPECT_NEAR(glm::length(w), 1.0f, 1e-5f);
     if (!inside(w, a, b, c)) ++outside;
     for (int k = 0; k < 3; ++k)
