@@ -1134,7 +1134,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           // is the light field's times the box's transfer, sinc^2 of the frequency in cycles
           // per pixel. The sample density keeps the unfiltered weight: energy past the pixel
           // Nyquist (a glint, a sub-pixel texture) is what more samples per pixel integrate.
-          const float x = 3.14159265f * std::abs(b_lens) * inv_ppr;
+          const float x = 3.14159265f * (std::abs(b_lens) * inv_ppr);
           const float box = x > 1e-3f ? std::sin(x) / x : 1.0f;
           image_weight[ns] = keep * box * box;
           ++ns;

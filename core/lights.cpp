@@ -363,6 +363,8 @@ LightSample sample_light(const LightSet& lights, const Scene& scene, const Shadi
       start += group_pmf[g];
     }
     const EmitterGroup& eg = lights.groups[g];
+    // The float sum may leave a sliver past the last group's end to a group that draws nothing.
+    if (eg.count == 0 || !(group_pmf[g] > 0.0f)) return LightSample{};
     const float within = group_pmf[g] > 0.0f ? std::clamp((u_select - start) / group_pmf[g], 0.0f, 1.0f) : 0.0f;
     const auto first = lights.share_cdf.begin() + eg.first, last = first + eg.count;
     index = size_t(std::min(std::upper_bound(first, last, within), last - 1) - lights.share_cdf.begin());

@@ -226,13 +226,6 @@ glm::vec2 square_to_triangle(glm::vec2 u) {
   return glm::vec2(b1, b2);
 }
 
-namespace {
-
-// The unit component of v perpendicular to the unit vector n (v not parallel to n).
-glm::vec3 unit_perpendicular(glm::vec3 v, glm::vec3 n) { return glm::normalize(v - glm::dot(v, n) * n); }
-
-}  // namespace
-
 float spherical_triangle_solid_angle(glm::vec3 a, glm::vec3 b, glm::vec3 c) {
   const float triple = std::abs(glm::dot(a, glm::cross(b, c)));
   const float denom = 1.0f + glm::dot(a, b) + glm::dot(b, c) + glm::dot(c, a);
@@ -240,30 +233,36 @@ float spherical_triangle_solid_angle(glm::vec3 a, glm::vec3 b, glm::vec3 c) {
   return std::isfinite(omega) ? std::max(omega, 0.0f) : 0.0f;
 }
 
-glm::vec3 square_to_spherical_triangle(glm::vec3 a, glm::vec3 b, glm::vec3 c, float solid_angle, glm::vec2 u) {
+glm::vec3 square_to_spherical_triangle(glm::vec3 a_f, glm::vec3 b_f, glm::vec3 c_f, float solid_angle, glm::vec2 u) {
+  // In double: on a thin sliver (a strip light seen edge-on) the arc from a to c is short, and
+  // in float cos(b_hat) then took only about a hundred distinct values next to 1, bunching the
+  // samples across the strip's width (11% off on a 1 m x 1 mm strip 0.3 m away).
+  const glm::dvec3 a(a_f), b(b_f), c(c_f);
+  const auto unit_perpendicular_d = [](glm::dvec3 v, glm::dvec3 n) { return glm::normalize(v - glm::dot(v, n) * n); };
   // The angle alpha at vertex a, between the great arcs toward b and c, as its cosine and sine:
   // no inverse trigonometry (the area comes in as the solid angle, alpha + beta + gamma - pi).
-  const glm::vec3 n_ab = glm::cross(a, b), n_ac = glm::cross(a, c);
-  const float len = glm::length(n_ab) * glm::length(n_ac);
-  if (!(len > 0.0f) || !(solid_angle > 0.0f)) return a;
-  const float cos_alpha = std::clamp(glm::dot(n_ab, n_ac) / len, -1.0f, 1.0f);
-  const float sin_alpha = std::sqrt(std::max(0.0f, 1.0f - cos_alpha * cos_alpha));
+  const glm::dvec3 n_ab = glm::cross(a, b), n_ac = glm::cross(a, c);
+  const double len = glm::length(n_ab) * glm::length(n_ac);
+  if (!(len > 0.0) || !(solid_angle > 0.0f)) return a_f;
+  const double cos_alpha = std::clamp(glm::dot(n_ab, n_ac) / len, -1.0, 1.0);
+  const double sin_alpha = std::sqrt(std::max(0.0, 1.0 - cos_alpha * cos_alpha));
   // The sub-triangle a, b, c_hat with c_hat on the arc from a to c has area u.x times the whole.
-  const float area_hat = u.x * solid_angle;
-  const float sin_hat = std::sin(area_hat), cos_hat = std::cos(area_hat);
-  const float s = sin_hat * cos_alpha - cos_hat * sin_alpha;  // sin(area_hat - alpha)
-  const float t = cos_hat * cos_alpha + sin_hat * sin_alpha;  // cos(area_hat - alpha)
-  const float p = t - cos_alpha;                                      // Arvo's u
-  const float q = s + sin_alpha * glm::dot(a, b);                     // Arvo's v (cos of arc ab)
-  const float denom = (q * s + p * t) * sin_alpha;
-  const float cos_b_hat = denom != 0.0f ? std::clamp(((q * t - p * s) * cos_alpha - q) / denom, -1.0f, 1.0f) : 1.0f;
-  const glm::vec3 c_hat = cos_b_hat * a + std::sqrt(std::max(0.0f, 1.0f - cos_b_hat * cos_b_hat)) * unit_perpendicular(c, a);
+  const double area_hat = double(u.x) * double(solid_angle);
+  const double sin_hat = std::sin(area_hat), cos_hat = std::cos(area_hat);
+  const double s = sin_hat * cos_alpha - cos_hat * sin_alpha;  // sin(area_hat - alpha)
+  const double t = cos_hat * cos_alpha + sin_hat * sin_alpha;  // cos(area_hat - alpha)
+  const double p = t - cos_alpha;                              // Arvo's u
+  const double q = s + sin_alpha * glm::dot(a, b);             // Arvo's v (cos of arc ab)
+  const double denom = (q * s + p * t) * sin_alpha;
+  const double cos_b_hat = denom != 0.0 ? std::clamp(((q * t - p * s) * cos_alpha - q) / denom, -1.0, 1.0) : 1.0;
+  const glm::dvec3 c_hat =
+      cos_b_hat * a + std::sqrt(std::max(0.0, 1.0 - cos_b_hat * cos_b_hat)) * unit_perpendicular_d(c, a);
   // Along the arc from b to c_hat, with z = cos of the arc from b uniform in the area.
-  const float cos_bc = glm::dot(c_hat, b);
-  if (cos_bc > 1.0f - 1e-7f) return b;
-  const float z = 1.0f - u.y * (1.0f - cos_bc);
-  const glm::vec3 w = z * b + std::sqrt(std::max(0.0f, 1.0f - z * z)) * unit_perpendicular(c_hat, b);
-  return glm::normalize(w);
+  const double cos_bc = glm::dot(c_hat, b);
+  if (cos_bc > 1.0 - 1e-14) return b_f;
+  const double z = 1.0 - double(u.y) * (1.0 - cos_bc);
+  const glm::dvec3 w = z * b + std::sqrt(std::max(0.0, 1.0 - z * z)) * unit_perpendicular_d(c_hat, b);
+  return glm::vec3(glm::normalize(w));
 }
 
 }  // namespace fdof

@@ -417,6 +417,32 @@ TEST(SphericalTriangle, SamplesAreInsideAndUniformInSolidAngle) {
   }
 }
 
+// A strip light seen across: 1 m by 1 mm, 0.3 m away, a at a short-edge corner. The part of it
+// between the long edge a-b and the line from b to a point a fraction f along the short edge gets
+// its share of the solid angle (binomial, 5 sigma). In float, the short arc from a to c left
+// cos(b_hat) about a hundred values and the samples bunched: 9.2% of them where 2% belong, 22.0%
+// where 25% belong.
+TEST(SphericalTriangle, AThinSliverIsSampledUniformlyAcrossItsWidth) {
+  const glm::vec3 pa(0.0f, 0.0f, -0.3f), pb(1.0f, 0.0f, -0.3f), pc(0.0f, 0.001f, -0.3f);
+  const glm::vec3 a = glm::normalize(pa), b = glm::normalize(pb), c = glm::normalize(pc);
+  const float omega = spherical_triangle_solid_angle(a, b, c);
+  ASSERT_GT(omega, 5e-4f);
+  const int count = 200000;
+  std::vector<glm::vec3> samples(count);
+  Rng rng(29);
+  for (glm::vec3& w : samples) w = square_to_spherical_triangle(a, b, c, omega, {rng.next_float(), rng.next_float()});
+  for (float f : {0.02f, 0.1f, 0.25f, 0.5f, 0.9f}) {
+    const glm::vec3 m = glm::normalize(pa + f * (pc - pa));
+    const double share = spherical_triangle_solid_angle(a, b, m) / double(omega);
+    // Which side of the plane through the origin, b and m a direction lies on (a's side or c's).
+    const glm::vec3 n = glm::cross(b, m);
+    const float a_side = glm::dot(a, n);
+    int on_a_side = 0;
+    for (const glm::vec3& w : samples) on_a_side += glm::dot(w, n) * a_side > 0.0f;
+    EXPECT_NEAR(on_a_side, count * share, 5.0 * std::sqrt(count * share * (1.0 - share))) << "fraction " << f;
+  }
+}
+
 TEST(Sobol, ConvergesFasterThanRandomOnTheLens) {
   // exp(x) cos(y) is harmonic (mean over the disk = value at the centre = 1); mean of r^2 is 1/2.
   auto f = [](glm::vec2 p) { return std::exp(double(p.x)) * std::cos(double(p.y)) + p.x * p.x + p.y * p.y; };
