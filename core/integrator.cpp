@@ -396,8 +396,7 @@ glm::vec3 trace_direct_light(const SceneContext& context, const Ray& ray, std::s
     const float weight = rest / float(area_numbers.size());
     for (const glm::vec3& u : area_numbers) {
       const float u_select = std::min(punctual_mass + u.x * rest, std::nextafter(1.0f, 0.0f));
-      size_t index = size_t(std::upper_bound(lights.cdf.begin(), lights.cdf.end(), u_select) - lights.cdf.begin());
-      index = std::min(std::max(index, n_punctual), lights.cdf.size() - 1);
+      const size_t index = std::min(std::max(pick_global_entry(lights, u_select), n_punctual), lights.cdf.size() - 1);
       if (lights.pmf[index] > 0.0f)
         add_light(sample_light_entry(lights, scene, index, sp.p, glm::vec2(u.y, u.z)), weight / lights.pmf[index]);
     }

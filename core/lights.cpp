@@ -345,13 +345,17 @@ LightSample sample_light_entry(const LightSet& lights, const Scene& scene, size_
   return s;
 }
 
+size_t pick_global_entry(const LightSet& lights, float u_select) {
+  const size_t index = size_t(std::upper_bound(lights.cdf.begin(), lights.cdf.end(), u_select) - lights.cdf.begin());
+  return std::min(index, lights.cdf.size() - 1);
+}
+
 LightSample sample_light(const LightSet& lights, const Scene& scene, const ShadingSite& site, float u_select, glm::vec2 u) {
   if (lights.empty()) return LightSample{};
   size_t index;
   float pmf;
   if (!site_selection(lights)) {
-    index = size_t(std::upper_bound(lights.cdf.begin(), lights.cdf.end(), u_select) - lights.cdf.begin());
-    index = std::min(index, lights.cdf.size() - 1);
+    index = pick_global_entry(lights, u_select);
     pmf = lights.pmf[index];
   } else {
     std::array<float, LightSet::kMaxSiteEmitters> group_pmf;

@@ -77,6 +77,9 @@ LightSet make_light_set(const Scene& scene);
 // Radiance emitted by the surface of `material` at `uv` (no side test).
 glm::vec3 eval_emission(const Scene& scene, const Material& material, glm::vec2 uv);
 
+// The entry the global pmf picks for u_select in [0, 1).
+size_t pick_global_entry(const LightSet& lights, float u_select);
+
 // The probability that sample_light at `site` picks entry `index`.
 float light_pmf_at(const LightSet& lights, const ShadingSite& site, size_t index);
 
