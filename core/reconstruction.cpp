@@ -42,8 +42,13 @@ SampleIndex::SampleIndex(std::span<const glm::vec2> positions, int width, int he
     p.x = std::isfinite(p.x) ? std::clamp(p.x, 0.0f, std::nextafter(float(width), 0.0f)) : 0.0f;
     p.y = std::isfinite(p.y) ? std::clamp(p.y, 0.0f, std::nextafter(float(height), 0.0f)) : 0.0f;
   }
-  for (int l = 0; l < kLevels; ++l) {
-    Level level;
+  // Levels up to the first whose one cell covers the whole image, built side by side.
+  int level_count = 1;
+  while (level_count < kLevels && ((width - 1) >> (level_count - 1) > 0 || (height - 1) >> (level_count - 1) > 0))
+    ++level_count;
+  levels_.resize(size_t(level_count));
+  tbb::parallel_for(0, level_count, [&](int l) {
+    Level& level = levels_[size_t(l)];
     level.cell = 1 << l;
     level.cells_x = (width + level.cell - 1) / level.cell;
     level.cells_y = (height + level.cell - 1) / level.cell;
@@ -58,12 +63,25 @@ SampleIndex::SampleIndex(std::span<const glm::vec2> positions, int width, int he
     }
     for (size_t c = 0; c < cells; ++c) level.start[c + 1] += level.start[c];
     level.order.resize(positions_.size());
+    level.sorted.resize(positions_.size());
     std::vector<uint32_t> fill(level.start.begin(), level.start.end() - 1);
-    for (size_t i = 0; i < positions_.size(); ++i) level.order[fill[cell_of[i]]++] = uint32_t(i);
-    const bool whole_image = level.cells_x == 1 && level.cells_y == 1;
-    levels_.push_back(std::move(level));
-    if (whole_image) break;
-  }
+    for (size_t i = 0; i < positions_.size(); ++i) {
+      const uint32_t o = fill[cell_of[i]]++;
+      level.order[o] = uint32_t(i);
+      level.sorted[o] = positions_[i];
+    }
+    // Samples in each cell's 3x3 block, which picks a query's level.
+    level.block.assign(cells, 0);
+    for (int cy = 0; cy < level.cells_y; ++cy)
+      for (int cx = 0; cx < level.cells_x; ++cx) {
+        uint32_t n = 0;
+        for (int y = std::max(0, cy - 1); y <= std::min(level.cells_y - 1, cy + 1); ++y) {
+          const size_t row = size_t(y) * level.cells_x;
+          n += level.start[row + size_t(std::min(level.cells_x - 1, cx + 1)) + 1] - level.start[row + size_t(std::max(0, cx - 1))];
+        }
+        level.block[size_t(cy) * level.cells_x + cx] = n;
+      }
+  });
 }
 
 int SampleIndex::cell_count(const Level& level, int cx, int cy) const {
@@ -84,59 +102,68 @@ void SampleIndex::nearest(glm::vec2 q, int k, std::vector<uint32_t>& indices, st
   k = std::min<int>(k, int(positions_.size()));
   // The finest level whose 3x3 block of cells around q holds k samples: the k nearest are then
   // within a few rings of cells.
+  const int qx = std::clamp(int(q.x), 0, width_ - 1), qy = std::clamp(int(q.y), 0, height_ - 1);
   size_t li = 0;
   for (; li + 1 < levels_.size(); ++li) {
     const Level& level = levels_[li];
-    const int cx = int(q.x) / level.cell, cy = int(q.y) / level.cell;
-    int count = 0;
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) count += cell_count(level, cx + dx, cy + dy);
-    if (count >= k) break;
+    if (int(level.block[size_t(qy >> li) * level.cells_x + size_t(qx >> li)]) >= k) break;
   }
   const Level& level = levels_[li];
-  const int cx = std::clamp(int(q.x) / level.cell, 0, level.cells_x - 1);
-  const int cy = std::clamp(int(q.y) / level.cell, 0, level.cells_y - 1);
+  const int cx = qx >> li, cy = qy >> li;
   const int max_ring = std::max(level.cells_x, level.cells_y);
-  // Sorted insertion into the k best so far.
-  const auto consider = [&](uint32_t i) {
-    const glm::vec2 d = positions_[i] - q;
-    const float d2 = glm::dot(d, d);
-    if (int(indices.size()) == k && d2 >= dist2.back()) return;
-    size_t pos = dist2.size();
-    if (int(indices.size()) < k) {
-      indices.push_back(i);
-      dist2.push_back(d2);
-    } else {
-      --pos;
-    }
-    while (pos > 0 && dist2[pos - 1] > d2) {
-      dist2[pos] = dist2[pos - 1];
-      indices[pos] = indices[pos - 1];
-      --pos;
-    }
-    dist2[pos] = d2;
-    indices[pos] = i;
-  };
+  const float cell = float(level.cell);
+  const uint32_t* start = level.start.data();
+  const glm::vec2* sorted = level.sorted.data();
+  const uint32_t* order = level.order.data();
+  // The k best so far, sorted, in the caller's vectors (sized once: this is the reconstruction's
+  // inner loop, and push_back's checks cost as much as the distances).
+  indices.resize(size_t(k));
+  dist2.resize(size_t(k));
+  uint32_t* best_i = indices.data();
+  float* best_d2 = dist2.data();
+  int found = 0;
+  float worst = std::numeric_limits<float>::infinity();  // the k-th distance once k are found
   for (int r = 0; r <= max_ring; ++r) {
     for (int dy = -r; dy <= r; ++dy) {
       const int y = cy + dy;
       if (y < 0 || y >= level.cells_y) continue;
+      // Squared distance from q to the row of cells, for culling whole cells.
+      const float gap_y = std::max(0.0f, std::max(float(y) * cell - q.y, q.y - float(y + 1) * cell));
       const int step = (dy == -r || dy == r) ? 1 : 2 * r;  // inner rows: only the ring's two ends
       for (int dx = -r; dx <= r; dx += std::max(1, step)) {
         const int x = cx + dx;
         if (x < 0 || x >= level.cells_x) continue;
+        const float gap_x = std::max(0.0f, std::max(float(x) * cell - q.x, q.x - float(x + 1) * cell));
+        if (gap_x * gap_x + gap_y * gap_y >= worst) continue;
         const size_t c = size_t(y) * level.cells_x + x;
-        for (uint32_t o = level.start[c]; o < level.start[c + 1]; ++o) consider(level.order[o]);
+        const uint32_t end = start[c + 1];
+        for (uint32_t o = start[c]; o < end; ++o) {
+          const float ex = sorted[o].x - q.x, ey = sorted[o].y - q.y;
+          const float d2 = ex * ex + ey * ey;
+          if (d2 >= worst) continue;
+          // Sorted insertion; the k-th is dropped once k are found.
+          int pos = found < k ? found++ : k - 1;
+          while (pos > 0 && best_d2[pos - 1] > d2) {
+            best_d2[pos] = best_d2[pos - 1];
+            best_i[pos] = best_i[pos - 1];
+            --pos;
+          }
+          best_d2[pos] = d2;
+          best_i[pos] = order[o];
+          if (found == k) worst = best_d2[k - 1];
+        }
       }
     }
-    if (int(indices.size()) == k) {
+    if (found == k) {
       // Samples in rings beyond r are at least this far from q.
-      const float lo_x = q.x - float(cx * level.cell), hi_x = float((cx + 1) * level.cell) - q.x;
-      const float lo_y = q.y - float(cy * level.cell), hi_y = float((cy + 1) * level.cell) - q.y;
-      const float bound = float(r * level.cell) + std::min(std::min(lo_x, hi_x), std::min(lo_y, hi_y));
-      if (bound * bound >= dist2.back()) break;
+      const float lo_x = q.x - float(cx) * cell, hi_x = float(cx + 1) * cell - q.x;
+      const float lo_y = q.y - float(cy) * cell, hi_y = float(cy + 1) * cell - q.y;
+      const float bound = float(r) * cell + std::min(std::min(lo_x, hi_x), std::min(lo_y, hi_y));
+      if (bound * bound >= worst) break;
     }
   }
+  indices.resize(size_t(found));
+  dist2.resize(size_t(found));
 }
 
 void reconstruction_filter(const SampleIndex& index, int x, int y, const ReconstructionParams& params, PixelFilter& filter,
@@ -184,21 +211,26 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
     return;
   }
   // Weighted moments about the pixel centre for the local-linear fit v ~ a + b . (p - centre).
-  double m[3][3] = {};
+  const double inv_sw = 1.0 / sw;
+  double m00 = 0.0, m01 = 0.0, m02 = 0.0, m11 = 0.0, m12 = 0.0, m22 = 0.0;
   for (int i = 0; i < n; ++i) {
     const glm::vec2 d = index.position(filter.samples[size_t(i)]) - centre;
-    const double w = double(filter.weights[size_t(i)]) / sw;
-    const double f[3] = {1.0, d.x, d.y};
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) m[r][c] += w * f[r] * f[c];
+    const double w = double(filter.weights[size_t(i)]) * inv_sw, dx = d.x, dy = d.y;
+    m00 += w;
+    m01 += w * dx;
+    m02 += w * dy;
+    m11 += w * dx * dx;
+    m12 += w * dx * dy;
+    m22 += w * dy * dy;
   }
+  const double m[3][3] = {{m00, m01, m02}, {m01, m11, m12}, {m02, m12, m22}};
   // Covariance of the positions: the fit is well posed only if the samples span two directions.
   const double cxx = m[1][1] - m[0][1] * m[0][1], cyy = m[2][2] - m[0][2] * m[0][2], cxy = m[1][2] - m[0][1] * m[0][2];
   const double det_cov = cxx * cyy - cxy * cxy;
   const double trace = cxx + cyy;
   const bool linear = det_cov > 1e-3 * 0.25 * trace * trace && trace > 0.0;
   if (!linear) {
-    for (float& w : filter.weights) w = float(double(w) / sw);
+    for (float& w : filter.weights) w = float(double(w) * inv_sw);
     return;
   }
   // First row of M^-1 (cofactors): the fit's value at the centre is sum_i w_i (g . f_i) v_i.
@@ -210,7 +242,7 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
   double total = 0.0;
   for (int i = 0; i < n; ++i) {
     const glm::vec2 d = index.position(filter.samples[size_t(i)]) - centre;
-    const double w = double(filter.weights[size_t(i)]) / sw * (g[0] + g[1] * d.x + g[2] * d.y);
+    const double w = double(filter.weights[size_t(i)]) * inv_sw * (g[0] + g[1] * d.x + g[2] * d.y);
     filter.weights[size_t(i)] = float(w);
     total += w;
   }
@@ -234,6 +266,8 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
     // at an edge), into `value`.
     // Per neighbour: the factor its radiance enters the fit with; empty where none is limited.
     std::vector<float> scale;
+    std::vector<double> sum(static_cast<size_t>(channels));
+    std::vector<float> lo(static_cast<size_t>(channels)), hi(static_cast<size_t>(channels));
     const auto evaluate = [&](int x, int y, float* value) {
       reconstruction_filter(index, x, y, params, filter, scratch);
       const size_t n = filter.samples.size();
@@ -270,17 +304,23 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
           }
         }
       }
-      for (int c = 0; c < channels; ++c) {
-        double v = 0.0;
-        float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
-        const bool scaled = c < params.radiance_channels && !scale.empty();
-        for (size_t i = 0; i < n; ++i) {
-          const float s = values[size_t(filter.samples[i]) * channels + c] * (scaled ? scale[i] : 1.0f);
-          v += double(filter.weights[i]) * double(s);
-          lo = std::min(lo, s);
-          hi = std::max(hi, s);
+      // Every channel in one pass over the neighbours.
+      std::fill(sum.begin(), sum.end(), 0.0);
+      std::fill(lo.begin(), lo.end(), std::numeric_limits<float>::max());
+      std::fill(hi.begin(), hi.end(), std::numeric_limits<float>::lowest());
+      const int limited = scale.empty() ? 0 : std::min(params.radiance_channels, channels);
+      for (size_t i = 0; i < n; ++i) {
+        const float* v = &values[size_t(filter.samples[i]) * size_t(channels)];
+        const double wi = double(filter.weights[i]);
+        for (int c = 0; c < channels; ++c) {
+          const float s = c < limited ? v[c] * scale[i] : v[c];
+          sum[size_t(c)] += wi * double(s);
+          lo[size_t(c)] = std::min(lo[size_t(c)], s);
+          hi[size_t(c)] = std::max(hi[size_t(c)], s);
         }
-        const float clamped = std::clamp(float(v), lo, hi);
+      }
+      for (int c = 0; c < channels; ++c) {
+        const float clamped = std::clamp(float(sum[size_t(c)]), lo[size_t(c)], hi[size_t(c)]);
         value[c] = std::isfinite(clamped) ? clamped : 0.0f;
       }
     };

@@ -56,6 +56,8 @@ class SampleIndex {
     int cells_x = 0, cells_y = 0;
     std::vector<uint32_t> start;  // CSR: samples of cell c are order[start[c] .. start[c+1])
     std::vector<uint32_t> order;
+    std::vector<glm::vec2> sorted;  // positions_[order[o]]: a cell's samples side by side
+    std::vector<uint32_t> block;    // samples in the 3x3 cells around each cell
   };
   int width_ = 0, height_ = 0;
   std::vector<glm::vec2> positions_;
