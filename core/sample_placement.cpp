@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -121,19 +122,38 @@ std::vector<PlacedSample> place_image_samples(const Image& density_lo, const Ima
   const std::vector<glm::vec2>& tile = ranked_blue_noise_tile();
   // One more tile on each side covers the shifted tilings.
   const int tiles_x = w / kTilePixels + 2, tiles_y = h / kTilePixels + 2;
+  // The densest pixel a tile touches bounds the ranks worth looking at: the max over blocks of
+  // kBlock pixels, read for the blocks a tile overlaps (an upper bound: each point is still
+  // tested against its own pixel's density). Before, every one of the 16 layers of every tile
+  // read its 17 x 17 pixels, most of a sparse pass's placement.
+  constexpr int kBlock = 8;
+  const int blocks_x = (w + kBlock - 1) / kBlock, blocks_y = (h + kBlock - 1) / kBlock;
+  std::vector<float> block_max(size_t(blocks_x) * size_t(blocks_y), 0.0f);
+  tbb::parallel_for(0, blocks_y, [&](int by) {
+    for (int y = by * kBlock; y < std::min(h, (by + 1) * kBlock); ++y)
+      for (int x = 0; x < w; ++x) {
+        float& m = block_max[size_t(by) * blocks_x + size_t(x / kBlock)];
+        m = std::max(m, clamped_density(density_hi, x, y));
+      }
+  });
+  const std::array<glm::vec2, kMaxLayers> offsets = [&] {
+    std::array<glm::vec2, kMaxLayers> o;
+    for (int layer = 0; layer < kMaxLayers; ++layer) o[size_t(layer)] = layer_offset(seed, layer);
+    return o;
+  }();
   std::vector<std::vector<PlacedSample>> rows(static_cast<size_t>(tiles_y));
   tbb::parallel_for(0, tiles_y, [&](int ty) {
     std::vector<PlacedSample>& row = rows[size_t(ty)];
     for (int tx = 0; tx < tiles_x; ++tx)
       for (int layer = 0; layer < kMaxLayers; ++layer) {
-        const glm::vec2 origin = glm::vec2(float(tx - 1), float(ty - 1)) * float(kTilePixels) + layer_offset(seed, layer);
-        // The densest pixel the tile touches bounds the ranks worth looking at.
+        const glm::vec2 origin = glm::vec2(float(tx - 1), float(ty - 1)) * float(kTilePixels) + offsets[size_t(layer)];
         const int x0 = std::max(0, int(std::floor(origin.x))), y0 = std::max(0, int(std::floor(origin.y)));
         const int x1 = std::min(w, int(std::ceil(origin.x)) + kTilePixels), y1 = std::min(h, int(std::ceil(origin.y)) + kTilePixels);
         if (x0 >= x1 || y0 >= y1) continue;
         float max_rho = 0.0f;
-        for (int y = y0; y < y1; ++y)
-          for (int x = x0; x < x1; ++x) max_rho = std::max(max_rho, clamped_density(density_hi, x, y));
+        for (int by = y0 / kBlock; by <= (y1 - 1) / kBlock; ++by)
+          for (int bx = x0 / kBlock; bx <= (x1 - 1) / kBlock; ++bx)
+            max_rho = std::max(max_rho, block_max[size_t(by) * blocks_x + size_t(bx)]);
         const int rank_end = std::min(kTilePoints, int(std::ceil(max_rho * kTileArea)) - layer * kTilePoints);
         for (int i = 0; i < rank_end; ++i) {
           const glm::vec2 film = origin + tile[size_t(i)] * float(kTilePixels);
