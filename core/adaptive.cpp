@@ -80,6 +80,7 @@ FourierRender::FourierRender(const SceneContext& context, const Camera& camera, 
 }
 
 float FourierRender::error_of_pass(int pass) const {
+  if (pass == fitted_pass_) return fitted_error_;
   return params_.analysis.target_error * std::exp2(float(passes_in_schedule_ - 1 - pass) / kPassesPerHalving);
 }
 
@@ -129,6 +130,7 @@ FourierRender::ImageSample FourierRender::make_sample(const PlacedSample& p) con
 const FourierRender::PlanCache& FourierRender::planned() const {
   const int pass = int(passes_.size());
   if (plan_cache_.pass == pass) return plan_cache_;
+  const auto t0 = Clock::now();
   PlanCache& c = plan_cache_;
   c.pass = pass;
   c.plan = PassPlan();
@@ -153,6 +155,12 @@ const FourierRender::PlanCache& FourierRender::planned() const {
   }
   for (const ImageSample& s : c.added) rays += lens_count(s, c.plan.target_error, c.density);
   c.plan.primary_rays = rays;
+  // Billed when made: a plan made to decide whether the next pass fits a budget costs the
+  // render its time even where the pass does not run (before, only the pass's own bookkeeping
+  // was counted, and plans made by finished() went unbilled).
+  const double seconds = seconds_since(t0);
+  stats_.add_stage("placement", seconds);
+  stats_.total_seconds += seconds;
   return c;
 }
 
@@ -162,6 +170,8 @@ bool FourierRender::finished() const {
   const int pass = int(passes_.size());
   if (params_.stop_at_target && pass >= passes_in_schedule_) return true;
   if (pass >= 128) return true;
+  if (fitted_pass_ >= 0 && pass > fitted_pass_) return true;  // the budget's last pass is done
+  if (fitted_pass_ == -2) return true;
   if (pass == 0) return false;  // the first pass always runs: a budget never leaves no image
   const bool budgeted = params_.time_budget > 0.0 || params_.ray_budget > 0;
   if (!params_.stop_at_target && !budgeted && pass >= passes_in_schedule_) return true;
@@ -172,19 +182,62 @@ bool FourierRender::finished() const {
   // at E = 0.2), so stopping there ended renders at their first pass with a few rays.
   if (plan.primary_rays == 0 && pass >= passes_in_schedule_) return true;
   if (!budgeted) return false;
-  if (params_.ray_budget > 0 && stats_.rays.camera + plan.primary_rays > params_.ray_budget) return true;
+  if (fits_budget(plan)) return false;
+  return !fit_last_pass();
+}
+
+bool FourierRender::fits_budget(const PassPlan& plan, double time_share) const {
+  if (params_.ray_budget > 0 && stats_.rays.camera + plan.primary_rays > params_.ray_budget) return false;
   if (params_.time_budget > 0.0) {
     // Predict the next pass's time from this render's own cost per primary ray, plus the
     // placement, which costs about the same every pass whatever its rays.
     const double per_ray = stats_.stage_seconds("trace") / double(std::max<uint64_t>(stats_.rays.camera, 1));
-    const double placement = stats_.stage_seconds("placement") / double(passes_.size());
+    const double placement = stats_.stage_seconds("placement") / double(std::max<size_t>(passes_.size(), 1));
     // The final reconstruction too: about a microsecond per pixel until one has been timed.
     const double reconstruction = image_pass_ >= 0 ? stats_.stage_seconds("reconstruction") / double(image_pass_ + 1)
                                                    : 1e-6 * double(maps_.width) * double(maps_.height);
     const double predicted = per_ray * double(plan.primary_rays) + placement + reconstruction;
-    if (stats_.total_seconds + predicted > params_.time_budget) return true;
+    if (stats_.total_seconds + predicted > params_.time_budget - (1.0 - time_share) * (params_.time_budget - stats_.total_seconds))
+      return false;
   }
-  return false;
+  return true;
+}
+
+bool FourierRender::fit_last_pass() const {
+  // The scheduled pass does not fit what is left of the budget: one last pass at the smallest
+  // error between the last pass's and the scheduled one's that does (bisection in log E; the
+  // rays grow monotonically as E falls), so that a budget is used rather than left up to
+  // half unspent. Each trial's plan is billed to the render; a trial that finds nothing ends it.
+  // The fitted pass may take 90% of the time left: its time is extrapolated from passes of
+  // another size.
+  const int pass = int(passes_.size());
+  if (fitted_pass_ >= 0 || pass == 0) return false;
+  float coarse = passes_.back().target_error, fine = error_of_pass(pass);
+  float best = 0.0f;
+  for (int step = 0; step < kFitSteps; ++step) {
+    const float trial = std::sqrt(coarse * fine);
+    fitted_pass_ = pass;
+    fitted_error_ = trial;
+    plan_cache_.pass = -1;
+    const PassPlan& plan = planned().plan;
+    if (plan.primary_rays > 0 && fits_budget(plan, kFitTimeShare)) {
+      best = trial;
+      coarse = trial;
+    } else {
+      fine = trial;
+    }
+  }
+  if (best > 0.0f && fitted_error_ != best) {
+    fitted_error_ = best;
+    plan_cache_.pass = -1;
+    if (!fits_budget(planned().plan, kFitTimeShare)) best = 0.0f;  // the trials' own time used what was left
+  }
+  if (!(best > 0.0f)) {
+    fitted_pass_ = -2;  // tried: nothing fits
+    plan_cache_.pass = -1;
+    return false;
+  }
+  return true;
 }
 
 bool FourierRender::run_pass(const std::atomic<bool>* cancel, const ProgressFn& progress) {

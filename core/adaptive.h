@@ -121,6 +121,16 @@ class FourierRender {
   };
   mutable PlanCache plan_cache_;
   const PlanCache& planned() const;
+  // Whether a pass of this plan fits the ray budget, and its predicted time `time_share` of the
+  // time left.
+  bool fits_budget(const PassPlan& plan, double time_share = 1.0) const;
+  // Under a budget that the next scheduled pass exceeds: plans one last pass at an error
+  // between it and the last pass's that fits; false if none does.
+  bool fit_last_pass() const;
+  static constexpr int kFitSteps = 4;
+  static constexpr double kFitTimeShare = 0.9;
+  mutable int fitted_pass_ = -1;  // the fitted last pass's index; -1 none yet, -2 tried, none fits
+  mutable float fitted_error_ = 0.0f;
   Image sampled_density_;  // the density the samples so far were placed at (empty: none yet)
   Image measured_variance_;  // per noise cell: variance, degrees of freedom; empty before the first pass
   int passes_in_schedule_ = 1;  // passes down to the target error

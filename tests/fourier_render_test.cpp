@@ -203,6 +203,28 @@ TEST(FourierRender, LensCountsFollowEquationSix) {
   EXPECT_NEAR(lens_samples_for(0.04f, 0.05f, 4096, true) / lens_samples_for(0.04f, 0.1f, 4096, true), std::exp2(4.0f / 3.0f), 1e-3);
 }
 
+TEST(FourierRender, ALastPassFittedToTheRayBudgetUsesMostOfIt) {
+  // The scheduled passes grow about 2.5 times each, so stopping after the last that fits left
+  // up to 60% of a budget unspent; the last pass is fitted to what is left. Budgets at several
+  // points between two scheduled passes.
+  const auto s = load("cubes", 64, 48);
+  for (uint64_t budget : {90000ull, 150000ull, 200000ull, 260000ull}) {
+    FourierParams fp = fourier_params(0.05f);
+    fp.stop_at_target = false;
+    fp.ray_budget = budget;
+    FourierRender render(*s->context, s->camera, fp);
+    render.run();
+    const uint64_t rays = render.stats().rays.camera;
+    EXPECT_LE(rays, budget);
+    EXPECT_GE(double(rays), 0.85 * double(budget)) << "budget " << budget;
+    // The fitted pass lies between the scheduled ones: its error above the next one's.
+    const auto& passes = render.passes();
+    ASSERT_GE(passes.size(), 2u);
+    for (size_t i = 1; i < passes.size(); ++i) EXPECT_LT(passes[i].target_error, passes[i - 1].target_error);
+    EXPECT_TRUE(render.finished());
+  }
+}
+
 }  // namespace
 }  // namespace fdof
 
