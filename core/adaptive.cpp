@@ -137,23 +137,36 @@ const FourierRender::PlanCache& FourierRender::planned() const {
   c.plan.target_error = error_of_pass(pass);
   c.plan.density_scale = density_scale(c.plan.target_error);
   std::vector<PlacedSample> placed = with_threads(params_.analysis.threads, [&] {
-    c.density = reconstruction_safe_density(maps_.density, c.plan.density_scale, params_.reconstruction.neighbours);
+    if (safe_density_.empty()) safe_density_ = SafeDensity(maps_.density, params_.reconstruction.neighbours);
+    c.density = safe_density_.at_scale(c.plan.density_scale);
     return place_image_samples(sampled_density_, c.density, params_.analysis.seed);
   });
   // An image smaller than a tile can draw no sample at a low density: the first pass then
   // takes one at the image centre (an id no tile point has), so that there is an image.
   if (pass == 0 && placed.empty() && maps_.width > 0 && maps_.height > 0)
     placed.push_back({glm::vec2(0.5f * float(maps_.width), 0.5f * float(maps_.height)), ~uint64_t(0), 0u, 0u});
-  c.added.clear();
-  c.added.reserve(placed.size());
-  for (const PlacedSample& p : placed) c.added.push_back(make_sample(p));
+  c.added.assign(placed.size(), ImageSample());
   c.plan.new_image_samples = c.added.size();
+  // Every sample's lens count after the pass, old samples then new (each sample's own: the
+  // threads do not change it).
+  const size_t old_count = samples_.size();
+  c.wanted.assign(old_count + placed.size(), 0u);
+  with_threads(params_.analysis.threads, [&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, c.wanted.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t i = r.begin(); i != r.end(); ++i) {
+        if (i < old_count) {
+          c.wanted[i] = std::max(lens_count(samples_[i], c.plan.target_error, c.density), samples_[i].lens_done);
+        } else {
+          ImageSample& s = c.added[i - old_count];
+          s = make_sample(placed[i - old_count]);
+          c.wanted[i] = lens_count(s, c.plan.target_error, c.density);
+        }
+      }
+    });
+    return 0;
+  });
   uint64_t rays = 0;
-  for (const ImageSample& s : samples_) {
-    const uint32_t n = lens_count(s, c.plan.target_error, c.density);
-    rays += n - std::min(n, s.lens_done);
-  }
-  for (const ImageSample& s : c.added) rays += lens_count(s, c.plan.target_error, c.density);
+  for (size_t i = 0; i < c.wanted.size(); ++i) rays += c.wanted[i] - (i < old_count ? samples_[i].lens_done : 0u);
   c.plan.primary_rays = rays;
   // Billed when made: a plan made to decide whether the next pass fits a budget costs the
   // render its time even where the pass does not run (before, only the pass's own bookkeeping
@@ -245,18 +258,15 @@ bool FourierRender::run_pass(const std::atomic<bool>* cancel, const ProgressFn& 
   const float target = error_of_pass(pass);
   const float scale = density_scale(target);
 
+  const PlanCache& plan = planned();  // billed as placement when made
   auto t0 = Clock::now();
   std::vector<ImageSample> samples = samples_;
-  const PlanCache& plan = planned();
   Image density = plan.density;
   samples.insert(samples.end(), plan.added.begin(), plan.added.end());
   // Work: every sample's missing lens samples, in list order (image order: coherent packets).
-  std::vector<uint32_t> wanted(samples.size());
+  const std::vector<uint32_t>& wanted = plan.wanted;
   std::vector<uint64_t> ray_start(samples.size() + 1, 0);
-  for (size_t i = 0; i < samples.size(); ++i) {
-    wanted[i] = std::max(lens_count(samples[i], target, density), samples[i].lens_done);
-    ray_start[i + 1] = ray_start[i] + (wanted[i] - samples[i].lens_done);
-  }
+  for (size_t i = 0; i < samples.size(); ++i) ray_start[i + 1] = ray_start[i] + (wanted[i] - samples[i].lens_done);
   const uint64_t total_rays = ray_start.back();
   // Tasks are runs of whole image samples holding about kRaysPerTask new rays each.
   std::vector<size_t> task_start{0};

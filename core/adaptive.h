@@ -118,8 +118,10 @@ class FourierRender {
     PassPlan plan;
     Image density;
     std::vector<ImageSample> added;  // the pass's new samples, before tracing
+    std::vector<uint32_t> wanted;    // lens samples each sample (old, then added) has after the pass
   };
   mutable PlanCache plan_cache_;
+  mutable SafeDensity safe_density_;  // the analysis density's windows, for every pass's plan
   const PlanCache& planned() const;
   // Whether a pass of this plan fits the ray budget, and its predicted time `time_share` of the
   // time left.

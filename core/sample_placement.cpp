@@ -252,28 +252,58 @@ Image max_filter(const Image& in, int r) {
 }  // namespace
 
 Image reconstruction_safe_density(const Image& density, float scale, int neighbours) {
+  return SafeDensity(density, neighbours).at_scale(scale);
+}
+
+SafeDensity::SafeDensity(const Image& density, int neighbours)
+    : raw_(density.width, density.height, 1, 0.0f), reach2_(float(std::max(neighbours, 1)) / 3.14159265f) {
   const int w = density.width, h = density.height;
-  Image out(w, h, 1, 0.0f);
-  if (w <= 0 || h <= 0) return out;
-  float floor_rho = kMaxImageDensity;
-  for (size_t i = 0; i < out.pixels.size(); ++i) {
-    const float rho = density.pixels[i * size_t(density.channels)] * scale;
-    out.pixels[i] = std::isnan(rho) ? kMinImageDensity : std::clamp(rho, kMinImageDensity, kMaxImageDensity);
-    floor_rho = std::min(floor_rho, out.pixels[i]);
+  if (w <= 0 || h <= 0) return;
+  for (size_t i = 0; i < raw_.pixels.size(); ++i) {
+    const float rho = density.pixels[i * size_t(density.channels)];
+    raw_.pixels[i] = rho > 0.0f ? rho : 0.0f;  // NaN too: each becomes kMinImageDensity
   }
-  const float reach2 = float(std::max(neighbours, 1)) / 3.14159265f;  // K / pi
   // Windows of radius 1, 2, 4, ... built by chaining max filters; a feature inside the window
   // of radius r but outside that of r/2 is at a distance of at least r/2 (Chebyshev), taken as
-  // 0.75 r, and gets at most the density K / (pi (0.75 r)^2).
-  Image window = out;
+  // 0.75 r, and gets at most the density K / (pi (0.75 r)^2). Kept while that limit is above
+  // the lowest density any scale can give.
+  Image window = raw_;
   int radius = 0;
   for (int step = 1;; step = std::max(1, radius)) {
     window = max_filter(window, step);
     radius += step;
     const float d = 0.75f * float(radius);
-    const float limit = reach2 / (d * d);
-    if (limit <= floor_rho || radius > std::max(w, h)) break;
-    for (size_t i = 0; i < out.pixels.size(); ++i) out.pixels[i] = std::max(out.pixels[i], std::min(window.pixels[i], limit));
+    if (reach2_ / (d * d) <= kMinImageDensity || radius > std::max(w, h)) break;
+    windows_.emplace_back(radius, window);
+  }
+}
+
+Image SafeDensity::at_scale(float scale) const {
+  const int w = raw_.width, h = raw_.height;
+  Image out(w, h, 1, 0.0f);
+  if (w <= 0 || h <= 0) return out;
+  const auto scaled = [scale](float rho) { return std::clamp(rho * scale, kMinImageDensity, kMaxImageDensity); };
+  const size_t n = out.pixels.size();
+  constexpr size_t kChunk = 16384;
+  const size_t chunks = (n + kChunk - 1) / kChunk;
+  std::vector<float> chunk_floor(chunks);
+  tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+    float f = kMaxImageDensity;
+    for (size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
+      out.pixels[i] = scaled(raw_.pixels[i]);
+      f = std::min(f, out.pixels[i]);
+    }
+    chunk_floor[c] = f;
+  });
+  const float floor_rho = *std::min_element(chunk_floor.begin(), chunk_floor.end());
+  for (const auto& [radius, window] : windows_) {
+    const float d = 0.75f * float(radius);
+    const float limit = reach2_ / (d * d);
+    if (limit <= floor_rho) break;
+    tbb::parallel_for(size_t(0), chunks, [&, &window = window](size_t c) {
+      for (size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i)
+        out.pixels[i] = std::max(out.pixels[i], std::min(scaled(window.pixels[i]), limit));
+    });
   }
   return out;
 }

@@ -57,4 +57,21 @@ double expected_image_samples(const Image& density);
 // scale x density nor kMinImageDensity; growing scale never lowers it anywhere.
 Image reconstruction_safe_density(const Image& density, float scale, int neighbours);
 
+// reconstruction_safe_density at any scale from windows computed once: the max filter commutes
+// with a positive scale and with the clamp, so each pass of a progressive render needs only
+// the cheap combination (the filters were most of a pass's placement). Holds one image per
+// window radius (1, 2, 4, ... up to about 64 pixels for K = 12).
+class SafeDensity {
+ public:
+  SafeDensity() = default;
+  SafeDensity(const Image& density, int neighbours);
+  Image at_scale(float scale) const;
+  bool empty() const { return raw_.width == 0; }
+
+ private:
+  Image raw_;  // the density, NaN and negative values as 0
+  std::vector<std::pair<int, Image>> windows_;  // radius, max of raw_ over it (Chebyshev)
+  float reach2_ = 0.0f;  // K / pi
+};
+
 }  // namespace fdof

@@ -338,6 +338,8 @@ TEST(SamplePlacement, SafeDensityIsBoundedAndDecays) {
 // radius r (clipped to the image), capped at K / (pi (0.75 r)^2), until the cap is at or below
 // the least density. The filters' result must be the same, bit for bit (max is exact).
 TEST(SamplePlacement, SafeDensityMatchesBruteForceOnOddSizes) {
+  // One SafeDensity serves every scale (its windows are the unscaled density's): each scale's
+  // image against the definition, which stops at that scale's own floor.
   for (const auto [w, h] : {std::pair{37, 23}, std::pair{5, 70}, std::pair{130, 3}}) {
     Image d(w, h, 1, 0.0f);
     Rng rng{uint64_t(w), uint64_t(h)};
@@ -346,30 +348,34 @@ TEST(SamplePlacement, SafeDensityMatchesBruteForceOnOddSizes) {
       v = u < 0.02f ? 3.0f * rng.next_float() : 0.002f + 0.01f * u;  // sparse spikes on a low floor
     }
     const int k = 12;
-    const Image got = reconstruction_safe_density(d, 1.0f, k);
-    Image want = d;
-    float floor_rho = 3e38f;
-    for (float& v : want.pixels) {
-      v = std::clamp(v, kMinImageDensity, kMaxImageDensity);
-      floor_rho = std::min(floor_rho, v);
-    }
-    const Image base = want;
-    const float reach2 = float(k) / 3.14159265f;
-    for (int r = 1;; r *= 2) {
-      const float d75 = 0.75f * float(r);
-      const float limit = reach2 / (d75 * d75);
-      if (limit <= floor_rho || r > std::max(w, h)) break;
+    const SafeDensity safe(d, k);
+    for (float scale : {1.0f, 0.05f, 3.0f, 40.0f}) {
+      const Image got = scale == 1.0f ? reconstruction_safe_density(d, 1.0f, k) : safe.at_scale(scale);
+      Image want = d;
+      float floor_rho = 3e38f;
+      for (float& v : want.pixels) {
+        v = std::clamp(v * scale, kMinImageDensity, kMaxImageDensity);
+        floor_rho = std::min(floor_rho, v);
+      }
+      const Image base = want;
+      const float reach2 = float(k) / 3.14159265f;
+      for (int r = 1;; r *= 2) {
+        const float d75 = 0.75f * float(r);
+        const float limit = reach2 / (d75 * d75);
+        if (limit <= floor_rho || r > std::max(w, h)) break;
+        for (int y = 0; y < h; ++y)
+          for (int x = 0; x < w; ++x) {
+            float m = 0.0f;
+            for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy)
+              for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx) m = std::max(m, base.at(xx, yy, 0));
+            want.at(x, y, 0) = std::max(want.at(x, y, 0), std::min(m, limit));
+          }
+      }
+      ASSERT_EQ(got.pixels.size(), want.pixels.size());
       for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-          float m = 0.0f;
-          for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy)
-            for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx) m = std::max(m, base.at(xx, yy, 0));
-          want.at(x, y, 0) = std::max(want.at(x, y, 0), std::min(m, limit));
-        }
+        for (int x = 0; x < w; ++x)
+          ASSERT_EQ(got.at(x, y, 0), want.at(x, y, 0)) << w << "x" << h << " scale " << scale << " at " << x << "," << y;
     }
-    ASSERT_EQ(got.pixels.size(), want.pixels.size());
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) ASSERT_EQ(got.at(x, y, 0), want.at(x, y, 0)) << w << "x" << h << " at " << x << "," << y;
   }
 }
 
