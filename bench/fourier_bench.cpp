@@ -64,6 +64,18 @@ void bench_scene(const std::string& path, int reference_spp, float target_error)
     first.run_pass();
     first_image = first.result().stats.total_seconds;
   }
+  // As the viewer sees it after a camera move: the scene's texture pyramids kept (its cache,
+  // like the BVH), the pose traced anew.
+  double first_image_warm = 0.0;
+  {
+    AnalysisCache cache;
+    cache.keep_pose = false;
+    { FourierRender prime(*context, camera, fp, &cache); }
+    FourierRender first(*context, camera, fp, &cache);
+    first.run_pass();
+    const RenderStats st = first.result().stats;
+    first_image_warm = st.total_seconds;
+  }
   FourierRender render(*context, camera, fp);
   render.run();
   const RenderResult f = render.result();
@@ -87,8 +99,9 @@ void bench_scene(const std::string& path, int reference_spp, float target_error)
               name.c_str(), double(target_error), f_err, (unsigned long long)fs.image_samples, double(fs.rays.camera),
               fs.total_seconds, fs.stage_seconds("analysis"), fs.stage_seconds("placement"), fs.stage_seconds("trace"),
               fs.stage_seconds("reconstruction"));
-  std::printf("%-10s first full image after %.3f s (analysis, first pass at E %.2g, reconstruction)\n", name.c_str(),
-              first_image, double(fp.first_pass_error));
+  std::printf("%-10s first full image after %.3f s (analysis, first pass at E %.2g, reconstruction); %.3f s with the "
+              "scene's texture pyramids kept (the viewer after a camera move)\n",
+              name.c_str(), first_image, double(fp.first_pass_error), first_image_warm);
   std::printf("%-10s stratified to the same relMSE: %.3g primary rays, %.2f s%s\n", name.c_str(), s.rays, s.seconds,
               curve.back().relmse > f_err ? " (extrapolated)" : "");
   std::printf("%-10s speedup: %.2fx in primary rays, %.2fx in wall-clock time (reference %d spp)\n", name.c_str(),

@@ -421,17 +421,25 @@ RenderResult FourierRender::reconstruct() const {
   // Per sample: mean radiance (3), coverage, normal (3), albedo (3).
   constexpr int kChannels = 10;
   std::vector<float> values(samples_.size() * kChannels);
-  for (size_t i = 0; i < samples_.size(); ++i) {
-    const ImageSample& s = samples_[i];
-    positions[i] = s.film;
-    const float inv = s.lens_done > 0 ? 1.0f / float(s.lens_done) : 0.0f;
-    const glm::vec3 l = s.radiance_sum * inv, n = s.normal_sum * inv, a = s.albedo_sum * inv;
-    const float v[kChannels] = {l.x, l.y, l.z, s.coverage_sum * inv, n.x, n.y, n.z, a.x, a.y, a.z};
-    std::copy(v, v + kChannels, values.begin() + ptrdiff_t(i * kChannels));
-  }
   // Each sample's mean has variance sigma^2 / n_l: its inverse-variance weight is n_l.
   std::vector<float> confidence(samples_.size());
-  for (size_t i = 0; i < samples_.size(); ++i) confidence[i] = float(std::max(1u, samples_[i].lens_done));
+  // The packing and unpacking below run in parallel too: at the first pass's density they took
+  // a third of the reconstruction on one thread.
+  constexpr size_t kChunk = 8192;
+  with_threads(params_.analysis.threads, [&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, samples_.size(), kChunk), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t i = r.begin(); i != r.end(); ++i) {
+        const ImageSample& s = samples_[i];
+        positions[i] = s.film;
+        const float inv = s.lens_done > 0 ? 1.0f / float(s.lens_done) : 0.0f;
+        const glm::vec3 l = s.radiance_sum * inv, n = s.normal_sum * inv, a = s.albedo_sum * inv;
+        const float v[kChannels] = {l.x, l.y, l.z, s.coverage_sum * inv, n.x, n.y, n.z, a.x, a.y, a.z};
+        std::copy(v, v + kChannels, values.begin() + ptrdiff_t(i * kChannels));
+        confidence[i] = float(std::max(1u, s.lens_done));
+      }
+    });
+    return 0;
+  });
   const Image all = with_threads(params_.analysis.threads, [&] {
     const SampleIndex index(positions, w, h, confidence);
     ReconstructionParams rp = params_.reconstruction;
@@ -441,16 +449,21 @@ RenderResult FourierRender::reconstruct() const {
   out.beauty = Image(w, h, 4);
   out.normal = Image(w, h, 3);
   out.albedo = Image(w, h, 3);
-  for (size_t p = 0; p < size_t(w) * size_t(h); ++p) {
-    for (int c = 0; c < 4; ++c) out.beauty.pixels[p * 4 + c] = all.pixels[p * kChannels + c];
-    glm::vec3 n(all.pixels[p * kChannels + 4], all.pixels[p * kChannels + 5], all.pixels[p * kChannels + 6]);
-    const float len = glm::length(n);
-    n = len > 1e-12f ? n / len : glm::vec3(0.0f);
-    for (int c = 0; c < 3; ++c) {
-      out.normal.pixels[p * 3 + c] = n[c];
-      out.albedo.pixels[p * 3 + c] = all.pixels[p * kChannels + 7 + c];
-    }
-  }
+  with_threads(params_.analysis.threads, [&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, size_t(w) * size_t(h), kChunk), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t p = r.begin(); p != r.end(); ++p) {
+        for (int c = 0; c < 4; ++c) out.beauty.pixels[p * 4 + c] = all.pixels[p * kChannels + c];
+        glm::vec3 n(all.pixels[p * kChannels + 4], all.pixels[p * kChannels + 5], all.pixels[p * kChannels + 6]);
+        const float len = glm::length(n);
+        n = len > 1e-12f ? n / len : glm::vec3(0.0f);
+        for (int c = 0; c < 3; ++c) {
+          out.normal.pixels[p * 3 + c] = n[c];
+          out.albedo.pixels[p * 3 + c] = all.pixels[p * kChannels + 7 + c];
+        }
+      }
+    });
+    return 0;
+  });
   out.depth = maps_.depth;
   return out;
 }
