@@ -202,14 +202,19 @@ bool FourierRender::finished() const {
 bool FourierRender::fits_budget(const PassPlan& plan, double time_share) const {
   if (params_.ray_budget > 0 && stats_.rays.camera + plan.primary_rays > params_.ray_budget) return false;
   if (params_.time_budget > 0.0) {
-    // Predict the next pass's time from this render's own cost per primary ray, plus the
-    // placement, which costs about the same every pass whatever its rays.
+    // Predict the next pass's time from this render's own cost per primary ray. Its plan (the
+    // placement) is already billed in total_seconds.
     const double per_ray = stats_.stage_seconds("trace") / double(std::max<uint64_t>(stats_.rays.camera, 1));
-    const double placement = stats_.stage_seconds("placement") / double(std::max<size_t>(passes_.size(), 1));
-    // The final reconstruction too: about a microsecond per pixel until one has been timed.
-    const double reconstruction = image_pass_ >= 0 ? stats_.stage_seconds("reconstruction") / double(image_pass_ + 1)
-                                                   : 1e-6 * double(maps_.width) * double(maps_.height);
-    const double predicted = per_ray * double(plan.primary_rays) + placement + reconstruction;
+    // The final reconstruction too. Until one has been timed: 0.25 us per pixel and 0.4 us per
+    // sample on 2 threads, fitted to the benchmark's final images (cubes 0.108 s for 87,530
+    // samples, the kitchen 0.227 s for 405,412, at 640x480), scaled to the threads in use.
+    const double threads = double(params_.analysis.threads > 0 ? params_.analysis.threads
+                                                                : tbb::this_task_arena::max_concurrency());
+    const double samples = double(samples_.size() + plan.new_image_samples);
+    const double reconstruction =
+        image_pass_ >= 0 ? stats_.stage_seconds("reconstruction") / double(image_pass_ + 1)
+                         : (0.25e-6 * double(maps_.width) * double(maps_.height) + 0.4e-6 * samples) * 2.0 / std::max(1.0, threads);
+    const double predicted = per_ray * double(plan.primary_rays) + reconstruction;
     if (stats_.total_seconds + predicted > params_.time_budget - (1.0 - time_share) * (params_.time_budget - stats_.total_seconds))
       return false;
   }
@@ -227,6 +232,7 @@ bool FourierRender::fit_last_pass() const {
   if (fitted_pass_ >= 0 || pass == 0) return false;
   float coarse = passes_.back().target_error, fine = error_of_pass(pass);
   float best = 0.0f;
+  PlanCache best_plan;  // the finest trial that fitted, kept: planning it again cost the margin
   for (int step = 0; step < kFitSteps; ++step) {
     const float trial = std::sqrt(coarse * fine);
     fitted_pass_ = pass;
@@ -236,21 +242,22 @@ bool FourierRender::fit_last_pass() const {
     if (plan.primary_rays > 0 && fits_budget(plan, kFitTimeShare)) {
       best = trial;
       coarse = trial;
+      best_plan = std::move(plan_cache_);
+      plan_cache_ = PlanCache();
     } else {
       fine = trial;
     }
   }
-  if (best > 0.0f && fitted_error_ != best) {
+  // The later trials' own planning time came out of the margin: the kept plan must still fit
+  // what is left (all of it now).
+  if (best > 0.0f && fits_budget(best_plan.plan)) {
     fitted_error_ = best;
-    plan_cache_.pass = -1;
-    if (!fits_budget(planned().plan, kFitTimeShare)) best = 0.0f;  // the trials' own time used what was left
+    plan_cache_ = std::move(best_plan);
+    return true;
   }
-  if (!(best > 0.0f)) {
-    fitted_pass_ = -2;  // tried: nothing fits
-    plan_cache_.pass = -1;
-    return false;
-  }
-  return true;
+  fitted_pass_ = -2;  // tried: nothing fits
+  plan_cache_ = PlanCache();
+  return false;
 }
 
 bool FourierRender::run_pass(const std::atomic<bool>* cancel, const ProgressFn& progress) {

@@ -282,7 +282,12 @@ Image SafeDensity::at_scale(float scale) const {
   const int w = raw_.width, h = raw_.height;
   Image out(w, h, 1, 0.0f);
   if (w <= 0 || h <= 0) return out;
-  const auto scaled = [scale](float rho) { return std::clamp(rho * scale, kMinImageDensity, kMaxImageDensity); };
+  // As the definition: a NaN product (0 x inf) is the floor; a scale that is not positive is 0.
+  const float s = scale > 0.0f ? scale : 0.0f;
+  const auto scaled = [s](float rho) {
+    const float v = rho * s;
+    return std::isnan(v) ? kMinImageDensity : std::clamp(v, kMinImageDensity, kMaxImageDensity);
+  };
   const size_t n = out.pixels.size();
   constexpr size_t kChunk = 16384;
   const size_t chunks = (n + kChunk - 1) / kChunk;

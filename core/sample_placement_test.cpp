@@ -379,6 +379,29 @@ TEST(SamplePlacement, SafeDensityMatchesBruteForceOnOddSizes) {
   }
 }
 
+TEST(SamplePlacement, SafeDensityAtDegenerateScalesIsFiniteAndClamped) {
+  // 0 x inf and inf x 0 are the floor, as an invalid density is; a NaN or negative scale is 0.
+  Image d(8, 8, 1, 0.5f);
+  d.at(1, 1, 0) = std::numeric_limits<float>::infinity();
+  d.at(2, 2, 0) = std::nanf("");
+  d.at(3, 3, 0) = -2.0f;
+  d.at(4, 4, 0) = 0.0f;
+  const SafeDensity safe(d, 12);
+  for (float scale : {0.0f, std::numeric_limits<float>::infinity(), std::nanf(""), -3.0f, 1e-30f, 1e30f}) {
+    const Image s = safe.at_scale(scale);
+    for (float v : s.pixels) {
+      ASSERT_TRUE(std::isfinite(v)) << "scale " << scale;
+      ASSERT_GE(v, kMinImageDensity) << "scale " << scale;
+      ASSERT_LE(v, kMaxImageDensity) << "scale " << scale;
+    }
+  }
+  // Scale 0 (and NaN, negative): nothing but the floor anywhere.
+  for (float v : safe.at_scale(std::nanf("")).pixels) EXPECT_EQ(v, kMinImageDensity);
+  // Infinite scale: every valid positive density at the cap, and the invalid pixels raised by
+  // their neighbourhood (the windows' limit) but finite.
+  EXPECT_EQ(safe.at_scale(std::numeric_limits<float>::infinity()).at(6, 6, 0), kMaxImageDensity);
+}
+
 TEST(SamplePlacement, SafeDensityMonotoneInScale) {
   const int w = 64, h = 48;
   Image d = exponential_ramp(w, h);
