@@ -211,12 +211,13 @@ bool FourierRender::fits_budget(const PassPlan& plan, double time_share) const {
     const double threads = double(params_.analysis.threads > 0 ? params_.analysis.threads
                                                                 : tbb::this_task_arena::max_concurrency());
     const double samples = double(samples_.size() + plan.new_image_samples);
-    const double reconstruction =
-        image_pass_ >= 0 ? stats_.stage_seconds("reconstruction") / double(image_pass_ + 1)
-                         : (0.25e-6 * double(maps_.width) * double(maps_.height) + 0.4e-6 * samples) * 2.0 / std::max(1.0, threads);
+    const double pixels = double(maps_.width) * double(maps_.height);
+    const double reconstruction = image_pass_ >= 0
+                                      ? stats_.stage_seconds("reconstruction") / double(image_pass_ + 1)
+                                      : (0.25e-6 * pixels + 0.4e-6 * samples) * 2.0 / std::max(1.0, threads);
     const double predicted = per_ray * double(plan.primary_rays) + reconstruction;
-    if (stats_.total_seconds + predicted > params_.time_budget - (1.0 - time_share) * (params_.time_budget - stats_.total_seconds))
-      return false;
+    const double left = params_.time_budget - stats_.total_seconds;
+    if (predicted > time_share * left) return false;
   }
   return true;
 }
