@@ -431,8 +431,12 @@ RenderResult FourierRender::reconstruct() const {
   std::vector<float> values(samples_.size() * kChannels);
   // Each sample's mean has variance sigma^2 / n_l: its inverse-variance weight is n_l.
   std::vector<float> confidence(samples_.size());
-  // The packing and unpacking below run in parallel too: at the first pass's density they took
-  // a third of the reconstruction on one thread.
+  out.beauty = Image(w, h, 4);
+  out.normal = Image(w, h, 3);
+  out.albedo = Image(w, h, 3);
+  // One arena for the packing, the reconstruction and the unpacking: the packing and unpacking
+  // run in parallel too (at the first pass's density they took a third of the reconstruction on
+  // one thread).
   constexpr size_t kChunk = 8192;
   with_threads(params_.analysis.threads, [&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, samples_.size(), kChunk), [&](const tbb::blocked_range<size_t>& r) {
@@ -446,18 +450,10 @@ RenderResult FourierRender::reconstruct() const {
         confidence[i] = float(std::max(1u, s.lens_done));
       }
     });
-    return 0;
-  });
-  const Image all = with_threads(params_.analysis.threads, [&] {
     const SampleIndex index(positions, w, h, confidence);
     ReconstructionParams rp = params_.reconstruction;
     rp.radiance_channels = 3;  // the bright-neighbour limit: an emitter's edge does not bleed
-    return reconstruct_image(index, values, kChannels, rp);
-  });
-  out.beauty = Image(w, h, 4);
-  out.normal = Image(w, h, 3);
-  out.albedo = Image(w, h, 3);
-  with_threads(params_.analysis.threads, [&] {
+    const Image all = reconstruct_image(index, values, kChannels, rp);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, size_t(w) * size_t(h), kChunk), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t p = r.begin(); p != r.end(); ++p) {
         for (int c = 0; c < 4; ++c) out.beauty.pixels[p * 4 + c] = all.pixels[p * kChannels + c];
@@ -470,7 +466,6 @@ RenderResult FourierRender::reconstruct() const {
         }
       }
     });
-    return 0;
   });
   out.depth = maps_.depth;
   return out;
