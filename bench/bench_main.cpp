@@ -10,6 +10,7 @@
 #include <string>
 
 #include "bench/bench_util.h"
+#include "core/memory.h"
 #include "core/render.h"
 #include "core/setup.h"
 
@@ -140,6 +141,7 @@ void bench_fourier(const std::string& root, const std::string& shared);
 }
 
 int main(int argc, char** argv) {
+  fdof::keep_freed_memory_for_reuse();
   const std::string root = FDOF_SOURCE_DIR;
   // `fdof_bench fourier` runs the method comparison alone.
   // `fdof_bench analysis [SCENE]` the analysis alone.

@@ -268,9 +268,15 @@ bool FourierRender::run_pass(const std::atomic<bool>* cancel, const ProgressFn& 
 
   const PlanCache& plan = planned();  // billed as placement when made
   auto t0 = Clock::now();
-  std::vector<ImageSample> samples = samples_;
-  Image density = plan.density;
+  // The pass works on a copy (a cancelled pass leaves the render as it was), in a buffer kept
+  // from pass to pass: a fresh one each pass faulted its pages in anew (docs/adaptive.md, "First
+  // image": a page fault costs about 9 us on the machines measured).
+  std::vector<ImageSample>& samples = pass_samples_;
+  const size_t count = samples_.size() + plan.added.size();
+  if (samples.capacity() < count) samples.reserve(std::max(count, 2 * samples.capacity()));
+  samples.assign(samples_.begin(), samples_.end());
   samples.insert(samples.end(), plan.added.begin(), plan.added.end());
+  Image density = plan.density;
   // Work: every sample's missing lens samples, in list order (image order: coherent packets).
   const std::vector<uint32_t>& wanted = plan.wanted;
   std::vector<uint64_t> ray_start(samples.size() + 1, 0);
@@ -340,7 +346,7 @@ bool FourierRender::run_pass(const std::atomic<bool>* cancel, const ProgressFn& 
   if (cancelled) return false;
   const double trace = seconds_since(t0);
 
-  samples_ = std::move(samples);
+  std::swap(samples_, pass_samples_);  // the old samples' buffer serves the next pass
   sampled_density_ = std::move(density);
   update_measured_variance();
   for (const RayCounts& r : task_rays) stats_.rays += r;

@@ -27,7 +27,7 @@ struct FourierParams {
   AnalysisParams analysis;               // grid, N_s, N_l, final target error E, seed, threads
   ReconstructionParams reconstruction;   // K and the Gaussian's width
   int bounces = 1;                       // indirect bounces of the radiance estimator
-  float first_pass_error = 0.8f;         // E of the first pass: a coarse, fast preview
+  float first_pass_error = 1.6f;         // E of the first pass: a coarse, fast preview
   bool stop_at_target = true;            // false: passes go on below E until a budget stops them
   double time_budget = 0.0;              // seconds, 0 = none: stop after the last pass that fits
   uint64_t ray_budget = 0;               // primary rays, 0 = none: stop after the last pass that fits
@@ -106,6 +106,7 @@ class FourierRender {
   FourierParams params_;
   AnalysisMaps maps_;
   std::vector<ImageSample> samples_;
+  std::vector<ImageSample> pass_samples_;  // the running pass's copy of samples_ (and its new ones)
   std::vector<FourierPass> passes_;
   mutable RenderStats stats_;  // mutable: result() adds the reconstruction time
   // The reconstruction, made when asked for (result()) and kept until the next pass; its time

@@ -3,6 +3,8 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <emmintrin.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -12,6 +14,7 @@ namespace {
 
 constexpr int kLevels = 9;             // cells of 1 to 256 pixels
 constexpr int kMaxNeighbours = 256;    // a pixel holding more samples than this fits its nearest 256
+constexpr int kVectorK = 16;           // up to this k, nearest() keeps its k best in SSE slots
 
 // Mass of a Gaussian of standard deviation sigma centred at d over the interval [-0.5, 0.5]:
 // the pixel box convolved with the Gaussian, evaluated at offset d from the pixel centre.
@@ -115,14 +118,63 @@ void SampleIndex::nearest(glm::vec2 q, int k, std::vector<uint32_t>& indices, st
   const uint32_t* start = level.start.data();
   const glm::vec2* sorted = level.sorted.data();
   const uint32_t* order = level.order.data();
-  // The k best so far, sorted, in the caller's vectors (sized once: this is the reconstruction's
-  // inner loop, and push_back's checks cost as much as the distances).
-  indices.resize(size_t(k));
-  dist2.resize(size_t(k));
-  uint32_t* best_i = indices.data();
-  float* best_d2 = dist2.data();
+  // The k best so far, ascending, +inf where none yet; ids are positions in the level's arrays
+  // until the end. Up to kVectorK, kept in SSE registers' worth of slots and inserted without a
+  // branch: slot j takes b[j-1] if that exceeds d2, else min(b[j], d2) (b[-1] = -inf). This is
+  // the reconstruction's inner loop, where a sorted insertion's shifts mispredicted.
+  alignas(16) float vec_d2[kVectorK + 4];
+  alignas(16) int32_t vec_id[kVectorK + 4];
+  const bool vector = k <= kVectorK;
+  float* best_d2;
+  uint32_t* best_i;
+  if (vector) {
+    // Slot 3 is b[-1]; the k slots start at 4 so that every load of b[j-1 .. j+2] is in bounds.
+    best_d2 = vec_d2 + 4;
+    best_i = reinterpret_cast<uint32_t*>(vec_id + 4);
+    std::fill(vec_d2, vec_d2 + 4, -std::numeric_limits<float>::infinity());
+    std::fill(best_d2, best_d2 + kVectorK, std::numeric_limits<float>::infinity());
+    std::fill(vec_id, vec_id + kVectorK + 4, 0);
+  } else {
+    indices.resize(size_t(k));
+    dist2.resize(size_t(k));
+    best_i = indices.data();
+    best_d2 = dist2.data();
+  }
+  const int chunks = (k + 3) / 4;
   int found = 0;
   float worst = std::numeric_limits<float>::infinity();  // the k-th distance once k are found
+  const auto insert = [&](float d2, uint32_t o) {
+    if (vector) {
+      const __m128 value = _mm_set1_ps(d2);
+      const __m128i id = _mm_set1_epi32(int32_t(o));
+      for (int c = chunks - 1; c >= 0; --c) {
+        float* d = best_d2 + 4 * c;
+        int32_t* i = reinterpret_cast<int32_t*>(best_i) + 4 * c;
+        const __m128 cur = _mm_load_ps(d), prev = _mm_loadu_ps(d - 1);
+        const __m128i cur_i = _mm_load_si128(reinterpret_cast<const __m128i*>(i));
+        const __m128i prev_i = _mm_loadu_si128(reinterpret_cast<const __m128i*>(i - 1));
+        const __m128 shift = _mm_cmpgt_ps(prev, value), here = _mm_andnot_ps(shift, _mm_cmpgt_ps(cur, value));
+        _mm_store_ps(d, _mm_or_ps(_mm_and_ps(shift, prev), _mm_andnot_ps(shift, _mm_min_ps(cur, value))));
+        const __m128i shift_i = _mm_castps_si128(shift), here_i = _mm_castps_si128(here);
+        const __m128i keep = _mm_andnot_si128(_mm_or_si128(shift_i, here_i), cur_i);
+        _mm_store_si128(reinterpret_cast<__m128i*>(i),
+                        _mm_or_si128(_mm_or_si128(_mm_and_si128(shift_i, prev_i), _mm_and_si128(here_i, id)), keep));
+      }
+      found = std::min(found + 1, k);
+      worst = best_d2[k - 1];
+      return;
+    }
+    // Sorted insertion; the k-th is dropped once k are found.
+    int pos = found < k ? found++ : k - 1;
+    while (pos > 0 && best_d2[pos - 1] > d2) {
+      best_d2[pos] = best_d2[pos - 1];
+      best_i[pos] = best_i[pos - 1];
+      --pos;
+    }
+    best_d2[pos] = d2;
+    best_i[pos] = o;
+    if (found == k) worst = best_d2[k - 1];
+  };
   for (int r = 0; r <= max_ring; ++r) {
     for (int dy = -r; dy <= r; ++dy) {
       const int y = cy + dy;
@@ -140,17 +192,7 @@ void SampleIndex::nearest(glm::vec2 q, int k, std::vector<uint32_t>& indices, st
         for (uint32_t o = start[c]; o < end; ++o) {
           const float ex = sorted[o].x - q.x, ey = sorted[o].y - q.y;
           const float d2 = ex * ex + ey * ey;
-          if (d2 >= worst) continue;
-          // Sorted insertion; the k-th is dropped once k are found.
-          int pos = found < k ? found++ : k - 1;
-          while (pos > 0 && best_d2[pos - 1] > d2) {
-            best_d2[pos] = best_d2[pos - 1];
-            best_i[pos] = best_i[pos - 1];
-            --pos;
-          }
-          best_d2[pos] = d2;
-          best_i[pos] = order[o];
-          if (found == k) worst = best_d2[k - 1];
+          if (d2 < worst) insert(d2, o);
         }
       }
     }
@@ -162,6 +204,11 @@ void SampleIndex::nearest(glm::vec2 q, int k, std::vector<uint32_t>& indices, st
       if (bound * bound >= worst) break;
     }
   }
+  if (vector) {
+    indices.assign(best_i, best_i + found);
+    dist2.assign(best_d2, best_d2 + found);
+  }
+  for (int i = 0; i < found; ++i) indices[size_t(i)] = order[indices[size_t(i)]];
   indices.resize(size_t(found));
   dist2.resize(size_t(found));
 }
@@ -183,6 +230,15 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
     filter.weights[0] = 1.0f;
     return;
   }
+  // Each neighbour's offset from the pixel centre and confidence, read once: the loops below
+  // then run over contiguous arrays.
+  filter.offsets.resize(size_t(n));
+  float* weight = filter.weights.data();
+  glm::vec2* offset = filter.offsets.data();
+  for (int i = 0; i < n; ++i) {
+    offset[i] = index.position(filter.samples[size_t(i)]) - centre;
+    weight[i] = index.confidence(filter.samples[size_t(i)]);
+  }
   // Mean spacing of n samples within radius r: sqrt(pi r^2 / n).
   const float radius = std::sqrt(std::max(dist2.back(), 1e-12f));
   const float spacing = radius * std::sqrt(3.14159265f / float(n));
@@ -193,15 +249,13 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
     // of variance sigma^2 + 1/12 (the box's): one exp per sample instead of four erf.
     const float inv = -0.5f / (sigma * sigma + 1.0f / 12.0f);
     for (int i = 0; i < n; ++i) {
-      filter.weights[size_t(i)] = std::exp(dist2[size_t(i)] * inv) * index.confidence(filter.samples[size_t(i)]);
-      sw += filter.weights[size_t(i)];
+      weight[i] *= std::exp(dist2[size_t(i)] * inv);
+      sw += weight[i];
     }
   } else {
     for (int i = 0; i < n; ++i) {
-      const glm::vec2 d = index.position(filter.samples[size_t(i)]) - centre;
-      filter.weights[size_t(i)] =
-          box_gaussian(d.x, sigma) * box_gaussian(d.y, sigma) * index.confidence(filter.samples[size_t(i)]);
-      sw += filter.weights[size_t(i)];
+      weight[i] *= box_gaussian(offset[i].x, sigma) * box_gaussian(offset[i].y, sigma);
+      sw += weight[i];
     }
   }
   if (!(sw > 1e-30)) {
@@ -214,8 +268,7 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
   const double inv_sw = 1.0 / sw;
   double m00 = 0.0, m01 = 0.0, m02 = 0.0, m11 = 0.0, m12 = 0.0, m22 = 0.0;
   for (int i = 0; i < n; ++i) {
-    const glm::vec2 d = index.position(filter.samples[size_t(i)]) - centre;
-    const double w = double(filter.weights[size_t(i)]) * inv_sw, dx = d.x, dy = d.y;
+    const double w = double(weight[i]) * inv_sw, dx = offset[i].x, dy = offset[i].y;
     m00 += w;
     m01 += w * dx;
     m02 += w * dy;
@@ -230,7 +283,7 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
   const double trace = cxx + cyy;
   const bool linear = det_cov > 1e-3 * 0.25 * trace * trace && trace > 0.0;
   if (!linear) {
-    for (float& w : filter.weights) w = float(double(w) * inv_sw);
+    for (int i = 0; i < n; ++i) weight[i] = float(double(weight[i]) * inv_sw);
     return;
   }
   // First row of M^-1 (cofactors): the fit's value at the centre is sum_i w_i (g . f_i) v_i.
@@ -241,14 +294,13 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
   const double g[3] = {c00 / det, c01 / det, c02 / det};
   double total = 0.0;
   for (int i = 0; i < n; ++i) {
-    const glm::vec2 d = index.position(filter.samples[size_t(i)]) - centre;
-    const double w = double(filter.weights[size_t(i)]) * inv_sw * (g[0] + g[1] * d.x + g[2] * d.y);
-    filter.weights[size_t(i)] = float(w);
+    const double w = double(weight[i]) * inv_sw * (g[0] + g[1] * offset[i].x + g[2] * offset[i].y);
+    weight[i] = float(w);
     total += w;
   }
   // The weights sum to one analytically; renormalise away the rounding.
   if (std::abs(total) > 1e-6)
-    for (float& w : filter.weights) w = float(double(w) / total);
+    for (int i = 0; i < n; ++i) weight[i] = float(double(weight[i]) / total);
 }
 
 Image reconstruct_image(const SampleIndex& index, std::span<const float> values, int channels,
@@ -266,28 +318,30 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
     // at an edge), into `value`.
     // Per neighbour: the factor its radiance enters the fit with; empty where none is limited.
     std::vector<float> scale;
-    std::vector<double> sum(static_cast<size_t>(channels));
+    std::vector<float> sum(static_cast<size_t>(channels));
     std::vector<float> lo(static_cast<size_t>(channels)), hi(static_cast<size_t>(channels));
+    std::vector<float> luminance;
+    std::vector<uint8_t> inside;  // per neighbour: its position lies in the pixel
     const auto evaluate = [&](int x, int y, float* value) {
       reconstruction_filter(index, x, y, params, filter, scratch);
       const size_t n = filter.samples.size();
+      const uint32_t* ids = filter.samples.data();
       scale.clear();
       if (params.radiance_channels == 3 && channels >= 3) {
-        const auto lum = [&](uint32_t s) {
-          const float* v = &values[size_t(s) * size_t(channels)];
-          return 0.2126f * v[0] + 0.7152f * v[1] + 0.0722f * v[2];
-        };
-        const auto inside = [&](uint32_t s) {
-          const glm::vec2 p = index.position(s);
-          return int(p.x) == x && int(p.y) == y;
-        };
+        luminance.resize(n);
+        inside.resize(n);
         float brightest = -1.0f;
         int own = 0;
-        for (size_t i = 0; i < n; ++i)
-          if (inside(filter.samples[i])) {
-            brightest = std::max(brightest, lum(filter.samples[i]));
+        for (size_t i = 0; i < n; ++i) {
+          const float* v = &values[size_t(ids[i]) * size_t(channels)];
+          luminance[i] = 0.2126f * v[0] + 0.7152f * v[1] + 0.0722f * v[2];
+          const glm::vec2 p = index.position(ids[i]);
+          inside[i] = int(p.x) == x && int(p.y) == y;
+          if (inside[i]) {
+            brightest = std::max(brightest, luminance[i]);
             ++own;
           }
+        }
         // Only where the samples are denser than one per pixel (spacing below a pixel) are a
         // pixel's own samples a witness of it; sparser, a dark sample may sit in a pixel that a
         // bright feature half covers (magnified single texels then lost 9% of their mean,
@@ -295,32 +349,40 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
         const float spacing = scratch.empty() ? 1e30f : std::sqrt(3.14159265f * scratch.back() / float(n));
         if (own >= 1 && spacing < 1.0f) {
           const float limit = params.bright_limit * brightest + params.bright_floor;
-          for (size_t i = 0; i < n; ++i) {
-            const float l = lum(filter.samples[i]);
-            if (l > limit && !inside(filter.samples[i])) {
+          for (size_t i = 0; i < n; ++i)
+            if (luminance[i] > limit && !inside[i]) {
               scale.resize(n, 1.0f);
-              scale[i] = limit / l;
+              scale[i] = limit / luminance[i];
             }
-          }
         }
       }
-      // Every channel in one pass over the neighbours.
-      std::fill(sum.begin(), sum.end(), 0.0);
+      // Every channel in one pass over the neighbours; float sums (at most 256 terms whose
+      // weights sum to one).
+      std::fill(sum.begin(), sum.end(), 0.0f);
       std::fill(lo.begin(), lo.end(), std::numeric_limits<float>::max());
       std::fill(hi.begin(), hi.end(), std::numeric_limits<float>::lowest());
       const int limited = scale.empty() ? 0 : std::min(params.radiance_channels, channels);
+      float* const sum_c = sum.data();
+      float* const lo_c = lo.data();
+      float* const hi_c = hi.data();
       for (size_t i = 0; i < n; ++i) {
-        const float* v = &values[size_t(filter.samples[i]) * size_t(channels)];
-        const double wi = double(filter.weights[i]);
-        for (int c = 0; c < channels; ++c) {
-          const float s = c < limited ? v[c] * scale[i] : v[c];
-          sum[size_t(c)] += wi * double(s);
-          lo[size_t(c)] = std::min(lo[size_t(c)], s);
-          hi[size_t(c)] = std::max(hi[size_t(c)], s);
+        const float* v = &values[size_t(ids[i]) * size_t(channels)];
+        const float wi = filter.weights[i];
+        int c = 0;
+        for (; c < limited; ++c) {
+          const float s = v[c] * scale[i];
+          sum_c[c] += wi * s;
+          lo_c[c] = std::min(lo_c[c], s);
+          hi_c[c] = std::max(hi_c[c], s);
+        }
+        for (; c < channels; ++c) {
+          sum_c[c] += wi * v[c];
+          lo_c[c] = std::min(lo_c[c], v[c]);
+          hi_c[c] = std::max(hi_c[c], v[c]);
         }
       }
       for (int c = 0; c < channels; ++c) {
-        const float clamped = std::clamp(float(sum[size_t(c)]), lo[size_t(c)], hi[size_t(c)]);
+        const float clamped = std::clamp(sum_c[c], lo_c[c], hi_c[c]);
         value[c] = std::isfinite(clamped) ? clamped : 0.0f;
       }
     };

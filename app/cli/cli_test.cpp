@@ -251,7 +251,7 @@ TEST_F(CommandLine, FourierRenderWritesTheMapsTheSamplesAndTheStageTimes) {
   double counted = 0.0;
   for (float v : exr.find("samples.Y")->values) counted += v;
   EXPECT_EQ(counted, std::get<double>(exr.attributes.at("imageSamples")));
-  // One report row per pass (E = 0.8, 0.57, 0.4, ... 0.1), time and rays increasing.
+  // One report row per pass (E = 1.6, 1.13, 0.8, ... 0.1), time and rays increasing.
   std::ifstream csv(out("f.csv"));
   std::string line;
   std::getline(csv, line);
@@ -270,7 +270,7 @@ TEST_F(CommandLine, FourierRenderWritesTheMapsTheSamplesAndTheStageTimes) {
     last_seconds = std::stod(seconds);
     last_rays = std::stod(rays);
   }
-  EXPECT_EQ(rows, 7);
+  EXPECT_EQ(rows, 9);
   EXPECT_EQ(last_rays, std::get<double>(exr.attributes.at("primaryRays")));
   std::ifstream stats(out("f.json"));
   std::stringstream ss;

@@ -2,8 +2,10 @@
 #include <vector>
 
 #include "app/cli/commands.h"
+#include "core/memory.h"
 
 int main(int argc, char** argv) {
+  fdof::keep_freed_memory_for_reuse();
   const std::vector<std::string> args(argv, argv + argc);
   return fdof::cli::run_command_line(args);
 }

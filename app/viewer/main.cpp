@@ -18,6 +18,7 @@
 
 #include "app/viewer/gl_functions.h"
 #include "app/viewer/viewer_app.h"
+#include "core/memory.h"
 
 namespace fdof::view {
 namespace {
@@ -246,4 +247,7 @@ int run(int argc, char** argv) {
 }  // namespace
 }  // namespace fdof::view
 
-int main(int argc, char** argv) { return fdof::view::run(argc, argv); }
+int main(int argc, char** argv) {
+  fdof::keep_freed_memory_for_reuse();
+  return fdof::view::run(argc, argv);
+}

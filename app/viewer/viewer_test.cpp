@@ -259,7 +259,7 @@ TEST(RenderSession, FourierPassesPublishTheMapsAndMatchTheOneShotRender) {
   RenderRequest r = f.request(1, 1.0f);
   r.method = fdof::Method::fourier;
   r.params.bounces = 0;
-  r.fourier.analysis.target_error = 0.2f;  // passes at 0.8, 0.57, 0.4, 0.28, 0.2
+  r.fourier.analysis.target_error = 0.2f;  // passes at 1.6, 1.13, 0.8, 0.57, 0.4, 0.28, 0.2
   const uint64_t g = session.restart(r);
   std::vector<int> passes_seen;
   auto snap = wait_for(session, [&](const Snapshot& s) {
@@ -267,7 +267,7 @@ TEST(RenderSession, FourierPassesPublishTheMapsAndMatchTheOneShotRender) {
     return s.generation == g && s.finished;
   }, 60);
   ASSERT_TRUE(snap);
-  EXPECT_EQ(snap->passes, 5);
+  EXPECT_EQ(snap->passes, 7);
   EXPECT_FLOAT_EQ(snap->target_error, 0.2f);
   EXPECT_EQ(snap->method, fdof::Method::fourier);
   for (size_t i = 1; i < passes_seen.size(); ++i) EXPECT_GT(passes_seen[i], passes_seen[i - 1]);

@@ -1,0 +1,43 @@
+#include "core/memory.h"
+
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+
+#include <memory>
+#include <vector>
+
+namespace fdof {
+namespace {
+
+long minor_page_faults() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_minflt;
+}
+
+// A buffer of `bytes`, every page written (as an image's constructor does).
+long faults_to_fill(size_t bytes) {
+  const long before = minor_page_faults();
+  std::vector<unsigned char> buffer(bytes, 1);
+  const long after = minor_page_faults();
+  EXPECT_EQ(buffer[bytes / 2], 1);
+  return after - before;
+}
+
+TEST(Memory, AFreedImageSizedBufferIsReusedWithoutPageFaults) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "the sanitizers' allocators hold freed blocks back on purpose (quarantine)";
+#endif
+  keep_freed_memory_for_reuse();
+  constexpr size_t kBytes = 20u << 20;  // a 640x480 image of 16 float channels
+  constexpr long kPages = long(kBytes / 4096);
+  // The first fill faults its pages in (or reuses what the process already freed).
+  faults_to_fill(kBytes);
+  // Freed and asked for again, as a render does pass after pass: the same pages, no faults.
+  // Without the setting glibc maps a block this size afresh each time (every page faults).
+  const long again = faults_to_fill(kBytes);
+  EXPECT_LT(again, kPages / 20) << "of " << kPages << " pages";
+}
+
+}  // namespace
+}  // namespace fdof
