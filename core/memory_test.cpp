@@ -29,7 +29,9 @@ TEST(Memory, AFreedImageSizedBufferIsReusedWithoutPageFaults) {
   GTEST_SKIP() << "the sanitizers' allocators hold freed blocks back on purpose (quarantine)";
 #endif
   keep_freed_memory_for_reuse();
-  constexpr size_t kBytes = 20u << 20;  // a 640x480 image of 16 float channels
+  // 1280x720 pixels of 13 float channels (the fourier render packs 10): more than the 32 MiB up
+  // to which glibc can be told to keep blocks off mappings of their own.
+  constexpr size_t kBytes = 48u << 20;
   constexpr long kPages = long(kBytes / 4096);
   // The first fill faults its pages in (or reuses what the process already freed).
   faults_to_fill(kBytes);
