@@ -70,11 +70,25 @@ void bench_scene(const std::string& path, int reference_spp, float target_error)
   {
     AnalysisCache cache;
     cache.keep_pose = false;
-    { FourierRender prime(*context, camera, fp, &cache); }
+    {
+      // The viewer has rendered before a camera move: its caches and its memory are warm.
+      FourierRender prime(*context, camera, fp, &cache);
+      prime.run_pass();
+      prime.result();
+    }
     FourierRender first(*context, camera, fp, &cache);
     first.run_pass();
     const RenderStats st = first.result().stats;
     first_image_warm = st.total_seconds;
+  }
+  // Timed as the stratified renders are, with the process's memory warm (they follow the
+  // reference): the second of two renders. The first is printed too; on these machines its
+  // first touch of each page costs about 9 us (core/memory.h).
+  double first_render_seconds = 0.0;
+  {
+    FourierRender cold(*context, camera, fp);
+    cold.run();
+    first_render_seconds = cold.result().stats.total_seconds;
   }
   FourierRender render(*context, camera, fp);
   render.run();
@@ -99,8 +113,10 @@ void bench_scene(const std::string& path, int reference_spp, float target_error)
               name.c_str(), double(target_error), f_err, (unsigned long long)fs.image_samples, double(fs.rays.camera),
               fs.total_seconds, fs.stage_seconds("analysis"), fs.stage_seconds("placement"), fs.stage_seconds("trace"),
               fs.stage_seconds("reconstruction"));
+  std::printf("%-10s the same render as the first in the process (its memory faulted in): %.2f s\n", name.c_str(),
+              first_render_seconds);
   std::printf("%-10s first full image after %.3f s (analysis, first pass at E %.2g, reconstruction); %.3f s with the "
-              "scene's texture pyramids kept (the viewer after a camera move)\n",
+              "scene's texture pyramids and the memory of a render before kept (the viewer after a camera move)\n",
               name.c_str(), first_image, double(fp.first_pass_error), first_image_warm);
   std::printf("%-10s stratified to the same relMSE: %.3g primary rays, %.2f s%s\n", name.c_str(), s.rays, s.seconds,
               curve.back().relmse > f_err ? " (extrapolated)" : "");
