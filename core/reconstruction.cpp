@@ -226,8 +226,9 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
   index.nearest(centre, k, filter.samples, dist2);
   const int n = int(filter.samples.size());
   filter.weights.assign(size_t(n), 0.0f);
-  if (n == 1) {
-    filter.weights[0] = 1.0f;
+  filter.offsets.clear();
+  if (n <= 1) {
+    if (n == 1) filter.weights[0] = 1.0f;
     return;
   }
   // Each neighbour's offset from the pixel centre and confidence, read once: the loops below

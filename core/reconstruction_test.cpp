@@ -54,7 +54,8 @@ TEST(SampleIndex, NearestMatchesBruteForceOnUnevenDensity) {
 
   std::vector<uint32_t> idx;
   std::vector<float> d2;
-  for (int k : {1, 12, 40}) {
+  // 1 to 16 take the branch-free insertion (13: a partly used SSE slot group), 17 and 40 the sorted one.
+  for (int k : {1, 12, 13, 16, 17, 40}) {
     for (const glm::vec2& q : queries) {
       index.nearest(q, k, idx, d2);
       const std::vector<float> want = brute_nearest(pts, q, k);
