@@ -82,8 +82,9 @@ void bench_scene(const std::string& path, int reference_spp, float target_error)
     first_image_warm = st.total_seconds;
   }
   // Timed as the stratified renders are, with the process's memory warm (they follow the
-  // reference): the second of two renders. The first is printed too; on these machines its
-  // first touch of each page costs about 9 us (core/memory.h).
+  // reference): the second of two renders. The first is printed too: the memory it needs beyond
+  // what the reference and the first images left is touched for the first time, at about 9 us
+  // a page on these machines (core/memory.h).
   double first_render_seconds = 0.0;
   {
     FourierRender cold(*context, camera, fp);
@@ -113,7 +114,7 @@ void bench_scene(const std::string& path, int reference_spp, float target_error)
               name.c_str(), double(target_error), f_err, (unsigned long long)fs.image_samples, double(fs.rays.camera),
               fs.total_seconds, fs.stage_seconds("analysis"), fs.stage_seconds("placement"), fs.stage_seconds("trace"),
               fs.stage_seconds("reconstruction"));
-  std::printf("%-10s the same render as the first in the process (its memory faulted in): %.2f s\n", name.c_str(),
+  std::printf("%-10s the same render, the scene's first whole fourier render in the process: %.2f s\n", name.c_str(),
               first_render_seconds);
   std::printf("%-10s first full image after %.3f s (analysis, first pass at E %.2g, reconstruction); %.3f s with the "
               "scene's texture pyramids and the memory of a render before kept (the viewer after a camera move)\n",

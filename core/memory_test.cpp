@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 
-#include <memory>
+#include <thread>
 #include <vector>
 
 namespace fdof {
@@ -39,6 +39,29 @@ TEST(Memory, AFreedImageSizedBufferIsReusedWithoutPageFaults) {
   // Without the setting glibc maps a block this size afresh each time (every page faults).
   const long again = faults_to_fill(kBytes);
   EXPECT_LT(again, kPages / 20) << "of " << kPages << " pages";
+}
+
+// As the viewer's render thread and TBB's workers allocate: on a thread other than main, with
+// another block alive. Without one arena for all threads, glibc serves such a thread from 64 MiB
+// heaps of its own, maps a larger block apart, and unmaps a heap once it is empty.
+TEST(Memory, AThreadsFreedBufferIsReusedWithoutPageFaults) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "the sanitizers' allocators hold freed blocks back on purpose (quarantine)";
+#endif
+  keep_freed_memory_for_reuse();
+  for (const size_t bytes : {size_t(40u << 20), size_t(80u << 20)}) {
+    const long pages = long(bytes / 4096);
+    long again = -1;
+    std::thread worker([&] {
+      const std::vector<unsigned char> alive(bytes, 2);
+      faults_to_fill(bytes);
+      again = faults_to_fill(bytes);
+      EXPECT_EQ(alive[bytes / 3], 2);
+    });
+    worker.join();
+    EXPECT_GE(again, 0);
+    EXPECT_LT(again, pages / 20) << bytes / (1u << 20) << " MiB: of " << pages << " pages";
+  }
 }
 
 }  // namespace

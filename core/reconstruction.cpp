@@ -217,6 +217,7 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
                            std::vector<float>& dist2) {
   filter.samples.clear();
   filter.weights.clear();
+  filter.offsets.clear();
   if (index.size() == 0) return;
   const int k_base = std::clamp(params.neighbours, 1, kMaxNeighbours);
   // A pixel holding many samples fits all of them and a margin, so that at high density the

@@ -28,7 +28,8 @@ wait passes 2
 export $work/cubes.exr
 view beauty
 set target-error 0.4
-wait passes 3
+# The whole schedule at 0.4 (1.6, 1.13, 0.8, 0.57, 0.4): the overlay check needs a finished image.
+wait passes 5
 wait seconds 0.5
 screenshot $work/plain.png
 set overlay 1

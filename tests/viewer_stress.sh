@@ -33,7 +33,7 @@ method fourier
 set focus 2.9
 set fstop 2.8
 set target-error 0.4
-wait passes 3
+wait passes 5
 export $work/last.exr
 quit
 SCRIPT

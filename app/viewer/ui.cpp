@@ -67,7 +67,8 @@ void sampling_controls(ViewerControls& c) {
     ImGui::SliderFloat("target error", &c.target_error, 0.005f, 0.8f, "%.3f",
                        ImGuiSliderFlags_Logarithmic | ImGuiSliderFlags_NoRoundToFormat);
     tip("Target relative error per pixel E: lens samples n_l = E^(-4/3) (sigma^2)^(2/3) (Eq. 6).\n"
-        "Passes run at E = 1.6, 1.13, 0.8, ... (a factor sqrt(2) apart) down to this value.");
+        "Passes run from E between 1.6 and 2.3 down to this value, a factor sqrt(2) apart\n"
+        "(1.6, 1.13, 0.8, ... 0.1 at E = 0.1).");
     c.target_error = std::clamp(c.target_error, 1e-4f, 1.0f);
     ImGui::SliderFloat("N_s", &c.max_image_spp, 0.25f, 64.0f, "%.2f spp",
                        ImGuiSliderFlags_Logarithmic | ImGuiSliderFlags_NoRoundToFormat);
