@@ -227,7 +227,6 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
   index.nearest(centre, k, filter.samples, dist2);
   const int n = int(filter.samples.size());
   filter.weights.assign(size_t(n), 0.0f);
-  filter.offsets.clear();
   if (n <= 1) {
     if (n == 1) filter.weights[0] = 1.0f;
     return;
