@@ -14,7 +14,6 @@ namespace {
 
 constexpr int kLevels = 9;             // cells of 1 to 256 pixels
 constexpr int kMaxNeighbours = 256;    // a pixel holding more samples than this fits its nearest 256
-constexpr int kVectorK = 16;           // up to this k, nearest() keeps its k best in SSE slots
 
 // Mass of a Gaussian of standard deviation sigma centred at d over the interval [-0.5, 0.5]:
 // the pixel box convolved with the Gaussian, evaluated at offset d from the pixel centre.
@@ -98,83 +97,98 @@ int SampleIndex::count_in_pixel(int x, int y) const {
   return cell_count(levels_[0], x, y);
 }
 
-void SampleIndex::nearest(glm::vec2 q, int k, std::vector<uint32_t>& indices, std::vector<float>& dist2) const {
-  indices.clear();
-  dist2.clear();
-  if (positions_.empty() || k <= 0) return;
-  k = std::min<int>(k, int(positions_.size()));
-  // The finest level whose 3x3 block of cells around q holds k samples: the k nearest are then
-  // within a few rings of cells.
-  const int qx = std::clamp(int(q.x), 0, width_ - 1), qy = std::clamp(int(q.y), 0, height_ - 1);
-  size_t li = 0;
-  for (; li + 1 < levels_.size(); ++li) {
-    const Level& level = levels_[li];
-    if (int(level.block[size_t(qy >> li) * level.cells_x + size_t(qx >> li)]) >= k) break;
+namespace {
+
+// The k best so far, ascending, +inf where none yet, ids as positions in the level's arrays.
+// Kept in 4 x Chunks SSE registers and inserted without a branch: slot j takes b[j-1] if that
+// exceeds d2, else min(b[j], d2) (b[-1] = -inf). This is the reconstruction's inner loop: a
+// sorted insertion's shifts mispredicted, and slots in memory stalled each insertion on the
+// last one's stores (a load of b[j-1 .. j+2] straddles two of them).
+template <int Chunks>
+struct RegisterBest {
+  __m128 d[Chunks];
+  __m128i id[Chunks];
+  int k;
+  explicit RegisterBest(int k_) : k(k_) {
+    for (int c = 0; c < Chunks; ++c) {
+      d[c] = _mm_set1_ps(std::numeric_limits<float>::infinity());
+      id[c] = _mm_setzero_si128();
+    }
   }
-  const Level& level = levels_[li];
+  // [a3, b0, b1, b2]: each slot's predecessor.
+  static __m128 shifted(__m128 a, __m128 b) {
+    return _mm_shuffle_ps(_mm_shuffle_ps(a, b, _MM_SHUFFLE(0, 0, 3, 3)), b, _MM_SHUFFLE(2, 1, 2, 0));
+  }
+  void insert(float d2, uint32_t o) {
+    const __m128 value = _mm_set1_ps(d2);
+    const __m128 id_value = _mm_castsi128_ps(_mm_set1_epi32(int32_t(o)));
+    // From the last chunk down, so that each chunk's predecessor is read before it changes.
+#pragma GCC unroll 4
+    for (int c = Chunks - 1; c >= 0; --c) {
+      const __m128 below = c > 0 ? d[c - 1] : _mm_set1_ps(-std::numeric_limits<float>::infinity());
+      const __m128 below_id = c > 0 ? _mm_castsi128_ps(id[c - 1]) : _mm_setzero_ps();
+      const __m128 prev = shifted(below, d[c]);
+      const __m128 prev_id = shifted(below_id, _mm_castsi128_ps(id[c]));
+      const __m128 cur_id = _mm_castsi128_ps(id[c]);
+      const __m128 shift = _mm_cmpgt_ps(prev, value), here = _mm_andnot_ps(shift, _mm_cmpgt_ps(d[c], value));
+      d[c] = _mm_or_ps(_mm_and_ps(shift, prev), _mm_andnot_ps(shift, _mm_min_ps(d[c], value)));
+      const __m128 keep = _mm_andnot_ps(_mm_or_ps(shift, here), cur_id);
+      id[c] = _mm_castps_si128(_mm_or_ps(_mm_or_ps(_mm_and_ps(shift, prev_id), _mm_and_ps(here, id_value)), keep));
+    }
+  }
+  // The k-th best (+inf until k are found).
+  float worst() const {
+    alignas(16) float v[4];
+    _mm_store_ps(v, d[(k - 1) / 4]);
+    return v[(k - 1) % 4];
+  }
+  void copy_out(int found, uint32_t* ids, float* dist2) const {
+    alignas(16) float dv[4 * Chunks];
+    alignas(16) int32_t iv[4 * Chunks];
+    for (int c = 0; c < Chunks; ++c) {
+      _mm_store_ps(dv + 4 * c, d[c]);
+      _mm_store_si128(reinterpret_cast<__m128i*>(iv + 4 * c), id[c]);
+    }
+    for (int i = 0; i < found; ++i) {
+      ids[i] = uint32_t(iv[i]);
+      dist2[i] = dv[i];
+    }
+  }
+};
+
+// The k best in memory, by sorted insertion, for k above 4 x 4.
+struct SortedBest {
+  uint32_t* ids;
+  float* d2s;
+  int k, filled = 0;
+  float worst_ = std::numeric_limits<float>::infinity();
+  SortedBest(int k_, uint32_t* ids_, float* d2s_) : ids(ids_), d2s(d2s_), k(k_) {}
+  void insert(float d2, uint32_t o) {
+    int pos = filled < k ? filled++ : k - 1;
+    while (pos > 0 && d2s[pos - 1] > d2) {
+      d2s[pos] = d2s[pos - 1];
+      ids[pos] = ids[pos - 1];
+      --pos;
+    }
+    d2s[pos] = d2;
+    ids[pos] = o;
+    if (filled == k) worst_ = d2s[k - 1];
+  }
+  float worst() const { return worst_; }
+};
+
+}  // namespace
+
+template <class Best>
+int SampleIndex::scan(const Level& level, int li, glm::vec2 q, int k, Best& best) const {
+  const int qx = std::clamp(int(q.x), 0, width_ - 1), qy = std::clamp(int(q.y), 0, height_ - 1);
   const int cx = qx >> li, cy = qy >> li;
   const int max_ring = std::max(level.cells_x, level.cells_y);
   const float cell = float(level.cell);
   const uint32_t* start = level.start.data();
   const glm::vec2* sorted = level.sorted.data();
-  const uint32_t* order = level.order.data();
-  // The k best so far, ascending, +inf where none yet; ids are positions in the level's arrays
-  // until the end. Up to kVectorK, kept in SSE registers' worth of slots and inserted without a
-  // branch: slot j takes b[j-1] if that exceeds d2, else min(b[j], d2) (b[-1] = -inf). This is
-  // the reconstruction's inner loop, where a sorted insertion's shifts mispredicted.
-  alignas(16) float vec_d2[kVectorK + 4];
-  alignas(16) int32_t vec_id[kVectorK + 4];
-  const bool vector = k <= kVectorK;
-  float* best_d2;
-  uint32_t* best_i;
-  if (vector) {
-    // Slot 3 is b[-1]; the k slots start at 4 so that every load of b[j-1 .. j+2] is in bounds.
-    best_d2 = vec_d2 + 4;
-    best_i = reinterpret_cast<uint32_t*>(vec_id + 4);
-    std::fill(vec_d2, vec_d2 + 4, -std::numeric_limits<float>::infinity());
-    std::fill(best_d2, best_d2 + kVectorK, std::numeric_limits<float>::infinity());
-    std::fill(vec_id, vec_id + kVectorK + 4, 0);
-  } else {
-    indices.resize(size_t(k));
-    dist2.resize(size_t(k));
-    best_i = indices.data();
-    best_d2 = dist2.data();
-  }
-  const int chunks = (k + 3) / 4;
   int found = 0;
   float worst = std::numeric_limits<float>::infinity();  // the k-th distance once k are found
-  const auto insert = [&](float d2, uint32_t o) {
-    if (vector) {
-      const __m128 value = _mm_set1_ps(d2);
-      const __m128i id = _mm_set1_epi32(int32_t(o));
-      for (int c = chunks - 1; c >= 0; --c) {
-        float* d = best_d2 + 4 * c;
-        int32_t* i = reinterpret_cast<int32_t*>(best_i) + 4 * c;
-        const __m128 cur = _mm_load_ps(d), prev = _mm_loadu_ps(d - 1);
-        const __m128i cur_i = _mm_load_si128(reinterpret_cast<const __m128i*>(i));
-        const __m128i prev_i = _mm_loadu_si128(reinterpret_cast<const __m128i*>(i - 1));
-        const __m128 shift = _mm_cmpgt_ps(prev, value), here = _mm_andnot_ps(shift, _mm_cmpgt_ps(cur, value));
-        _mm_store_ps(d, _mm_or_ps(_mm_and_ps(shift, prev), _mm_andnot_ps(shift, _mm_min_ps(cur, value))));
-        const __m128i shift_i = _mm_castps_si128(shift), here_i = _mm_castps_si128(here);
-        const __m128i keep = _mm_andnot_si128(_mm_or_si128(shift_i, here_i), cur_i);
-        _mm_store_si128(reinterpret_cast<__m128i*>(i),
-                        _mm_or_si128(_mm_or_si128(_mm_and_si128(shift_i, prev_i), _mm_and_si128(here_i, id)), keep));
-      }
-      found = std::min(found + 1, k);
-      worst = best_d2[k - 1];
-      return;
-    }
-    // Sorted insertion; the k-th is dropped once k are found.
-    int pos = found < k ? found++ : k - 1;
-    while (pos > 0 && best_d2[pos - 1] > d2) {
-      best_d2[pos] = best_d2[pos - 1];
-      best_i[pos] = best_i[pos - 1];
-      --pos;
-    }
-    best_d2[pos] = d2;
-    best_i[pos] = o;
-    if (found == k) worst = best_d2[k - 1];
-  };
   for (int r = 0; r <= max_ring; ++r) {
     for (int dy = -r; dy <= r; ++dy) {
       const int y = cy + dy;
@@ -192,25 +206,57 @@ void SampleIndex::nearest(glm::vec2 q, int k, std::vector<uint32_t>& indices, st
         for (uint32_t o = start[c]; o < end; ++o) {
           const float ex = sorted[o].x - q.x, ey = sorted[o].y - q.y;
           const float d2 = ex * ex + ey * ey;
-          if (d2 < worst) insert(d2, o);
+          if (d2 < worst) {
+            best.insert(d2, o);
+            found = std::min(found + 1, k);
+            worst = best.worst();
+          }
         }
       }
     }
-    if (found == k) {
-      // Samples in rings beyond r are at least this far from q.
-      const float lo_x = q.x - float(cx) * cell, hi_x = float(cx + 1) * cell - q.x;
-      const float lo_y = q.y - float(cy) * cell, hi_y = float(cy + 1) * cell - q.y;
-      const float bound = float(r) * cell + std::min(std::min(lo_x, hi_x), std::min(lo_y, hi_y));
-      if (bound * bound >= worst) break;
+    // Samples in rings beyond r are at least this far from q (worst is +inf until k are found).
+    const float lo_x = q.x - float(cx) * cell, hi_x = float(cx + 1) * cell - q.x;
+    const float lo_y = q.y - float(cy) * cell, hi_y = float(cy + 1) * cell - q.y;
+    const float bound = float(r) * cell + std::min(std::min(lo_x, hi_x), std::min(lo_y, hi_y));
+    if (bound * bound >= worst) break;
+  }
+  return found;
+}
+
+void SampleIndex::nearest(glm::vec2 q, int k, std::vector<uint32_t>& indices, std::vector<float>& dist2) const {
+  indices.clear();
+  dist2.clear();
+  if (positions_.empty() || k <= 0) return;
+  k = std::min<int>(k, int(positions_.size()));
+  // The finest level whose 3x3 block of cells around q holds k samples: the k nearest are then
+  // within a few rings of cells.
+  const int qx = std::clamp(int(q.x), 0, width_ - 1), qy = std::clamp(int(q.y), 0, height_ - 1);
+  int li = 0;
+  for (; li + 1 < int(levels_.size()); ++li) {
+    const Level& level = levels_[size_t(li)];
+    if (int(level.block[size_t(qy >> li) * level.cells_x + size_t(qx >> li)]) >= k) break;
+  }
+  const Level& level = levels_[size_t(li)];
+  indices.resize(size_t(k));
+  dist2.resize(size_t(k));
+  int found = 0;
+  const auto in_registers = [&](auto best) {
+    found = scan(level, li, q, k, best);
+    best.copy_out(found, indices.data(), dist2.data());
+  };
+  switch ((k + 3) / 4) {
+    case 1: in_registers(RegisterBest<1>(k)); break;
+    case 2: in_registers(RegisterBest<2>(k)); break;
+    case 3: in_registers(RegisterBest<3>(k)); break;
+    case 4: in_registers(RegisterBest<4>(k)); break;
+    default: {
+      SortedBest best(k, indices.data(), dist2.data());
+      found = scan(level, li, q, k, best);
     }
   }
-  if (vector) {
-    indices.assign(best_i, best_i + found);
-    dist2.assign(best_d2, best_d2 + found);
-  }
-  for (int i = 0; i < found; ++i) indices[size_t(i)] = order[indices[size_t(i)]];
   indices.resize(size_t(found));
   dist2.resize(size_t(found));
+  for (uint32_t& i : indices) i = level.order[i];
 }
 
 void reconstruction_filter(const SampleIndex& index, int x, int y, const ReconstructionParams& params, PixelFilter& filter,
@@ -310,11 +356,48 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
   Image out(w, h, std::max(channels, 1), 0.0f);
   if (index.size() == 0 || channels <= 0 || values.size() < index.size() * size_t(channels)) return out;
   constexpr int kTile = 16;  // pixels: one level-4 cell of the index
-  const int tiles_x = (w + kTile - 1) / kTile, tiles_y = (h + kTile - 1) / kTile;
-  tbb::parallel_for(tbb::blocked_range<int>(0, tiles_y), [&](const tbb::blocked_range<int>& rows) {
+  const int tiles_x = (w + kTile - 1) / kTile, tiles_y = (h + kTile - 1) / kTile, tile_count = tiles_x * tiles_y;
+  // Where samples are 2 or more pixels apart the fit varies over several pixels: evaluate it on
+  // a lattice every `stride` pixels and interpolate bilinearly (previews and very sparse
+  // regions). The stride from the local spacing at the tile's centre, as the filter measures it
+  // (sqrt(pi r_K^2 / K)), never more than the spacing.
+  std::vector<uint8_t> strides(size_t(tile_count), 1);
+  tbb::parallel_for(tbb::blocked_range<int>(0, tile_count), [&](const tbb::blocked_range<int>& tiles) {
+    std::vector<uint32_t> ids;
+    std::vector<float> dist2;
+    const int k = std::clamp(params.neighbours, 1, kMaxNeighbours);
+    for (int t = tiles.begin(); t != tiles.end(); ++t) {
+      const int x0 = (t % tiles_x) * kTile, y0 = (t / tiles_x) * kTile;
+      const glm::vec2 centre(0.5f * float(x0 + std::min(w, x0 + kTile)), 0.5f * float(y0 + std::min(h, y0 + kTile)));
+      index.nearest(centre, k, ids, dist2);
+      const float spacing = dist2.empty() ? 0.0f : std::sqrt(3.14159265f * dist2.back() / float(ids.size()));
+      strides[size_t(t)] = uint8_t(spacing >= 8.0f ? 8 : spacing >= 4.0f ? 4 : spacing >= 2.0f ? 2 : 1);
+    }
+  });
+  // A tile's lattice starts at its corner and, with strides that are powers of two dividing the
+  // tile, meets the next tiles' corners and first column and row: neighbouring tiles share
+  // those nodes. A tile evaluates its left column and top row at the finer of its own stride
+  // and its neighbour's, so that the neighbour finds every node it interpolates from.
+  struct TileNodes {
+    int x0, y0, x1, y1, stride, left_stride, top_stride;
+  };
+  const auto tile_nodes = [&](int t) {
+    const int tx = t % tiles_x, ty = t / tiles_x;
+    TileNodes n;
+    n.x0 = tx * kTile;
+    n.y0 = ty * kTile;
+    n.x1 = std::min(w, n.x0 + kTile);
+    n.y1 = std::min(h, n.y0 + kTile);
+    n.stride = strides[size_t(t)];
+    const int left = tx > 0 ? strides[size_t(t - 1)] : 1, top = ty > 0 ? strides[size_t(t - tiles_x)] : 1;
+    n.left_stride = left > 1 ? std::min(left, n.stride) : n.stride;
+    n.top_stride = top > 1 ? std::min(top, n.stride) : n.stride;
+    return n;
+  };
+  std::vector<uint8_t> is_node(size_t(w) * size_t(h), 0);
+  tbb::parallel_for(tbb::blocked_range<int>(0, tile_count), [&](const tbb::blocked_range<int>& tiles) {
     PixelFilter filter;
     std::vector<float> scratch;
-    std::vector<float> grid;
     // The fit at pixel (x, y), clamped to the neighbours' range (the linear term may overshoot
     // at an edge), into `value`.
     // Per neighbour: the factor its radiance enters the fit with; empty where none is limited.
@@ -328,7 +411,12 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
       const size_t n = filter.samples.size();
       const uint32_t* ids = filter.samples.data();
       scale.clear();
-      if (params.radiance_channels == 3 && channels >= 3) {
+      // Only where the samples are denser than one per pixel (spacing below a pixel) are a
+      // pixel's own samples a witness of it; sparser, a dark sample may sit in a pixel that a
+      // bright feature half covers (magnified single texels then lost 9% of their mean,
+      // `tests/stability_test.cpp`; with this condition 4.5%).
+      const float spacing = scratch.empty() ? 1e30f : std::sqrt(3.14159265f * scratch.back() / float(n));
+      if (params.radiance_channels == 3 && channels >= 3 && spacing < 1.0f) {
         luminance.resize(n);
         inside.resize(n);
         float brightest = -1.0f;
@@ -343,12 +431,7 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
             ++own;
           }
         }
-        // Only where the samples are denser than one per pixel (spacing below a pixel) are a
-        // pixel's own samples a witness of it; sparser, a dark sample may sit in a pixel that a
-        // bright feature half covers (magnified single texels then lost 9% of their mean,
-        // `tests/stability_test.cpp`; with this condition 4.5%).
-        const float spacing = scratch.empty() ? 1e30f : std::sqrt(3.14159265f * scratch.back() / float(n));
-        if (own >= 1 && spacing < 1.0f) {
+        if (own >= 1) {
           const float limit = params.bright_limit * brightest + params.bright_floor;
           for (size_t i = 0; i < n; ++i)
             if (luminance[i] > limit && !inside[i]) {
@@ -387,50 +470,58 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
         value[c] = std::isfinite(clamped) ? clamped : 0.0f;
       }
     };
-    for (int ty = rows.begin(); ty != rows.end(); ++ty)
-      for (int tx = 0; tx < tiles_x; ++tx) {
-        const int x0 = tx * kTile, y0 = ty * kTile, x1 = std::min(w, x0 + kTile), y1 = std::min(h, y0 + kTile);
-        // Where samples are 3 or more pixels apart the fit varies over several pixels: evaluate
-        // it every `stride` pixels and interpolate bilinearly (previews and very sparse regions).
-        // The local spacing at the tile's centre, as the filter measures it: sqrt(pi r_K^2 / K).
-        const int k = std::clamp(params.neighbours, 1, kMaxNeighbours);
-        index.nearest(glm::vec2(0.5f * float(x0 + x1), 0.5f * float(y0 + y1)), k, filter.samples, scratch);
-        const float spacing = scratch.empty() ? 0.0f
-                                              : std::sqrt(3.14159265f * scratch.back() / float(filter.samples.size()));
-        const int stride = spacing >= 8.0f ? 8 : spacing >= 4.0f ? 4 : spacing >= 2.0f ? 2 : 1;
-        if (stride == 1) {
-          for (int y = y0; y < y1; ++y)
-            for (int x = x0; x < x1; ++x) evaluate(x, y, &out.at(x, y, 0));
-          continue;
-        }
-        // Grid nodes at x0, x0 + stride, ... and the tile's last pixel (likewise in y).
-        std::vector<int> gx, gy;
-        for (int x = x0; x < x1 - 1; x += stride) gx.push_back(x);
-        gx.push_back(x1 - 1);
-        for (int y = y0; y < y1 - 1; y += stride) gy.push_back(y);
-        gy.push_back(y1 - 1);
-        grid.assign(gx.size() * gy.size() * size_t(channels), 0.0f);
-        for (size_t j = 0; j < gy.size(); ++j)
-          for (size_t i = 0; i < gx.size(); ++i) evaluate(gx[i], gy[j], &grid[(j * gx.size() + i) * size_t(channels)]);
-        for (size_t j = 0; j + 1 < std::max<size_t>(gy.size(), 2); ++j) {
-          const size_t j1 = std::min(j + 1, gy.size() - 1);
-          for (int y = gy[j]; y <= gy[j1]; ++y) {
-            const float v = gy[j1] > gy[j] ? float(y - gy[j]) / float(gy[j1] - gy[j]) : 0.0f;
-            for (size_t i = 0; i + 1 < std::max<size_t>(gx.size(), 2); ++i) {
-              const size_t i1 = std::min(i + 1, gx.size() - 1);
-              for (int x = gx[i]; x <= gx[i1]; ++x) {
-                const float u = gx[i1] > gx[i] ? float(x - gx[i]) / float(gx[i1] - gx[i]) : 0.0f;
-                const float* a = &grid[(j * gx.size() + i) * size_t(channels)];
-                const float* b = &grid[(j * gx.size() + i1) * size_t(channels)];
-                const float* c = &grid[(j1 * gx.size() + i) * size_t(channels)];
-                const float* d = &grid[(j1 * gx.size() + i1) * size_t(channels)];
-                for (int k = 0; k < channels; ++k)
-                  out.at(x, y, k) = (1 - v) * ((1 - u) * a[k] + u * b[k]) + v * ((1 - u) * c[k] + u * d[k]);
-              }
-            }
-          }
+    for (int t = tiles.begin(); t != tiles.end(); ++t) {
+      const TileNodes nodes = tile_nodes(t);
+      if (nodes.stride == 1) {
+        for (int y = nodes.y0; y < nodes.y1; ++y)
+          for (int x = nodes.x0; x < nodes.x1; ++x) evaluate(x, y, &out.at(x, y, 0));
+        continue;
+      }
+      const auto node = [&](int x, int y) {
+        evaluate(x, y, &out.at(x, y, 0));
+        is_node[size_t(y) * size_t(w) + size_t(x)] = 1;
+      };
+      for (int y = nodes.y0; y < nodes.y1; y += nodes.stride)
+        for (int x = nodes.x0; x < nodes.x1; x += nodes.stride) node(x, y);
+      // The image's last column and row close the lattice where the tile holds them.
+      const bool last_x = nodes.x1 == w && (w - 1 - nodes.x0) % nodes.stride != 0;
+      const bool last_y = nodes.y1 == h && (h - 1 - nodes.y0) % nodes.stride != 0;
+      if (last_x)
+        for (int y = nodes.y0; y < nodes.y1; y += nodes.stride) node(w - 1, y);
+      if (last_y)
+        for (int x = nodes.x0; x < nodes.x1; x += nodes.stride) node(x, h - 1);
+      if (last_x && last_y) node(w - 1, h - 1);
+      // The left column and top row at the neighbour's finer stride, which it interpolates from
+      // (the image's last row and column are nodes already).
+      if (nodes.left_stride < nodes.stride)
+        for (int y = nodes.y0; y < nodes.y1; y += nodes.left_stride) node(nodes.x0, y);
+      if (nodes.top_stride < nodes.stride)
+        for (int x = nodes.x0; x < nodes.x1; x += nodes.top_stride) node(x, nodes.y0);
+    }
+  });
+  // Every other pixel of a sparse tile: bilinear between the lattice nodes around it, which
+  // lie in this tile or on the first column or row of the next ones.
+  tbb::parallel_for(tbb::blocked_range<int>(0, tile_count), [&](const tbb::blocked_range<int>& tiles) {
+    for (int t = tiles.begin(); t != tiles.end(); ++t) {
+      const TileNodes nodes = tile_nodes(t);
+      const int s = nodes.stride;
+      if (s == 1) continue;
+      for (int y = nodes.y0; y < nodes.y1; ++y) {
+        const int ya = nodes.y0 + (y - nodes.y0) / s * s, yb = std::min(ya + s, h - 1);
+        const float v = yb > ya ? float(y - ya) / float(yb - ya) : 0.0f;
+        for (int x = nodes.x0; x < nodes.x1; ++x) {
+          if (is_node[size_t(y) * size_t(w) + size_t(x)]) continue;
+          const int xa = nodes.x0 + (x - nodes.x0) / s * s, xb = std::min(xa + s, w - 1);
+          const float u = xb > xa ? float(x - xa) / float(xb - xa) : 0.0f;
+          const float* a = &out.at(xa, ya, 0);
+          const float* b = &out.at(xb, ya, 0);
+          const float* c = &out.at(xa, yb, 0);
+          const float* d = &out.at(xb, yb, 0);
+          float* o = &out.at(x, y, 0);
+          for (int k = 0; k < channels; ++k) o[k] = (1 - v) * ((1 - u) * a[k] + u * b[k]) + v * ((1 - u) * c[k] + u * d[k]);
         }
       }
+    }
   });
   return out;
 }

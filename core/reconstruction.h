@@ -64,6 +64,10 @@ class SampleIndex {
   std::vector<float> confidence_;
   std::vector<Level> levels_;
   int cell_count(const Level& level, int cx, int cy) const;
+  // The rings of level li's cells around q, nearest first, into `best`; returns how many of
+  // the k were found.
+  template <class Best>
+  int scan(const Level& level, int li, glm::vec2 q, int k, Best& best) const;
 };
 
 // The reconstruction filter of one pixel: sample indices and weights (summing to one; some may
@@ -80,9 +84,10 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
 
 // Reconstructs an image with values.size() / index.size() channels per sample (values laid
 // out sample-major). Pixels with no sample in the whole image are zero. In 16-pixel tiles
-// whose samples are 2 or more pixels apart, the fit is evaluated every 2, 4 or 8 pixels (never
-// more than the spacing) and interpolated bilinearly: it varies over the spacing, so this
-// changes little and makes the sparse first passes cheap.
+// whose samples are 2 or more pixels apart, the fit is evaluated on a lattice every 2, 4 or 8
+// pixels (never more than the spacing), whose nodes on a tile's edges serve both tiles, and
+// interpolated bilinearly: it varies over the spacing, so this changes little and makes the
+// sparse first passes cheap.
 Image reconstruct_image(const SampleIndex& index, std::span<const float> values, int channels,
                         const ReconstructionParams& params);
 

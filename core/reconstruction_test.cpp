@@ -132,6 +132,41 @@ TEST(Reconstruction, LinearRampIsExactAwayFromBorders) {
   }
 }
 
+TEST(Reconstruction, LinearRampIsExactAcrossTilesOfDifferentStrides) {
+  // A density falling from 6 to 0.01 samples per pixel across the image, smoothly (a jump puts
+  // a pixel's K nearest all on the dense side, where the fit extrapolates and is clamped):
+  // spacings from 0.4 to 10 px, so that tiles side by side evaluate the fit every 1, 2, 4 or 8
+  // pixels, in an image whose size is no multiple of the 16-px tile. Each interpolated pixel
+  // reads lattice nodes of the tiles right of and below it, which they evaluate at the finer
+  // of the two strides: a node left out reads as 0.
+  // Measured: worst relative error 1.6e-7 inside a 16-px margin.
+  const int w = 150, h = 118, margin = 16;
+  Image density(w, h, 1);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) density.at(x, y, 0) = 6.0f * std::exp(-float(x + y) * std::log(600.0f) / float(w + h));
+  std::vector<glm::vec2> pos;
+  for (const PlacedSample& s : place_image_samples(Image(), density, 11)) pos.push_back(s.film);
+  const SampleIndex index(pos, w, h);
+  std::vector<float> values;
+  for (const glm::vec2& p : pos) values.push_back(3.0f + 0.03f * p.x - 0.02f * p.y);
+  const Image out = reconstruct_image(index, values, 1, {});
+  double worst = 0.0;
+  for (int y = margin; y < h - margin; ++y)
+    for (int x = margin; x < w - margin; ++x) {
+      const double f = 3.0 + 0.03 * (x + 0.5) - 0.02 * (y + 0.5);
+      worst = std::max(worst, std::abs(double(out.at(x, y, 0)) - f) / f);
+    }
+  EXPECT_LT(worst, 1e-5);
+  // Everywhere, borders included: within the samples' range (which excludes 0).
+  const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
+  ASSERT_GT(*lo, 0.5f);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      ASSERT_GE(out.at(x, y, 0), *lo) << x << "," << y;
+      ASSERT_LE(out.at(x, y, 0), *hi) << x << "," << y;
+    }
+}
+
 TEST(Reconstruction, FilterWeightsSumToOneAndReproduceLinear) {
   // Uneven: a density ramp of 1/64 to 16 per pixel across the image plus a dense blob.
   const int w = 80, h = 48;
