@@ -459,17 +459,15 @@ RenderResult FourierRender::reconstruct() const {
     const SampleIndex index(positions, w, h, confidence);
     ReconstructionParams rp = params_.reconstruction;
     rp.radiance_channels = 3;  // the bright-neighbour limit: an emitter's edge does not bleed
-    const Image all = reconstruct_image(index, values, kChannels, rp);
+    Image* const layers[3] = {&out.beauty, &out.normal, &out.albedo};
+    reconstruct_into(index, values, kChannels, rp, layers);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, size_t(w) * size_t(h), kChunk), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t p = r.begin(); p != r.end(); ++p) {
-        for (int c = 0; c < 4; ++c) out.beauty.pixels[p * 4 + c] = all.pixels[p * kChannels + c];
-        glm::vec3 n(all.pixels[p * kChannels + 4], all.pixels[p * kChannels + 5], all.pixels[p * kChannels + 6]);
+        float* const normal = &out.normal.pixels[p * 3];
+        const glm::vec3 n(normal[0], normal[1], normal[2]);
         const float len = glm::length(n);
-        n = len > 1e-12f ? n / len : glm::vec3(0.0f);
-        for (int c = 0; c < 3; ++c) {
-          out.normal.pixels[p * 3 + c] = n[c];
-          out.albedo.pixels[p * 3 + c] = all.pixels[p * kChannels + 7 + c];
-        }
+        const glm::vec3 unit = len > 1e-12f ? n / len : glm::vec3(0.0f);
+        for (int c = 0; c < 3; ++c) normal[c] = unit[c];
       }
     });
   });

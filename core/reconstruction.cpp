@@ -8,12 +8,14 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace fdof {
 namespace {
 
 constexpr int kLevels = 9;             // cells of 1 to 256 pixels
 constexpr int kMaxNeighbours = 256;    // a pixel holding more samples than this fits its nearest 256
+constexpr int kMaxOutputImages = 4;     // reconstruct_into's layers
 
 // Mass of a Gaussian of standard deviation sigma centred at d over the interval [-0.5, 0.5]:
 // the pixel box convolved with the Gaussian, evaluated at offset d from the pixel centre.
@@ -350,11 +352,69 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
     for (int i = 0; i < n; ++i) weight[i] = float(double(weight[i]) / total);
 }
 
+namespace {
+
+// The output images as one pixel of `channels` values: each image holds the next of them.
+class Outputs {
+ public:
+  explicit Outputs(std::span<Image* const> images) {
+    for (Image* image : images) {
+      base_[count_] = image->pixels.data();
+      channels_[count_] = image->channels;
+      ++count_;
+    }
+  }
+  void store(size_t pixel, const float* value) const {
+    for (int i = 0; i < count_; ++i) {
+      float* o = base_[i] + pixel * size_t(channels_[i]);
+      for (int c = 0; c < channels_[i]; ++c) o[c] = *value++;
+    }
+  }
+  // Pixel p = the bilinear blend of pixels a, b (along x, weight u) and c, d (below, weight v).
+  void blend(size_t p, size_t a, size_t b, size_t c, size_t d, float u, float v) const {
+    for (int i = 0; i < count_; ++i) {
+      const size_t n = size_t(channels_[i]);
+      float* const base = base_[i];
+      const float *pa = base + a * n, *pb = base + b * n, *pc = base + c * n, *pd = base + d * n;
+      float* const o = base + p * n;
+      for (size_t k = 0; k < n; ++k) o[k] = (1 - v) * ((1 - u) * pa[k] + u * pb[k]) + v * ((1 - u) * pc[k] + u * pd[k]);
+    }
+  }
+
+ private:
+  float* base_[kMaxOutputImages] = {};
+  int channels_[kMaxOutputImages] = {};
+  int count_ = 0;
+};
+
+}  // namespace
+
 Image reconstruct_image(const SampleIndex& index, std::span<const float> values, int channels,
                         const ReconstructionParams& params) {
+  Image out(index.width(), index.height(), std::max(channels, 1), 0.0f);
+  if (channels <= 0) return out;
+  Image* const outputs[1] = {&out};
+  reconstruct_into(index, values, channels, params, outputs);
+  return out;
+}
+
+void reconstruct_into(const SampleIndex& index, std::span<const float> values, int channels,
+                      const ReconstructionParams& params, std::span<Image* const> images) {
   const int w = index.width(), h = index.height();
-  Image out(w, h, std::max(channels, 1), 0.0f);
-  if (index.size() == 0 || channels <= 0 || values.size() < index.size() * size_t(channels)) return out;
+  int total = 0;
+  for (Image* image : images) {
+    if (!image || image->width != w || image->height != h || image->channels <= 0 ||
+        image->pixels.size() != size_t(w) * size_t(h) * size_t(image->channels))
+      throw std::invalid_argument("reconstruct_into: every output must be an image of the index's size");
+    total += image->channels;
+  }
+  if (total != channels || images.size() > size_t(kMaxOutputImages))
+    throw std::invalid_argument("reconstruct_into: the outputs' channels must add up to the values' (in at most 4 images)");
+  if (index.size() == 0 || channels <= 0 || values.size() < index.size() * size_t(channels)) {
+    for (Image* image : images) std::fill(image->pixels.begin(), image->pixels.end(), 0.0f);
+    return;
+  }
+  const Outputs out(images);
   constexpr int kTile = 16;  // pixels: one level-4 cell of the index
   const int tiles_x = (w + kTile - 1) / kTile, tiles_y = (h + kTile - 1) / kTile, tile_count = tiles_x * tiles_y;
   // Where samples are 2 or more pixels apart the fit varies over several pixels: evaluate it on
@@ -398,6 +458,7 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
   tbb::parallel_for(tbb::blocked_range<int>(0, tile_count), [&](const tbb::blocked_range<int>& tiles) {
     PixelFilter filter;
     std::vector<float> scratch;
+    std::vector<float> pixel(static_cast<size_t>(channels));
     // The fit at pixel (x, y), clamped to the neighbours' range (the linear term may overshoot
     // at an edge), into `value`.
     // Per neighbour: the factor its radiance enters the fit with; empty where none is limited.
@@ -474,11 +535,15 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
       const TileNodes nodes = tile_nodes(t);
       if (nodes.stride == 1) {
         for (int y = nodes.y0; y < nodes.y1; ++y)
-          for (int x = nodes.x0; x < nodes.x1; ++x) evaluate(x, y, &out.at(x, y, 0));
+          for (int x = nodes.x0; x < nodes.x1; ++x) {
+            evaluate(x, y, pixel.data());
+            out.store(size_t(y) * size_t(w) + size_t(x), pixel.data());
+          }
         continue;
       }
       const auto node = [&](int x, int y) {
-        evaluate(x, y, &out.at(x, y, 0));
+        evaluate(x, y, pixel.data());
+        out.store(size_t(y) * size_t(w) + size_t(x), pixel.data());
         is_node[size_t(y) * size_t(w) + size_t(x)] = 1;
       };
       for (int y = nodes.y0; y < nodes.y1; y += nodes.stride)
@@ -513,17 +578,13 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
           if (is_node[size_t(y) * size_t(w) + size_t(x)]) continue;
           const int xa = nodes.x0 + (x - nodes.x0) / s * s, xb = std::min(xa + s, w - 1);
           const float u = xb > xa ? float(x - xa) / float(xb - xa) : 0.0f;
-          const float* a = &out.at(xa, ya, 0);
-          const float* b = &out.at(xb, ya, 0);
-          const float* c = &out.at(xa, yb, 0);
-          const float* d = &out.at(xb, yb, 0);
-          float* o = &out.at(x, y, 0);
-          for (int k = 0; k < channels; ++k) o[k] = (1 - v) * ((1 - u) * a[k] + u * b[k]) + v * ((1 - u) * c[k] + u * d[k]);
+          const size_t row_a = size_t(ya) * size_t(w), row_b = size_t(yb) * size_t(w);
+          out.blend(size_t(y) * size_t(w) + size_t(x), row_a + size_t(xa), row_a + size_t(xb), row_b + size_t(xa),
+                    row_b + size_t(xb), u, v);
         }
       }
     }
   });
-  return out;
 }
 
 }  // namespace fdof

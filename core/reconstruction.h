@@ -91,4 +91,11 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
 Image reconstruct_image(const SampleIndex& index, std::span<const float> values, int channels,
                         const ReconstructionParams& params);
 
+// The same into images the caller made (at most 4, of the index's size), each taking the next
+// of the values' channels: a renderer's layers filled in place, with no image of every channel
+// to unpack (whose fresh pages cost the first image about 30 ms on these VMs). Every pixel is
+// written. Throws std::invalid_argument if the images do not fit.
+void reconstruct_into(const SampleIndex& index, std::span<const float> values, int channels,
+                      const ReconstructionParams& params, std::span<Image* const> images);
+
 }  // namespace fdof

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <vector>
 
 #include "core/sample_placement.h"
@@ -165,6 +166,41 @@ TEST(Reconstruction, LinearRampIsExactAcrossTilesOfDifferentStrides) {
       ASSERT_GE(out.at(x, y, 0), *lo) << x << "," << y;
       ASSERT_LE(out.at(x, y, 0), *hi) << x << "," << y;
     }
+}
+
+TEST(Reconstruction, IntoLayersEqualsTheOneImageSplitByChannel) {
+  // Five channels into layers of 2, 1 and 2 at a density with sparse and dense tiles (the
+  // interpolated pixels blend every layer): each layer holds its channels of the one image, bit
+  // for bit. Layers of the wrong size, or whose channels do not add up, are refused.
+  const int w = 70, h = 45;
+  Image density(w, h, 1);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) density.at(x, y, 0) = x < 35 ? 0.05f : 3.0f;
+  std::vector<glm::vec2> pos;
+  for (const PlacedSample& s : place_image_samples(Image(), density, 4)) pos.push_back(s.film);
+  const SampleIndex index(pos, w, h);
+  std::vector<float> values;
+  Rng rng(5, 1);
+  for (size_t i = 0; i < pos.size() * 5; ++i) values.push_back(rng.next_float());
+  ReconstructionParams params;
+  params.radiance_channels = 3;
+  const Image all = reconstruct_image(index, values, 5, params);
+  Image a(w, h, 2, -1.0f), b(w, h, 1, -1.0f), c(w, h, 2, -1.0f);
+  Image* const layers[3] = {&a, &b, &c};
+  reconstruct_into(index, values, 5, params, layers);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      ASSERT_EQ(a.at(x, y, 0), all.at(x, y, 0)) << x << "," << y;
+      ASSERT_EQ(a.at(x, y, 1), all.at(x, y, 1)) << x << "," << y;
+      ASSERT_EQ(b.at(x, y, 0), all.at(x, y, 2)) << x << "," << y;
+      ASSERT_EQ(c.at(x, y, 0), all.at(x, y, 3)) << x << "," << y;
+      ASSERT_EQ(c.at(x, y, 1), all.at(x, y, 4)) << x << "," << y;
+    }
+  Image small(w - 1, h, 2);
+  Image* const wrong_size[3] = {&small, &b, &c};
+  EXPECT_THROW(reconstruct_into(index, values, 5, params, wrong_size), std::invalid_argument);
+  Image* const too_few[2] = {&a, &b};
+  EXPECT_THROW(reconstruct_into(index, values, 5, params, too_few), std::invalid_argument);
 }
 
 TEST(Reconstruction, FilterWeightsSumToOneAndReproduceLinear) {
