@@ -185,30 +185,38 @@ double expected_image_samples(const Image& density) {
 
 namespace {
 
-// Max of in[0..n) over the window [i - r, i + r] for each i, in O(n) (a monotonic queue of
-// indices whose values decrease).
-void sliding_max(const float* in, float* out, int n, int r, std::vector<int>& queue) {
-  queue.resize(size_t(n));
-  int head = 0, tail = 0;
-  int next = 0;  // next index to enter the window
-  for (int i = 0; i < n; ++i) {
-    for (; next < n && next <= i + r; ++next) {
-      const float v = in[next];
-      while (tail > head && in[queue[size_t(tail - 1)]] <= v) --tail;
-      queue[size_t(tail++)] = next;
-    }
-    while (queue[size_t(head)] < i - r) ++head;
-    out[i] = in[queue[size_t(head)]];
+// Max of in[0..n) over the window [i - r, i + r] for each i, in O(n) without a branch (van
+// Herk / Gil-Werman): over the row padded by r on both sides, a prefix and a suffix max per block
+// of 2r + 1, the window's max the larger of the two it spans. A monotonic queue's pops
+// mispredicted, and rows were most of the filter's time.
+void sliding_max(const float* in, float* out, int n, int r, std::vector<float>& prefix, std::vector<float>& suffix) {
+  const int s = 2 * r + 1, padded = n + 2 * r;
+  prefix.resize(size_t(padded));
+  suffix.resize(size_t(padded));
+  constexpr float kNone = std::numeric_limits<float>::lowest();
+  // The padded row in suffix first (its own pass reads it in place, from the end).
+  std::fill(suffix.begin(), suffix.begin() + r, kNone);
+  std::copy(in, in + n, suffix.begin() + r);
+  std::fill(suffix.begin() + r + n, suffix.end(), kNone);
+  for (int b = 0; b < padded; b += s) {
+    const int e = std::min(padded, b + s);
+    float m = kNone;
+    for (int p = b; p < e; ++p) prefix[size_t(p)] = m = std::max(m, suffix[size_t(p)]);
+    m = kNone;
+    for (int p = e - 1; p >= b; --p) suffix[size_t(p)] = m = std::max(m, suffix[size_t(p)]);
   }
+  // Output i is the window of padded positions [i, i + 2r].
+  for (int i = 0; i < n; ++i) out[i] = std::max(suffix[size_t(i)], prefix[size_t(i + 2 * r)]);
 }
 
 // Max over a (2r+1)-pixel square window, separably.
 Image max_filter(const Image& in, int r) {
   const int w = in.width, h = in.height;
   Image tmp(w, h, 1), out(w, h, 1);
-  tbb::parallel_for(0, h, [&](int y) {
-    std::vector<int> queue;
-    sliding_max(&in.pixels[size_t(y) * w], &tmp.pixels[size_t(y) * w], w, r, queue);
+  tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
+    std::vector<float> prefix, suffix;
+    for (int y = rows.begin(); y != rows.end(); ++y)
+      sliding_max(&in.pixels[size_t(y) * w], &tmp.pixels[size_t(y) * w], w, r, prefix, suffix);
   });
   // Down the columns by whole rows (van Herk / Gil-Werman in blocks of 2r + 1 rows: a prefix and
   // a suffix max per block, the window's max the larger of the two it spans), in strips of
