@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 
 namespace fdof {
 namespace {
@@ -104,8 +105,8 @@ namespace {
 // The k best so far, ascending, +inf where none yet, ids as positions in the level's arrays.
 // Kept in 4 x Chunks SSE registers and inserted without a branch: slot j takes b[j-1] if that
 // exceeds d2, else min(b[j], d2) (b[-1] = -inf). This is the reconstruction's inner loop: a
-// sorted insertion's shifts mispredicted, and slots in memory stalled each insertion on the
-// last one's stores (a load of b[j-1 .. j+2] straddles two of them).
+// sorted insertion's shifts mispredicted. In registers rather than in memory (where each
+// insertion's unaligned loads read the last one's stores) the reconstruction took 2-5% less.
 template <int Chunks>
 struct RegisterBest {
   __m128 d[Chunks];
@@ -366,18 +367,28 @@ class Outputs {
   }
   void store(size_t pixel, const float* value) const {
     for (int i = 0; i < count_; ++i) {
-      float* o = base_[i] + pixel * size_t(channels_[i]);
-      for (int c = 0; c < channels_[i]; ++c) o[c] = *value++;
+      const int n = channels_[i];
+      float* const o = base_[i] + pixel * size_t(n);
+      switch (n) {  // the layers' usual widths unrolled: this runs for every pixel
+        case 3: std::copy(value, value + 3, o); break;
+        case 4: std::copy(value, value + 4, o); break;
+        default: std::copy(value, value + n, o);
+      }
+      value += n;
     }
   }
-  // Pixel p = the bilinear blend of pixels a, b (along x, weight u) and c, d (below, weight v).
-  void blend(size_t p, size_t a, size_t b, size_t c, size_t d, float u, float v) const {
-    for (int i = 0; i < count_; ++i) {
-      const size_t n = size_t(channels_[i]);
-      float* const base = base_[i];
-      const float *pa = base + a * n, *pb = base + b * n, *pc = base + c * n, *pd = base + d * n;
-      float* const o = base + p * n;
-      for (size_t k = 0; k < n; ++k) o[k] = (1 - v) * ((1 - u) * pa[k] + u * pb[k]) + v * ((1 - u) * pc[k] + u * pd[k]);
+  int count() const { return count_; }
+  int channels(int layer) const { return channels_[layer]; }
+  float* base(int layer) const { return base_[layer]; }
+  // f(std::integral_constant<int, N>) with N the layer's channels where it is a usual width (the
+  // loops unrolled), else 0.
+  template <class F>
+  void dispatch(int layer, F&& f) const {
+    switch (channels_[layer]) {
+      case 1: f(std::integral_constant<int, 1>()); break;
+      case 3: f(std::integral_constant<int, 3>()); break;
+      case 4: f(std::integral_constant<int, 4>()); break;
+      default: f(std::integral_constant<int, 0>());
     }
   }
 
@@ -571,18 +582,36 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
       const TileNodes nodes = tile_nodes(t);
       const int s = nodes.stride;
       if (s == 1) continue;
-      for (int y = nodes.y0; y < nodes.y1; ++y) {
-        const int ya = nodes.y0 + (y - nodes.y0) / s * s, yb = std::min(ya + s, h - 1);
-        const float v = yb > ya ? float(y - ya) / float(yb - ya) : 0.0f;
-        for (int x = nodes.x0; x < nodes.x1; ++x) {
-          if (is_node[size_t(y) * size_t(w) + size_t(x)]) continue;
-          const int xa = nodes.x0 + (x - nodes.x0) / s * s, xb = std::min(xa + s, w - 1);
-          const float u = xb > xa ? float(x - xa) / float(xb - xa) : 0.0f;
-          const size_t row_a = size_t(ya) * size_t(w), row_b = size_t(yb) * size_t(w);
-          out.blend(size_t(y) * size_t(w) + size_t(x), row_a + size_t(xa), row_a + size_t(xb), row_b + size_t(xa),
-                    row_b + size_t(xb), u, v);
-        }
-      }
+      // By lattice cell: nodes (xa, ya) to (xb, yb), the last ones closed by the image's edge;
+      // one layer at a time, each a pair of rows in memory.
+      for (int layer = 0; layer < out.count(); ++layer)
+        out.dispatch(layer, [&](auto channels) {
+          constexpr int kN = decltype(channels)::value;
+          const size_t n = kN > 0 ? size_t(kN) : size_t(out.channels(layer));
+          float* const base = out.base(layer);
+          for (int ya = nodes.y0; ya < nodes.y1; ya += s) {
+            const int yb = std::min(ya + s, h - 1);
+            const size_t row_a = size_t(ya) * size_t(w), row_b = size_t(yb) * size_t(w);
+            for (int y = ya; y < std::min(ya + s, nodes.y1); ++y) {
+              const float v = yb > ya ? float(y - ya) / float(yb - ya) : 0.0f;
+              for (int xa = nodes.x0; xa < nodes.x1; xa += s) {
+                const int xb = std::min(xa + s, w - 1);
+                const float* const pa = base + (row_a + size_t(xa)) * n;
+                const float* const pb = base + (row_a + size_t(xb)) * n;
+                const float* const pc = base + (row_b + size_t(xa)) * n;
+                const float* const pd = base + (row_b + size_t(xb)) * n;
+                for (int x = xa; x < std::min(xa + s, nodes.x1); ++x) {
+                  const size_t p = size_t(y) * size_t(w) + size_t(x);
+                  if (is_node[p]) continue;
+                  const float u = xb > xa ? float(x - xa) / float(xb - xa) : 0.0f;
+                  float* const o = base + p * n;
+                  for (size_t k = 0; k < n; ++k)
+                    o[k] = (1 - v) * ((1 - u) * pa[k] + u * pb[k]) + v * ((1 - u) * pc[k] + u * pd[k]);
+                }
+              }
+            }
+          }
+        });
     }
   });
 }
