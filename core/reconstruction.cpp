@@ -369,10 +369,12 @@ class Outputs {
     for (int i = 0; i < count_; ++i) {
       const int n = channels_[i];
       float* const o = base_[i] + pixel * size_t(n);
-      switch (n) {  // the layers' usual widths unrolled: this runs for every pixel
+      // The layers' usual widths unrolled (this runs for every pixel), and no memmove call.
+      switch (n) {
         case 3: std::copy(value, value + 3, o); break;
         case 4: std::copy(value, value + 4, o); break;
-        default: std::copy(value, value + n, o);
+        default:
+          for (int c = 0; c < n; ++c) o[c] = value[c];
       }
       value += n;
     }
