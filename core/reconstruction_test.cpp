@@ -101,6 +101,26 @@ TEST(SampleIndex, CountInPixelMatchesBruteForce) {
   EXPECT_EQ(index.count_in_pixel(w, 0), 0);
 }
 
+// The ramp offset + 0.03 x - 0.02 y sampled at pos and reconstructed; worst: its largest
+// relative error at the pixel centres inside the margin.
+struct RampFit {
+  std::vector<float> values;
+  Image out;
+  double worst = 0.0;
+};
+RampFit fit_ramp(const std::vector<glm::vec2>& pos, int w, int h, int margin, float offset) {
+  RampFit fit;
+  const SampleIndex index(pos, w, h);
+  for (const glm::vec2& p : pos) fit.values.push_back(offset + 0.03f * p.x - 0.02f * p.y);
+  fit.out = reconstruct_image(index, fit.values, 1, {});
+  for (int y = margin; y < h - margin; ++y)
+    for (int x = margin; x < w - margin; ++x) {
+      const double f = double(offset) + 0.03 * (x + 0.5) - 0.02 * (y + 0.5);
+      fit.worst = std::max(fit.worst, std::abs(double(fit.out.at(x, y, 0)) - f) / f);
+    }
+  return fit;
+}
+
 TEST(Reconstruction, ConstantIsExact) {
   const int w = 48, h = 32;
   for (float rho : {0.1f, 1.0f, 8.0f}) {
@@ -118,18 +138,7 @@ TEST(Reconstruction, LinearRampIsExactAwayFromBorders) {
   // 3% at rho 0.25, so the border is excluded.
   const int w = 96, h = 64, margin = 8;
   for (float rho : {0.25f, 1.0f, 4.0f, 16.0f}) {
-    const std::vector<glm::vec2> pos = blue_noise(w, h, rho, 3);
-    const SampleIndex index(pos, w, h);
-    std::vector<float> values;
-    for (const glm::vec2& p : pos) values.push_back(2.0f + 0.03f * p.x - 0.02f * p.y);
-    const Image out = reconstruct_image(index, values, 1, {});
-    double worst = 0.0;
-    for (int y = margin; y < h - margin; ++y)
-      for (int x = margin; x < w - margin; ++x) {
-        const double f = 2.0 + 0.03 * (x + 0.5) - 0.02 * (y + 0.5);
-        worst = std::max(worst, std::abs(double(out.at(x, y, 0)) - f) / f);
-      }
-    EXPECT_LT(worst, 1e-5) << "rho " << rho;
+    EXPECT_LT(fit_ramp(blue_noise(w, h, rho, 3), w, h, margin, 2.0f).worst, 1e-5) << "rho " << rho;
   }
 }
 
@@ -147,17 +156,10 @@ TEST(Reconstruction, LinearRampIsExactAcrossTilesOfDifferentStrides) {
     for (int x = 0; x < w; ++x) density.at(x, y, 0) = 6.0f * std::exp(-float(x + y) * std::log(600.0f) / float(w + h));
   std::vector<glm::vec2> pos;
   for (const PlacedSample& s : place_image_samples(Image(), density, 11)) pos.push_back(s.film);
-  const SampleIndex index(pos, w, h);
-  std::vector<float> values;
-  for (const glm::vec2& p : pos) values.push_back(3.0f + 0.03f * p.x - 0.02f * p.y);
-  const Image out = reconstruct_image(index, values, 1, {});
-  double worst = 0.0;
-  for (int y = margin; y < h - margin; ++y)
-    for (int x = margin; x < w - margin; ++x) {
-      const double f = 3.0 + 0.03 * (x + 0.5) - 0.02 * (y + 0.5);
-      worst = std::max(worst, std::abs(double(out.at(x, y, 0)) - f) / f);
-    }
-  EXPECT_LT(worst, 1e-5);
+  const RampFit fit = fit_ramp(pos, w, h, margin, 3.0f);
+  EXPECT_LT(fit.worst, 1e-5);
+  const std::vector<float>& values = fit.values;
+  const Image& out = fit.out;
   // Everywhere, borders included: within the samples' range (which excludes 0).
   const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
   ASSERT_GT(*lo, 0.5f);
