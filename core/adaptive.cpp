@@ -440,9 +440,9 @@ RenderResult FourierRender::reconstruct() const {
   out.beauty = Image(w, h, 4);
   out.normal = Image(w, h, 3);
   out.albedo = Image(w, h, 3);
-  // One arena for the packing, the reconstruction and the unpacking: the packing and unpacking
-  // run in parallel too (at the first pass's density they took a third of the reconstruction on
-  // one thread).
+  // One arena for the packing, the reconstruction and the normals' normalisation: the packing
+  // runs in parallel too (at the first pass's density it and the old unpacking took a third of
+  // the reconstruction on one thread).
   constexpr size_t kChunk = 8192;
   with_threads(params_.analysis.threads, [&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, samples_.size(), kChunk), [&](const tbb::blocked_range<size_t>& r) {

@@ -102,11 +102,13 @@ int SampleIndex::count_in_pixel(int x, int y) const {
 
 namespace {
 
-// The k best so far, ascending, +inf where none yet, ids as positions in the level's arrays.
-// Kept in 4 x Chunks SSE registers and inserted without a branch: slot j takes b[j-1] if that
-// exceeds d2, else min(b[j], d2) (b[-1] = -inf). This is the reconstruction's inner loop: a
-// sorted insertion's shifts mispredicted. In registers rather than in memory (where each
-// insertion's unaligned loads read the last one's stores) the reconstruction took 2-5% less.
+// The k best so far, ascending, +inf where none yet, ids as positions in the level's arrays:
+// 4 x Chunks slots in Chunks SSE registers of distances and Chunks of ids, inserted without a
+// branch: slot j takes b[j-1] if that exceeds d2, else min(b[j], d2) (b[-1] = -inf), so a new
+// value goes after those equal to it, as in a sorted insertion. This is the reconstruction's
+// inner loop: a sorted insertion's shifts mispredicted. In registers rather than in memory
+// (where each insertion's unaligned loads read the last one's stores) the kitchen's first pass
+// took 5% less.
 template <int Chunks>
 struct RegisterBest {
   __m128 d[Chunks];

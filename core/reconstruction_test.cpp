@@ -143,66 +143,85 @@ TEST(Reconstruction, LinearRampIsExactAwayFromBorders) {
 }
 
 TEST(Reconstruction, LinearRampIsExactAcrossTilesOfDifferentStrides) {
-  // A density falling from 6 to 0.01 samples per pixel across the image, smoothly (a jump puts
-  // a pixel's K nearest all on the dense side, where the fit extrapolates and is clamped):
-  // spacings from 0.4 to 10 px, so that tiles side by side evaluate the fit every 1, 2, 4 or 8
-  // pixels, in an image whose size is no multiple of the 16-px tile. Each interpolated pixel
-  // reads lattice nodes of the tiles right of and below it, which they evaluate at the finer
-  // of the two strides: a node left out reads as 0.
-  // Measured: worst relative error 1.6e-7 inside a 16-px margin.
-  const int w = 150, h = 118, margin = 16;
-  Image density(w, h, 1);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) density.at(x, y, 0) = 6.0f * std::exp(-float(x + y) * std::log(600.0f) / float(w + h));
-  std::vector<glm::vec2> pos;
-  for (const PlacedSample& s : place_image_samples(Image(), density, 11)) pos.push_back(s.film);
-  const RampFit fit = fit_ramp(pos, w, h, margin, 3.0f);
-  EXPECT_LT(fit.worst, 1e-5);
-  const std::vector<float>& values = fit.values;
-  const Image& out = fit.out;
-  // Everywhere, borders included: within the samples' range (which excludes 0).
-  const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
-  ASSERT_GT(*lo, 0.5f);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      ASSERT_GE(out.at(x, y, 0), *lo) << x << "," << y;
-      ASSERT_LE(out.at(x, y, 0), *hi) << x << "," << y;
-    }
+  // A density changing smoothly by 600 times across the image (a jump puts a pixel's K nearest
+  // all on the dense side, where the fit extrapolates and is clamped): spacings from 0.4 to 10
+  // px, so that tiles side by side evaluate the fit every 1, 2, 4 or 8 pixels, in an image whose
+  // size is no multiple of the 16-px tile. Falling to the bottom right, then rising: coarser
+  // tiles right of and below finer ones, then left of and above them. Each interpolated pixel
+  // reads lattice nodes of the tiles right of and below it, which they evaluate at the finer of
+  // the two strides (a node left out reads as 0), and is blended by its place in its lattice
+  // cell, the last cells closed by the image's edge.
+  // Measured: worst relative error 3.2e-7 (falling) and 2.2e-7 (rising) inside a 2-px margin.
+  const int w = 150, h = 118, margin = 2;
+  for (const bool rising : {false, true}) {
+    Image density(w, h, 1);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const float t = float(rising ? (w - 1 - x) + (h - 1 - y) : x + y) / float(w + h);
+        density.at(x, y, 0) = 6.0f * std::exp(-t * std::log(600.0f));
+      }
+    std::vector<glm::vec2> pos;
+    for (const PlacedSample& s : place_image_samples(Image(), density, 11)) pos.push_back(s.film);
+    const RampFit fit = fit_ramp(pos, w, h, margin, 3.0f);
+    EXPECT_LT(fit.worst, 1e-5) << (rising ? "rising" : "falling");
+    // Everywhere, borders included: within the samples' range (which excludes 0).
+    const auto [lo, hi] = std::minmax_element(fit.values.begin(), fit.values.end());
+    ASSERT_GT(*lo, 0.5f);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        ASSERT_GE(fit.out.at(x, y, 0), *lo) << x << "," << y;
+        ASSERT_LE(fit.out.at(x, y, 0), *hi) << x << "," << y;
+      }
+  }
 }
 
 TEST(Reconstruction, IntoLayersEqualsTheOneImageSplitByChannel) {
-  // Five channels into layers of 2, 1 and 2 at a density with sparse and dense tiles (the
-  // interpolated pixels blend every layer): each layer holds its channels of the one image, bit
-  // for bit. Layers of the wrong size, or whose channels do not add up, are refused.
+  // Values into layers of 2, 1 and 2 channels, and of 4, 3 and 3 (the fourier render's beauty,
+  // normal and albedo), at densities with sparse and dense tiles on either side (the
+  // interpolated pixels blend every layer; a sparse tile right of a dense one takes its left
+  // column at the dense one's stride): each layer holds its channels of the one image, bit for
+  // bit, every pixel written (the layers start at -1). Layers of the wrong size, or whose
+  // channels do not add up, are refused.
   const int w = 70, h = 45;
-  Image density(w, h, 1);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) density.at(x, y, 0) = x < 35 ? 0.05f : 3.0f;
-  std::vector<glm::vec2> pos;
-  for (const PlacedSample& s : place_image_samples(Image(), density, 4)) pos.push_back(s.film);
-  const SampleIndex index(pos, w, h);
-  std::vector<float> values;
-  Rng rng(5, 1);
-  for (size_t i = 0; i < pos.size() * 5; ++i) values.push_back(rng.next_float());
-  ReconstructionParams params;
-  params.radiance_channels = 3;
-  const Image all = reconstruct_image(index, values, 5, params);
-  Image a(w, h, 2, -1.0f), b(w, h, 1, -1.0f), c(w, h, 2, -1.0f);
-  Image* const layers[3] = {&a, &b, &c};
-  reconstruct_into(index, values, 5, params, layers);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      ASSERT_EQ(a.at(x, y, 0), all.at(x, y, 0)) << x << "," << y;
-      ASSERT_EQ(a.at(x, y, 1), all.at(x, y, 1)) << x << "," << y;
-      ASSERT_EQ(b.at(x, y, 0), all.at(x, y, 2)) << x << "," << y;
-      ASSERT_EQ(c.at(x, y, 0), all.at(x, y, 3)) << x << "," << y;
-      ASSERT_EQ(c.at(x, y, 1), all.at(x, y, 4)) << x << "," << y;
+  for (const bool sparse_left : {true, false}) {
+    Image density(w, h, 1);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) density.at(x, y, 0) = (x < 35) == sparse_left ? 0.05f : 3.0f;
+    std::vector<glm::vec2> pos;
+    for (const PlacedSample& s : place_image_samples(Image(), density, 4)) pos.push_back(s.film);
+    const SampleIndex index(pos, w, h);
+    for (const std::vector<int>& widths : {std::vector<int>{2, 1, 2}, std::vector<int>{4, 3, 3}}) {
+      int channels = 0;
+      for (int c : widths) channels += c;
+      std::vector<float> values;
+      Rng rng(5, uint64_t(channels));
+      for (size_t i = 0; i < pos.size() * size_t(channels); ++i) values.push_back(rng.next_float());
+      ReconstructionParams params;
+      params.radiance_channels = 3;
+      const Image all = reconstruct_image(index, values, channels, params);
+      std::vector<Image> layers;
+      for (int c : widths) layers.emplace_back(w, h, c, -1.0f);
+      std::vector<Image*> targets;
+      for (Image& layer : layers) targets.push_back(&layer);
+      reconstruct_into(index, values, channels, params, targets);
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+          int c0 = 0;
+          for (const Image& layer : layers) {
+            for (int c = 0; c < layer.channels; ++c)
+              ASSERT_EQ(layer.at(x, y, c), all.at(x, y, c0 + c))
+                  << x << "," << y << " channel " << c0 + c << (sparse_left ? " sparse left" : " sparse right");
+            c0 += layer.channels;
+          }
+        }
+      if (widths[0] != 2) continue;
+      Image small(w - 1, h, 2);
+      Image* const wrong_size[3] = {&small, targets[1], targets[2]};
+      EXPECT_THROW(reconstruct_into(index, values, channels, params, wrong_size), std::invalid_argument);
+      Image* const too_few[2] = {targets[0], targets[1]};
+      EXPECT_THROW(reconstruct_into(index, values, channels, params, too_few), std::invalid_argument);
     }
-  Image small(w - 1, h, 2);
-  Image* const wrong_size[3] = {&small, &b, &c};
-  EXPECT_THROW(reconstruct_into(index, values, 5, params, wrong_size), std::invalid_argument);
-  Image* const too_few[2] = {&a, &b};
-  EXPECT_THROW(reconstruct_into(index, values, 5, params, too_few), std::invalid_argument);
+  }
 }
 
 TEST(Reconstruction, FilterWeightsSumToOneAndReproduceLinear) {

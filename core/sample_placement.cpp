@@ -185,7 +185,7 @@ double expected_image_samples(const Image& density) {
 
 namespace {
 
-// Max of in[0..n) over the window [i - r, i + r] for each i, in O(n) without a branch (van
+// Max of in[0..n) over the window [i - r, i + r] for each i, in O(n + r) without a branch (van
 // Herk / Gil-Werman): over the row padded by r on both sides, a prefix and a suffix max per block
 // of 2r + 1, the window's max the larger of the two it spans. A monotonic queue's pops
 // mispredicted, and rows were most of the filter's time.
