@@ -357,6 +357,12 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
 
 namespace {
 
+// The local spacing of the samples a query found, as the filter measures it: sqrt(pi r_K^2 / K),
+// r_K the distance to the farthest; if_none where it found none.
+float query_spacing(const std::vector<float>& dist2, float if_none) {
+  return dist2.empty() ? if_none : std::sqrt(3.14159265f * dist2.back() / float(dist2.size()));
+}
+
 // The output images as one pixel of `channels` values: each image holds the next of them.
 class Outputs {
  public:
@@ -368,18 +374,15 @@ class Outputs {
     }
   }
   void store(size_t pixel, const float* value) const {
-    for (int i = 0; i < count_; ++i) {
-      const int n = channels_[i];
-      float* const o = base_[i] + pixel * size_t(n);
-      // The layers' usual widths unrolled (this runs for every pixel), and no memmove call.
-      switch (n) {
-        case 3: std::copy(value, value + 3, o); break;
-        case 4: std::copy(value, value + 4, o); break;
-        default:
-          for (int c = 0; c < n; ++c) o[c] = value[c];
-      }
-      value += n;
-    }
+    for (int i = 0; i < count_; ++i)
+      dispatch(i, [&](auto width) {
+        // Unrolled for the usual widths (this runs for every pixel), and no memmove call.
+        constexpr int kN = decltype(width)::value;
+        const int n = kN > 0 ? kN : channels_[i];
+        float* const o = base_[i] + pixel * size_t(n);
+        for (int c = 0; c < n; ++c) o[c] = value[c];
+        value += n;
+      });
   }
   int count() const { return count_; }
   int channels(int layer) const { return channels_[layer]; }
@@ -445,7 +448,7 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
       const int x0 = (t % tiles_x) * kTile, y0 = (t / tiles_x) * kTile;
       const glm::vec2 centre(0.5f * float(x0 + std::min(w, x0 + kTile)), 0.5f * float(y0 + std::min(h, y0 + kTile)));
       index.nearest(centre, k, ids, dist2);
-      const float spacing = dist2.empty() ? 0.0f : std::sqrt(3.14159265f * dist2.back() / float(ids.size()));
+      const float spacing = query_spacing(dist2, 0.0f);
       strides[size_t(t)] = uint8_t(spacing >= 8.0f ? 8 : spacing >= 4.0f ? 4 : spacing >= 2.0f ? 2 : 1);
     }
   });
@@ -491,8 +494,7 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
       // pixel's own samples a witness of it; sparser, a dark sample may sit in a pixel that a
       // bright feature half covers (magnified single texels then lost 9% of their mean,
       // `tests/stability_test.cpp`; with this condition 4.5%).
-      const float spacing = scratch.empty() ? 1e30f : std::sqrt(3.14159265f * scratch.back() / float(n));
-      if (params.radiance_channels == 3 && channels >= 3 && spacing < 1.0f) {
+      if (params.radiance_channels == 3 && channels >= 3 && query_spacing(scratch, 1e30f) < 1.0f) {
         luminance.resize(n);
         inside.resize(n);
         float brightest = -1.0f;
@@ -548,17 +550,17 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
     };
     for (int t = tiles.begin(); t != tiles.end(); ++t) {
       const TileNodes nodes = tile_nodes(t);
+      const auto fit = [&](int x, int y) {
+        evaluate(x, y, pixel.data());
+        out.store(size_t(y) * size_t(w) + size_t(x), pixel.data());
+      };
       if (nodes.stride == 1) {
         for (int y = nodes.y0; y < nodes.y1; ++y)
-          for (int x = nodes.x0; x < nodes.x1; ++x) {
-            evaluate(x, y, pixel.data());
-            out.store(size_t(y) * size_t(w) + size_t(x), pixel.data());
-          }
+          for (int x = nodes.x0; x < nodes.x1; ++x) fit(x, y);
         continue;
       }
       const auto node = [&](int x, int y) {
-        evaluate(x, y, pixel.data());
-        out.store(size_t(y) * size_t(w) + size_t(x), pixel.data());
+        fit(x, y);
         is_node[size_t(y) * size_t(w) + size_t(x)] = 1;
       };
       for (int y = nodes.y0; y < nodes.y1; y += nodes.stride)
