@@ -18,20 +18,37 @@ constexpr int kLevels = 9;             // cells of 1 to 256 pixels
 constexpr int kMaxNeighbours = 256;    // a pixel holding more samples than this fits its nearest 256
 constexpr int kMaxOutputImages = 4;     // reconstruct_into's layers
 
-// Mass of a Gaussian of standard deviation sigma centred at d over the interval [-0.5, 0.5]:
-// the pixel box convolved with the Gaussian, evaluated at offset d from the pixel centre.
-// erf to 1.5e-7 (Abramowitz and Stegun 7.1.26): the weights need no more, and std::erf is
-// most of the reconstruction's time.
-float fast_erf(float x) {
-  const float t = 1.0f / (1.0f + 0.3275911f * std::abs(x));
-  const float poly = t * (0.254829592f + t * (-0.284496736f + t * (1.421413741f + t * (-1.453152027f + t * 1.061405429f))));
-  const float y = 1.0f - poly * std::exp(-x * x);
-  return x < 0.0f ? -y : y;
+// e^x for x <= 0, four at a time: Cephes' expf (x = n ln 2 + r, a quintic for e^r), within 2
+// ulp; 0 below -87, where e^x leaves the normal floats.
+__m128 exp_nonpositive(__m128 x) {
+  const __m128 floor_x = _mm_set1_ps(-87.0f);
+  const __m128 underflow = _mm_cmplt_ps(x, floor_x);
+  x = _mm_max_ps(x, floor_x);
+  const __m128i n = _mm_cvtps_epi32(_mm_mul_ps(x, _mm_set1_ps(1.44269504f)));  // nearest
+  const __m128 nf = _mm_cvtepi32_ps(n);
+  // ln 2 in two parts, so that r is exact to a few ulp.
+  __m128 r = _mm_sub_ps(x, _mm_mul_ps(nf, _mm_set1_ps(0.693359375f)));
+  r = _mm_sub_ps(r, _mm_mul_ps(nf, _mm_set1_ps(-2.12194440e-4f)));
+  __m128 p = _mm_set1_ps(1.9875691500e-4f);
+  for (const float c : {1.3981999507e-3f, 8.3334519073e-3f, 4.1665795894e-2f, 1.6666665459e-1f, 5.0000001201e-1f})
+    p = _mm_add_ps(_mm_mul_ps(p, r), _mm_set1_ps(c));
+  const __m128 e = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_mul_ps(p, r), r), r), _mm_set1_ps(1.0f));
+  const __m128 scale = _mm_castsi128_ps(_mm_slli_epi32(_mm_add_epi32(n, _mm_set1_epi32(127)), 23));
+  return _mm_andnot_ps(underflow, _mm_mul_ps(e, scale));
 }
 
-float box_gaussian(float d, float sigma) {
-  const float s = 1.0f / (sigma * std::sqrt(2.0f));
-  return 0.5f * (fast_erf((d + 0.5f) * s) - fast_erf((d - 0.5f) * s));
+// erf to 1.5e-7 (Abramowitz and Stegun 7.1.26), four at a time: the weights need no more, and
+// std::erf was most of the reconstruction's time.
+__m128 erf4(__m128 x) {
+  const __m128 sign_bit = _mm_set1_ps(-0.0f), one = _mm_set1_ps(1.0f);
+  const __m128 ax = _mm_andnot_ps(sign_bit, x);
+  const __m128 t = _mm_div_ps(one, _mm_add_ps(one, _mm_mul_ps(_mm_set1_ps(0.3275911f), ax)));
+  __m128 poly = _mm_set1_ps(1.061405429f);
+  for (const float c : {-1.453152027f, 1.421413741f, -0.284496736f, 0.254829592f})
+    poly = _mm_add_ps(_mm_mul_ps(poly, t), _mm_set1_ps(c));
+  poly = _mm_mul_ps(poly, t);
+  const __m128 y = _mm_sub_ps(one, _mm_mul_ps(poly, exp_nonpositive(_mm_sub_ps(_mm_setzero_ps(), _mm_mul_ps(ax, ax)))));
+  return _mm_or_ps(y, _mm_and_ps(x, sign_bit));
 }
 
 }  // namespace
@@ -295,20 +312,40 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
   const float radius = std::sqrt(std::max(dist2.back(), 1e-12f));
   const float spacing = radius * std::sqrt(3.14159265f / float(n));
   const float sigma = std::max(1e-4f, std::max(params.width_in_spacings, 1e-3f) * spacing);
-  double sw = 0.0;
+  // The weights four neighbours at a time (the exp and erf were a third of the filter's time),
+  // summed one by one in double.
+  const int groups = (n + 3) / 4;
+  alignas(16) float lane_dx[kMaxNeighbours + 4], lane_dy[kMaxNeighbours + 4], lane_d2[kMaxNeighbours + 4],
+      lane_w[kMaxNeighbours + 4];
+  for (int i = 0; i < 4 * groups; ++i) {
+    const bool real = i < n;
+    lane_dx[i] = real ? offset[i].x : 0.0f;
+    lane_dy[i] = real ? offset[i].y : 0.0f;
+    lane_d2[i] = real ? dist2[size_t(i)] : 0.0f;
+    lane_w[i] = real ? weight[i] : 0.0f;
+  }
   if (sigma >= 0.5f) {
     // A Gaussian this wide convolved with the pixel box is, to within a percent, the Gaussian
     // of variance sigma^2 + 1/12 (the box's): one exp per sample instead of four erf.
-    const float inv = -0.5f / (sigma * sigma + 1.0f / 12.0f);
-    for (int i = 0; i < n; ++i) {
-      weight[i] *= std::exp(dist2[size_t(i)] * inv);
-      sw += weight[i];
+    const __m128 inv = _mm_set1_ps(-0.5f / (sigma * sigma + 1.0f / 12.0f));
+    for (int g = 0; g < groups; ++g) {
+      const __m128 w = _mm_mul_ps(_mm_load_ps(lane_w + 4 * g), exp_nonpositive(_mm_mul_ps(_mm_load_ps(lane_d2 + 4 * g), inv)));
+      _mm_store_ps(lane_w + 4 * g, w);
     }
   } else {
-    for (int i = 0; i < n; ++i) {
-      weight[i] *= box_gaussian(offset[i].x, sigma) * box_gaussian(offset[i].y, sigma);
-      sw += weight[i];
+    const __m128 s = _mm_set1_ps(1.0f / (sigma * std::sqrt(2.0f))), half = _mm_set1_ps(0.5f);
+    const auto box = [&](__m128 d) {
+      return _mm_mul_ps(half, _mm_sub_ps(erf4(_mm_mul_ps(_mm_add_ps(d, half), s)), erf4(_mm_mul_ps(_mm_sub_ps(d, half), s))));
+    };
+    for (int g = 0; g < groups; ++g) {
+      const __m128 b = _mm_mul_ps(box(_mm_load_ps(lane_dx + 4 * g)), box(_mm_load_ps(lane_dy + 4 * g)));
+      _mm_store_ps(lane_w + 4 * g, _mm_mul_ps(_mm_load_ps(lane_w + 4 * g), b));
     }
+  }
+  double sw = 0.0;
+  for (int i = 0; i < n; ++i) {
+    weight[i] = lane_w[i];
+    sw += weight[i];
   }
   if (!(sw > 1e-30)) {
     // Every sample far in the Gaussian's tail: the nearest one.
@@ -361,6 +398,76 @@ namespace {
 // r_K the distance to the farthest; if_none where it found none.
 float query_spacing(const std::vector<float>& dist2, float if_none) {
   return dist2.empty() ? if_none : std::sqrt(3.14159265f * dist2.back() / float(dist2.size()));
+}
+
+// value[c] = the weighted sum of the neighbours' channel c, clamped to their range (the linear
+// term may overshoot at an edge), 0 if not finite. Where `scale` is given, a neighbour's first
+// `limited` channels enter multiplied by its factor. Four channels to an SSE register: this
+// runs for every evaluated pixel, over 10 channels in the render. The same sums, term for term,
+// as one channel at a time.
+void accumulate_channels(const float* values, size_t value_count, int channels, const uint32_t* ids, const float* weights,
+                         size_t n, const float* scale, int limited, float* value) {
+  constexpr int kMaxChunks = 4;
+  const int chunks = (channels + 3) / 4;
+  if (chunks > kMaxChunks) {
+    for (int c = 0; c < channels; ++c) {
+      float sum = 0.0f, lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
+      for (size_t i = 0; i < n; ++i) {
+        const float v = values[size_t(ids[i]) * size_t(channels) + size_t(c)] * (c < limited ? scale[i] : 1.0f);
+        sum += weights[i] * v;
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
+      const float clamped = std::clamp(sum, lo, hi);
+      value[c] = std::isfinite(clamped) ? clamped : 0.0f;
+    }
+    return;
+  }
+  __m128 sum[kMaxChunks], lo[kMaxChunks], hi[kMaxChunks];
+  for (int q = 0; q < chunks; ++q) {
+    sum[q] = _mm_setzero_ps();
+    lo[q] = _mm_set1_ps(std::numeric_limits<float>::max());
+    hi[q] = _mm_set1_ps(std::numeric_limits<float>::lowest());
+  }
+  // Lanes of the chunk that the factor multiplies.
+  __m128 scaled_lanes[kMaxChunks];
+  for (int q = 0; q < chunks; ++q) {
+    alignas(16) int32_t mask[4];
+    for (int j = 0; j < 4; ++j) mask[j] = 4 * q + j < limited ? -1 : 0;
+    scaled_lanes[q] = _mm_castsi128_ps(_mm_load_si128(reinterpret_cast<const __m128i*>(mask)));
+  }
+  const size_t span = size_t(chunks) * 4;
+  for (size_t i = 0; i < n; ++i) {
+    const size_t first = size_t(ids[i]) * size_t(channels);
+    const float* v = values + first;
+    alignas(16) float tail[4 * kMaxChunks];
+    if (first + span > value_count) {
+      // The last sample's last chunk would read past the values: a copy, padded.
+      std::fill(tail, tail + span, 0.0f);
+      std::copy(v, v + channels, tail);
+      v = tail;
+    }
+    const __m128 w = _mm_set1_ps(weights[i]);
+    const __m128 factor = _mm_set1_ps(scale ? scale[i] : 1.0f), one = _mm_set1_ps(1.0f);
+    for (int q = 0; q < chunks; ++q) {
+      __m128 x = _mm_loadu_ps(v + 4 * q);
+      if (scale) x = _mm_mul_ps(x, _mm_or_ps(_mm_and_ps(scaled_lanes[q], factor), _mm_andnot_ps(scaled_lanes[q], one)));
+      sum[q] = _mm_add_ps(sum[q], _mm_mul_ps(w, x));
+      // Operands as std::min and std::max take them: a NaN value leaves the bound as it was.
+      lo[q] = _mm_min_ps(x, lo[q]);
+      hi[q] = _mm_max_ps(x, hi[q]);
+    }
+  }
+  alignas(16) float out[4 * kMaxChunks], out_lo[4 * kMaxChunks], out_hi[4 * kMaxChunks];
+  for (int q = 0; q < chunks; ++q) {
+    _mm_store_ps(out + 4 * q, sum[q]);
+    _mm_store_ps(out_lo + 4 * q, lo[q]);
+    _mm_store_ps(out_hi + 4 * q, hi[q]);
+  }
+  for (int c = 0; c < channels; ++c) {
+    const float clamped = std::clamp(out[c], out_lo[c], out_hi[c]);
+    value[c] = std::isfinite(clamped) ? clamped : 0.0f;
+  }
 }
 
 // The output images as one pixel of `channels` values: each image holds the next of them.
@@ -481,8 +588,6 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
     // at an edge), into `value`.
     // Per neighbour: the factor its radiance enters the fit with; empty where none is limited.
     std::vector<float> scale;
-    std::vector<float> sum(static_cast<size_t>(channels));
-    std::vector<float> lo(static_cast<size_t>(channels)), hi(static_cast<size_t>(channels));
     std::vector<float> luminance;
     std::vector<uint8_t> inside;  // per neighbour: its position lies in the pixel
     const auto evaluate = [&](int x, int y, float* value) {
@@ -518,35 +623,11 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
             }
         }
       }
-      // Every channel in one pass over the neighbours; float sums (at most 256 terms whose
-      // weights sum to one).
-      std::fill(sum.begin(), sum.end(), 0.0f);
-      std::fill(lo.begin(), lo.end(), std::numeric_limits<float>::max());
-      std::fill(hi.begin(), hi.end(), std::numeric_limits<float>::lowest());
+      // Every channel in one pass over the neighbours, four at a time; float sums (at most 256
+      // terms whose weights sum to one).
       const int limited = scale.empty() ? 0 : std::min(params.radiance_channels, channels);
-      float* const sum_c = sum.data();
-      float* const lo_c = lo.data();
-      float* const hi_c = hi.data();
-      for (size_t i = 0; i < n; ++i) {
-        const float* v = &values[size_t(ids[i]) * size_t(channels)];
-        const float wi = filter.weights[i];
-        int c = 0;
-        for (; c < limited; ++c) {
-          const float s = v[c] * scale[i];
-          sum_c[c] += wi * s;
-          lo_c[c] = std::min(lo_c[c], s);
-          hi_c[c] = std::max(hi_c[c], s);
-        }
-        for (; c < channels; ++c) {
-          sum_c[c] += wi * v[c];
-          lo_c[c] = std::min(lo_c[c], v[c]);
-          hi_c[c] = std::max(hi_c[c], v[c]);
-        }
-      }
-      for (int c = 0; c < channels; ++c) {
-        const float clamped = std::clamp(sum_c[c], lo_c[c], hi_c[c]);
-        value[c] = std::isfinite(clamped) ? clamped : 0.0f;
-      }
+      accumulate_channels(values.data(), values.size(), channels, ids, filter.weights.data(), n,
+                          limited > 0 ? scale.data() : nullptr, limited, value);
     };
     for (int t = tiles.begin(); t != tiles.end(); ++t) {
       const TileNodes nodes = tile_nodes(t);

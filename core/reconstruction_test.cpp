@@ -264,6 +264,76 @@ TEST(Reconstruction, FilterWeightsSumToOneAndReproduceLinear) {
   EXPECT_GT(linear_checked, 1000);
 }
 
+// The filter's weights, computed again in double with std::exp and std::erf from the same
+// neighbours: the reconstruction evaluates its Gaussians four at a time with its own exp and erf
+// polynomials, which must agree with the library's to the weights' float precision. Both the
+// wide Gaussian (one exp a neighbour) and the narrow one (the pixel box's four erf) are met.
+TEST(Reconstruction, FilterWeightsMatchTheGaussianFitInDouble) {
+  const int w = 64, h = 40;
+  Image density(w, h, 1);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) density.at(x, y, 0) = (1.0f / 16.0f) * std::pow(128.0f, float(x) / float(w - 1));
+  std::vector<glm::vec2> pos;
+  for (const PlacedSample& s : place_image_samples(Image(), density, 21)) pos.push_back(s.film);
+  std::vector<float> confidence;
+  for (size_t i = 0; i < pos.size(); ++i) confidence.push_back(float(1 + i % 5));
+  const SampleIndex index(pos, w, h, confidence);
+  const ReconstructionParams params;
+  PixelFilter filter;
+  std::vector<float> dist2;
+  double worst = 0.0;
+  int narrow = 0, wide = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      reconstruction_filter(index, x, y, params, filter, dist2);
+      const size_t n = filter.samples.size();
+      ASSERT_EQ(n, dist2.size());
+      if (n < 2) continue;
+      const double cx = x + 0.5, cy = y + 0.5;
+      const double spacing = std::sqrt(std::max(double(dist2.back()), 1e-12)) * std::sqrt(3.14159265 / double(n));
+      const double sigma = std::max(1e-4, double(params.width_in_spacings) * spacing);
+      const auto box = [&](double d) {
+        const double s = 1.0 / (sigma * std::sqrt(2.0));
+        return 0.5 * (std::erf((d + 0.5) * s) - std::erf((d - 0.5) * s));
+      };
+      std::vector<double> wt(n), dx(n), dy(n);
+      double sw = 0.0;
+      for (size_t i = 0; i < n; ++i) {
+        dx[i] = index.position(filter.samples[i]).x - cx;
+        dy[i] = index.position(filter.samples[i]).y - cy;
+        const double g = sigma >= 0.5 ? std::exp(-0.5 * (dx[i] * dx[i] + dy[i] * dy[i]) / (sigma * sigma + 1.0 / 12.0))
+                                      : box(dx[i]) * box(dy[i]);
+        wt[i] = index.confidence(filter.samples[i]) * g;
+        sw += wt[i];
+      }
+      ASSERT_GT(sw, 1e-30) << x << "," << y;
+      (sigma >= 0.5 ? wide : narrow) += 1;
+      double m[3][3] = {};
+      for (size_t i = 0; i < n; ++i) {
+        const double f[3] = {1.0, dx[i], dy[i]};
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b) m[a][b] += wt[i] / sw * f[a] * f[b];
+      }
+      const double cxx = m[1][1] - m[0][1] * m[0][1], cyy = m[2][2] - m[0][2] * m[0][2], cxy = m[1][2] - m[0][1] * m[0][2];
+      const double trace = cxx + cyy;
+      std::vector<double> want(n);
+      if (cxx * cyy - cxy * cxy > 1e-3 * 0.25 * trace * trace && trace > 0.0) {
+        const double c0 = m[1][1] * m[2][2] - m[1][2] * m[2][1], c1 = -(m[1][0] * m[2][2] - m[1][2] * m[2][0]),
+                     c2 = m[1][0] * m[2][1] - m[1][1] * m[2][0];
+        const double det = m[0][0] * c0 + m[0][1] * c1 + m[0][2] * c2;
+        double total = 0.0;
+        for (size_t i = 0; i < n; ++i) total += want[i] = wt[i] / sw * (c0 + c1 * dx[i] + c2 * dy[i]) / det;
+        for (double& v : want) v /= total;
+      } else {
+        for (size_t i = 0; i < n; ++i) want[i] = wt[i] / sw;
+      }
+      for (size_t i = 0; i < n; ++i) worst = std::max(worst, std::abs(double(filter.weights[i]) - want[i]));
+    }
+  EXPECT_GT(narrow, 100);
+  EXPECT_GT(wide, 100);
+  EXPECT_LT(worst, 2e-6) << "the largest difference of a weight";
+}
+
 TEST(Reconstruction, ImageIsClampedWeightedSumPerChannel) {
   // Random values: the result must be the filter's weighted sum clamped to the neighbours' range,
   // channel by channel.

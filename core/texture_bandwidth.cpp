@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <cstddef>
 #include <string>
 #include <utility>
@@ -330,8 +331,11 @@ float local_texture_variance(const TextureBandwidth& bw, glm::vec2 uv, float win
   if (bw.width <= 0 || bw.height <= 0 || levels < 2 || !(window_texels > 0.0f)) return 0.0f;
   if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) return 0.0f;
   const float window = std::min(std::max(window_texels, 2.0f), float(std::max(bw.width, bw.height)));
-  // 2 to 4 texels of level l across the window (ilogb: the exponent, floor(log2) for a normal float).
-  const int l = std::clamp(std::ilogb(window) - 1, 1, levels - 1);
+  // 2 to 4 texels of level l across the window: l = floor(log2(window)) - 1, read off the
+  // exponent of the float (normal: window >= 2) rather than by a library call per lookup.
+  uint32_t window_bits;
+  std::memcpy(&window_bits, &window, 4);
+  const int l = std::clamp(int((window_bits >> 23) & 0xffu) - 127 - 1, 1, levels - 1);
   const int nx = bw.level_width[size_t(l)], ny = bw.level_height[size_t(l)];
   const float* means = bw.level_mean[size_t(l)].data();
   const float* variances = bw.level_variance[size_t(l)].data();
