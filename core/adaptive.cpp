@@ -414,16 +414,29 @@ glm::vec2 FourierRender::measured_at(glm::vec2 film) const {
   return glm::vec2(measured_variance_.at(cx, cy, 0), measured_variance_.at(cx, cy, 1));
 }
 
+void FourierRender::ensure_image() const {
+  if (image_pass_ == int(passes_.size()) && !image_taken_) return;
+  const auto t0 = Clock::now();
+  image_ = reconstruct();
+  image_pass_ = int(passes_.size());
+  image_taken_ = false;
+  const double seconds = seconds_since(t0);
+  stats_.add_stage("reconstruction", seconds);
+  stats_.total_seconds += seconds;
+}
+
 RenderResult FourierRender::result() const {
-  if (image_pass_ != int(passes_.size())) {
-    const auto t0 = Clock::now();
-    image_ = reconstruct();
-    image_pass_ = int(passes_.size());
-    const double seconds = seconds_since(t0);
-    stats_.add_stage("reconstruction", seconds);
-    stats_.total_seconds += seconds;
-  }
+  ensure_image();
   RenderResult out = image_;
+  out.stats = stats_;
+  return out;
+}
+
+RenderResult FourierRender::take_result() {
+  ensure_image();
+  RenderResult out = std::move(image_);
+  image_ = RenderResult();
+  image_taken_ = true;
   out.stats = stats_;
   return out;
 }

@@ -67,6 +67,9 @@ class FourierRender {
   // The reconstructed image and aovs; stats with stages analysis, placement, trace, reconstruction.
   // Reconstructs on the first call after a pass (its time is added to the render's).
   RenderResult result() const;
+  // The same, moved out rather than copied (13 MB at 640x480: the viewer's worker hands every
+  // pass's image to the UI thread). A later result() or take_result() reconstructs again.
+  RenderResult take_result();
   const AnalysisMaps& maps() const { return maps_; }
   const std::vector<FourierPass>& passes() const { return passes_; }
   const RenderStats& stats() const { return stats_; }
@@ -113,6 +116,8 @@ class FourierRender {
   // counts in the render's.
   mutable RenderResult image_;
   mutable int image_pass_ = -1;
+  mutable bool image_taken_ = false;  // take_result() moved image_ out
+  void ensure_image() const;          // reconstructs image_ unless it holds the last pass's
   // The next pass's plan, kept between plan_next_pass() and run_pass().
   struct PlanCache {
     int pass = -1;

@@ -164,6 +164,35 @@ TEST(FourierRender, PassesReuseEverySampleAndFollowTheSchedule) {
   EXPECT_EQ(lens_total, render.stats().rays.camera);
 }
 
+// The viewer's worker takes each pass's image (moved, not copied): the same image as result()
+// gives, and a result() after it reconstructs the same image again.
+TEST(FourierRender, TakenResultIsTheResultAndIsMadeAgainWhenAskedFor) {
+  const auto s = load("cubes", 64, 48);
+  FourierParams fp = fourier_params(0.2f);
+  fp.first_pass_error = 0.4f;
+  FourierRender kept(*s->context, s->camera, fp), taken(*s->context, s->camera, fp);
+  for (int pass = 0; pass < 2; ++pass) {
+    ASSERT_TRUE(kept.run_pass());
+    ASSERT_TRUE(taken.run_pass());
+    const RenderResult want = kept.result();
+    const RenderResult got = taken.take_result();
+    ASSERT_EQ(got.beauty.width, 64);
+    EXPECT_EQ(got.beauty.pixels, want.beauty.pixels) << "pass " << pass;
+    EXPECT_EQ(got.normal.pixels, want.normal.pixels) << "pass " << pass;
+    EXPECT_EQ(got.albedo.pixels, want.albedo.pixels) << "pass " << pass;
+    EXPECT_EQ(got.depth.pixels, want.depth.pixels) << "pass " << pass;
+    EXPECT_GT(got.stats.stage_seconds("reconstruction"), 0.0);
+  }
+  // Taken, then asked for again: reconstructed anew, the same image, its time counted again.
+  const double before = taken.stats().stage_seconds("reconstruction");
+  const RenderResult again = taken.result();
+  EXPECT_EQ(again.beauty.pixels, kept.result().beauty.pixels);
+  EXPECT_GT(again.stats.stage_seconds("reconstruction"), before);
+  // Asked for twice without a pass between: kept, not made again.
+  const double once = again.stats.stage_seconds("reconstruction");
+  EXPECT_EQ(taken.result().stats.stage_seconds("reconstruction"), once);
+}
+
 TEST(FourierRender, StopsAfterTheLastPassThatFitsTheRayBudget) {
   const auto s = load("cubes", 64, 48);
   FourierParams fp = fourier_params(0.05f);

@@ -161,7 +161,7 @@ void RenderSession::render_fourier_generation(const RenderRequest& request, uint
     ++passes;
     Snapshot s;
     s.generation = generation;
-    s.result = render.result();
+    s.result = render.take_result();
     s.metadata = request.metadata;
     s.metadata.target_error = render.passes().back().target_error;
     s.method = Method::fourier;
