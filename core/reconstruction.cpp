@@ -18,8 +18,9 @@ constexpr int kLevels = 9;             // cells of 1 to 256 pixels
 constexpr int kMaxNeighbours = 256;    // a pixel holding more samples than this fits its nearest 256
 constexpr int kMaxOutputImages = 4;     // reconstruct_into's layers
 
-// e^x for x <= 0, four at a time: Cephes' expf (x = n ln 2 + r, a quintic for e^r), within 2
-// ulp; 0 below -87, where e^x leaves the normal floats.
+// e^x for x <= 0, four at a time: Cephes' expf (x = n ln 2 + r, a quintic for e^r), within 1
+// ulp (a review swept every float in [-87, 0]); 0 below -87, about where e^x leaves the normal
+// floats (-87.34), far below any weight that counts.
 __m128 exp_nonpositive(__m128 x) {
   const __m128 floor_x = _mm_set1_ps(-87.0f);
   const __m128 underflow = _mm_cmplt_ps(x, floor_x);
@@ -37,8 +38,9 @@ __m128 exp_nonpositive(__m128 x) {
   return _mm_andnot_ps(underflow, _mm_mul_ps(e, scale));
 }
 
-// erf to 1.5e-7 (Abramowitz and Stegun 7.1.26), four at a time: the weights need no more, and
-// std::erf was most of the reconstruction's time.
+// erf by Abramowitz and Stegun 7.1.26 (1.5e-7 in exact arithmetic, 6.6e-7 evaluated in float,
+// as the scalar version it replaced), four at a time: the weights need no more, and std::erf
+// was most of the reconstruction's time.
 __m128 erf4(__m128 x) {
   const __m128 sign_bit = _mm_set1_ps(-0.0f), one = _mm_set1_ps(1.0f);
   const __m128 ax = _mm_andnot_ps(sign_bit, x);
@@ -370,9 +372,15 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
   const double cxx = m[1][1] - m[0][1] * m[0][1], cyy = m[2][2] - m[0][2] * m[0][2], cxy = m[1][2] - m[0][1] * m[0][2];
   const double det_cov = cxx * cyy - cxy * cxy;
   const double trace = cxx + cyy;
-  const bool linear = det_cov > 1e-3 * 0.25 * trace * trace && trace > 0.0;
+  // Also spread by more than rounding: where one neighbour holds nearly all the weight (a
+  // Gaussian far narrower than the spacing) the covariance is noise of order 1e-16 r_K^2, which
+  // the scale-free test alone let through to a determinant of about 0 (every weight NaN).
+  const bool linear = det_cov > 1e-3 * 0.25 * trace * trace && trace > 1e-8 * double(dist2.back());
+  const auto weighted_mean = [&] {
+    for (int i = 0; i < n; ++i) weight[i] = float(double(lane_w[i]) * inv_sw);
+  };
   if (!linear) {
-    for (int i = 0; i < n; ++i) weight[i] = float(double(weight[i]) * inv_sw);
+    weighted_mean();
     return;
   }
   // First row of M^-1 (cofactors): the fit's value at the centre is sum_i w_i (g . f_i) v_i.
@@ -387,7 +395,12 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
     weight[i] = float(w);
     total += w;
   }
-  // The weights sum to one analytically; renormalise away the rounding.
+  // The weights sum to one analytically; renormalise away the rounding. A fit that still came
+  // out singular (not finite) falls back to the weighted mean.
+  if (!std::isfinite(total)) {
+    weighted_mean();
+    return;
+  }
   if (std::abs(total) > 1e-6)
     for (int i = 0; i < n; ++i) weight[i] = float(double(weight[i]) / total);
 }

@@ -443,6 +443,46 @@ TEST(Reconstruction, DegenerateSamplesFallBackWithoutNaN) {
   }
 }
 
+// A Gaussian far narrower than the spacing leaves one neighbour with nearly all the weight: its
+// normalised weight rounds to 1 - 2^-53, the positions' covariance is rounding noise that passed
+// the scale-free test for a well-posed fit, and the fit's determinant was about 0: every weight
+// NaN (found by a review in session 10, at width 0.05). The filter must stay finite and sum to
+// one at any width and K.
+TEST(Reconstruction, NarrowGaussiansKeepTheWeightsFinite) {
+  const int w = 64, h = 40;
+  Image density(w, h, 1);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) density.at(x, y, 0) = (1.0f / 16.0f) * std::pow(512.0f, float(x) / float(w - 1));
+  int checked = 0;
+  for (uint64_t seed : {7, 8, 9}) {
+    std::vector<glm::vec2> pos;
+    for (const PlacedSample& s : place_image_samples(Image(), density, seed)) pos.push_back(s.film);
+    std::vector<float> confidence;
+    for (size_t i = 0; i < pos.size(); ++i) confidence.push_back(float(1 + i % 5));
+    const SampleIndex index(pos, w, h, confidence);
+    for (float width : {0.02f, 0.05f, 0.1f, 0.2f})
+      for (int k : {4, 12, 64}) {
+        ReconstructionParams params;
+        params.width_in_spacings = width;
+        params.neighbours = k;
+        PixelFilter filter;
+        std::vector<float> dist2;
+        for (int y = 0; y < h; ++y)
+          for (int x = 0; x < w; ++x) {
+            reconstruction_filter(index, x, y, params, filter, dist2);
+            double sum = 0.0;
+            for (float v : filter.weights) {
+              ASSERT_TRUE(std::isfinite(v)) << "seed " << seed << " width " << width << " K " << k << " at " << x << "," << y;
+              sum += v;
+            }
+            ASSERT_NEAR(sum, 1.0, 1e-4) << "seed " << seed << " width " << width << " K " << k << " at " << x << "," << y;
+            ++checked;
+          }
+      }
+  }
+  EXPECT_EQ(checked, 3 * 4 * 3 * w * h);
+}
+
 // Box average over pixel (x, y) of the indicator px + 0.5 py < c, by 256^2 supersampling.
 double box_average_diagonal(int x, int y, float c) {
   int inside = 0;
