@@ -336,37 +336,40 @@ TEST(Reconstruction, FilterWeightsMatchTheGaussianFitInDouble) {
 
 TEST(Reconstruction, ImageIsClampedWeightedSumPerChannel) {
   // Random values: the result must be the filter's weighted sum clamped to the neighbours' range,
-  // channel by channel.
-  const int w = 40, h = 30, channels = 3;
+  // channel by channel. The channels are summed four to a register, so widths that fill whole
+  // registers, part of the last one, and more than the registers held (17: one channel at a time).
+  const int w = 40, h = 30;
   const std::vector<glm::vec2> pos = blue_noise(w, h, 0.7f, 4);
   const SampleIndex index(pos, w, h);
-  std::vector<float> values;
-  Rng rng(11, 12);
-  for (size_t i = 0; i < pos.size() * channels; ++i) values.push_back(rng.next_float() * 10.0f - 2.0f);
-  const Image out = reconstruct_image(index, values, channels, {});
-  ASSERT_EQ(out.channels, channels);
-  PixelFilter filter;
-  std::vector<float> scratch;
   int clamped = 0;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      reconstruction_filter(index, x, y, {}, filter, scratch);
-      for (int c = 0; c < channels; ++c) {
-        double v = 0.0;
-        float lo = INFINITY, hi = -INFINITY;
-        for (size_t i = 0; i < filter.samples.size(); ++i) {
-          const float s = values[size_t(filter.samples[i]) * channels + c];
-          v += double(filter.weights[i]) * s;
-          lo = std::min(lo, s);
-          hi = std::max(hi, s);
+  for (int channels : {1, 3, 4, 5, 10, 16, 17}) {
+    std::vector<float> values;
+    Rng rng(11, uint64_t(12 + channels));
+    for (size_t i = 0; i < pos.size() * channels; ++i) values.push_back(rng.next_float() * 10.0f - 2.0f);
+    const Image out = reconstruct_image(index, values, channels, {});
+    ASSERT_EQ(out.channels, channels);
+    PixelFilter filter;
+    std::vector<float> scratch;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        reconstruction_filter(index, x, y, {}, filter, scratch);
+        for (int c = 0; c < channels; ++c) {
+          double v = 0.0;
+          float lo = INFINITY, hi = -INFINITY;
+          for (size_t i = 0; i < filter.samples.size(); ++i) {
+            const float s = values[size_t(filter.samples[i]) * channels + c];
+            v += double(filter.weights[i]) * s;
+            lo = std::min(lo, s);
+            hi = std::max(hi, s);
+          }
+          const double want = std::clamp(v, double(lo), double(hi));
+          clamped += (v < lo || v > hi);
+          ASSERT_NEAR(out.at(x, y, c), want, 1e-5 * 10) << x << "," << y << " c " << c << " of " << channels;
+          ASSERT_GE(out.at(x, y, c), lo);
+          ASSERT_LE(out.at(x, y, c), hi);
         }
-        const double want = std::clamp(v, double(lo), double(hi));
-        clamped += (v < lo || v > hi);
-        ASSERT_NEAR(out.at(x, y, c), want, 1e-5 * 10) << x << "," << y << " c " << c;
-        ASSERT_GE(out.at(x, y, c), lo);
-        ASSERT_LE(out.at(x, y, c), hi);
       }
-    }
+  }
   EXPECT_GT(clamped, 0) << "random values should overshoot somewhere, exercising the clamp";
 }
 
