@@ -20,6 +20,17 @@ std::vector<glm::vec2> blue_noise(int w, int h, float density, uint64_t seed) {
   return pos;
 }
 
+// Blue-noise samples of a density rising exponentially across the image, from `lowest` samples
+// per pixel at the left edge to `lowest` x `ratio` at the right.
+std::vector<glm::vec2> density_ramp_samples(int w, int h, float lowest, float ratio, uint64_t seed) {
+  Image density(w, h, 1);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) density.at(x, y, 0) = lowest * std::pow(ratio, float(x) / float(w - 1));
+  std::vector<glm::vec2> pos;
+  for (const PlacedSample& s : place_image_samples(Image(), density, seed)) pos.push_back(s.film);
+  return pos;
+}
+
 // The brute-force k smallest squared distances from q.
 std::vector<float> brute_nearest(const std::vector<glm::vec2>& pts, glm::vec2 q, int k) {
   std::vector<float> d2;
@@ -227,11 +238,7 @@ TEST(Reconstruction, IntoLayersEqualsTheOneImageSplitByChannel) {
 TEST(Reconstruction, FilterWeightsSumToOneAndReproduceLinear) {
   // Uneven: a density ramp of 1/64 to 16 per pixel across the image plus a dense blob.
   const int w = 80, h = 48;
-  Image density(w, h, 1);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) density.at(x, y, 0) = (1.0f / 64.0f) * std::pow(1024.0f, float(x) / float(w - 1));
-  std::vector<glm::vec2> pos;
-  for (const PlacedSample& s : place_image_samples(Image(), density, 9)) pos.push_back(s.film);
+  std::vector<glm::vec2> pos = density_ramp_samples(w, h, 1.0f / 64.0f, 1024.0f, 9);
   Rng rng(7, 8);
   for (int i = 0; i < 400; ++i) pos.push_back({10.0f + 2.0f * rng.next_float(), 20.0f + 2.0f * rng.next_float()});
   const SampleIndex index(pos, w, h);
@@ -270,11 +277,7 @@ TEST(Reconstruction, FilterWeightsSumToOneAndReproduceLinear) {
 // wide Gaussian (one exp a neighbour) and the narrow one (the pixel box's four erf) are met.
 TEST(Reconstruction, FilterWeightsMatchTheGaussianFitInDouble) {
   const int w = 64, h = 40;
-  Image density(w, h, 1);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) density.at(x, y, 0) = (1.0f / 16.0f) * std::pow(128.0f, float(x) / float(w - 1));
-  std::vector<glm::vec2> pos;
-  for (const PlacedSample& s : place_image_samples(Image(), density, 21)) pos.push_back(s.film);
+  const std::vector<glm::vec2> pos = density_ramp_samples(w, h, 1.0f / 16.0f, 128.0f, 21);
   std::vector<float> confidence;
   for (size_t i = 0; i < pos.size(); ++i) confidence.push_back(float(1 + i % 5));
   const SampleIndex index(pos, w, h, confidence);
@@ -453,13 +456,9 @@ TEST(Reconstruction, DegenerateSamplesFallBackWithoutNaN) {
 // one at any width and K.
 TEST(Reconstruction, NarrowGaussiansKeepTheWeightsFinite) {
   const int w = 64, h = 40;
-  Image density(w, h, 1);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) density.at(x, y, 0) = (1.0f / 16.0f) * std::pow(512.0f, float(x) / float(w - 1));
   int checked = 0;
   for (uint64_t seed : {7, 8, 9}) {
-    std::vector<glm::vec2> pos;
-    for (const PlacedSample& s : place_image_samples(Image(), density, seed)) pos.push_back(s.film);
+    const std::vector<glm::vec2> pos = density_ramp_samples(w, h, 1.0f / 16.0f, 512.0f, seed);
     std::vector<float> confidence;
     for (size_t i = 0; i < pos.size(); ++i) confidence.push_back(float(1 + i % 5));
     const SampleIndex index(pos, w, h, confidence);
