@@ -301,31 +301,27 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
     if (n == 1) filter.weights[0] = 1.0f;
     return;
   }
-  // Each neighbour's offset from the pixel centre and confidence, read once: the loops below
-  // then run over contiguous arrays.
+  // Each neighbour's offset from the pixel centre, its squared distance and its confidence, read
+  // once into lanes of four (padded with zeros): the weights are evaluated four neighbours at a
+  // time (the exp and erf were a third of the filter's time) and summed one by one in double.
   filter.offsets.resize(size_t(n));
   float* weight = filter.weights.data();
   glm::vec2* offset = filter.offsets.data();
+  const int groups = (n + 3) / 4;
+  alignas(16) float lane_dx[kMaxNeighbours + 4], lane_dy[kMaxNeighbours + 4], lane_d2[kMaxNeighbours + 4],
+      lane_w[kMaxNeighbours + 4];
   for (int i = 0; i < n; ++i) {
     offset[i] = index.position(filter.samples[size_t(i)]) - centre;
-    weight[i] = index.confidence(filter.samples[size_t(i)]);
+    lane_dx[i] = offset[i].x;
+    lane_dy[i] = offset[i].y;
+    lane_d2[i] = dist2[size_t(i)];
+    lane_w[i] = index.confidence(filter.samples[size_t(i)]);
   }
+  for (int i = n; i < 4 * groups; ++i) lane_dx[i] = lane_dy[i] = lane_d2[i] = lane_w[i] = 0.0f;
   // Mean spacing of n samples within radius r: sqrt(pi r^2 / n).
   const float radius = std::sqrt(std::max(dist2.back(), 1e-12f));
   const float spacing = radius * std::sqrt(3.14159265f / float(n));
   const float sigma = std::max(1e-4f, std::max(params.width_in_spacings, 1e-3f) * spacing);
-  // The weights four neighbours at a time (the exp and erf were a third of the filter's time),
-  // summed one by one in double.
-  const int groups = (n + 3) / 4;
-  alignas(16) float lane_dx[kMaxNeighbours + 4], lane_dy[kMaxNeighbours + 4], lane_d2[kMaxNeighbours + 4],
-      lane_w[kMaxNeighbours + 4];
-  for (int i = 0; i < 4 * groups; ++i) {
-    const bool real = i < n;
-    lane_dx[i] = real ? offset[i].x : 0.0f;
-    lane_dy[i] = real ? offset[i].y : 0.0f;
-    lane_d2[i] = real ? dist2[size_t(i)] : 0.0f;
-    lane_w[i] = real ? weight[i] : 0.0f;
-  }
   if (sigma >= 0.5f) {
     // A Gaussian this wide convolved with the pixel box is, to within a percent, the Gaussian
     // of variance sigma^2 + 1/12 (the box's): one exp per sample instead of four erf.
