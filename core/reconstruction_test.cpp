@@ -14,10 +14,15 @@
 namespace fdof {
 namespace {
 
-std::vector<glm::vec2> blue_noise(int w, int h, float density, uint64_t seed) {
+// The positions of blue-noise samples placed by `density` (samples per pixel).
+std::vector<glm::vec2> samples_of(const Image& density, uint64_t seed) {
   std::vector<glm::vec2> pos;
-  for (const PlacedSample& s : place_image_samples(Image(), Image(w, h, 1, density), seed)) pos.push_back(s.film);
+  for (const PlacedSample& s : place_image_samples(Image(), density, seed)) pos.push_back(s.film);
   return pos;
+}
+
+std::vector<glm::vec2> blue_noise(int w, int h, float density, uint64_t seed) {
+  return samples_of(Image(w, h, 1, density), seed);
 }
 
 // Blue-noise samples of a density rising exponentially across the image, from `lowest` samples
@@ -26,9 +31,7 @@ std::vector<glm::vec2> density_ramp_samples(int w, int h, float lowest, float ra
   Image density(w, h, 1);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) density.at(x, y, 0) = lowest * std::pow(ratio, float(x) / float(w - 1));
-  std::vector<glm::vec2> pos;
-  for (const PlacedSample& s : place_image_samples(Image(), density, seed)) pos.push_back(s.film);
-  return pos;
+  return samples_of(density, seed);
 }
 
 // The brute-force k smallest squared distances from q.
@@ -171,8 +174,7 @@ TEST(Reconstruction, LinearRampIsExactAcrossTilesOfDifferentStrides) {
         const float t = float(rising ? (w - 1 - x) + (h - 1 - y) : x + y) / float(w + h);
         density.at(x, y, 0) = 6.0f * std::exp(-t * std::log(600.0f));
       }
-    std::vector<glm::vec2> pos;
-    for (const PlacedSample& s : place_image_samples(Image(), density, 11)) pos.push_back(s.film);
+    const std::vector<glm::vec2> pos = samples_of(density, 11);
     const RampFit fit = fit_ramp(pos, w, h, margin, 3.0f);
     EXPECT_LT(fit.worst, 1e-5) << (rising ? "rising" : "falling");
     // Everywhere, borders included: within the samples' range (which excludes 0).
@@ -198,8 +200,7 @@ TEST(Reconstruction, IntoLayersEqualsTheOneImageSplitByChannel) {
     Image density(w, h, 1);
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) density.at(x, y, 0) = (x < 35) == sparse_left ? 0.05f : 3.0f;
-    std::vector<glm::vec2> pos;
-    for (const PlacedSample& s : place_image_samples(Image(), density, 4)) pos.push_back(s.film);
+    const std::vector<glm::vec2> pos = samples_of(density, 4);
     const SampleIndex index(pos, w, h);
     for (const std::vector<int>& widths : {std::vector<int>{2, 1, 2}, std::vector<int>{4, 3, 3}}) {
       int channels = 0;
