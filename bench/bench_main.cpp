@@ -141,6 +141,7 @@ void bench_fourier(const std::string& root, const std::string& shared);
 }
 
 int main(int argc, char** argv) {
+  fdof::use_transparent_huge_pages(argv);
   fdof::keep_freed_memory_for_reuse();
   const std::string root = FDOF_SOURCE_DIR;
   // `fdof_bench fourier` runs the method comparison alone.

@@ -12,4 +12,17 @@ namespace fdof {
 // See docs/adaptive.md ("First image"). Call once, at the start of main.
 void keep_freed_memory_for_reuse();
 
+// Has the heap grow in transparent huge pages (2 MiB): one page fault where there were 512.
+// glibc does this only when told by its `glibc.malloc.hugetlb` tunable, which it reads from the
+// environment at start-up alone; so this sets it and starts the program again in place (execv of
+// /proc/self/exe with the same arguments), once. It returns, and the program goes on as it was,
+// where there is nothing to gain or it cannot be done: the kernel's huge pages off ("never"),
+// the tunable already set (by the user, or by the start before), or the exec refused. Call first
+// thing in main, before any thread starts. See docs/adaptive.md ("First image").
+void use_transparent_huge_pages(char** argv);
+
+// Bytes of this process's memory in transparent huge pages now (AnonHugePages in
+// /proc/self/smaps_rollup); 0 where the kernel does not say.
+long long huge_page_bytes();
+
 }  // namespace fdof

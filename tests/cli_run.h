@@ -13,8 +13,9 @@ struct CliRun {
   std::string output;  // stdout and stderr together
 };
 
-inline CliRun run_fdof(const std::string& args) {
-  const std::string cmd = std::string(FDOF_CLI_PATH) + " " + args + " 2>&1";
+// `env`: assignments put before the command ("NAME=value ..."), none by default.
+inline CliRun run_fdof(const std::string& args, const std::string& env = "") {
+  const std::string cmd = (env.empty() ? "" : "env " + env + " ") + std::string(FDOF_CLI_PATH) + " " + args + " 2>&1";
   CliRun r;
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return r;

@@ -284,6 +284,31 @@ TEST_F(CommandLine, FourierRenderWritesTheMapsTheSamplesAndTheStageTimes) {
   EXPECT_LE(std::get<double>(fdof::read_exr(out("b.exr")).attributes.at("primaryRays")), 3000.0);
 }
 
+// The heap in transparent huge pages (core/memory.h): the start-up sets glibc's tunable and starts
+// again; a tunable the user set is left as it is.
+TEST_F(CommandLine, RendersInHugePagesUnlessTheUserSaysOtherwise) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "the sanitizers' allocators do not use glibc's heap";
+#endif
+  std::ifstream modes_file("/sys/kernel/mm/transparent_hugepage/enabled");
+  std::string modes;
+  if (!std::getline(modes_file, modes) || modes.find("[never]") != std::string::npos)
+    GTEST_SKIP() << "the kernel gives no transparent huge pages";
+  const auto huge_bytes = [&](const std::string& env, const std::string& name) {
+    const CliRun r = run_fdof("render " + scene + " --width 320 --height 240 --method fourier --target-error 0.2 --quiet --stats " +
+                              out(name) + " -o " + out(name + ".exr"), env);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    std::ifstream stats(out(name));
+    std::stringstream ss;
+    ss << stats.rdbuf();
+    const size_t at = ss.str().find("\"huge_page_bytes\": ");
+    EXPECT_NE(at, std::string::npos) << ss.str();
+    return at == std::string::npos ? -1.0 : std::stod(ss.str().substr(at + 19));
+  };
+  EXPECT_GE(huge_bytes("", "default.json"), double(2 << 20));
+  EXPECT_EQ(huge_bytes("GLIBC_TUNABLES=glibc.malloc.hugetlb=0", "user.json"), 0.0);
+}
+
 TEST_F(CommandLine, BaselineMethodsRenderAndReportEveryPass) {
   ASSERT_EQ(run_fdof("render " + scene + " --width 32 --height 24 --spp 64 --focus 2 --fstop 1 --quiet -o " + out("ref.exr")).exit_code, 0);
   struct Case {

@@ -5,6 +5,7 @@
 #include "core/memory.h"
 
 int main(int argc, char** argv) {
+  fdof::use_transparent_huge_pages(argv);
   fdof::keep_freed_memory_for_reuse();
   const std::vector<std::string> args(argv, argv + argc);
   return fdof::cli::run_command_line(args);

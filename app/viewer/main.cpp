@@ -248,6 +248,7 @@ int run(int argc, char** argv) {
 }  // namespace fdof::view
 
 int main(int argc, char** argv) {
+  fdof::use_transparent_huge_pages(argv);
   fdof::keep_freed_memory_for_reuse();
   return fdof::view::run(argc, argv);
 }
