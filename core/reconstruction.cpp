@@ -213,14 +213,67 @@ int SampleIndex::scan(const Level& level, int li, glm::vec2 q, int k, Best& best
   const glm::vec2* sorted = level.sorted.data();
   int found = 0;
   float worst = std::numeric_limits<float>::infinity();  // the k-th distance once k are found
-  for (int r = 0; r <= max_ring; ++r) {
+  const auto consider = [&](float d2, uint32_t o) {
+    if (d2 < worst) {
+      best.insert(d2, o);
+      found = std::min(found + 1, k);
+      worst = best.worst();
+    }
+  };
+  // Rings 0 and 1 together: the 3x3 block of cells, whose every row of cells lies side by side
+  // in `sorted`, read four samples at a time. The level was picked for this block to hold k
+  // samples, so most queries end with it; a sample's test against the k-th distance so far was
+  // the scan's worst-predicted branch, and now a lane mask holds four of them.
+  {
+    static_assert(sizeof(glm::vec2) == 2 * sizeof(float), "positions are read as pairs of floats");
+    const __m128 qx = _mm_set1_ps(q.x), qy = _mm_set1_ps(q.y);
+    const int x0 = std::max(0, cx - 1), x1 = std::min(level.cells_x - 1, cx + 1);
+    // The middle row first: its samples are the nearer, and the k-th distance falls sooner.
+    for (const int dy : {0, -1, 1}) {
+      const int y = cy + dy;
+      if (y < 0 || y >= level.cells_y) continue;
+      const size_t row = size_t(y) * level.cells_x;
+      uint32_t o = start[row + size_t(x0)];
+      const uint32_t end = start[row + size_t(x1) + 1];
+      for (; o + 4 <= end; o += 4) {
+        const float* p = &sorted[o].x;
+        const __m128 a = _mm_loadu_ps(p), b = _mm_loadu_ps(p + 4);  // x0 y0 x1 y1, x2 y2 x3 y3
+        const __m128 ex = _mm_sub_ps(_mm_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0)), qx);
+        const __m128 ey = _mm_sub_ps(_mm_shuffle_ps(a, b, _MM_SHUFFLE(3, 1, 3, 1)), qy);
+        // As the scalar ex * ex + ey * ey, product by product (no fused multiply-add).
+        const __m128 d2 = _mm_add_ps(_mm_mul_ps(ex, ex), _mm_mul_ps(ey, ey));
+        int mask = _mm_movemask_ps(_mm_cmplt_ps(d2, _mm_set1_ps(worst)));
+        if (mask == 0) continue;
+        alignas(16) float dv[4];
+        _mm_store_ps(dv, d2);
+        for (; mask != 0; mask &= mask - 1) {
+          const int i = __builtin_ctz(unsigned(mask));
+          consider(dv[i], o + uint32_t(i));
+        }
+      }
+      for (; o < end; ++o) {
+        const float ex = sorted[o].x - q.x, ey = sorted[o].y - q.y;
+        consider(ex * ex + ey * ey, o);
+      }
+    }
+  }
+  // Samples in rings beyond r are at least this far from q (worst is +inf until k are found).
+  const float lo_x = q.x - float(cx) * cell, hi_x = float(cx + 1) * cell - q.x;
+  const float lo_y = q.y - float(cy) * cell, hi_y = float(cy + 1) * cell - q.y;
+  const float inside = std::min(std::min(lo_x, hi_x), std::min(lo_y, hi_y));
+  const auto none_beyond = [&](int r) {
+    const float bound = float(r) * cell + inside;
+    return bound * bound >= worst;
+  };
+  if (none_beyond(1)) return found;
+  for (int r = 2; r <= max_ring; ++r) {
     for (int dy = -r; dy <= r; ++dy) {
       const int y = cy + dy;
       if (y < 0 || y >= level.cells_y) continue;
       // Squared distance from q to the row of cells, for culling whole cells.
       const float gap_y = std::max(0.0f, std::max(float(y) * cell - q.y, q.y - float(y + 1) * cell));
       const int step = (dy == -r || dy == r) ? 1 : 2 * r;  // inner rows: only the ring's two ends
-      for (int dx = -r; dx <= r; dx += std::max(1, step)) {
+      for (int dx = -r; dx <= r; dx += step) {
         const int x = cx + dx;
         if (x < 0 || x >= level.cells_x) continue;
         const float gap_x = std::max(0.0f, std::max(float(x) * cell - q.x, q.x - float(x + 1) * cell));
@@ -229,20 +282,11 @@ int SampleIndex::scan(const Level& level, int li, glm::vec2 q, int k, Best& best
         const uint32_t end = start[c + 1];
         for (uint32_t o = start[c]; o < end; ++o) {
           const float ex = sorted[o].x - q.x, ey = sorted[o].y - q.y;
-          const float d2 = ex * ex + ey * ey;
-          if (d2 < worst) {
-            best.insert(d2, o);
-            found = std::min(found + 1, k);
-            worst = best.worst();
-          }
+          consider(ex * ex + ey * ey, o);
         }
       }
     }
-    // Samples in rings beyond r are at least this far from q (worst is +inf until k are found).
-    const float lo_x = q.x - float(cx) * cell, hi_x = float(cx + 1) * cell - q.x;
-    const float lo_y = q.y - float(cy) * cell, hi_y = float(cy + 1) * cell - q.y;
-    const float bound = float(r) * cell + std::min(std::min(lo_x, hi_x), std::min(lo_y, hi_y));
-    if (bound * bound >= worst) break;
+    if (none_beyond(r)) break;
   }
   return found;
 }
