@@ -79,7 +79,8 @@ if(FDOF_BENCH_SOURCES)
   add_executable(fdof_bench ${FDOF_BENCH_SOURCES})
   target_link_libraries(fdof_bench PRIVATE fdof_core)
   target_compile_definitions(fdof_bench PRIVATE FDOF_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-                                                FDOF_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared")
+                                                FDOF_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
+                                                FDOF_CLI_PATH="$<TARGET_FILE:fdof>")
 endif()
 
 # The viewer under Xvfb, scripted (needs xvfb-run, installed by scripts/install-deps.sh).

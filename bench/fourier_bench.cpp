@@ -4,14 +4,21 @@
 // rays and seconds needed to reach fourier's relMSE (log-log interpolation between doubling
 // sample counts, up to a quarter of the reference's), against one high-count stratified
 // reference; the speedups.
+#include <unistd.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "bench/bench_util.h"
 #include "core/adaptive.h"
 #include "core/metrics.h"
 #include "core/render_output.h"
@@ -37,6 +44,34 @@ Point stratified_at(const std::vector<Point>& curve, double target) {
   p.rays = std::exp(std::log(a.rays) + t * (std::log(b.rays) - std::log(a.rays)));
   p.seconds = std::exp(std::log(a.seconds) + t * (std::log(b.seconds) - std::log(a.seconds)));
   return p;
+}
+
+// The first image as a user of the command line meets it: `fdof render` in a process of its own
+// (the scene loaded, its BVH and texture pyramids built, the memory all fresh), stopped after the
+// first pass. Returns the render's own total (analysis, first pass, reconstruction) and the
+// process's wall time, launch to EXR written; `env` goes before the command. Negative where the
+// run failed.
+std::pair<double, double> first_image_in_new_process(const std::string& scene, const std::string& env) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("fdof_bench_first_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string stats = (dir / "stats.json").string(), exr = (dir / "first.exr").string();
+  const std::string cmd = (env.empty() ? "" : "env " + env + " ") + std::string(FDOF_CLI_PATH) + " render '" + scene +
+                          "' --width 640 --height 480 --method fourier --target-error 1.6 --bounces 0 --quiet --stats '" +
+                          stats + "' -o '" + exr + "' > /dev/null 2>&1";
+  const auto t0 = Clock::now();
+  const int status = std::system(cmd.c_str());
+  const double wall = seconds_since(t0);
+  std::ifstream in(stats);
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  std::filesystem::remove_all(dir);
+  if (status != 0 || j.is_discarded() || !j.contains("seconds")) return {-1.0, -1.0};
+  return {j["seconds"]["total"].get<double>(), wall};
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? -1.0 : v[v.size() / 2];
 }
 
 void bench_scene(const std::string& path, int reference_spp, float target_error) {
@@ -119,6 +154,19 @@ void bench_scene(const std::string& path, int reference_spp, float target_error)
   std::printf("%-10s first full image after %.3f s (analysis, first pass at E %.2g, reconstruction); %.3f s with the "
               "scene's texture pyramids and the memory of a render before kept (the viewer after a camera move)\n",
               name.c_str(), first_image, double(fp.first_pass_error), first_image_warm);
+  // Interleaved, so that a slow phase of the machine falls on both.
+  std::vector<double> huge_total, huge_wall, small_total, small_wall;
+  for (int r = 0; r < 5; ++r) {
+    const auto [ht, hw] = first_image_in_new_process(path, "");
+    const auto [st, sw] = first_image_in_new_process(path, "GLIBC_TUNABLES=glibc.malloc.hugetlb=0");
+    huge_total.push_back(ht);
+    huge_wall.push_back(hw);
+    small_total.push_back(st);
+    small_wall.push_back(sw);
+  }
+  std::printf("%-10s first full image in a process of its own (`fdof render --target-error 1.6`, median of 5): %.3f s, "
+              "%.2f s from launch to the EXR written; with 4 KiB pages only (core/memory.h): %.3f s, %.2f s\n",
+              name.c_str(), median(huge_total), median(huge_wall), median(small_total), median(small_wall));
   std::printf("%-10s stratified to the same relMSE: %.3g primary rays, %.2f s%s\n", name.c_str(), s.rays, s.seconds,
               curve.back().relmse > f_err ? " (extrapolated)" : "");
   std::printf("%-10s speedup: %.2fx in primary rays, %.2fx in wall-clock time (reference %d spp)\n", name.c_str(),

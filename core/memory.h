@@ -15,14 +15,20 @@ void keep_freed_memory_for_reuse();
 // Has the heap grow in transparent huge pages (2 MiB): one page fault where there were 512.
 // glibc does this only when told by its `glibc.malloc.hugetlb` tunable, which it reads from the
 // environment at start-up alone; so this sets it and starts the program again in place (execv of
-// /proc/self/exe with the same arguments), once. It returns, and the program goes on as it was,
-// where there is nothing to gain or it cannot be done: the kernel's huge pages off ("never"),
-// the tunable already set (by the user, or by the start before), or the exec refused. Call first
-// thing in main, before any thread starts. See docs/adaptive.md ("First image").
+// /proc/self/exe with the same arguments), once; the second start puts the environment back as
+// the user had it. It returns, and the program goes on as it was, where there is nothing to gain
+// or it cannot be done: no huge pages for the heap (heap_huge_pages_available), the tunable set
+// already (a user's GLIBC_TUNABLES=glibc.malloc.hugetlb=0 keeps 4 KiB pages), a sanitizer's or
+// valgrind's allocator, the program started through the dynamic loader, or the exec refused. Call
+// first thing in main, before any thread starts. See docs/adaptive.md ("First image").
 void use_transparent_huge_pages(char** argv);
 
-// Bytes of this process's memory in transparent huge pages now (AnonHugePages in
-// /proc/self/smaps_rollup); 0 where the kernel does not say.
-long long huge_page_bytes();
+// Whether glibc's heap can get huge pages here: the kernel's mode is madvise (glibc advises its
+// heap in that mode only) and they are not turned off for this process (PR_SET_THP_DISABLE).
+bool heap_huge_pages_available();
+
+// Bytes of the heap in transparent huge pages now (AnonHugePages of the [heap] mappings in
+// /proc/self/smaps); 0 where the kernel does not say.
+long long heap_huge_page_bytes();
 
 }  // namespace fdof

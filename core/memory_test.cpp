@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 
+#include <cstdlib>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -62,6 +64,27 @@ TEST(Memory, AThreadsFreedBufferIsReusedWithoutPageFaults) {
     EXPECT_GE(again, 0);
     EXPECT_LT(again, pages / 20) << bytes / (1u << 20) << " MiB: of " << pages << " pages";
   }
+}
+
+// The second start puts the environment back as the user had it (the first start recorded it in
+// the marker), for the processes the program starts; it does not start a third time.
+TEST(Memory, TheSecondStartRestoresTheUsersTunables) {
+  const char* runner = std::getenv("GLIBC_TUNABLES");
+  const std::string runner_tunables = runner ? runner : "";
+  char name[] = "fdof";
+  char* argv[] = {name, nullptr};
+  setenv("GLIBC_TUNABLES", "glibc.malloc.tcache_count=0:glibc.malloc.hugetlb=1", 1);
+  setenv("FDOF_HUGE_PAGES_STARTED", "set:glibc.malloc.tcache_count=0", 1);
+  use_transparent_huge_pages(argv);  // returns: an exec would end the test here
+  ASSERT_NE(std::getenv("GLIBC_TUNABLES"), nullptr);
+  EXPECT_STREQ(std::getenv("GLIBC_TUNABLES"), "glibc.malloc.tcache_count=0");
+  EXPECT_EQ(std::getenv("FDOF_HUGE_PAGES_STARTED"), nullptr);
+  setenv("GLIBC_TUNABLES", "glibc.malloc.hugetlb=1", 1);
+  setenv("FDOF_HUGE_PAGES_STARTED", "unset", 1);
+  use_transparent_huge_pages(argv);
+  EXPECT_EQ(std::getenv("GLIBC_TUNABLES"), nullptr);
+  EXPECT_EQ(std::getenv("FDOF_HUGE_PAGES_STARTED"), nullptr);
+  if (runner) setenv("GLIBC_TUNABLES", runner_tunables.c_str(), 1);
 }
 
 }  // namespace

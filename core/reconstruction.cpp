@@ -240,7 +240,8 @@ int SampleIndex::scan(const Level& level, int li, glm::vec2 q, int k, Best& best
         const __m128 a = _mm_loadu_ps(p), b = _mm_loadu_ps(p + 4);  // x0 y0 x1 y1, x2 y2 x3 y3
         const __m128 ex = _mm_sub_ps(_mm_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0)), qx);
         const __m128 ey = _mm_sub_ps(_mm_shuffle_ps(a, b, _MM_SHUFFLE(3, 1, 3, 1)), qy);
-        // As the scalar ex * ex + ey * ey, product by product (no fused multiply-add).
+        // As the scalar ex * ex + ey * ey, product by product: the brute-force test compares the
+        // distances exactly, so a build that fuses multiply-adds needs -ffp-contract=off.
         const __m128 d2 = _mm_add_ps(_mm_mul_ps(ex, ex), _mm_mul_ps(ey, ey));
         int mask = _mm_movemask_ps(_mm_cmplt_ps(d2, _mm_set1_ps(worst)));
         if (mask == 0) continue;

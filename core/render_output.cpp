@@ -70,8 +70,8 @@ std::string render_stats_json(const RenderStats& stats) {
   nlohmann::ordered_json stages = nlohmann::ordered_json::array();
   for (const StageTime& s : stats.stages) stages.push_back(s.name);
   j["stages"] = stages;
-  // What the start-up's huge pages took of the process (core/memory.h): 0 with ordinary pages.
-  j["huge_page_bytes"] = huge_page_bytes();
+  // The heap's memory in huge pages (core/memory.h): 0 with ordinary pages.
+  j["heap_huge_page_bytes"] = heap_huge_page_bytes();
   return j.dump(2) + "\n";
 }
 

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "core/exr_io.h"
+#include "core/memory.h"
 
 namespace fs = std::filesystem;
 
@@ -285,28 +286,29 @@ TEST_F(CommandLine, FourierRenderWritesTheMapsTheSamplesAndTheStageTimes) {
 }
 
 // The heap in transparent huge pages (core/memory.h): the start-up sets glibc's tunable and starts
-// again; a tunable the user set is left as it is.
+// again; a user's other tunables are kept, and a hugetlb tunable the user set is left as it is.
 TEST_F(CommandLine, RendersInHugePagesUnlessTheUserSaysOtherwise) {
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
   GTEST_SKIP() << "the sanitizers' allocators do not use glibc's heap";
 #endif
-  std::ifstream modes_file("/sys/kernel/mm/transparent_hugepage/enabled");
-  std::string modes;
-  if (!std::getline(modes_file, modes) || modes.find("[never]") != std::string::npos)
-    GTEST_SKIP() << "the kernel gives no transparent huge pages";
-  const auto huge_bytes = [&](const std::string& env, const std::string& name) {
+  if (!fdof::heap_huge_pages_available()) GTEST_SKIP() << "no transparent huge pages for glibc's heap here";
+  const auto heap_huge_bytes = [&](const std::string& tunables, const std::string& name) {
+    // As a user's shell would start it, whatever the test runner's own environment holds.
+    const std::string env = "-u FDOF_HUGE_PAGES_STARTED -u GLIBC_TUNABLES" + (tunables.empty() ? "" : " GLIBC_TUNABLES=" + tunables);
     const CliRun r = run_fdof("render " + scene + " --width 320 --height 240 --method fourier --target-error 0.2 --quiet --stats " +
                               out(name) + " -o " + out(name + ".exr"), env);
     EXPECT_EQ(r.exit_code, 0) << r.output;
     std::ifstream stats(out(name));
     std::stringstream ss;
     ss << stats.rdbuf();
-    const size_t at = ss.str().find("\"huge_page_bytes\": ");
+    const std::string key = "\"heap_huge_page_bytes\": ";
+    const size_t at = ss.str().find(key);
     EXPECT_NE(at, std::string::npos) << ss.str();
-    return at == std::string::npos ? -1.0 : std::stod(ss.str().substr(at + 19));
+    return at == std::string::npos ? -1.0 : std::stod(ss.str().substr(at + key.size()));
   };
-  EXPECT_GE(huge_bytes("", "default.json"), double(2 << 20));
-  EXPECT_EQ(huge_bytes("GLIBC_TUNABLES=glibc.malloc.hugetlb=0", "user.json"), 0.0);
+  EXPECT_GE(heap_huge_bytes("", "default.json"), double(2 << 20));
+  EXPECT_GE(heap_huge_bytes("glibc.malloc.tcache_count=0", "other.json"), double(2 << 20));
+  EXPECT_EQ(heap_huge_bytes("glibc.malloc.hugetlb=0", "user.json"), 0.0);
 }
 
 TEST_F(CommandLine, BaselineMethodsRenderAndReportEveryPass) {
