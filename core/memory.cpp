@@ -68,6 +68,11 @@ bool heap_huge_pages_available() {
   return prctl(PR_GET_THP_DISABLE, 0, 0, 0, 0) == 0;
 }
 
+std::string glibc_tunables_with_huge_pages(const char* user_tunables) {
+  const std::string user = user_tunables != nullptr ? user_tunables : "";
+  return user.empty() ? "glibc.malloc.hugetlb=1" : user + ":glibc.malloc.hugetlb=1";
+}
+
 void use_transparent_huge_pages(char** argv) {
   // Set on the way into the second start (to the user's own tunables, to be put back): it stops a
   // third start where glibc drops the tunable (as it does for a set-user-ID program).
@@ -94,7 +99,7 @@ void use_transparent_huge_pages(char** argv) {
   if (tunables != nullptr && std::strstr(tunables, "glibc.malloc.hugetlb") != nullptr) return;
   if (!heap_huge_pages_available() || !running_executable_is_this_program()) return;
   const std::string previous = tunables != nullptr ? tunables : "";
-  const std::string value = previous.empty() ? "glibc.malloc.hugetlb=1" : previous + ":glibc.malloc.hugetlb=1";
+  const std::string value = glibc_tunables_with_huge_pages(tunables);
   const std::string marker = tunables != nullptr ? "set:" + previous : "unset";
   if (setenv(kStarted, marker.c_str(), 1) != 0) return;
   if (setenv("GLIBC_TUNABLES", value.c_str(), 1) == 0) execv("/proc/self/exe", argv);

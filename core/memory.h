@@ -1,6 +1,8 @@
 // Process-wide memory settings for the programs (the command line, the viewer, the benchmark).
 #pragma once
 
+#include <string>
+
 namespace fdof {
 
 // Keeps freed memory in the process for the next allocation instead of returning it to the
@@ -22,6 +24,10 @@ void keep_freed_memory_for_reuse();
 // valgrind's allocator, the program started through the dynamic loader, or the exec refused. Call
 // first thing in main, before any thread starts. See docs/adaptive.md ("First image").
 void use_transparent_huge_pages(char** argv);
+
+// The GLIBC_TUNABLES the restart sets: the user's (null or empty: none), then the hugetlb one
+// (tunables are separated by ':').
+std::string glibc_tunables_with_huge_pages(const char* user_tunables);
 
 // Whether glibc's heap can get huge pages here: the kernel's mode is madvise (glibc advises its
 // heap in that mode only) and they are not turned off for this process (PR_SET_THP_DISABLE).

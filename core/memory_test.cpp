@@ -66,6 +66,13 @@ TEST(Memory, AThreadsFreedBufferIsReusedWithoutPageFaults) {
   }
 }
 
+TEST(Memory, TheRestartAddsTheHugePagesTunableToTheUsers) {
+  EXPECT_EQ(glibc_tunables_with_huge_pages(nullptr), "glibc.malloc.hugetlb=1");
+  EXPECT_EQ(glibc_tunables_with_huge_pages(""), "glibc.malloc.hugetlb=1");
+  EXPECT_EQ(glibc_tunables_with_huge_pages("glibc.malloc.tcache_count=0"),
+            "glibc.malloc.tcache_count=0:glibc.malloc.hugetlb=1");
+}
+
 // The second start puts the environment back as the user had it (the first start recorded it in
 // the marker), for the processes the program starts; it does not start a third time.
 TEST(Memory, TheSecondStartRestoresTheUsersTunables) {
