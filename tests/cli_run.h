@@ -13,7 +13,7 @@ struct CliRun {
   std::string output;  // stdout and stderr together
 };
 
-// `env`: assignments put before the command ("NAME=value ..."), none by default.
+// `env`: arguments of env(1) put before the command ("NAME=value", "-u NAME"), none by default.
 inline CliRun run_fdof(const std::string& args, const std::string& env = "") {
   const std::string cmd = (env.empty() ? "" : "env " + env + " ") + std::string(FDOF_CLI_PATH) + " " + args + " 2>&1";
   CliRun r;
