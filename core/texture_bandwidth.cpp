@@ -2,6 +2,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <emmintrin.h>
 
 #include <algorithm>
 #include <cmath>
@@ -43,6 +44,45 @@ struct LevelGeometry {
   int level;
 };
 
+// Parents 0 to count - 1 of a row whose children all come in 2x2 of one area (every parent of
+// a full pair of child rows but the row's last): the four-children sums of reduce_level, two
+// parents to an SSE2 register of doubles, operation for operation (the same bits). Returns how
+// many it did (an even number); the rest are left to reduce_level's own loop. `var_top` and
+// `var_bottom` are null at level 0 (no child variances).
+int reduce_full_parents(const float* top, const float* bottom, const float* var_top, const float* var_bottom, int count,
+                        float* mean_out, float* variance_out, float* energy_out) {
+  const __m128d quarter = _mm_set1_pd(0.25);  // x / 4 and x * 0.25 round alike
+  const auto evens = [](__m128 v) { return _mm_cvtps_pd(_mm_shuffle_ps(v, v, _MM_SHUFFLE(2, 0, 2, 0))); };
+  const auto odds = [](__m128 v) { return _mm_cvtps_pd(_mm_shuffle_ps(v, v, _MM_SHUFFLE(3, 1, 3, 1))); };
+  int p = 0;
+  for (; p + 2 <= count; p += 2) {
+    // Children a0 a1 / a2 a3 of parent p, b0 b1 / b2 b3 of parent p + 1.
+    const __m128 t = _mm_loadu_ps(top + 2 * p), b = _mm_loadu_ps(bottom + 2 * p);
+    const __m128d l0 = evens(t), l1 = odds(t), l2 = evens(b), l3 = odds(b);
+    const __m128d ref = l0;
+    __m128d shift = _mm_add_pd(_mm_sub_pd(l0, ref), _mm_sub_pd(l1, ref));
+    shift = _mm_add_pd(shift, _mm_sub_pd(l2, ref));
+    shift = _mm_add_pd(shift, _mm_sub_pd(l3, ref));
+    const __m128d mean = _mm_add_pd(ref, _mm_mul_pd(shift, quarter));
+    const __m128d d0 = _mm_sub_pd(l0, mean), d1 = _mm_sub_pd(l1, mean), d2 = _mm_sub_pd(l2, mean), d3 = _mm_sub_pd(l3, mean);
+    __m128d energy = _mm_add_pd(_mm_setzero_pd(), _mm_mul_pd(d0, d0));
+    energy = _mm_add_pd(energy, _mm_mul_pd(d1, d1));
+    energy = _mm_add_pd(energy, _mm_mul_pd(d2, d2));
+    energy = _mm_add_pd(energy, _mm_mul_pd(d3, d3));
+    energy = _mm_mul_pd(energy, quarter);
+    __m128d inner = _mm_setzero_pd();
+    if (var_top != nullptr) {
+      const __m128 vt = _mm_loadu_ps(var_top + 2 * p), vb = _mm_loadu_ps(var_bottom + 2 * p);
+      inner = _mm_add_pd(_mm_add_pd(_mm_add_pd(evens(vt), odds(vt)), evens(vb)), odds(vb));
+      inner = _mm_mul_pd(inner, quarter);
+    }
+    _mm_storel_pi(reinterpret_cast<__m64*>(mean_out + p), _mm_cvtpd_ps(mean));
+    _mm_storel_pi(reinterpret_cast<__m64*>(variance_out + p), _mm_cvtpd_ps(_mm_add_pd(inner, energy)));
+    _mm_storel_pi(reinterpret_cast<__m64*>(energy_out + p), _mm_cvtpd_ps(energy));
+  }
+  return p;
+}
+
 // One reduction of level g.level to the next: for each parent, the area-weighted mean and
 // variance of its children, and their detail energy (their variance about the parent).
 // rows(y, scratch) gives child row y's luminances and variances (nullptr: all 0), filling
@@ -69,7 +109,12 @@ void reduce_level(const LevelGeometry& g, const Rows& rows, std::vector<float>& 
         var_row[y - y0] = v;
       }
       const bool rows_full = y1 - y0 == 2 && texel_extent(g.size0_y, g.ny, g.level, y0 + 1) == full;
-      for (int px = 0; px < g.px; ++px) {
+      const size_t row = size_t(py) * size_t(g.px);
+      // Every parent but a row's last has two children of full extent along x.
+      int px = rows_full ? reduce_full_parents(lum_row[0], lum_row[1], var_row[0], var_row[1], g.px - 1, &parent_mean[row],
+                                               &parent_variance[row], &parent_energy[row])
+                         : 0;
+      for (; px < g.px; ++px) {
         int x0, x1;
         children(px, g.px, g.nx, x0, x1);
         double mean, energy, inner;
