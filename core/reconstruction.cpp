@@ -220,6 +220,10 @@ int SampleIndex::scan(const Level& level, int li, glm::vec2 q, int k, Best& best
       worst = best.worst();
     }
   };
+  const auto consider_sample = [&](uint32_t o) {
+    const float ex = sorted[o].x - q.x, ey = sorted[o].y - q.y;
+    consider(ex * ex + ey * ey, o);
+  };
   // Rings 0 and 1 together: the 3x3 block of cells, whose every row of cells lies side by side
   // in `sorted`, read four samples at a time. The level was picked for this block to hold k
   // samples, so most queries end with it; a sample's test against the k-th distance so far was
@@ -240,8 +244,9 @@ int SampleIndex::scan(const Level& level, int li, glm::vec2 q, int k, Best& best
         const __m128 a = _mm_loadu_ps(p), b = _mm_loadu_ps(p + 4);  // x0 y0 x1 y1, x2 y2 x3 y3
         const __m128 ex = _mm_sub_ps(_mm_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0)), qx);
         const __m128 ey = _mm_sub_ps(_mm_shuffle_ps(a, b, _MM_SHUFFLE(3, 1, 3, 1)), qy);
-        // As the scalar ex * ex + ey * ey, product by product: the brute-force test compares the
-        // distances exactly, so a build that fuses multiply-adds needs -ffp-contract=off.
+        // As consider_sample's ex * ex + ey * ey, product by product: the brute-force test
+        // compares the distances exactly, so a build that fuses multiply-adds needs
+        // -ffp-contract=off.
         const __m128 d2 = _mm_add_ps(_mm_mul_ps(ex, ex), _mm_mul_ps(ey, ey));
         int mask = _mm_movemask_ps(_mm_cmplt_ps(d2, _mm_set1_ps(worst)));
         if (mask == 0) continue;
@@ -252,10 +257,7 @@ int SampleIndex::scan(const Level& level, int li, glm::vec2 q, int k, Best& best
           consider(dv[i], o + uint32_t(i));
         }
       }
-      for (; o < end; ++o) {
-        const float ex = sorted[o].x - q.x, ey = sorted[o].y - q.y;
-        consider(ex * ex + ey * ey, o);
-      }
+      for (; o < end; ++o) consider_sample(o);
     }
   }
   // Samples in rings beyond r are at least this far from q (worst is +inf until k are found).
@@ -281,10 +283,7 @@ int SampleIndex::scan(const Level& level, int li, glm::vec2 q, int k, Best& best
         if (gap_x * gap_x + gap_y * gap_y >= worst) continue;
         const size_t c = size_t(y) * level.cells_x + x;
         const uint32_t end = start[c + 1];
-        for (uint32_t o = start[c]; o < end; ++o) {
-          const float ex = sorted[o].x - q.x, ey = sorted[o].y - q.y;
-          consider(ex * ex + ey * ey, o);
-        }
+        for (uint32_t o = start[c]; o < end; ++o) consider_sample(o);
       }
     }
     if (none_beyond(r)) break;
