@@ -45,10 +45,10 @@ struct LevelGeometry {
 };
 
 // Parents 0 to count - 1 of a row whose children all come in 2x2 of one area (every parent of
-// a full pair of child rows but the row's last): the four-children sums of reduce_level, two
-// parents to an SSE2 register of doubles, operation for operation (the same bits). Returns how
-// many it did (an even number); the rest are left to reduce_level's own loop. `var_top` and
-// `var_bottom` are null at level 0 (no child variances).
+// a full pair of child rows but the row's last): reduce_level's area-weighted sums with the
+// areas, powers of two, cancelled (the same bits), two parents to an SSE2 register of doubles.
+// Returns how many it did (an even number); the rest are left to reduce_level's own loop.
+// `var_top` and `var_bottom` are null at level 0 (no child variances).
 int reduce_full_parents(const float* top, const float* bottom, const float* var_top, const float* var_bottom, int count,
                         float* mean_out, float* variance_out, float* energy_out) {
   const __m128d quarter = _mm_set1_pd(0.25);  // x / 4 and x * 0.25 round alike
@@ -117,51 +117,32 @@ void reduce_level(const LevelGeometry& g, const Rows& rows, std::vector<float>& 
       for (; px < g.px; ++px) {
         int x0, x1;
         children(px, g.px, g.nx, x0, x1);
-        double mean, energy, inner;
-        if (rows_full && x1 - x0 == 2 && texel_extent(g.size0_x, g.nx, g.level, x0 + 1) == full) {
-          // Four children of one area, a power of two: the general sums below with the areas
-          // cancelled, to the same bits.
-          const double l[4] = {lum_row[0][x0], lum_row[0][x0 + 1], lum_row[1][x0], lum_row[1][x0 + 1]};
-          const double ref = l[0];
-          const double shift = (l[0] - ref) + (l[1] - ref) + (l[2] - ref) + (l[3] - ref);
-          mean = ref + shift / 4.0;
-          energy = 0.0;
-          for (int i = 0; i < 4; ++i) energy += (l[i] - mean) * (l[i] - mean);
-          energy /= 4.0;
-          inner = 0.0;
-          if (var_row[0]) {
-            inner = double(var_row[0][x0]) + double(var_row[0][x0 + 1]) + double(var_row[1][x0]) + double(var_row[1][x0 + 1]);
-            inner /= 4.0;
+        double l[9] = {}, v[9] = {}, a[9] = {};
+        int k = 0;
+        double area = 0.0;
+        for (int y = y0; y < y1; ++y) {
+          const double ay = texel_extent(g.size0_y, g.ny, g.level, y);
+          for (int x = x0; x < x1; ++x, ++k) {
+            l[k] = lum_row[y - y0][x];
+            v[k] = var_row[y - y0] ? double(var_row[y - y0][x]) : 0.0;
+            a[k] = ay * double(texel_extent(g.size0_x, g.nx, g.level, x));
+            area += a[k];
           }
-        } else {
-          double l[9] = {}, v[9] = {}, a[9] = {};
-          int k = 0;
-          double area = 0.0;
-          for (int y = y0; y < y1; ++y) {
-            const double ay = texel_extent(g.size0_y, g.ny, g.level, y);
-            for (int x = x0; x < x1; ++x, ++k) {
-              l[k] = lum_row[y - y0][x];
-              v[k] = var_row[y - y0] ? double(var_row[y - y0][x]) : 0.0;
-              a[k] = ay * double(texel_extent(g.size0_x, g.nx, g.level, x));
-              area += a[k];
-            }
-          }
-          // Offsets from the first child: equal children give exactly that child's value and
-          // exactly zero variance, and large means do not swamp small variations.
-          const double ref = l[0];
-          double shift = 0.0;
-          for (int i = 0; i < k; ++i) shift += a[i] * (l[i] - ref);
-          mean = ref + shift / area;
-          energy = 0.0;
-          inner = 0.0;
-          for (int i = 0; i < k; ++i) {
-            const double d = l[i] - mean;
-            energy += a[i] * d * d;
-            inner += a[i] * v[i];
-          }
-          energy /= area;
-          inner /= area;
         }
+        // Offsets from the first child: equal children give exactly that child's value and
+        // exactly zero variance, and large means do not swamp small variations.
+        const double ref = l[0];
+        double shift = 0.0;
+        for (int i = 0; i < k; ++i) shift += a[i] * (l[i] - ref);
+        const double mean = ref + shift / area;
+        double energy = 0.0, inner = 0.0;
+        for (int i = 0; i < k; ++i) {
+          const double d = l[i] - mean;
+          energy += a[i] * d * d;
+          inner += a[i] * v[i];
+        }
+        energy /= area;
+        inner /= area;
         const size_t p = size_t(py) * size_t(g.px) + size_t(px);
         parent_mean[p] = float(mean);
         parent_variance[p] = float(inner + energy);
