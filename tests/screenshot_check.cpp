@@ -10,6 +10,10 @@
 //     The sample overlay is drawn: at least MIN_DOTS image-area pixels changed from PLAIN to
 //     OVERLAY, and nearly all of them took a colour of the false-colour map (dots are coloured
 //     by their lens count).
+//   fdof_screenshot_check beauty SHOT.png EXPORT.exr
+//     The beauty view (exposure 0, clamped) shows the exported image: at 98% of its pixels or
+//     more, the screenshot's colour is the EXR's R, G, B clamped and sRGB-encoded, to within
+//     3 of 255 per channel.
 //   fdof_screenshot_check depth-at EXPORT.exr X Y
 //     Prints the Z layer at image pixel X, Y.
 //   fdof_screenshot_check layer-range EXPORT.exr CHANNEL
@@ -130,6 +134,48 @@ int print_layer_range(const char* path, const char* channel) {
   }
 }
 
+int check_beauty(const char* shot_path, const char* exr_path) {
+  fdof::ExrFile exr;
+  try {
+    exr = fdof::read_exr(exr_path);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 2;
+  }
+  const fdof::ExrChannel *r = exr.find("R"), *g = exr.find("G"), *b = exr.find("B");
+  if (!r || !g || !b) {
+    std::fprintf(stderr, "%s: no R, G, B channels\n", exr_path);
+    return 2;
+  }
+  const Screenshot shot = load(shot_path);
+  ImageViewport viewport;
+  viewport.fit({kPanelWidth, 0.0f}, {float(shot.width) - kPanelWidth, float(shot.height)},
+               {float(exr.width), float(exr.height)});
+  const auto srgb8 = [](float v) {
+    const double c = std::clamp(double(v), 0.0, 1.0);
+    const double e = c < 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055;
+    return int(std::lround(255.0 * e));
+  };
+  long matching = 0, total = 0;
+  for (int y = 0; y < exr.height; ++y)
+    for (int x = 0; x < exr.width; ++x) {
+      const glm::vec2 w = viewport.to_window({x + 0.5f, y + 0.5f});
+      const int wx = int(w.x), wy = int(w.y);
+      if (wx < 0 || wy < 0 || wx >= shot.width || wy >= shot.height) continue;
+      const size_t i = size_t(y) * size_t(exr.width) + size_t(x);
+      const unsigned char* p = shot.rgb + 3 * (size_t(wy) * size_t(shot.width) + size_t(wx));
+      const int want[3] = {srgb8(r->values[i]), srgb8(g->values[i]), srgb8(b->values[i])};
+      int d = 0;
+      for (int k = 0; k < 3; ++k) d = std::max(d, std::abs(int(p[k]) - want[k]));
+      matching += d <= 3;
+      ++total;
+    }
+  const bool shown = total > 0 && double(matching) >= 0.98 * double(total);
+  std::printf("beauty view: %ld of %ld image pixels match the export\n%s\n", matching, total,
+              shown ? "the beauty view shows the exported image" : "the beauty view does not show the exported image");
+  return shown ? 0 : 1;
+}
+
 int check_overlay(const char* plain_path, const char* overlay_path, long min_dots) {
   const Screenshot plain = load(plain_path), overlay = load(overlay_path);
   if (plain.width != overlay.width || plain.height != overlay.height) {
@@ -194,11 +240,12 @@ int main(int argc, char** argv) {
   const std::string mode = argc > 1 ? argv[1] : "";
   if (mode == "band" && argc == 7) return check_band(argv + 1);
   if (mode == "overlay" && argc == 5) return check_overlay(argv[2], argv[3], std::atol(argv[4]));
+  if (mode == "beauty" && argc == 4) return check_beauty(argv[2], argv[3]);
   if (mode == "layer-range" && argc == 4) return print_layer_range(argv[2], argv[3]);
   if (mode == "depth-at" && argc == 5) return print_depth_at(argv[2], std::atoi(argv[3]), std::atoi(argv[4]));
   std::fprintf(stderr, "usage: %s band BEFORE.png FOCUS_BEFORE AFTER.png FOCUS_AFTER DEPTH.exr\n"
-                       "       %s overlay PLAIN.png OVERLAY.png MIN_DOTS\n       %s depth-at EXPORT.exr X Y\n"
-                       "       %s layer-range EXPORT.exr CHANNEL\n",
-               argv[0], argv[0], argv[0], argv[0]);
+                       "       %s overlay PLAIN.png OVERLAY.png MIN_DOTS\n       %s beauty SHOT.png EXPORT.exr\n"
+                       "       %s depth-at EXPORT.exr X Y\n       %s layer-range EXPORT.exr CHANNEL\n",
+               argv[0], argv[0], argv[0], argv[0], argv[0]);
   return 2;
 }

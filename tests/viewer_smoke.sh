@@ -8,6 +8,13 @@ screenshot_check=$3
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cat > "$work/script.txt" <<SCRIPT
+# The first image on screen is the render's (E 1.6: one pass, then it is finished and stays).
+set target-error 1.6
+wait passes 1
+wait seconds 0.3
+screenshot $work/first.png
+export $work/first.exr
+set target-error 0.05
 set focus 1.0
 wait passes 3
 screenshot $work/near.png
@@ -60,6 +67,7 @@ awk -v f="$focus" 'BEGIN { exit !(f > 1.05 || f < 0.95) }' || { echo "click did 
 # The near and depth screenshots differ (the view switch took effect).
 cmp -s "$work/near.png" "$work/depth.png" && { echo "depth view identical to beauty"; exit 1; }
 cmp -s "$work/depth.png" "$work/density.png" && { echo "density view identical to depth"; exit 1; }
+"$screenshot_check" beauty "$work/first.png" "$work/first.exr"
 # The sample overlay draws the finished render's samples as dots in the false-colour map.
 "$screenshot_check" overlay "$work/plain.png" "$work/overlay.png" 1000
 # N_s and N_l set in the viewer clamp the exported maps.

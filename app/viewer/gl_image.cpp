@@ -203,15 +203,19 @@ void GlImage::remove(const std::string& name) {
   display_version_ = 0;
 }
 
-void GlImage::upload(const std::string& name, const Image& image) {
-  if (image.width <= 0 || image.height <= 0) return;
-  GLenum format, internal;
-  switch (image.channels) {
-    case 1: format = GL_RED; internal = GL_R32F; break;
-    case 3: format = GL_RGB; internal = GL_RGB32F; break;
-    case 4: format = GL_RGBA; internal = GL_RGBA32F; break;
-    default: return;
+// The pixel format and the internal format of a float layer; false for an unsupported count.
+static bool float_formats(int channels, GLenum& format, GLenum& internal) {
+  switch (channels) {
+    case 1: format = GL_RED; internal = GL_R32F; return true;
+    case 3: format = GL_RGB; internal = GL_RGB32F; return true;
+    case 4: format = GL_RGBA; internal = GL_RGBA32F; return true;
+    default: return false;
   }
+}
+
+void GlImage::upload(const std::string& name, const Image& image) {
+  GLenum format, internal;
+  if (image.width <= 0 || image.height <= 0 || !float_formats(image.channels, format, internal)) return;
   Layer& layer = layers_[name];
   if (!layer.texture) gl.GenTextures(1, &layer.texture);
   gl.BindTexture(GL_TEXTURE_2D, layer.texture);
@@ -226,6 +230,32 @@ void GlImage::upload(const std::string& name, const Image& image) {
     gl.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, image.width, image.height, format, GL_FLOAT, image.pixels.data());
   }
   layer.version = next_version_++;
+}
+
+void GlImage::reserve(const std::string& name, int width, int height, int channels) {
+  GLenum format, internal;
+  if (width <= 0 || height <= 0 || !float_formats(channels, format, internal)) return;
+  const auto it = layers_.find(name);
+  if (it != layers_.end() && it->second.width == width && it->second.height == height && it->second.channels == channels)
+    return;
+  // The storage at its size, then zeros written into it a band of rows at a time: the source
+  // stays small (a whole zero image would be fresh pages of its own).
+  const Image band(width, std::min(height, 64), channels, 0.0f);
+  upload(name, band);  // a texture of that format, to resize below
+  Layer& layer = layers_[name];
+  gl.BindTexture(GL_TEXTURE_2D, layer.texture);
+  gl.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  gl.TexImage2D(GL_TEXTURE_2D, 0, GLint(internal), width, height, 0, format, GL_FLOAT, nullptr);
+  for (int y = 0; y < height; y += band.height)
+    gl.TexSubImage2D(GL_TEXTURE_2D, 0, 0, y, width, std::min(band.height, height - y), format, GL_FLOAT, band.pixels.data());
+  layer.width = width;
+  layer.height = height;
+  layer.version = next_version_++;
+  // The display texture at that size, drawn once (the zeros): its pages written too.
+  DrawSettings s;
+  s.layer = name;
+  update_display(s);
+  display_version_ = 0;
 }
 
 bool GlImage::update_display(const DrawSettings& s) {

@@ -44,6 +44,12 @@ class GlImage {
 
   // Uploads a float image (1, 3 or 4 channels); glTexSubImage2D when the size is unchanged.
   void upload(const std::string& layer, const Image& image);
+  // Allocates a layer's texture, and the display texture, at a size, and writes every page of
+  // both: software GL takes its storage from the heap lazily, and the first touch of fresh
+  // pages (2 MiB pages are zeroed, and may wait on the kernel's compaction) cost the frame of
+  // the first upload 25 ms or more at 1280x720. Done while the scene loads, that frame only
+  // copies. Nothing if the layer already has that size.
+  void reserve(const std::string& layer, int width, int height, int channels);
   bool has(const std::string& layer) const { return layers_.count(layer) > 0; }
   // Forgets a layer whose data is gone (a reference of another scene): it draws as missing.
   void remove(const std::string& layer);

@@ -129,6 +129,11 @@ void ViewerApp::update(double now_seconds, int window_width, int window_height) 
   apply_controls();
 }
 
+void ViewerApp::warm_up(int window_width, int window_height) {
+  image_.warm_up(window_width, window_height);
+  image_.reserve("beauty", options_.width, options_.height, 4);
+}
+
 void ViewerApp::poll_loading(int window_width, int window_height) {
   if (!loader_.joinable() || !load_done_.load()) return;
   loader_.join();
@@ -165,6 +170,7 @@ void ViewerApp::poll_loading(int window_width, int window_height) {
                 glm::vec2(float(cam.camera.width), float(cam.camera.height)));
   session_ = std::make_unique<RenderSession>(*scene_->context);
   apply_controls();
+  image_.reserve("beauty", cam.camera.width, cam.camera.height, 4);  // nothing if warm_up's size
 }
 
 void ViewerApp::poll_snapshot() {

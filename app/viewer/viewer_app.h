@@ -45,8 +45,9 @@ class ViewerApp final : public ScriptHost {
 
   // The frame's work between ImGui::NewFrame() and drawing: window size in window pixels.
   void update(double now_seconds, int window_width, int window_height);
-  // Compiles the image shader's variants before the first frame (see GlImage::warm_up).
-  void warm_up(int window_width, int window_height) { image_.warm_up(window_width, window_height); }
+  // Compiles the image shader's variants before the first frame (see GlImage::warm_up), and
+  // readies the beauty layer's storage at the image size asked for (GlImage::reserve).
+  void warm_up(int window_width, int window_height);
   // Draws the image; call before rendering ImGui's draw data.
   void draw(int window_width, int window_height);
   // After the frame is drawn, before the swap: takes a pending screenshot.
