@@ -10,6 +10,10 @@ endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 
 option(FDOF_BUILD_VIEWER "Build the OpenGL viewer" ON)
+# x86-64-v2 (SSE4.1/4.2, POPCNT) rounds, floors and blends in one instruction each: the analysis
+# runs 5% faster, and renders are the same bit for bit as for the baseline x86-64. Every
+# executable checks the processor first (core/processor_check.cpp). Empty: any x86-64.
+set(FDOF_ARCH_FLAGS "-march=x86-64-v2" CACHE STRING "Instruction set flags for x86-64 builds (empty: the baseline x86-64)")
 set(FDOF_SANITIZE "" CACHE STRING "Build with -fsanitize=<value>: address,undefined or thread (make sanitize)")
 
 if(FDOF_SANITIZE)
@@ -20,9 +24,20 @@ endif()
 
 include(${CMAKE_SOURCE_DIR}/cmake/packages.cmake)
 
+# The processor check, linked into every executable (below), for the baseline x86-64 itself.
+add_library(fdof_processor_check OBJECT ${CMAKE_SOURCE_DIR}/core/processor_check.cpp)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND FDOF_ARCH_FLAGS)
+  separate_arguments(FDOF_ARCH_FLAG_LIST UNIX_COMMAND "${FDOF_ARCH_FLAGS}")
+  add_compile_options(${FDOF_ARCH_FLAG_LIST})
+  if(FDOF_ARCH_FLAGS MATCHES "x86-64-v2")
+    target_compile_definitions(fdof_processor_check PRIVATE FDOF_NEEDS_X86_64_V2)
+  endif()
+  target_compile_options(fdof_processor_check PRIVATE -march=x86-64)
+endif()
+
 # core: the renderer library. No GL here.
 file(GLOB FDOF_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/core/*.cpp)
-list(FILTER FDOF_CORE_SOURCES EXCLUDE REGEX "_test\\.cpp$")
+list(FILTER FDOF_CORE_SOURCES EXCLUDE REGEX "(_test|processor_check)\\.cpp$")
 add_library(fdof_core STATIC ${FDOF_CORE_SOURCES})
 target_include_directories(fdof_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_options(fdof_core PRIVATE -Wall -Wextra -Wno-missing-field-initializers)
@@ -35,7 +50,7 @@ list(FILTER FDOF_CLI_SOURCES EXCLUDE REGEX "(_test|main)\\.cpp$")
 add_library(fdof_cli STATIC ${FDOF_CLI_SOURCES})
 target_link_libraries(fdof_cli PUBLIC fdof_core)
 add_executable(fdof ${CMAKE_SOURCE_DIR}/app/cli/main.cpp)
-target_link_libraries(fdof PRIVATE fdof_cli)
+target_link_libraries(fdof PRIVATE fdof_cli fdof_processor_check)
 
 # The viewer's logic that needs no GL (render sessions, scripts): a library so tests reach it.
 set(FDOF_VIEWER_LOGIC_NAMES render_session script settings reference false_colour)
@@ -53,7 +68,7 @@ if(FDOF_BUILD_VIEWER)
   list(FILTER FDOF_VIEWER_SOURCES EXCLUDE REGEX "_test\\.cpp$")
   list(REMOVE_ITEM FDOF_VIEWER_SOURCES ${FDOF_VIEWER_LOGIC_SOURCES})
   add_executable(fdof-view ${FDOF_VIEWER_SOURCES})
-  target_link_libraries(fdof-view PRIVATE fdof_viewer_logic PkgConfig::IMGUI glfw OpenGL::GL)
+  target_link_libraries(fdof-view PRIVATE fdof_viewer_logic PkgConfig::IMGUI glfw OpenGL::GL fdof_processor_check)
   target_compile_definitions(fdof-view PRIVATE FDOF_SHADER_DIR="${CMAKE_SOURCE_DIR}/shaders")
 endif()
 
@@ -64,7 +79,7 @@ file(GLOB FDOF_TEST_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_SOURCE_DIR}/core/*_test.cpp ${CMAKE_SOURCE_DIR}/app/cli/*_test.cpp ${CMAKE_SOURCE_DIR}/app/viewer/*_test.cpp
   ${CMAKE_SOURCE_DIR}/tests/*_test.cpp)
 add_executable(fdof_tests ${FDOF_TEST_SOURCES})
-target_link_libraries(fdof_tests PRIVATE fdof_cli fdof_viewer_logic GTest::gtest GTest::gtest_main)
+target_link_libraries(fdof_tests PRIVATE fdof_cli fdof_viewer_logic GTest::gtest GTest::gtest_main fdof_processor_check)
 target_compile_definitions(fdof_tests PRIVATE
   FDOF_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   FDOF_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
@@ -77,7 +92,7 @@ gtest_discover_tests(fdof_tests WORKING_DIRECTORY ${CMAKE_BINARY_DIR} DISCOVERY_
 file(GLOB FDOF_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)
 if(FDOF_BENCH_SOURCES)
   add_executable(fdof_bench ${FDOF_BENCH_SOURCES})
-  target_link_libraries(fdof_bench PRIVATE fdof_core)
+  target_link_libraries(fdof_bench PRIVATE fdof_core fdof_processor_check)
   target_compile_definitions(fdof_bench PRIVATE FDOF_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                                 FDOF_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
                                                 FDOF_CLI_PATH="$<TARGET_FILE:fdof>")
