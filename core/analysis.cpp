@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <emmintrin.h>
 #include <ctime>
 #include <initializer_list>
 #include <limits>
@@ -242,6 +243,33 @@ inline float pow_two_thirds(float v) {
   std::memcpy(&r, &bits, 4);
   for (int i = 0; i < 2; ++i) r = r * (4.0f - v * r * r * r) * (1.0f / 3.0f);
   return v * r;
+}
+
+// A row's lens sample counts, n_l = k (sigma^2)^(2/3) clamped to [1, n_l_max], four at a time
+// (pow_two_thirds' operations lane by lane, so the same bits): per pixel, its chain of eight
+// dependent multiplications held up the splat's loop. Variances are finite and >= 0.
+void lens_sample_counts(const float* variance, float* counts, int n, float k, float n_l_max) {
+  const __m128 zero = _mm_setzero_ps(), big = _mm_set1_ps(1e30f), four = _mm_set1_ps(4.0f),
+               third = _mm_set1_ps(1.0f / 3.0f), vk = _mm_set1_ps(k), lo = _mm_set1_ps(1.0f), hi = _mm_set1_ps(n_l_max);
+  const __m128i magic = _mm_set1_epi32(0x54a2fa8c), inverse3 = _mm_set1_epi32(int(0xaaaaaaabu));
+  int x = 0;
+  for (; x + 4 <= n; x += 4) {
+    const __m128 v = _mm_loadu_ps(variance + x);
+    if (_mm_movemask_ps(_mm_cmpge_ps(v, big))) {  // pow_two_thirds' std::pow range: one by one
+      for (int i = x; i < x + 4; ++i) counts[i] = std::clamp(k * pow_two_thirds(variance[i]), 1.0f, n_l_max);
+      continue;
+    }
+    // bits / 3 as (bits * 0xaaaaaaab) >> 33, in the 64-bit products of the even and the odd lanes.
+    const __m128i bits = _mm_castps_si128(v);
+    const __m128i even = _mm_srli_epi64(_mm_mul_epu32(bits, inverse3), 33);
+    const __m128i odd = _mm_slli_epi64(_mm_srli_epi64(_mm_mul_epu32(_mm_srli_epi64(bits, 32), inverse3), 33), 32);
+    __m128 r = _mm_castsi128_ps(_mm_sub_epi32(magic, _mm_or_si128(even, odd)));
+    for (int i = 0; i < 2; ++i)
+      r = _mm_mul_ps(_mm_mul_ps(r, _mm_sub_ps(four, _mm_mul_ps(_mm_mul_ps(_mm_mul_ps(v, r), r), r))), third);
+    const __m128 p = _mm_and_ps(_mm_cmpgt_ps(v, zero), _mm_mul_ps(v, r));  // 0 for v = 0
+    _mm_storeu_ps(counts + x, _mm_min_ps(_mm_max_ps(_mm_mul_ps(vk, p), lo), hi));
+  }
+  for (; x < n; ++x) counts[x] = std::clamp(k * pow_two_thirds(variance[x]), 1.0f, n_l_max);
 }
 
 struct Sampler {
@@ -1285,7 +1313,6 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
       float* nl = &maps.lens_spp.pixels[size_t(y) * w];
       float* oc = &maps.occlusion.pixels[size_t(y) * w];
       float samples = 0.0f, rays = 0.0f;  // one row's sums: float is exact enough for 1e4 terms
-      float run_var = std::numeric_limits<float>::quiet_NaN(), run_n_l = 1.0f;
       for (int x = 0; x < w; ++x) {
         const Column& col = columns[size_t(x)];
         const size_t c = size_t(cy) * cx_n + size_t(col.cell);
@@ -1436,16 +1463,11 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         }
         // Finite whatever the parts (a contrast squared of radiances near the float limit).
         if (!(var < 3e38f)) var = 3e38f;
-        // Runs of pixels share a variance (in focus, flat): the sample count is the previous
-        // pixel's unless it changed.
-        if (!(var == run_var)) {
-          run_var = var;
-          const float n_l = lens ? std::clamp(k * pow_two_thirds(var), 1.0f, n_l_max) : 1.0f;
-          run_n_l = std::isfinite(n_l) ? n_l : n_l_max;
-        }
         va[x] = var;
-        nl[x] = run_n_l;
         oc[x] = lens ? float(occ.count[c]) : 0.0f;
+      }
+      if (lens) lens_sample_counts(va, nl, w, k, n_l_max);  // else the 1 they were made with
+      for (int x = 0; x < w; ++x) {
         samples += de[x];
         rays += de[x] * nl[x];
       }

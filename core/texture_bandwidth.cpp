@@ -352,6 +352,41 @@ float local_texture_contrast(const TextureBandwidth& bw, glm::vec2 uv, float foo
   return float(std::sqrt(variance) / (std::max(mean, 0.0) + 1e-4));
 }
 
+namespace {
+
+// One axis of local_texture_variance's window, in texels of the level read: [lo, hi) around the
+// centre, the first texel it overlaps (unwrapped), how many it overlaps (at most 5: the window
+// spans under 4 texels), and the overlap of texels first + k, k < 8, as two registers of four
+// (0 past the window).
+struct WindowAxis {
+  int first = 0, count = 0, centre = 0;
+  __m128 overlap0, overlap1;
+};
+
+inline WindowAxis window_axis(float coordinate, float half, int n) {
+  WindowAxis a;
+  const float c = (coordinate - std::floor(coordinate)) * float(n);
+  a.centre = std::min(int(c), n - 1);
+  const float lo = c - half, hi = c + half;
+  a.first = int(std::floor(lo));
+  a.count = std::min(8, int(std::ceil(hi)) - a.first);
+  const __m128 vlo = _mm_set1_ps(lo), vhi = _mm_set1_ps(hi), one = _mm_set1_ps(1.0f), zero = _mm_setzero_ps();
+  const __m128 k0 = _mm_add_ps(_mm_set1_ps(float(a.first)), _mm_setr_ps(0.0f, 1.0f, 2.0f, 3.0f));
+  const __m128 k1 = _mm_add_ps(k0, _mm_set1_ps(4.0f));
+  a.overlap0 = _mm_max_ps(zero, _mm_sub_ps(_mm_min_ps(vhi, _mm_add_ps(k0, one)), _mm_max_ps(vlo, k0)));
+  a.overlap1 = _mm_max_ps(zero, _mm_sub_ps(_mm_min_ps(vhi, _mm_add_ps(k1, one)), _mm_max_ps(vlo, k1)));
+  return a;
+}
+
+inline int wrapped(int i, int n) { return i >= 0 && i < n ? i : ((i % n) + n) % n; }
+
+inline float horizontal_sum(__m128 v) {
+  const __m128 pairs = _mm_add_ps(v, _mm_movehl_ps(v, v));
+  return _mm_cvtss_f32(_mm_add_ss(pairs, _mm_shuffle_ps(pairs, pairs, 1)));
+}
+
+}  // namespace
+
 float local_texture_variance(const TextureBandwidth& bw, glm::vec2 uv, float window_texels) {
   const int levels = int(bw.level_mean.size());
   if (bw.width <= 0 || bw.height <= 0 || levels < 2 || !(window_texels > 0.0f)) return 0.0f;
@@ -365,56 +400,50 @@ float local_texture_variance(const TextureBandwidth& bw, glm::vec2 uv, float win
   const int nx = bw.level_width[size_t(l)], ny = bw.level_height[size_t(l)];
   const float* means = bw.level_mean[size_t(l)].data();
   const float* variances = bw.level_variance[size_t(l)].data();
-  // Per axis, the texels the window overlaps (wrapped) and by how much, in level-l texel units
-  // (a texel of level l spans width / nx level-0 texels). At most 6 per axis: the window spans
-  // under 4 texels.
-  struct Axis {
-    int index[6];
-    float weight[6];
-    int count = 0;
-    int centre = 0;
-  };
-  const auto axis = [](float coordinate, float half, int n) {
-    Axis a;
-    const float c = (coordinate - std::floor(coordinate)) * float(n);
-    a.centre = std::min(int(c), n - 1);
-    const float lo = c - half, hi = c + half;
-    const int first = int(std::floor(lo));
-    int i = first >= 0 && first < n ? first : ((first % n) + n) % n;
-    for (int k = first; float(k) < hi && a.count < 6; ++k) {
-      const float w = std::min(hi, float(k + 1)) - std::max(lo, float(k));
-      if (w > 0.0f) {
-        a.index[a.count] = i;
-        a.weight[a.count] = w;
-        ++a.count;
-      }
-      if (++i == n) i = 0;
-    }
-    return a;
-  };
-  const Axis ax = axis(uv.x, 0.5f * window * float(nx) / float(bw.width), nx);
-  const Axis ay = axis(uv.y, 0.5f * window * float(ny) / float(bw.height), ny);
+  // A texel of level l spans width / nx level-0 texels.
+  const WindowAxis ax = window_axis(uv.x, 0.5f * window * float(nx) / float(bw.width), nx);
+  const WindowAxis ay = window_axis(uv.y, 0.5f * window * float(ny) / float(bw.height), ny);
   // Offsets from the centre texel's mean keep a flat window at exactly 0.
   const float ref = means[size_t(ay.centre) * size_t(nx) + size_t(ax.centre)];
-  float weight = 0.0f, sum = 0.0f, sum2 = 0.0f;
+  const __m128 vref = _mm_set1_ps(ref);
+  // A row's texels are read four or eight at a time where they lie side by side in the level
+  // (not wrapped, not past its end); elsewhere gathered one by one.
+  const bool eight = ax.count > 4;
+  const bool side_by_side = ax.first >= 0 && ax.first + (eight ? 8 : 4) <= nx;
+  alignas(16) float row_weight[8], gathered_means[8], gathered_variances[8];
+  _mm_store_ps(row_weight, ay.overlap0);
+  _mm_store_ps(row_weight + 4, ay.overlap1);
+  __m128 sum = _mm_setzero_ps(), sum2 = _mm_setzero_ps();
   for (int j = 0; j < ay.count; ++j) {
-    const float* m = means + size_t(ay.index[j]) * size_t(nx);
-    const float* v = variances + size_t(ay.index[j]) * size_t(nx);
-    float row = 0.0f, row2 = 0.0f, row_w = 0.0f;
-    for (int i = 0; i < ax.count; ++i) {
-      const float d = m[ax.index[i]] - ref, w = ax.weight[i];
-      row_w += w;
-      row += w * d;
-      row2 += w * (d * d + v[ax.index[i]]);
+    const size_t row = size_t(wrapped(ay.first + j, ny)) * size_t(nx);
+    const float* m = gathered_means;
+    const float* v = gathered_variances;
+    if (side_by_side) {
+      m = means + row + size_t(ax.first);
+      v = variances + row + size_t(ax.first);
+    } else {
+      for (int k = 0; k < 8; ++k) {
+        const size_t i = row + size_t(wrapped(ax.first + k, nx));
+        gathered_means[k] = means[i];
+        gathered_variances[k] = variances[i];
+      }
     }
-    weight += ay.weight[j] * row_w;
-    sum += ay.weight[j] * row;
-    sum2 += ay.weight[j] * row2;
+    // Each texel brings its offset from ref and, to the second moment, its own block's variance.
+    const __m128 wy = _mm_set1_ps(row_weight[j]);
+    const __m128 d0 = _mm_sub_ps(_mm_loadu_ps(m), vref), w0 = _mm_mul_ps(wy, ax.overlap0);
+    sum = _mm_add_ps(sum, _mm_mul_ps(w0, d0));
+    sum2 = _mm_add_ps(sum2, _mm_mul_ps(w0, _mm_add_ps(_mm_mul_ps(d0, d0), _mm_loadu_ps(v))));
+    if (eight) {
+      const __m128 d1 = _mm_sub_ps(_mm_loadu_ps(m + 4), vref), w1 = _mm_mul_ps(wy, ax.overlap1);
+      sum = _mm_add_ps(sum, _mm_mul_ps(w1, d1));
+      sum2 = _mm_add_ps(sum2, _mm_mul_ps(w1, _mm_add_ps(_mm_mul_ps(d1, d1), _mm_loadu_ps(v + 4))));
+    }
   }
+  const float weight = horizontal_sum(_mm_add_ps(ax.overlap0, ax.overlap1)) * horizontal_sum(_mm_add_ps(ay.overlap0, ay.overlap1));
   if (!(weight > 0.0f)) return 0.0f;
   const float inv_weight = 1.0f / weight;
-  const float mean_offset = sum * inv_weight;
-  const float variance = std::max(0.0f, sum2 * inv_weight - mean_offset * mean_offset);
+  const float mean_offset = horizontal_sum(sum) * inv_weight;
+  const float variance = std::max(0.0f, horizontal_sum(sum2) * inv_weight - mean_offset * mean_offset);
   const float mean = ref + mean_offset;
   const float relative = variance / (mean * mean + 1e-8f);
   return std::isfinite(relative) ? std::min(relative, 1e30f) : 0.0f;

@@ -542,5 +542,37 @@ TEST(TextureBandwidth, WindowVarianceMatchesBruteForceOnAlignedWindows) {
   }
 }
 
+TEST(TextureBandwidth, WindowVarianceMatchesBruteForceAnywhere) {
+  // Constant on aligned 2x2 blocks, so that level 1's texels hold no variance of their own and
+  // the window's overlap with them is the window's exact integral over the level-0 texels: any
+  // window of 4 to 8 texels (read at level 1, 2 to 4 of its texels across: up to 5 overlapped)
+  // at any uv, wrapped past the edges, against a brute-force sum over fractional overlaps.
+  constexpr int kW = 96, kH = 64;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> value(0.05f, 1.0f), unit(0.0f, 1.0f);
+  std::vector<float> blocks((kW / 2) * (kH / 2));
+  for (float& b : blocks) b = value(rng);
+  const auto texel = [&](int x, int y) { return blocks[size_t(y / 2) * (kW / 2) + size_t(x / 2)]; };
+  const TextureBandwidth bw = make_texture_bandwidth(make_texture(kW, kH, texel));
+  for (int trial = 0; trial < 400; ++trial) {
+    const float window = 4.0f + 3.99f * unit(rng);
+    const glm::vec2 uv(4.0f * unit(rng) - 1.5f, 4.0f * unit(rng) - 1.5f);
+    const double cx = double(uv.x - std::floor(uv.x)) * kW, cy = double(uv.y - std::floor(uv.y)) * kH;
+    const double x0 = cx - 0.5 * window, x1 = cx + 0.5 * window, y0 = cy - 0.5 * window, y1 = cy + 0.5 * window;
+    double area = 0.0, sum = 0.0, sum2 = 0.0;
+    for (int y = int(std::floor(y0)); y < y1; ++y)
+      for (int x = int(std::floor(x0)); x < x1; ++x) {
+        const double a = (std::min(x1, x + 1.0) - std::max(x0, double(x))) * (std::min(y1, y + 1.0) - std::max(y0, double(y)));
+        const double t = texel((x % kW + kW) % kW, (y % kH + kH) % kH);
+        area += a;
+        sum += a * t;
+        sum2 += a * t * t;
+      }
+    const double mean = sum / area, expected = (sum2 / area - mean * mean) / (mean * mean + 1e-8);
+    EXPECT_NEAR(local_texture_variance(bw, uv, window), expected, 1e-4 * expected + 1e-6)
+        << "window " << window << " at uv " << uv.x << ", " << uv.y;
+  }
+}
+
 }  // namespace
 }  // namespace fdof

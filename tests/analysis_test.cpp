@@ -225,6 +225,35 @@ TEST(Analysis, TargetErrorScalesLensSamplesByTheFourThirdsLaw) {
   EXPECT_GT(checked, 100);
 }
 
+TEST(Analysis, LensSamplesFollowTheVarianceMapAtEveryPixel) {
+  // n_l = k (sigma^2)^(2/3) with k = E^(-4/3), clamped to [1, N_l], pixel by pixel, on cubes
+  // (creases, shadows, textures, occluders). 83 pixels wide: rows are not a whole number of
+  // the four-pixel groups the counts are computed in.
+  const Scene scene = load_scene(std::string(FDOF_SOURCE_DIR) + "/assets/scenes/cubes/cubes.gltf");
+  const auto ctx = make_scene_context(scene);
+  CameraSettings settings;
+  settings.width = 83;
+  settings.height = 61;
+  const Camera cam = resolve_camera(scene, *ctx, settings).camera;
+  AnalysisParams p;
+  p.target_error = 0.1f;
+  p.max_lens_spp = 64;
+  const AnalysisMaps m = analyze(*ctx, cam, p);
+  const double k = std::pow(double(p.target_error), -4.0 / 3.0);
+  int low = 0, high = 0, between = 0;
+  for (size_t i = 0; i < m.lens_spp.pixels.size(); ++i) {
+    const double want = std::clamp(k * std::pow(double(m.lens_variance.pixels[i]), 2.0 / 3.0), 1.0, double(p.max_lens_spp));
+    ASSERT_NEAR(m.lens_spp.pixels[i], want, 1e-4 * want) << "pixel " << i % 83 << ", " << i / 83;
+    low += want == 1.0;
+    high += want == double(p.max_lens_spp);
+    between += want > 1.0 && want < double(p.max_lens_spp);
+  }
+  // Both clamps and the law between them are met somewhere.
+  EXPECT_GT(low, 0);
+  EXPECT_GT(high, 0);
+  EXPECT_GT(between, 100);
+}
+
 TEST(Analysis, OcclusionBufferCoversTheEdgeBandWithinTheCircleOfConfusion) {
   // An emissive half-plane x < 0 at 2 m in front of a background at 6 m, focus on the background:
   // at the edge the circle of confusion at 2 m is 0.06 * 4 / 12 * ppr.
