@@ -158,6 +158,7 @@ struct CellTexel {
   glm::vec3 p{0.0f}, n{0.0f};   // the plane: a point (the cell's hit) and its normal
   float plane_offset = 0.0f;    // dot(p - camera origin, n): a view ray dir meets it at t = offset / dot(dir, n)
   bool textured_around = true;  // some variance within a cell of p, the blur included
+  bool one_lens_texture = false;  // the only texture the lens sees here (else `texture` may change with the blur)
   glm::vec2 uv{0.0f};           // at p
   glm::vec3 grad_u{0.0f}, grad_v{0.0f};  // du = dot(grad_u, P - p) on the plane
 };
@@ -179,15 +180,43 @@ void add_texture_octaves(const TextureBandwidth& tb, glm::vec2 uv, float texels_
   }
 }
 
-// Relative variance of a texture over a disk `blur_texels` across around uv: its variance over
-// the square of equal area centred there, scaled down as (blur / 2)^2 below two texels, where
-// an interpolated texture varies about linearly across the blur. 0 in focus.
-float texture_variance_over(const TextureBandwidth& tb, glm::vec2 uv, float blur_texels) {
-  if (!(blur_texels > 0.0f)) return 0.0f;
+// What texture_variance_over reads for a blur: the window (the square of the disk's area, at
+// least two texels) and the factor on its variance, (blur / 2)^2 below two texels, where an
+// interpolated texture varies about linearly across the blur.
+struct TextureBlur {
+  float window_texels, scale;
+};
+inline TextureBlur texture_blur(float blur_texels) {
   const float side = 0.886f * blur_texels;  // sqrt(pi) / 2
   const float small = std::min(side * 0.5f, 1.0f);
-  const float v = local_texture_variance(tb, uv, std::max(side, 2.0f)) * small * small;
+  return {std::max(side, 2.0f), small * small};
+}
+
+// Relative variance of a texture over a disk `blur_texels` across around uv. 0 in focus.
+float texture_variance_over(const TextureBandwidth& tb, glm::vec2 uv, float blur_texels) {
+  if (!(blur_texels > 0.0f)) return 0.0f;
+  const TextureBlur blur = texture_blur(blur_texels);
+  const float v = local_texture_variance(tb, uv, blur.window_texels) * blur.scale;
   return std::isfinite(v) ? v : 0.0f;
+}
+
+// A pixel's lens-texture code (AnalysisCacheData::lens_texture_codes), for the pose: in the top
+// two bits which of the four cells around the pixel its ray lies on the plane of, in the other
+// 14 the texture's variance over the two-texel window there (a float's exponent and top six
+// mantissa bits, rounded: within 0.8%; a call that computes the value rounds it the same way,
+// so that a call with the pose kept gives a fresh call's maps bit for bit).
+constexpr uint16_t kCodeUnfilled = 0xffff, kCodeNoPlane = 0xfffe;
+constexpr uint16_t kValueUnread = 0x3fff;  // the cell known, the value not (pick 3: unfilled)
+inline uint16_t two_texel_value_bits(float v) {  // v finite, >= 0
+  uint32_t bits;
+  std::memcpy(&bits, &v, 4);
+  return uint16_t(std::min<uint32_t>((bits + (1u << 16)) >> 17, 0x3fbf));  // below exponent 255
+}
+inline float two_texel_value(uint16_t code) {
+  const uint32_t bits = uint32_t(code & 0x3fffu) << 17;
+  float v;
+  std::memcpy(&v, &bits, 4);
+  return v;
 }
 
 // Texels per metre on a triangle along the direction where the texture is most compressed: the
@@ -515,6 +544,10 @@ struct AnalysisCacheData {
   bool pose_valid = false;
   Pose pose;
   Image depth;
+  // Per pixel, for the pose: which of the cells around it the pixel's ray lies on the textured
+  // plane of, and the texture's variance over the smallest window (two texels), which every
+  // blur under 2.26 texels reads (see lens_texture_code).
+  std::vector<uint16_t> lens_texture_codes;
 };
 
 std::vector<std::pair<std::string, const Image*>> analysis_layers(const AnalysisMaps& m) {
@@ -586,6 +619,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   // The same pose as the call before: its depth map, visible points and shadows hold.
   const bool posed = cache.data->pose_valid && cache.data->pose == pose;
   cache.data->pose_valid = false;  // until this call has filled them in
+  if (!posed) cache.data->lens_texture_codes.clear();
   std::vector<CellRay>& cell_rays = cache.data->cell_rays;
   // coc = A ppr |1/z - 1/z_f|, in double and capped at 1e30 pixels: A ppr / z_f overflows a
   // float for a 1e15 m aperture at a 1e-15 m focus. Seen nothing: the blur of a point at infinity.
@@ -784,7 +818,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           // The lens's rays through the point's pixel cross the surface within a disk of
           // diameter A |1 - z / z_f| (metres across the ray), stretched by 1 / cos on it.
           const float blur_m = aperture * std::abs(1.0f - cp.depth / z_f) / cp.cos_view;
-          int lens_texture = -1;
+          int lens_texture = -1, lens_textures = 0;
           float lens_tpm = 0.0f;
           for (int i = 0; i < 4; ++i) {
             const int tex = textures[i];
@@ -800,6 +834,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             // normal or metallic-roughness map is no radiance (with them, no Spearman changed by
             // more than 0.002).
             if (lens && (i == 0 || i == 3)) {
+              ++lens_textures;
               const float v = texture_variance_over(tb, uv, blur_m * tpm);
               if (lens_texture < 0 || v > cp.texture_lens_variance) {
                 cp.texture_lens_variance = v;
@@ -812,6 +847,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           if (lens_texture >= 0 && facts.uv_map) {
             CellTexel& ct = cell_texels[c];
             ct.texture = lens_texture;
+            ct.one_lens_texture = lens_textures == 1;
             ct.texels_per_metre = lens_tpm;
             ct.textured_around =
                 local_texture_variance(cache.data->textures[size_t(lens_texture)], uv, (blur_m + 2.0f * footprint_m) * lens_tpm) > 0.0f;
@@ -1283,6 +1319,16 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   };
   std::vector<double> row_samples(size_t(h), 0.0), row_rays(size_t(h), 0.0);
   const float inv_grid = 1.0f / float(grid);
+  // The pixels' lens-texture codes, kept with the pose (a focus drag then finds each pixel's
+  // plane and two-texel variance without a lookup), filled as pixels first need them.
+  uint16_t* lens_texture_codes = nullptr;
+  if (cache.keep_pose && !cell_texels.empty()) {
+    std::vector<uint16_t>& kept = cache.data->lens_texture_codes;
+    if (kept.size() != size_t(w) * size_t(h)) kept.assign(size_t(w) * size_t(h), kCodeUnfilled);
+    lens_texture_codes = kept.data();
+  } else {
+    cache.data->lens_texture_codes = {};
+  }
   // Per column: its cell, the cells whose centres bracket it and the bilinear weight.
   struct Column {
     int cell, c0, c1;
@@ -1361,29 +1407,55 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           if (!cell_texels.empty() && coc_row[x] < 2.0f * float(grid)) {
             // Not normalised: its camera-space z is -1, so the ray's t is the view depth.
             const glm::vec3 dir = dir_row + float(x) * dir_step;
+            uint16_t* code = lens_texture_codes ? lens_texture_codes + size_t(y) * size_t(w) + size_t(x) : nullptr;
+            const bool plane_known = code && *code != kCodeUnfilled;
             int pick = -1;
-            float pick_t = 0.0f, pick_error = 0.01f * z;
-            for (int i = 0; i < 4; ++i) {
-              const CellTexel& ct = cell_texels[q[i]];
-              if (ct.texture < 0) continue;
-              const float denom = glm::dot(dir, ct.n);
-              if (!(std::abs(denom) > 1e-12f)) continue;
-              const float t = ct.plane_offset / denom;
-              if (std::abs(t - z) <= pick_error) {
-                pick = i;
-                pick_t = t;
-                pick_error = std::abs(t - z);
+            float pick_t = 0.0f;
+            if (plane_known) {
+              if (*code != kCodeNoPlane) pick = *code >> 14;
+            } else {
+              float pick_error = 0.01f * z;
+              for (int i = 0; i < 4; ++i) {
+                const CellTexel& ct = cell_texels[q[i]];
+                if (ct.texture < 0) continue;
+                const float denom = glm::dot(dir, ct.n);
+                if (!(std::abs(denom) > 1e-12f)) continue;
+                const float t = ct.plane_offset / denom;
+                if (std::abs(t - z) <= pick_error) {
+                  pick = i;
+                  pick_t = t;
+                  pick_error = std::abs(t - z);
+                }
               }
+              if (code) *code = pick < 0 ? kCodeNoPlane : uint16_t(pick << 14 | kValueUnread);
             }
             if (pick >= 0) {
               const CellTexel& ct = cell_texels[q[pick]];
               const float blur_texels = aperture * std::abs(1.0f - z / z_f) * ct.inv_cos * ct.texels_per_metre;
               texture_var = 0.0f;  // in focus, unlit, or flat all around
               if (blur_texels > 1e-3f && ct.rel > 0.0f && ct.textured_around) {
-                const glm::vec3 d = camera.origin + pick_t * dir - ct.p;
-                const glm::vec2 uv = ct.uv + glm::vec2(glm::dot(ct.grad_u, d), glm::dot(ct.grad_v, d));
-                if (std::isfinite(uv.x) && std::isfinite(uv.y))
-                  texture_var = ct.rel * texture_variance_over(cache.data->textures[size_t(ct.texture)], uv, blur_texels);
+                const TextureBlur blur = texture_blur(blur_texels);
+                // The window's variance at the pixel's uv, 0 where that is not finite.
+                const auto read = [&] {
+                  if (plane_known) pick_t = ct.plane_offset / glm::dot(dir, ct.n);  // as the pick found it
+                  const glm::vec3 d = camera.origin + pick_t * dir - ct.p;
+                  const glm::vec2 uv = ct.uv + glm::vec2(glm::dot(ct.grad_u, d), glm::dot(ct.grad_v, d));
+                  if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) return 0.0f;
+                  return local_texture_variance(cache.data->textures[size_t(ct.texture)], uv, blur.window_texels);
+                };
+                float window_var;
+                if (blur.window_texels > 2.0f) {
+                  window_var = read();
+                } else if (code && (*code & kValueUnread) != kValueUnread) {
+                  window_var = two_texel_value(*code);
+                } else {
+                  const uint16_t bits = two_texel_value_bits(read());
+                  window_var = two_texel_value(bits);
+                  // Kept only where no other texture can take the cell's place at another blur.
+                  if (code && ct.one_lens_texture) *code = uint16_t(pick << 14 | bits);
+                }
+                const float v = window_var * blur.scale;
+                texture_var = ct.rel * (std::isfinite(v) ? v : 0.0f);
               }
             }
           }
@@ -1487,7 +1559,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
                          bytes(cell_occ_var) + bytes(cell_tex_var) + bytes(cell_shadow) + bytes(cell_texels) +
                          bytes(cell_occ_contrast) + bytes(cell_bw) + bytes(cell_rho) + bytes(cell_splat) + bytes(columns) +
                          bytes(row_samples) + bytes(row_rays) + bytes(occ.count) + bytes(occ.widest) + bytes(occ.sharpest) +
-                         bytes(occ.nearest);
+                         bytes(occ.nearest) + bytes(cache.data->lens_texture_codes);
   maps.transient_bytes = std::max(maps.transient_bytes, illumination_bytes);
   if (cache.keep_pose) {
     if (!posed) {

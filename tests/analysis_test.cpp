@@ -500,5 +500,40 @@ TEST(Analysis, FocusAndApertureChangesReuseThePoseAndGiveAFreshCallsMaps) {
   check(c, "smaller image", false);
 }
 
+// The kept per-pixel texture reads (each pixel's plane and its two-texel variance) where a
+// cell's lens texture changes with the blur: a fine low-contrast base colour wins at small
+// blurs, a coarse high-contrast emission at large ones. Over a sweep of the focus with the pose
+// kept, every call's maps are a fresh call's.
+TEST(Analysis, KeptTextureReadsFollowTheTextureTheBlurPicks) {
+  Scene scene;
+  Texture fine = make_checker_texture(64);
+  for (glm::vec4& t : fine.texels) t = glm::vec4(glm::vec3(0.4f + 0.2f * t.x), 1.0f);
+  scene.textures.push_back(fine);
+  scene.textures.push_back(make_checker_texture(2));
+  Material m;
+  m.base_color = glm::vec3(0.8f);
+  m.base_color_texture = 0;
+  m.emissive_factor = glm::vec3(0.5f);
+  m.emissive_texture = 1;
+  scene.materials.push_back(m);
+  Mesh plane = make_facing_rect(-2.0f, 2.0f, -2.0f, 2.0f, 3.0f, 0);
+  for (glm::vec2& uv : plane.uvs) uv *= 8.0f;
+  scene.meshes.push_back(plane);
+  PunctualLight light;
+  light.intensity = 9.0f;
+  scene.lights.push_back(light);
+  finalize_scene(scene);
+  const auto ctx = make_scene_context(scene);
+  AnalysisCache cache;
+  int calls = 0;
+  for (const float focus : {2.9f, 1.0f, 2.5f, 6.0f, 2.95f, 0.5f, 3.2f, 20.0f, 2.8f}) {
+    const Camera cam = make_camera(make_origin_camera(2.0f * std::atan(0.3f)), 96, 72, LensSettings{focus, 0.1f, 0, 0.0f});
+    const AnalysisMaps kept = analyze(*ctx, cam, {}, cache);
+    EXPECT_EQ(ran(kept, "depth"), calls == 0);
+    expect_same_maps(kept, analyze(*ctx, cam, {}), ("focus " + std::to_string(focus)).c_str());
+    ++calls;
+  }
+}
+
 }  // namespace
 }  // namespace fdof
