@@ -71,6 +71,16 @@ void bench_analysis(const std::string& scene_path, int grid) {
     drag_cpu.push_back(process_cpu_seconds() - c0);
     drag_wall.push_back(seconds_since(t0));
   }
+  // A slider's drag: each call 2% farther than the one before, as the viewer's worker sees the
+  // focus move between two analyses; the kept per-pixel texture reads then serve most pixels.
+  std::vector<double> slide_wall;
+  for (int i = 0; i < 7; ++i) {
+    Camera c = cam.camera;
+    c.focus_distance *= std::pow(1.02f, float(i + 1));
+    const auto t0 = Clock::now();
+    analyze(*context, c, params, drag_cache);
+    slide_wall.push_back(seconds_since(t0));
+  }
   const double load_after = load_average();
   std::vector<double> pinhole;
   Camera pin = cam.camera;
@@ -107,6 +117,7 @@ void bench_analysis(const std::string& scene_path, int grid) {
   for (const StageTime& st : drag.stages) std::printf(" %s", st.name.c_str());
   std::printf("; %llu rays; memory: transient and the kept depth map %.1f B/pixel\n", (unsigned long long)drag.analysis_rays,
               double(drag.transient_bytes) / px);
+  std::printf("  focus drag in a slider's steps (2%% farther a call, median of 7): %.1f ms wall\n", median(slide_wall) * 1e3);
 }
 
 }  // namespace fdof::bench
