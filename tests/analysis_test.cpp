@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include "core/setup.h"
 #include "tests/test_scenes.h"
@@ -62,6 +63,24 @@ AnalysisMaps run(const Scene& scene, float tan_half, int w, int h, float focus, 
   const auto ctx = make_scene_context(scene);
   const Camera cam = make_camera(make_origin_camera(2.0f * std::atan(tan_half)), w, h, LensSettings{focus, aperture, 0, 0.0f});
   return analyze(*ctx, cam, p);
+}
+
+// The built-in cubes scene and its own camera at a size (the scene on the heap: the context
+// refers to it).
+struct CubesView {
+  std::unique_ptr<Scene> scene;
+  std::unique_ptr<SceneContext> context;
+  Camera camera;
+};
+CubesView cubes_view(int width, int height) {
+  CubesView v;
+  v.scene = std::make_unique<Scene>(load_scene(std::string(FDOF_SOURCE_DIR) + "/assets/scenes/cubes/cubes.gltf"));
+  v.context = make_scene_context(*v.scene);
+  CameraSettings settings;
+  settings.width = width;
+  settings.height = height;
+  v.camera = resolve_camera(*v.scene, *v.context, settings).camera;
+  return v;
 }
 
 double mean(const Image& img, int x0, int y0, int x1, int y1) {
@@ -229,16 +248,11 @@ TEST(Analysis, LensSamplesFollowTheVarianceMapAtEveryPixel) {
   // n_l = k (sigma^2)^(2/3) with k = E^(-4/3), clamped to [1, N_l], pixel by pixel, on cubes
   // (creases, shadows, textures, occluders). 83 pixels wide: rows are not a whole number of
   // the four-pixel groups the counts are computed in.
-  const Scene scene = load_scene(std::string(FDOF_SOURCE_DIR) + "/assets/scenes/cubes/cubes.gltf");
-  const auto ctx = make_scene_context(scene);
-  CameraSettings settings;
-  settings.width = 83;
-  settings.height = 61;
-  const Camera cam = resolve_camera(scene, *ctx, settings).camera;
+  const CubesView cubes = cubes_view(83, 61);
   AnalysisParams p;
   p.target_error = 0.1f;
   p.max_lens_spp = 64;
-  const AnalysisMaps m = analyze(*ctx, cam, p);
+  const AnalysisMaps m = analyze(*cubes.context, cubes.camera, p);
   const double k = std::pow(double(p.target_error), -4.0 / 3.0);
   int low = 0, high = 0, between = 0;
   for (size_t i = 0; i < m.lens_spp.pixels.size(); ++i) {
@@ -456,12 +470,9 @@ void expect_same_maps(const AnalysisMaps& a, const AnalysisMaps& b, const char* 
 // The viewer's focus and aperture drags: with the pose unchanged the cache's depth map, visible
 // points and shadows serve, no ray is traced, and the maps are a fresh call's, bit for bit.
 TEST(Analysis, FocusAndApertureChangesReuseThePoseAndGiveAFreshCallsMaps) {
-  const Scene scene = load_scene(std::string(FDOF_SOURCE_DIR) + "/assets/scenes/cubes/cubes.gltf");
-  const auto ctx = make_scene_context(scene);
-  CameraSettings settings;
-  settings.width = 160;
-  settings.height = 120;
-  Camera cam = resolve_camera(scene, *ctx, settings).camera;
+  const CubesView cubes = cubes_view(160, 120);
+  const auto& ctx = cubes.context;
+  Camera cam = cubes.camera;
   ASSERT_GT(cam.aperture_radius, 0.0f);
   AnalysisCache cache;
   const AnalysisMaps first = analyze(*ctx, cam, {}, cache);
