@@ -355,9 +355,10 @@ float local_texture_contrast(const TextureBandwidth& bw, glm::vec2 uv, float foo
 namespace {
 
 // One axis of local_texture_variance's window, in texels of the level read: [lo, hi) around the
-// centre, the first texel it overlaps (unwrapped), how many it overlaps (at most 5: the window
-// spans under 4 texels), and the overlap of texels first + k, k < 8, as two registers of four
-// (0 past the window).
+// centre, the first texel it overlaps (unwrapped), how many it overlaps (at most 5 for a window
+// under 4 texels wide; at most 8 are read where the coarsest level, which has only one or two
+// texels along an axis of a long texture, is narrower than the window), and the overlap of
+// texels first + k, k < 8, as two registers of four (0 past the window).
 struct WindowAxis {
   int first = 0, count = 0, centre = 0;
   __m128 overlap0, overlap1;

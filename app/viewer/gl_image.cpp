@@ -238,18 +238,20 @@ void GlImage::reserve(const std::string& name, int width, int height, int channe
   const auto it = layers_.find(name);
   if (it != layers_.end() && it->second.width == width && it->second.height == height && it->second.channels == channels)
     return;
-  // The storage at its size, then zeros written into it a band of rows at a time: the source
-  // stays small (a whole zero image would be fresh pages of its own).
-  const Image band(width, std::min(height, 64), channels, 0.0f);
-  upload(name, band);  // a texture of that format, to resize below
   Layer& layer = layers_[name];
+  if (!layer.texture) gl.GenTextures(1, &layer.texture);
   gl.BindTexture(GL_TEXTURE_2D, layer.texture);
   gl.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
   gl.TexImage2D(GL_TEXTURE_2D, 0, GLint(internal), width, height, 0, format, GL_FLOAT, nullptr);
+  set_filtering();
+  // Zeros written a band of rows at a time: the source stays small (a whole zero image would be
+  // fresh pages of its own).
+  const Image band(width, std::min(height, 64), channels, 0.0f);
   for (int y = 0; y < height; y += band.height)
     gl.TexSubImage2D(GL_TEXTURE_2D, 0, 0, y, width, std::min(band.height, height - y), format, GL_FLOAT, band.pixels.data());
   layer.width = width;
   layer.height = height;
+  layer.channels = channels;
   layer.version = next_version_++;
   // The display texture at that size, drawn once (the zeros): its pages written too.
   DrawSettings s;
