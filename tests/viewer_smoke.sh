@@ -8,9 +8,10 @@ screenshot_check=$3
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cat > "$work/script.txt" <<SCRIPT
-# The first image on screen is the render's (E 1.6: one pass, then it is finished and stays).
-set target-error 1.6
-wait passes 1
+# The image on screen is the render's: at E 1 (the panel's largest) a few passes, and once the
+# render is finished (wait passes returns then) the image stays for the screenshot and export.
+set target-error 1
+wait passes 20
 wait seconds 0.3
 screenshot $work/first.png
 export $work/first.exr
