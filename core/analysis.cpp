@@ -12,7 +12,6 @@
 #include <emmintrin.h>
 #include <ctime>
 #include <initializer_list>
-#include <limits>
 
 #include "core/aperture_spectrum.h"
 #include "core/material.h"

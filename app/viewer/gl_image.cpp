@@ -213,45 +213,40 @@ static bool float_formats(int channels, GLenum& format, GLenum& internal) {
   }
 }
 
+bool GlImage::bind_layer(Layer& layer, int width, int height, int channels, const float* data) {
+  GLenum format, internal;
+  float_formats(channels, format, internal);
+  if (!layer.texture) gl.GenTextures(1, &layer.texture);
+  gl.BindTexture(GL_TEXTURE_2D, layer.texture);
+  gl.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  if (layer.width == width && layer.height == height && layer.channels == channels) return false;
+  gl.TexImage2D(GL_TEXTURE_2D, 0, GLint(internal), width, height, 0, format, GL_FLOAT, data);
+  set_filtering();
+  layer.width = width;
+  layer.height = height;
+  layer.channels = channels;
+  return true;
+}
+
 void GlImage::upload(const std::string& name, const Image& image) {
   GLenum format, internal;
   if (image.width <= 0 || image.height <= 0 || !float_formats(image.channels, format, internal)) return;
   Layer& layer = layers_[name];
-  if (!layer.texture) gl.GenTextures(1, &layer.texture);
-  gl.BindTexture(GL_TEXTURE_2D, layer.texture);
-  gl.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
-  if (layer.width != image.width || layer.height != image.height || layer.channels != image.channels) {
-    gl.TexImage2D(GL_TEXTURE_2D, 0, GLint(internal), image.width, image.height, 0, format, GL_FLOAT, image.pixels.data());
-    set_filtering();
-    layer.width = image.width;
-    layer.height = image.height;
-    layer.channels = image.channels;
-  } else {
+  if (!bind_layer(layer, image.width, image.height, image.channels, image.pixels.data()))
     gl.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, image.width, image.height, format, GL_FLOAT, image.pixels.data());
-  }
   layer.version = next_version_++;
 }
 
 void GlImage::reserve(const std::string& name, int width, int height, int channels) {
   GLenum format, internal;
   if (width <= 0 || height <= 0 || !float_formats(channels, format, internal)) return;
-  const auto it = layers_.find(name);
-  if (it != layers_.end() && it->second.width == width && it->second.height == height && it->second.channels == channels)
-    return;
   Layer& layer = layers_[name];
-  if (!layer.texture) gl.GenTextures(1, &layer.texture);
-  gl.BindTexture(GL_TEXTURE_2D, layer.texture);
-  gl.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
-  gl.TexImage2D(GL_TEXTURE_2D, 0, GLint(internal), width, height, 0, format, GL_FLOAT, nullptr);
-  set_filtering();
+  if (!bind_layer(layer, width, height, channels, nullptr)) return;  // already that size
   // Zeros written a band of rows at a time: the source stays small (a whole zero image would be
   // fresh pages of its own).
   const Image band(width, std::min(height, 64), channels, 0.0f);
   for (int y = 0; y < height; y += band.height)
     gl.TexSubImage2D(GL_TEXTURE_2D, 0, 0, y, width, std::min(band.height, height - y), format, GL_FLOAT, band.pixels.data());
-  layer.width = width;
-  layer.height = height;
-  layer.channels = channels;
   layer.version = next_version_++;
   // The display texture at that size, drawn once (the zeros): its pages written too.
   DrawSettings s;

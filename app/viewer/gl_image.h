@@ -79,6 +79,9 @@ class GlImage {
     int width = 0, height = 0, channels = 0;
     uint64_t version = 0;  // bumped by every upload
   };
+  // Binds the layer's texture (made if it has none) with storage of that size and format,
+  // allocated from `data` (undefined if null) when the layer had another; true if it was.
+  bool bind_layer(Layer& layer, int width, int height, int channels, const float* data);
   // Brings the display texture up to date with the layer and settings; false if no layer.
   bool update_display(const DrawSettings& settings);
 
