@@ -457,10 +457,27 @@ RenderResult FourierRender::reconstruct() const {
   // runs in parallel too (at the first pass's density it and the old unpacking took a third of
   // the reconstruction on one thread).
   constexpr size_t kChunk = 8192;
+  // The samples in the order of the 8x8-pixel cells they lie in (row by row of cells), so that a
+  // pixel's neighbours lie side by side in memory: in the order the passes made them, a fit's
+  // reads of their positions, weights and values missed the cache (an eighth of its time).
+  constexpr int kCell = 8;
+  const int cells_x = (w + kCell - 1) / kCell, cells_y = (h + kCell - 1) / kCell;
+  std::vector<uint32_t> spatial(samples_.size());
+  {
+    std::vector<uint32_t> cell_of(samples_.size()), first(size_t(cells_x) * cells_y + 1, 0);
+    for (size_t i = 0; i < samples_.size(); ++i) {
+      const int cx = std::clamp(int(samples_[i].film.x) / kCell, 0, cells_x - 1);
+      const int cy = std::clamp(int(samples_[i].film.y) / kCell, 0, cells_y - 1);
+      cell_of[i] = uint32_t(cy * cells_x + cx);
+      ++first[cell_of[i] + 1];
+    }
+    for (size_t c = 1; c < first.size(); ++c) first[c] += first[c - 1];
+    for (size_t i = 0; i < samples_.size(); ++i) spatial[first[cell_of[i]]++] = uint32_t(i);
+  }
   with_threads(params_.analysis.threads, [&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, samples_.size(), kChunk), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t i = r.begin(); i != r.end(); ++i) {
-        const ImageSample& s = samples_[i];
+        const ImageSample& s = samples_[spatial[i]];
         positions[i] = s.film;
         const float inv = s.lens_done > 0 ? 1.0f / float(s.lens_done) : 0.0f;
         const glm::vec3 l = s.radiance_sum * inv, n = s.normal_sum * inv, a = s.albedo_sum * inv;

@@ -4,6 +4,9 @@
 #include <tbb/parallel_for.h>
 
 #include <emmintrin.h>
+#if defined(__SSE4_1__)
+#include <smmintrin.h>  // blendv, alignr (SSSE3): the x86-64-v2 build's
+#endif
 
 #include <algorithm>
 #include <cmath>
@@ -87,7 +90,8 @@ SampleIndex::SampleIndex(std::span<const glm::vec2> positions, int width, int he
     }
     for (size_t c = 0; c < cells; ++c) level.start[c + 1] += level.start[c];
     level.order.resize(positions_.size());
-    level.sorted.resize(positions_.size());
+    // Padded, so that a group of four read from the last samples stays inside.
+    level.sorted.assign(positions_.size() + 3, glm::vec2(0.0f));
     std::vector<uint32_t> fill(level.start.begin(), level.start.end() - 1);
     for (size_t i = 0; i < positions_.size(); ++i) {
       const uint32_t o = fill[cell_of[i]]++;
@@ -128,7 +132,7 @@ namespace {
 // inner loop: a sorted insertion's shifts mispredicted. In registers rather than in memory
 // (where each insertion's unaligned loads read the last one's stores) the kitchen's first pass
 // took 5% less.
-template <int Chunks>
+template <int Chunks, int FixedK = 0>
 struct RegisterBest {
   __m128 d[Chunks];
   __m128i id[Chunks];
@@ -141,10 +145,32 @@ struct RegisterBest {
   }
   // [a3, b0, b1, b2]: each slot's predecessor.
   static __m128 shifted(__m128 a, __m128 b) {
+#if defined(__SSE4_1__)
+    return _mm_castsi128_ps(_mm_alignr_epi8(_mm_castps_si128(b), _mm_castps_si128(a), 12));
+#else
     return _mm_shuffle_ps(_mm_shuffle_ps(a, b, _MM_SHUFFLE(0, 0, 3, 3)), b, _MM_SHUFFLE(2, 1, 2, 0));
+#endif
   }
-  void insert(float d2, uint32_t o) {
-    const __m128 value = _mm_set1_ps(d2);
+  void insert(float d2, uint32_t o) { insert_broadcast(_mm_set1_ps(d2), o); }
+  // Lanes of `d2` under `mask` (the rest are +inf, whose insertion changes nothing), without a
+  // branch: a branch for each lane (is it still under the k-th?) mispredicted (17% of a query).
+  // Returns how many it added.
+  int insert_lanes(__m128 d2, int mask, uint32_t o) {
+    alignas(16) static constexpr int32_t kLaneMasks[16][4] = {
+        {0, 0, 0, 0},   {-1, 0, 0, 0},   {0, -1, 0, 0},   {-1, -1, 0, 0},   {0, 0, -1, 0},   {-1, 0, -1, 0},
+        {0, -1, -1, 0}, {-1, -1, -1, 0}, {0, 0, 0, -1},   {-1, 0, 0, -1},   {0, -1, 0, -1},  {-1, -1, 0, -1},
+        {0, 0, -1, -1}, {-1, 0, -1, -1}, {0, -1, -1, -1}, {-1, -1, -1, -1}};
+    const __m128 keep = _mm_load_ps(reinterpret_cast<const float*>(kLaneMasks[mask]));
+    const __m128 v = _mm_or_ps(_mm_and_ps(keep, d2), _mm_andnot_ps(keep, _mm_set1_ps(std::numeric_limits<float>::infinity())));
+    insert_broadcast(_mm_shuffle_ps(v, v, _MM_SHUFFLE(0, 0, 0, 0)), o);
+    insert_broadcast(_mm_shuffle_ps(v, v, _MM_SHUFFLE(1, 1, 1, 1)), o + 1);
+    insert_broadcast(_mm_shuffle_ps(v, v, _MM_SHUFFLE(2, 2, 2, 2)), o + 2);
+    insert_broadcast(_mm_shuffle_ps(v, v, _MM_SHUFFLE(3, 3, 3, 3)), o + 3);
+    return __builtin_popcount(unsigned(mask));
+  }
+  // Inserts `value` (the same in every lane) as a sorted insertion would: after the entries equal
+  // to it, and not at all if it is not under the k-th.
+  void insert_broadcast(__m128 value, uint32_t o) {
     const __m128 id_value = _mm_castsi128_ps(_mm_set1_epi32(int32_t(o)));
     // From the last chunk down, so that each chunk's predecessor is read before it changes.
 #pragma GCC unroll 4
@@ -154,14 +180,27 @@ struct RegisterBest {
       const __m128 prev = shifted(below, d[c]);
       const __m128 prev_id = shifted(below_id, _mm_castsi128_ps(id[c]));
       const __m128 cur_id = _mm_castsi128_ps(id[c]);
-      const __m128 shift = _mm_cmpgt_ps(prev, value), here = _mm_andnot_ps(shift, _mm_cmpgt_ps(d[c], value));
+      const __m128 shift = _mm_cmpgt_ps(prev, value);
+#if defined(__SSE4_1__)
+      // A blend where the baseline needs three logic operations: 8% of a query.
+      const __m128 greater = _mm_cmpgt_ps(d[c], value);
+      d[c] = _mm_blendv_ps(_mm_min_ps(d[c], value), prev, shift);
+      id[c] = _mm_castps_si128(_mm_blendv_ps(_mm_blendv_ps(cur_id, id_value, greater), prev_id, shift));
+#else
+      const __m128 here = _mm_andnot_ps(shift, _mm_cmpgt_ps(d[c], value));
       d[c] = _mm_or_ps(_mm_and_ps(shift, prev), _mm_andnot_ps(shift, _mm_min_ps(d[c], value)));
       const __m128 keep = _mm_andnot_ps(_mm_or_ps(shift, here), cur_id);
       id[c] = _mm_castps_si128(_mm_or_ps(_mm_or_ps(_mm_and_ps(shift, prev_id), _mm_and_ps(here, id_value)), keep));
+#endif
     }
   }
-  // The k-th best (+inf until k are found).
+  // The k-th best (+inf until k are found). For a k fixed at compile time, its lane read
+  // from the register: through memory, every insertion waited on a store (8% of a query).
   float worst() const {
+    if constexpr (FixedK > 0) {
+      constexpr int c = (FixedK - 1) / 4, l = (FixedK - 1) % 4;
+      return _mm_cvtss_f32(_mm_shuffle_ps(d[c], d[c], _MM_SHUFFLE(l, l, l, l)));
+    }
     alignas(16) float v[4];
     _mm_store_ps(v, d[(k - 1) / 4]);
     return v[(k - 1) % 4];
@@ -199,6 +238,19 @@ struct SortedBest {
     if (filled == k) worst_ = d2s[k - 1];
   }
   float worst() const { return worst_; }
+  int insert_lanes(__m128 d2, int mask, uint32_t o) {
+    alignas(16) float dv[4];
+    _mm_store_ps(dv, d2);
+    int added = 0;
+    for (; mask != 0; mask &= mask - 1) {
+      const int i = __builtin_ctz(unsigned(mask));
+      if (dv[i] < worst_) {
+        insert(dv[i], o + uint32_t(i));
+        ++added;
+      }
+    }
+    return added;
+  }
 };
 
 }  // namespace
@@ -224,42 +276,50 @@ int SampleIndex::scan(const Level& level, int li, glm::vec2 q, int k, Best& best
     const float ex = sorted[o].x - q.x, ey = sorted[o].y - q.y;
     consider(ex * ex + ey * ey, o);
   };
-  // Rings 0 and 1 together: the 3x3 block of cells, whose every row of cells lies side by side
-  // in `sorted`, read four samples at a time. The level was picked for this block to hold k
-  // samples, so most queries end with it; a sample's test against the k-th distance so far was
-  // the scan's worst-predicted branch, and now a lane mask holds four of them.
-  {
-    static_assert(sizeof(glm::vec2) == 2 * sizeof(float), "positions are read as pairs of floats");
-    const __m128 qx = _mm_set1_ps(q.x), qy = _mm_set1_ps(q.y);
-    const int x0 = std::max(0, cx - 1), x1 = std::min(level.cells_x - 1, cx + 1);
-    // The middle row first: its samples are the nearer, and the k-th distance falls sooner.
-    for (const int dy : {0, -1, 1}) {
-      const int y = cy + dy;
-      if (y < 0 || y >= level.cells_y) continue;
-      const size_t row = size_t(y) * level.cells_x;
-      uint32_t o = start[row + size_t(x0)];
-      const uint32_t end = start[row + size_t(x1) + 1];
-      for (; o + 4 <= end; o += 4) {
-        const float* p = &sorted[o].x;
-        const __m128 a = _mm_loadu_ps(p), b = _mm_loadu_ps(p + 4);  // x0 y0 x1 y1, x2 y2 x3 y3
-        const __m128 ex = _mm_sub_ps(_mm_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0)), qx);
-        const __m128 ey = _mm_sub_ps(_mm_shuffle_ps(a, b, _MM_SHUFFLE(3, 1, 3, 1)), qy);
-        // As consider_sample's ex * ex + ey * ey, product by product: the brute-force test
-        // compares the distances exactly, so a build that fuses multiply-adds needs
-        // -ffp-contract=off.
-        const __m128 d2 = _mm_add_ps(_mm_mul_ps(ex, ex), _mm_mul_ps(ey, ey));
-        int mask = _mm_movemask_ps(_mm_cmplt_ps(d2, _mm_set1_ps(worst)));
-        if (mask == 0) continue;
-        alignas(16) float dv[4];
-        _mm_store_ps(dv, d2);
-        for (; mask != 0; mask &= mask - 1) {
-          const int i = __builtin_ctz(unsigned(mask));
-          consider(dv[i], o + uint32_t(i));
-        }
-      }
-      for (; o < end; ++o) consider_sample(o);
+  // Samples o to end, side by side in `sorted`, read four at a time: a sample's test against the
+  // k-th distance so far was the scan's worst-predicted branch, and now a lane mask holds four.
+  static_assert(sizeof(glm::vec2) == 2 * sizeof(float), "positions are read as pairs of floats");
+  const __m128 qx4 = _mm_set1_ps(q.x), qy4 = _mm_set1_ps(q.y);
+  // The lanes of a group of four from o that lie before `end` (`sorted` is padded for the last).
+  const auto scan_span = [&](uint32_t o, uint32_t end) {
+    for (; o < end; o += 4) {
+      const float* p = &sorted[o].x;
+      const __m128 a = _mm_loadu_ps(p), b = _mm_loadu_ps(p + 4);  // x0 y0 x1 y1, x2 y2 x3 y3
+      const __m128 ex = _mm_sub_ps(_mm_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0)), qx4);
+      const __m128 ey = _mm_sub_ps(_mm_shuffle_ps(a, b, _MM_SHUFFLE(3, 1, 3, 1)), qy4);
+      // As consider_sample's ex * ex + ey * ey, product by product: the brute-force test
+      // compares the distances exactly, so a build that fuses multiply-adds needs
+      // -ffp-contract=off.
+      const __m128 d2 = _mm_add_ps(_mm_mul_ps(ex, ex), _mm_mul_ps(ey, ey));
+      int mask = _mm_movemask_ps(_mm_cmplt_ps(d2, _mm_set1_ps(worst)));
+      if (end - o < 4) mask &= (1 << (end - o)) - 1;
+      if (mask == 0) continue;
+      found = std::min(found + best.insert_lanes(d2, mask, o), k);
+      worst = best.worst();
     }
-  }
+  };
+  // Cells x0 to x1 of row y (clamped to the grid), side by side in `sorted`.
+  const auto scan_cells = [&](int y, int x0, int x1) {
+    if (y < 0 || y >= level.cells_y) return;
+    x0 = std::max(0, x0);
+    x1 = std::min(level.cells_x - 1, x1);
+    if (x0 > x1) return;
+    const size_t row = size_t(y) * level.cells_x;
+    scan_span(start[row + size_t(x0)], start[row + size_t(x1) + 1]);
+  };
+  // Squared distance from q to row y of cells, and to column x.
+  const auto gap2_y = [&](int y) {
+    const float g = std::max(0.0f, std::max(float(y) * cell - q.y, q.y - float(y + 1) * cell));
+    return g * g;
+  };
+  const auto gap2_x = [&](int x) {
+    const float g = std::max(0.0f, std::max(float(x) * cell - q.x, q.x - float(x + 1) * cell));
+    return g * g;
+  };
+  // Rings 0 and 1 together: the 3x3 block of cells, a row at a time. The level was picked for
+  // this block to hold k samples. The middle row first: its samples are the nearer, and the
+  // k-th distance falls sooner.
+  for (const int dy : {0, -1, 1}) scan_cells(cy + dy, cx - 1, cx + 1);
   // Samples in rings beyond r are at least this far from q (worst is +inf until k are found).
   const float lo_x = q.x - float(cx) * cell, hi_x = float(cx + 1) * cell - q.x;
   const float lo_y = q.y - float(cy) * cell, hi_y = float(cy + 1) * cell - q.y;
@@ -269,18 +329,24 @@ int SampleIndex::scan(const Level& level, int li, glm::vec2 q, int k, Best& best
     return bound * bound >= worst;
   };
   if (none_beyond(1)) return found;
-  for (int r = 2; r <= max_ring; ++r) {
+  // Ring 2, which half the queries reach: its end cells on the middle rows, then its top and
+  // bottom rows whole, each read as one span (culled as a whole by its distance from q).
+  for (const int dy : {0, -1, 1})
+    for (const int dx : {-2, 2})
+      if (gap2_x(cx + dx) + gap2_y(cy + dy) < worst) scan_cells(cy + dy, cx + dx, cx + dx);
+  for (const int dy : {-2, 2})
+    if (gap2_y(cy + dy) < worst) scan_cells(cy + dy, cx - 2, cx + 2);
+  if (none_beyond(2)) return found;
+  for (int r = 3; r <= max_ring; ++r) {
     for (int dy = -r; dy <= r; ++dy) {
       const int y = cy + dy;
       if (y < 0 || y >= level.cells_y) continue;
-      // Squared distance from q to the row of cells, for culling whole cells.
-      const float gap_y = std::max(0.0f, std::max(float(y) * cell - q.y, q.y - float(y + 1) * cell));
+      const float gy2 = gap2_y(y);  // for culling whole cells
       const int step = (dy == -r || dy == r) ? 1 : 2 * r;  // inner rows: only the ring's two ends
       for (int dx = -r; dx <= r; dx += step) {
         const int x = cx + dx;
         if (x < 0 || x >= level.cells_x) continue;
-        const float gap_x = std::max(0.0f, std::max(float(x) * cell - q.x, q.x - float(x + 1) * cell));
-        if (gap_x * gap_x + gap_y * gap_y >= worst) continue;
+        if (gap2_x(x) + gy2 >= worst) continue;
         const size_t c = size_t(y) * level.cells_x + x;
         const uint32_t end = start[c + 1];
         for (uint32_t o = start[c]; o < end; ++o) consider_sample(o);
@@ -315,7 +381,13 @@ void SampleIndex::nearest(glm::vec2 q, int k, std::vector<uint32_t>& indices, st
   switch ((k + 3) / 4) {
     case 1: in_registers(RegisterBest<1>(k)); break;
     case 2: in_registers(RegisterBest<2>(k)); break;
-    case 3: in_registers(RegisterBest<3>(k)); break;
+    case 3:
+      // The default K.
+      if (k == 12)
+        in_registers(RegisterBest<3, 12>(k));
+      else
+        in_registers(RegisterBest<3>(k));
+      break;
     case 4: in_registers(RegisterBest<4>(k)); break;
     default: {
       SortedBest best(k, indices.data(), dist2.data());
@@ -331,7 +403,6 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
                            std::vector<float>& dist2) {
   filter.samples.clear();
   filter.weights.clear();
-  filter.offsets.clear();
   if (index.size() == 0) return;
   const int k_base = std::clamp(params.neighbours, 1, kMaxNeighbours);
   // A pixel holding many samples fits all of them and a margin, so that at high density the
@@ -347,17 +418,15 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
   }
   // Each neighbour's offset from the pixel centre, its squared distance and its confidence, read
   // once into lanes of four (padded with zeros): the weights are evaluated four neighbours at a
-  // time (the exp and erf were a third of the filter's time) and summed one by one in double.
-  filter.offsets.resize(size_t(n));
+  // time (the exp and erf were a third of the filter's time), their moments summed in double.
   float* weight = filter.weights.data();
-  glm::vec2* offset = filter.offsets.data();
   const int groups = (n + 3) / 4;
   alignas(16) float lane_dx[kMaxNeighbours + 4], lane_dy[kMaxNeighbours + 4], lane_d2[kMaxNeighbours + 4],
       lane_w[kMaxNeighbours + 4];
   for (int i = 0; i < n; ++i) {
-    offset[i] = index.position(filter.samples[size_t(i)]) - centre;
-    lane_dx[i] = offset[i].x;
-    lane_dy[i] = offset[i].y;
+    const glm::vec2 offset = index.position(filter.samples[size_t(i)]) - centre;
+    lane_dx[i] = offset.x;
+    lane_dy[i] = offset.y;
     lane_d2[i] = dist2[size_t(i)];
     lane_w[i] = index.confidence(filter.samples[size_t(i)]);
   }
@@ -384,37 +453,56 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
       _mm_store_ps(lane_w + 4 * g, _mm_mul_ps(_mm_load_ps(lane_w + 4 * g), b));
     }
   }
-  double sw = 0.0;
-  for (int i = 0; i < n; ++i) {
-    weight[i] = lane_w[i];
-    sw += weight[i];
+  // The weighted moments of the positions in double, two neighbours to a register (the padding
+  // lanes weigh 0): the total and the mean, then the covariance about that mean, which needs no
+  // difference of large sums. In float the fit's first moments, zero analytically, came out at
+  // 3e-4 r_K where a pixel's 256 neighbours crowd into one corner.
+  const auto horizontal_sum = [](__m128d v) { return _mm_cvtsd_f64(_mm_add_sd(v, _mm_unpackhi_pd(v, v))); };
+  const auto halves = [](const float* lanes, int g, __m128d& lo, __m128d& hi) {
+    const __m128 v = _mm_load_ps(lanes + 4 * g);
+    lo = _mm_cvtps_pd(v);
+    hi = _mm_cvtps_pd(_mm_movehl_ps(v, v));
+  };
+  __m128d s_w = _mm_setzero_pd(), s_wx = _mm_setzero_pd(), s_wy = _mm_setzero_pd();
+  for (int g = 0; g < groups; ++g) {
+    __m128d w0, w1, x0, x1, y0, y1;
+    halves(lane_w, g, w0, w1);
+    halves(lane_dx, g, x0, x1);
+    halves(lane_dy, g, y0, y1);
+    s_w = _mm_add_pd(s_w, _mm_add_pd(w0, w1));
+    s_wx = _mm_add_pd(s_wx, _mm_add_pd(_mm_mul_pd(w0, x0), _mm_mul_pd(w1, x1)));
+    s_wy = _mm_add_pd(s_wy, _mm_add_pd(_mm_mul_pd(w0, y0), _mm_mul_pd(w1, y1)));
   }
+  const double sw = horizontal_sum(s_w);
   if (!(sw > 1e-30)) {
     // Every sample far in the Gaussian's tail: the nearest one.
     std::fill(filter.weights.begin(), filter.weights.end(), 0.0f);
     filter.weights[0] = 1.0f;
     return;
   }
-  // Weighted moments about the pixel centre for the local-linear fit v ~ a + b . (p - centre).
   const double inv_sw = 1.0 / sw;
-  double m00 = 0.0, m01 = 0.0, m02 = 0.0, m11 = 0.0, m12 = 0.0, m22 = 0.0;
-  for (int i = 0; i < n; ++i) {
-    const double w = double(weight[i]) * inv_sw, dx = offset[i].x, dy = offset[i].y;
-    m00 += w;
-    m01 += w * dx;
-    m02 += w * dy;
-    m11 += w * dx * dx;
-    m12 += w * dx * dy;
-    m22 += w * dy * dy;
+  const double mean_x = horizontal_sum(s_wx) * inv_sw, mean_y = horizontal_sum(s_wy) * inv_sw;
+  const __m128d mx2 = _mm_set1_pd(mean_x), my2 = _mm_set1_pd(mean_y);
+  __m128d s_xx = _mm_setzero_pd(), s_xy = _mm_setzero_pd(), s_yy = _mm_setzero_pd();
+  for (int g = 0; g < groups; ++g) {
+    __m128d w[2], x[2], y[2];
+    halves(lane_w, g, w[0], w[1]);
+    halves(lane_dx, g, x[0], x[1]);
+    halves(lane_dy, g, y[0], y[1]);
+    for (int j = 0; j < 2; ++j) {
+      const __m128d ex = _mm_sub_pd(x[j], mx2), ey = _mm_sub_pd(y[j], my2);
+      s_xx = _mm_add_pd(s_xx, _mm_mul_pd(w[j], _mm_mul_pd(ex, ex)));
+      s_xy = _mm_add_pd(s_xy, _mm_mul_pd(w[j], _mm_mul_pd(ex, ey)));
+      s_yy = _mm_add_pd(s_yy, _mm_mul_pd(w[j], _mm_mul_pd(ey, ey)));
+    }
   }
-  const double m[3][3] = {{m00, m01, m02}, {m01, m11, m12}, {m02, m12, m22}};
   // Covariance of the positions: the fit is well posed only if the samples span two directions.
-  const double cxx = m[1][1] - m[0][1] * m[0][1], cyy = m[2][2] - m[0][2] * m[0][2], cxy = m[1][2] - m[0][1] * m[0][2];
+  const double cxx = horizontal_sum(s_xx) * inv_sw, cyy = horizontal_sum(s_yy) * inv_sw, cxy = horizontal_sum(s_xy) * inv_sw;
   const double det_cov = cxx * cyy - cxy * cxy;
   const double trace = cxx + cyy;
   // Also spread by more than rounding: where one neighbour holds nearly all the weight (a
-  // Gaussian far narrower than the spacing) the covariance is noise of order 1e-16 r_K^2, which
-  // the scale-free test alone let through to a determinant of about 0 (every weight NaN).
+  // Gaussian far narrower than the spacing) the covariance is of order 1e-16 r_K^2, which the
+  // scale-free test alone let through to a determinant of about 0 (every weight NaN).
   const bool linear = det_cov > 1e-3 * 0.25 * trace * trace && trace > 1e-8 * double(dist2.back());
   const auto weighted_mean = [&] {
     for (int i = 0; i < n; ++i) weight[i] = float(double(lane_w[i]) * inv_sw);
@@ -423,26 +511,35 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
     weighted_mean();
     return;
   }
-  // First row of M^-1 (cofactors): the fit's value at the centre is sum_i w_i (g . f_i) v_i.
-  const double c00 = m[1][1] * m[2][2] - m[1][2] * m[2][1];
-  const double c01 = -(m[1][0] * m[2][2] - m[1][2] * m[2][0]);
-  const double c02 = m[1][0] * m[2][1] - m[1][1] * m[2][0];
-  const double det = m[0][0] * c00 + m[0][1] * c01 + m[0][2] * c02;
-  const double g[3] = {c00 / det, c01 / det, c02 / det};
-  double total = 0.0;
-  for (int i = 0; i < n; ++i) {
-    const double w = double(weight[i]) * inv_sw * (g[0] + g[1] * offset[i].x + g[2] * offset[i].y);
-    weight[i] = float(w);
-    total += w;
+  // The local-linear fit v ~ a + b . (p - mean) by weighted least squares has b = C^-1 sum_i w_i
+  // (p_i - mean) v_i / sw, so its value at the pixel centre (offset 0) is sum_i w_i / sw
+  // (1 - mean . C^-1 (p_i - mean)) v_i: these weights, which sum to one.
+  const double gx = (cyy * mean_x - cxy * mean_y) / det_cov, gy = (cxx * mean_y - cxy * mean_x) / det_cov;
+  const __m128d gx2 = _mm_set1_pd(gx), gy2 = _mm_set1_pd(gy), one = _mm_set1_pd(1.0), scale = _mm_set1_pd(inv_sw);
+  __m128d s_total = _mm_setzero_pd();
+  alignas(16) double fit[kMaxNeighbours + 4];
+  for (int g = 0; g < groups; ++g) {
+    __m128d w[2], x[2], y[2];
+    halves(lane_w, g, w[0], w[1]);
+    halves(lane_dx, g, x[0], x[1]);
+    halves(lane_dy, g, y[0], y[1]);
+    for (int j = 0; j < 2; ++j) {
+      const __m128d ex = _mm_sub_pd(x[j], mx2), ey = _mm_sub_pd(y[j], my2);
+      const __m128d lin = _mm_sub_pd(one, _mm_add_pd(_mm_mul_pd(gx2, ex), _mm_mul_pd(gy2, ey)));
+      const __m128d wg = _mm_mul_pd(_mm_mul_pd(w[j], scale), lin);
+      _mm_store_pd(fit + 4 * g + 2 * j, wg);
+      s_total = _mm_add_pd(s_total, wg);
+    }
   }
+  const double total = horizontal_sum(s_total);
   // The weights sum to one analytically; renormalise away the rounding. A fit that still came
   // out singular (not finite) falls back to the weighted mean.
-  if (!std::isfinite(total)) {
+  if (!std::isfinite(total) || !std::isfinite(gx) || !std::isfinite(gy)) {
     weighted_mean();
     return;
   }
-  if (std::abs(total) > 1e-6)
-    for (int i = 0; i < n; ++i) weight[i] = float(double(weight[i]) / total);
+  const double renormalise = std::abs(total) > 1e-6 ? 1.0 / total : 1.0;
+  for (int i = 0; i < n; ++i) weight[i] = float(fit[i] * renormalise);
 }
 
 namespace {

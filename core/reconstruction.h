@@ -75,7 +75,6 @@ class SampleIndex {
 struct PixelFilter {
   std::vector<uint32_t> samples;
   std::vector<float> weights;
-  std::vector<glm::vec2> offsets;  // each sample's position minus the pixel centre (empty for one sample)
 };
 
 // Fills `filter` for pixel (x, y); `scratch` is reused between calls.
