@@ -100,6 +100,34 @@ TEST(SampleIndex, NearestMatchesBruteForceOnUnevenDensity) {
   EXPECT_TRUE(idx.empty());
 }
 
+// Few samples, so that every row of cells a query reads ends within a group of four: the lanes
+// past a row's end (the next cell's samples, or past the last sample, the padding) must not
+// count. Every k up to one more than the samples, queries over the image and past its edges.
+TEST(SampleIndex, NearestMatchesBruteForceWhereRowsEndInsideAGroup) {
+  Rng rng(11, 12);
+  for (int n = 1; n <= 9; ++n) {
+    const int w = 3 + int(rng.next_u32() % 30), h = 3 + int(rng.next_u32() % 30);
+    std::vector<glm::vec2> pts;
+    for (int i = 0; i < n; ++i) pts.push_back({rng.next_float() * float(w), rng.next_float() * float(h)});
+    const SampleIndex index(pts, w, h);
+    std::vector<uint32_t> idx;
+    std::vector<float> d2;
+    for (int k = 1; k <= n + 1; ++k)
+      for (int i = 0; i < 200; ++i) {
+        const glm::vec2 q(-2.0f + rng.next_float() * float(w + 4), -2.0f + rng.next_float() * float(h + 4));
+        index.nearest(q, k, idx, d2);
+        const std::vector<float> want = brute_nearest(pts, q, k);
+        ASSERT_EQ(d2.size(), want.size()) << "n " << n << " k " << k;
+        for (size_t j = 0; j < want.size(); ++j) {
+          ASSERT_LT(idx[j], pts.size()) << "n " << n << " k " << k;
+          ASSERT_EQ(d2[j], want[j]) << "n " << n << " k " << k << " j " << j;
+          const glm::vec2 d = pts[idx[j]] - q;
+          ASSERT_EQ(glm::dot(d, d), d2[j]) << "index does not match its distance";
+        }
+      }
+  }
+}
+
 TEST(SampleIndex, CountInPixelMatchesBruteForce) {
   const int w = 40, h = 30;
   std::vector<glm::vec2> pts;
