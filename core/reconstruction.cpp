@@ -83,8 +83,10 @@ SampleIndex::SampleIndex(std::span<const glm::vec2> positions, int width, int he
     level.start.assign(cells + 1, 0);
     std::vector<uint32_t> cell_of(positions_.size());
     for (size_t i = 0; i < positions_.size(); ++i) {
-      const int cx = std::min(level.cells_x - 1, int(positions_[i].x) / level.cell);
-      const int cy = std::min(level.cells_y - 1, int(positions_[i].y) / level.cell);
+      // A shift, not a division (the positions are clamped to >= 0): an integer division by the
+      // cell size, unknown at compile time, was most of a level's build.
+      const int cx = std::min(level.cells_x - 1, int(positions_[i].x) >> l);
+      const int cy = std::min(level.cells_y - 1, int(positions_[i].y) >> l);
       cell_of[i] = uint32_t(size_t(cy) * level.cells_x + cx);
       ++level.start[cell_of[i] + 1];
     }
