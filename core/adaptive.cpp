@@ -459,15 +459,20 @@ RenderResult FourierRender::reconstruct() const {
   constexpr size_t kChunk = 8192;
   // The samples in the order of the 8x8-pixel cells they lie in (row by row of cells), so that a
   // pixel's neighbours lie side by side in memory: in the order the passes made them, a fit's
-  // reads of their positions, weights and values missed the cache (an eighth of its time).
+  // reads of their positions, weights and values missed the cache (3% of the reconstruction).
   constexpr int kCell = 8;
   const int cells_x = (w + kCell - 1) / kCell, cells_y = (h + kCell - 1) / kCell;
+  // A coordinate's cell, clamped to the image (NaN to 0) before it becomes an integer.
+  const auto cell_along = [](float v, int cells) {
+    const float clamped = v >= 0.0f ? std::min(v, float(cells * kCell - 1)) : 0.0f;
+    return std::min(int(clamped) / kCell, cells - 1);
+  };
   std::vector<uint32_t> spatial(samples_.size());
   {
     std::vector<uint32_t> cell_of(samples_.size()), first(size_t(cells_x) * cells_y + 1, 0);
     for (size_t i = 0; i < samples_.size(); ++i) {
-      const int cx = std::clamp(int(samples_[i].film.x) / kCell, 0, cells_x - 1);
-      const int cy = std::clamp(int(samples_[i].film.y) / kCell, 0, cells_y - 1);
+      const int cx = cell_along(samples_[i].film.x, cells_x);
+      const int cy = cell_along(samples_[i].film.y, cells_y);
       cell_of[i] = uint32_t(cy * cells_x + cx);
       ++first[cell_of[i] + 1];
     }

@@ -465,16 +465,24 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
     lo = _mm_cvtps_pd(v);
     hi = _mm_cvtps_pd(_mm_movehl_ps(v, v));
   };
+  // f(weights, dx, dy, first) for each pair of neighbours: their weights and their offsets from
+  // (cx, cy) in double, and the index of the first of them.
+  const auto for_each_pair = [&](double cx, double cy, auto&& f) {
+    const __m128d c_x = _mm_set1_pd(cx), c_y = _mm_set1_pd(cy);
+    for (int g = 0; g < groups; ++g) {
+      __m128d w[2], x[2], y[2];
+      halves(lane_w, g, w[0], w[1]);
+      halves(lane_dx, g, x[0], x[1]);
+      halves(lane_dy, g, y[0], y[1]);
+      for (int j = 0; j < 2; ++j) f(w[j], _mm_sub_pd(x[j], c_x), _mm_sub_pd(y[j], c_y), 4 * g + 2 * j);
+    }
+  };
   __m128d s_w = _mm_setzero_pd(), s_wx = _mm_setzero_pd(), s_wy = _mm_setzero_pd();
-  for (int g = 0; g < groups; ++g) {
-    __m128d w0, w1, x0, x1, y0, y1;
-    halves(lane_w, g, w0, w1);
-    halves(lane_dx, g, x0, x1);
-    halves(lane_dy, g, y0, y1);
-    s_w = _mm_add_pd(s_w, _mm_add_pd(w0, w1));
-    s_wx = _mm_add_pd(s_wx, _mm_add_pd(_mm_mul_pd(w0, x0), _mm_mul_pd(w1, x1)));
-    s_wy = _mm_add_pd(s_wy, _mm_add_pd(_mm_mul_pd(w0, y0), _mm_mul_pd(w1, y1)));
-  }
+  for_each_pair(0.0, 0.0, [&](__m128d w, __m128d dx, __m128d dy, int) {
+    s_w = _mm_add_pd(s_w, w);
+    s_wx = _mm_add_pd(s_wx, _mm_mul_pd(w, dx));
+    s_wy = _mm_add_pd(s_wy, _mm_mul_pd(w, dy));
+  });
   const double sw = horizontal_sum(s_w);
   if (!(sw > 1e-30)) {
     // Every sample far in the Gaussian's tail: the nearest one.
@@ -484,20 +492,12 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
   }
   const double inv_sw = 1.0 / sw;
   const double mean_x = horizontal_sum(s_wx) * inv_sw, mean_y = horizontal_sum(s_wy) * inv_sw;
-  const __m128d mx2 = _mm_set1_pd(mean_x), my2 = _mm_set1_pd(mean_y);
   __m128d s_xx = _mm_setzero_pd(), s_xy = _mm_setzero_pd(), s_yy = _mm_setzero_pd();
-  for (int g = 0; g < groups; ++g) {
-    __m128d w[2], x[2], y[2];
-    halves(lane_w, g, w[0], w[1]);
-    halves(lane_dx, g, x[0], x[1]);
-    halves(lane_dy, g, y[0], y[1]);
-    for (int j = 0; j < 2; ++j) {
-      const __m128d ex = _mm_sub_pd(x[j], mx2), ey = _mm_sub_pd(y[j], my2);
-      s_xx = _mm_add_pd(s_xx, _mm_mul_pd(w[j], _mm_mul_pd(ex, ex)));
-      s_xy = _mm_add_pd(s_xy, _mm_mul_pd(w[j], _mm_mul_pd(ex, ey)));
-      s_yy = _mm_add_pd(s_yy, _mm_mul_pd(w[j], _mm_mul_pd(ey, ey)));
-    }
-  }
+  for_each_pair(mean_x, mean_y, [&](__m128d w, __m128d ex, __m128d ey, int) {
+    s_xx = _mm_add_pd(s_xx, _mm_mul_pd(w, _mm_mul_pd(ex, ex)));
+    s_xy = _mm_add_pd(s_xy, _mm_mul_pd(w, _mm_mul_pd(ex, ey)));
+    s_yy = _mm_add_pd(s_yy, _mm_mul_pd(w, _mm_mul_pd(ey, ey)));
+  });
   // Covariance of the positions: the fit is well posed only if the samples span two directions.
   const double cxx = horizontal_sum(s_xx) * inv_sw, cyy = horizontal_sum(s_yy) * inv_sw, cxy = horizontal_sum(s_xy) * inv_sw;
   const double det_cov = cxx * cyy - cxy * cxy;
@@ -520,19 +520,12 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
   const __m128d gx2 = _mm_set1_pd(gx), gy2 = _mm_set1_pd(gy), one = _mm_set1_pd(1.0), scale = _mm_set1_pd(inv_sw);
   __m128d s_total = _mm_setzero_pd();
   alignas(16) double fit[kMaxNeighbours + 4];
-  for (int g = 0; g < groups; ++g) {
-    __m128d w[2], x[2], y[2];
-    halves(lane_w, g, w[0], w[1]);
-    halves(lane_dx, g, x[0], x[1]);
-    halves(lane_dy, g, y[0], y[1]);
-    for (int j = 0; j < 2; ++j) {
-      const __m128d ex = _mm_sub_pd(x[j], mx2), ey = _mm_sub_pd(y[j], my2);
-      const __m128d lin = _mm_sub_pd(one, _mm_add_pd(_mm_mul_pd(gx2, ex), _mm_mul_pd(gy2, ey)));
-      const __m128d wg = _mm_mul_pd(_mm_mul_pd(w[j], scale), lin);
-      _mm_store_pd(fit + 4 * g + 2 * j, wg);
-      s_total = _mm_add_pd(s_total, wg);
-    }
-  }
+  for_each_pair(mean_x, mean_y, [&](__m128d w, __m128d ex, __m128d ey, int first) {
+    const __m128d lin = _mm_sub_pd(one, _mm_add_pd(_mm_mul_pd(gx2, ex), _mm_mul_pd(gy2, ey)));
+    const __m128d wg = _mm_mul_pd(_mm_mul_pd(w, scale), lin);
+    _mm_store_pd(fit + first, wg);
+    s_total = _mm_add_pd(s_total, wg);
+  });
   const double total = horizontal_sum(s_total);
   // The weights sum to one analytically; renormalise away the rounding. A fit that still came
   // out singular (not finite) falls back to the weighted mean.
