@@ -153,7 +153,6 @@ struct RegisterBest {
     return _mm_shuffle_ps(_mm_shuffle_ps(a, b, _MM_SHUFFLE(0, 0, 3, 3)), b, _MM_SHUFFLE(2, 1, 2, 0));
 #endif
   }
-  void insert(float d2, uint32_t o) { insert_broadcast(_mm_set1_ps(d2), o); }
   // Lanes of `d2` under `mask` (the rest are +inf, whose insertion changes nothing), without a
   // branch: a branch for each lane (is it still under the k-th?) mispredicted (17% of a query).
   // Returns how many it added.
@@ -267,17 +266,6 @@ int SampleIndex::scan(const Level& level, int li, glm::vec2 q, int k, Best& best
   const glm::vec2* sorted = level.sorted.data();
   int found = 0;
   float worst = std::numeric_limits<float>::infinity();  // the k-th distance once k are found
-  const auto consider = [&](float d2, uint32_t o) {
-    if (d2 < worst) {
-      best.insert(d2, o);
-      found = std::min(found + 1, k);
-      worst = best.worst();
-    }
-  };
-  const auto consider_sample = [&](uint32_t o) {
-    const float ex = sorted[o].x - q.x, ey = sorted[o].y - q.y;
-    consider(ex * ex + ey * ey, o);
-  };
   // Samples o to end, side by side in `sorted`, read four at a time: a sample's test against the
   // k-th distance so far was the scan's worst-predicted branch, and now a lane mask holds four.
   static_assert(sizeof(glm::vec2) == 2 * sizeof(float), "positions are read as pairs of floats");
@@ -289,9 +277,8 @@ int SampleIndex::scan(const Level& level, int li, glm::vec2 q, int k, Best& best
       const __m128 a = _mm_loadu_ps(p), b = _mm_loadu_ps(p + 4);  // x0 y0 x1 y1, x2 y2 x3 y3
       const __m128 ex = _mm_sub_ps(_mm_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0)), qx4);
       const __m128 ey = _mm_sub_ps(_mm_shuffle_ps(a, b, _MM_SHUFFLE(3, 1, 3, 1)), qy4);
-      // As consider_sample's ex * ex + ey * ey, product by product: the brute-force test
-      // compares the distances exactly, so a build that fuses multiply-adds needs
-      // -ffp-contract=off.
+      // ex * ex + ey * ey, product by product: the brute-force test compares the distances
+      // exactly, so a build that fuses multiply-adds needs -ffp-contract=off.
       const __m128 d2 = _mm_add_ps(_mm_mul_ps(ex, ex), _mm_mul_ps(ey, ey));
       int mask = _mm_movemask_ps(_mm_cmplt_ps(d2, _mm_set1_ps(worst)));
       if (end - o < 4) mask &= (1 << (end - o)) - 1;
@@ -331,29 +318,15 @@ int SampleIndex::scan(const Level& level, int li, glm::vec2 q, int k, Best& best
     return bound * bound >= worst;
   };
   if (none_beyond(1)) return found;
-  // Ring 2, which half the queries reach: its end cells on the middle rows, then its top and
-  // bottom rows whole, each read as one span (culled as a whole by its distance from q).
-  for (const int dy : {0, -1, 1})
-    for (const int dx : {-2, 2})
-      if (gap2_x(cx + dx) + gap2_y(cy + dy) < worst) scan_cells(cy + dy, cx + dx, cx + dx);
-  for (const int dy : {-2, 2})
-    if (gap2_y(cy + dy) < worst) scan_cells(cy + dy, cx - 2, cx + 2);
-  if (none_beyond(2)) return found;
-  for (int r = 3; r <= max_ring; ++r) {
-    for (int dy = -r; dy <= r; ++dy) {
-      const int y = cy + dy;
-      if (y < 0 || y >= level.cells_y) continue;
-      const float gy2 = gap2_y(y);  // for culling whole cells
-      const int step = (dy == -r || dy == r) ? 1 : 2 * r;  // inner rows: only the ring's two ends
-      for (int dx = -r; dx <= r; dx += step) {
-        const int x = cx + dx;
-        if (x < 0 || x >= level.cells_x) continue;
-        if (gap2_x(x) + gy2 >= worst) continue;
-        const size_t c = size_t(y) * level.cells_x + x;
-        const uint32_t end = start[c + 1];
-        for (uint32_t o = start[c]; o < end; ++o) consider_sample(o);
-      }
-    }
+  // Rings 2 and out (half the queries reach ring 2): the end cells of its inner rows, then its
+  // top and bottom rows whole, each read as one span; a cell or row that lies wholly beyond the
+  // k-th distance is skipped.
+  for (int r = 2; r <= max_ring; ++r) {
+    for (int dy = 1 - r; dy < r; ++dy)
+      for (const int dx : {-r, r})
+        if (gap2_x(cx + dx) + gap2_y(cy + dy) < worst) scan_cells(cy + dy, cx + dx, cx + dx);
+    for (const int dy : {-r, r})
+      if (gap2_y(cy + dy) < worst) scan_cells(cy + dy, cx - r, cx + r);
     if (none_beyond(r)) break;
   }
   return found;
