@@ -14,6 +14,7 @@
 #include <initializer_list>
 
 #include "core/aperture_spectrum.h"
+#include "core/depth_raster.h"
 #include "core/material.h"
 #include "core/occlusion.h"
 #include "core/sampling.h"
@@ -547,7 +548,23 @@ struct AnalysisCacheData {
   // plane of, and the texture's variance over the smallest window (two texels), which every
   // blur under 2.26 texels reads (see lens_texture_code).
   std::vector<uint16_t> lens_texture_codes;
+  DepthRasterScratch raster;  // the depth map's rasterizer's, where it draws the depth map
 };
+
+namespace {
+
+// Whether the depth map is drawn by rasterize_depth rather than traced: drawing costs about a
+// fixed time per triangle of the scene and traced rays a time per pixel, and drawing was the
+// faster from about one triangle per pixel (`fdof_bench analysis`: the kitchen's 186,520
+// triangles at 1280x720, 9.3 against 18.6 ms; at 640x480, 5.9 against 7.9 ms; at 320x240, 4.1
+// against 2.8 ms). The two give the same depths to within rounding.
+bool rasterize_depth_map(const Scene& scene, int width, int height) {
+  size_t triangles = 0;
+  for (const Mesh& mesh : scene.meshes) triangles += mesh.triangles.size();
+  return triangles <= size_t(width) * size_t(height);
+}
+
+}  // namespace
 
 std::vector<std::pair<std::string, const Image*>> analysis_layers(const AnalysisMaps& m) {
   return {{"Z", &m.depth},           {"coc.Y", &m.coc},           {"bandwidth.Y", &m.bandwidth}, {"density.Y", &m.density},
@@ -641,6 +658,40 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         });
       });
     }
+  } else if (rasterize_depth_map(scene, w, h)) {
+    // The depth map drawn triangle by triangle, and only the cells' analysis rays traced.
+    make_images(arena, {{&maps.depth, kMissDepth}, {&maps.coc, 0.0f}}, w, h);
+    cell_rays.assign(cells, CellRay{});
+    rasterize_depth(scene, camera, w, h, maps.depth.pixels.data(), arena, cache.data->raster);
+    maps.depth_drawn = true;
+    arena.execute([&] {
+      tbb::parallel_for(0, h, [&](int y) {
+        const float* z_row = &maps.depth.pixels[size_t(y) * w];
+        float* coc_row = &maps.coc.pixels[size_t(y) * w];
+        if (lens)
+          for (int x = 0; x < w; ++x) coc_row[x] = coc_of(z_row[x]);
+      });
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, cells, 16), [&](const tbb::blocked_range<size_t>& r) {
+        set_ftz_daz();
+        RayPacket16 packet;
+        Hit hits[16];
+        for (size_t c0 = r.begin(); c0 < r.end(); c0 += 16) {
+          const int n = int(std::min<size_t>(16, r.end() - c0));
+          for (int i = 0; i < n; ++i) {
+            const int cx = int((c0 + size_t(i)) % size_t(cx_n)), cy = int((c0 + size_t(i)) / size_t(cx_n));
+            const float fx = (2.0f * (float(rep_x(cx)) + 0.5f) / float(w) - 1.0f) * camera.tan_half_x;
+            const float fy = (1.0f - 2.0f * (float(rep_y(cy)) + 0.5f) / float(h)) * camera.tan_half_y;
+            packet.origin[i] = camera.origin;
+            packet.direction[i] = camera.rotation * glm::vec3(fx, fy, -1.0f);
+            packet.tmin[i] = 0.0f;
+          }
+          packet.active = n;
+          context.tracer->intersect16(packet, hits);
+          for (int i = 0; i < n; ++i) cell_rays[c0 + size_t(i)] = {hits[i], glm::normalize(packet.direction[i])};
+        }
+      });
+    });
+    maps.analysis_rays += uint64_t(cells);
   } else {
     make_images(arena, {{&maps.depth, kMissDepth}, {&maps.coc, 0.0f}}, w, h);
     cell_rays.assign(cells, CellRay{});
@@ -1559,7 +1610,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
                          bytes(cell_occ_contrast) + bytes(cell_bw) + bytes(cell_rho) + bytes(cell_splat) + bytes(columns) +
                          bytes(row_samples) + bytes(row_rays) + bytes(occ.count) + bytes(occ.widest) + bytes(occ.sharpest) +
                          bytes(occ.nearest) + bytes(cache.data->lens_texture_codes);
-  maps.transient_bytes = std::max(maps.transient_bytes, illumination_bytes);
+  maps.transient_bytes = std::max(maps.transient_bytes, illumination_bytes) + scratch_bytes(cache.data->raster);
   if (cache.keep_pose) {
     if (!posed) {
       cache.data->depth = maps.depth;

@@ -143,12 +143,43 @@ TEST(Analysis, DefocusLowersBandwidthAndRaisesLensVariance) {
   EXPECT_LT(nf, 2.0);  // an in-focus diffuse region needs few lens samples
 }
 
+// The depth map is drawn where the scene has no more triangles than the image has pixels, else
+// traced; either way it is the traced rays' depths, to rounding but for pixel centres within
+// rounding of a silhouette.
+TEST(Analysis, DrawsTheDepthMapWhereTheSceneHasFewerTrianglesThanPixels) {
+  for (const char* name : {"cubes", "kitchen"}) {
+    const Scene scene = load_scene(std::string(FDOF_SOURCE_DIR) + "/assets/scenes/" + name + "/" + name + ".gltf");
+    const auto context = make_scene_context(scene);
+    CameraSettings settings;
+    settings.width = 160;
+    settings.height = 120;
+    const Camera camera = resolve_camera(scene, *context, settings).camera;
+    const AnalysisMaps m = analyze(*context, camera, AnalysisParams{});
+    // cubes: 78 triangles; the kitchen: 186,520, against 19,200 pixels.
+    EXPECT_EQ(m.depth_drawn, std::string(name) == "cubes") << name;
+    int differ = 0;
+    for (int y = 0; y < m.height; ++y)
+      for (int x = 0; x < m.width; ++x) {
+        const std::optional<float> z = depth_at_pixel(*context, camera, glm::vec2(float(x) + 0.5f, float(y) + 0.5f));
+        const float got = m.depth.at(x, y, 0);
+        if (!z) {
+          differ += got < kMissDepth;
+          continue;
+        }
+        differ += !(std::abs(got - *z) <= 1e-5f * *z);
+      }
+    EXPECT_LE(differ, 3) << name << (m.depth_drawn ? " (drawn)" : " (traced)");
+  }
+}
+
 TEST(Analysis, UnshadowedCellsTakeTheirVisibilityFromTheEvenCells) {
   // A plane lit by a point light at the camera: nothing casts a shadow, so only the cells on even
-  // rows and columns trace a shadow ray (80x60 at grid 4: 20x15 cells, 10x8 of them even), and
-  // the rays are the depth map's 4800 plus those 80.
+  // rows and columns trace a shadow ray (80x60 at grid 4: 20x15 cells, 10x8 of them even). The
+  // plane's two triangles are drawn into the depth map, so the rays are the cells' 300 analysis
+  // rays plus those 80.
   const AnalysisMaps m = run(make_plane_scene(3.0f, 40, false), 0.3f, 80, 60, 2.0f, 0.05f);
-  EXPECT_EQ(m.analysis_rays, uint64_t(80 * 60 + 10 * 8));
+  EXPECT_TRUE(m.depth_drawn);
+  EXPECT_EQ(m.analysis_rays, uint64_t(20 * 15 + 10 * 8));
 }
 
 TEST(Analysis, LensVarianceIsPerPixelAndFollowsTheSurfaceAcrossADepthEdge) {

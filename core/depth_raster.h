@@ -1,0 +1,46 @@
+// The depth map of a pinhole camera by rasterization: for each pixel centre, the view depth of
+// the nearest triangle its ray through the lens centre meets, the same ray the ray tracer
+// would trace (analysis.cpp's depth pass). A ray tracer pays for a BVH descent per pixel; a
+// coherent full-resolution image of one viewpoint is cheaper to fill triangle by triangle.
+#pragma once
+
+#include <tbb/task_arena.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/scene.h"
+
+namespace fdof {
+
+// Scratch memory kept between calls (a call allocates it on first use): a caller that draws
+// every frame, as the viewer's analysis does, then touches no fresh page.
+struct DepthRasterScratch {
+  std::vector<glm::vec3> vertices;  // camera space
+  std::vector<glm::vec2> projected; // continuous pixel coordinates (the vertices in front)
+  std::vector<int32_t> boxes;       // per triangle: x0, x1, y0, y1 and the nearest depth's bits
+  std::vector<uint32_t> counts, offsets, band_start, listed;
+  std::vector<float> film_x, film_y;
+};
+
+// The memory the scratch holds (kept between calls).
+size_t scratch_bytes(const DepthRasterScratch& scratch);
+
+struct DepthRasterStats {
+  size_t triangles_drawn = 0;  // triangles that met the image in front of the camera
+};
+
+// Fills depth[y * width + x] (width x height values) with the view depth, in metres along the
+// camera's -z axis, of the nearest triangle whose interior the ray through pixel centre
+// (x + 0.5, y + 0.5) meets at a positive distance; pixels that meet none keep the value they had
+// (the caller's miss value). Film coordinates as the depth pass's: x_film = (2 (x + 0.5) / width
+// - 1) tan_half_x, y_film = (1 - 2 (y + 0.5) / height) tan_half_y.
+// Watertight: a ray through an edge two triangles share meets exactly one of them. Triangles
+// with a non-finite or degenerate projection are left out, as are the parts of a triangle that
+// crosses the camera's plane nearer than 1e-5 of its own depth extent to it. The result does
+// not depend on the thread count.
+DepthRasterStats rasterize_depth(const Scene& scene, const Camera& camera, int width, int height, float* depth,
+                                 tbb::task_arena& arena, DepthRasterScratch& scratch);
+
+}  // namespace fdof

@@ -1,0 +1,232 @@
+// The rasterized depth map against the ray tracer's (brute force: Embree, one ray a pixel), and
+// against analytic depths where pixel centres fall exactly on shared edges and triangles cross
+// the camera's plane.
+#include "core/depth_raster.h"
+
+#include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+
+#include <cmath>
+#include <filesystem>
+#include <random>
+#include <string>
+
+#include "core/image.h"
+#include "core/integrator.h"
+#include "core/raytracer.h"
+#include "core/setup.h"
+#include "tests/test_scenes.h"
+
+namespace fdof {
+namespace {
+
+using testing::make_origin_camera;
+
+glm::vec3 pixel_direction(const Camera& camera, int x, int y) {
+  const float fx = (2.0f * (float(x) + 0.5f) / float(camera.width) - 1.0f) * camera.tan_half_x;
+  const float fy = (1.0f - 2.0f * (float(y) + 0.5f) / float(camera.height)) * camera.tan_half_y;
+  return camera.rotation * glm::vec3(fx, fy, -1.0f);
+}
+
+// The analysis' traced depth map: from the lens centre through each pixel centre, t along
+// R (x_film, y_film, -1), which is the view depth.
+Image traced_depth(const Scene& scene, const Camera& camera) {
+  const RayTracer tracer(scene);
+  Image z(camera.width, camera.height, 1, kMissDepth);
+  for (int y = 0; y < camera.height; ++y)
+    for (int x = 0; x < camera.width; ++x) {
+      const Hit hit = tracer.intersect(camera.origin, pixel_direction(camera, x, y), 0.0f);
+      if (hit.valid() && std::isfinite(hit.t)) z.at(x, y, 0) = std::max(hit.t, 0.0f);
+    }
+  return z;
+}
+
+Image drawn_depth(const Scene& scene, const Camera& camera, int threads) {
+  tbb::task_arena arena(threads);
+  DepthRasterScratch scratch;
+  Image z(camera.width, camera.height, 1, kMissDepth);
+  rasterize_depth(scene, camera, camera.width, camera.height, z.pixels.data(), arena, scratch);
+  return z;
+}
+
+Camera origin_camera(int width, int height, float yfov = 0.8f) {
+  return make_camera(make_origin_camera(yfov), width, height, LensSettings{1.0f, 0.0f, 0, 0.0f});
+}
+
+Mesh mesh_of(std::vector<glm::vec3> positions, std::vector<glm::uvec3> triangles) {
+  Mesh m;
+  m.name = "test";
+  m.normals.assign(positions.size(), glm::vec3(0, 0, 1));
+  m.positions = std::move(positions);
+  m.triangles = std::move(triangles);
+  return m;
+}
+
+Scene scene_of(std::vector<Mesh> meshes) {
+  Scene s;
+  s.materials.push_back(Material{});
+  s.meshes = std::move(meshes);
+  return s;
+}
+
+TEST(DepthRaster, MatchesTheTracedDepthMapOnTheBuiltInScenes) {
+  std::vector<std::string> paths;
+  for (const char* name : {"cubes", "snooker", "kitchen", "default"})
+    paths.push_back(std::string(FDOF_SOURCE_DIR) + "/assets/scenes/" + name + "/" + name + ".gltf");
+  const std::string helmet = std::string(FDOF_SHARED_DIR) + "/scenes/damaged-helmet/HelmetRow.gltf";
+  if (std::filesystem::exists(helmet)) paths.push_back(helmet);
+  for (const std::string& path : paths) {
+    const Scene scene = load_scene(path);
+    const auto context = make_scene_context(scene);
+    CameraSettings settings;
+    settings.width = 160;
+    settings.height = 120;
+    const Camera camera = resolve_camera(scene, *context, settings).camera;
+    const Image traced = traced_depth(scene, camera);
+    const Image drawn = drawn_depth(scene, camera, 2);
+    int hits = 0, agree = 0, coverage_differs = 0;
+    for (size_t i = 0; i < traced.pixels.size(); ++i) {
+      const float a = traced.pixels[i], b = drawn.pixels[i];
+      ASSERT_TRUE(std::isfinite(b)) << path << " pixel " << i;
+      if ((a < kMissDepth) != (b < kMissDepth)) {
+        ++coverage_differs;
+        continue;
+      }
+      if (!(a < kMissDepth)) continue;
+      ++hits;
+      if (std::abs(a - b) <= 1e-5f * a) ++agree;
+    }
+    // A ray through a pixel centre within rounding of a silhouette edge may meet either side:
+    // at 1280x720 the kitchen's 921,600 pixels had 23 such.
+    EXPECT_GT(hits, 1000) << path;
+    const int allowed = std::max(3, hits / 500);
+    EXPECT_LE(coverage_differs, allowed) << path;
+    EXPECT_GE(agree, hits - allowed) << path << ": " << hits - agree << " of " << hits << " depths differ";
+    // The same bits whatever the threads.
+    EXPECT_EQ(drawn_depth(scene, camera, 1).pixels, drawn.pixels) << path;
+  }
+}
+
+// A plane cut into a grid of triangles whose vertices sit on pixel-centre rays, so that pixel
+// centres lie on shared edges and at shared vertices (exactly, at a power-of-two depth, where
+// the vertices are the rays' directions scaled exactly); the diagonals alternate and half the
+// triangles are wound the other way. No pixel may fall through the cracks (the 3D edge test
+// alone left pixels at vertices to none of the six triangles around them), and each takes the
+// plane's depth.
+TEST(DepthRaster, WatertightWherePixelCentresLieOnSharedEdgesAndVertices) {
+  const int w = 64, h = 48;
+  const Camera camera = origin_camera(w, h);
+  for (const float depth : {3.0f, 2.0f, 0.7f, 1024.0f})
+    for (const int n : {16, 7}) {
+      std::vector<glm::vec3> positions;
+      std::vector<glm::uvec3> triangles;
+      for (int j = 0; j <= n; ++j)
+        for (int i = 0; i <= n; ++i) {
+          // On the rays of whole pixels, from past the image's left and top edges to past its right
+          // and bottom ones.
+          const float px = std::round(-1.5f + float(i) * float(w + 2) / float(n));
+          const float py = std::round(-1.5f + float(j) * float(h + 2) / float(n));
+          const float fx = (2.0f * (px + 0.5f) / float(w) - 1.0f) * camera.tan_half_x;
+          const float fy = (1.0f - 2.0f * (py + 0.5f) / float(h)) * camera.tan_half_y;
+          positions.push_back(glm::vec3(fx, fy, -1.0f) * depth);
+        }
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+          const uint32_t a = uint32_t(j * (n + 1) + i), b = a + 1, c = a + uint32_t(n + 1), d = c + 1;
+          const bool flip = (i + j) % 2 == 0;
+          if (i % 2 == 0) {
+            triangles.push_back(flip ? glm::uvec3(a, b, d) : glm::uvec3(a, d, b));
+            triangles.push_back(flip ? glm::uvec3(a, d, c) : glm::uvec3(a, c, d));
+          } else {
+            triangles.push_back(flip ? glm::uvec3(a, b, c) : glm::uvec3(a, c, b));
+            triangles.push_back(flip ? glm::uvec3(b, d, c) : glm::uvec3(b, c, d));
+          }
+        }
+      const Image drawn = drawn_depth(scene_of({mesh_of(positions, triangles)}), camera, 2);
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+          ASSERT_NEAR(drawn.at(x, y, 0), depth, 1e-5f * depth) << "pixel " << x << ", " << y << ", depth " << depth << ", n " << n;
+    }
+}
+
+// A floor far wider than the view, passing under and behind the camera: the part behind is left
+// out, every pixel below the horizon takes the floor's analytic depth, none above it.
+TEST(DepthRaster, ClipsTrianglesThatCrossTheCameraPlane) {
+  const int w = 80, h = 60;
+  const Camera camera = origin_camera(w, h);
+  const float floor_y = -1.0f, reach = 1e4f;
+  const Scene scene = scene_of({mesh_of({{-reach, floor_y, reach}, {reach, floor_y, reach}, {reach, floor_y, -reach}, {-reach, floor_y, -reach}},
+                                        {{0, 1, 2}, {0, 2, 3}})});
+  const Image drawn = drawn_depth(scene, camera, 2);
+  int floor_pixels = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const float fy = (1.0f - 2.0f * (float(y) + 0.5f) / float(h)) * camera.tan_half_y;
+      const float z = drawn.at(x, y, 0);
+      if (fy >= 0.0f) {
+        EXPECT_EQ(z, kMissDepth) << x << ", " << y;
+        continue;
+      }
+      const float expected = floor_y / fy;  // t (x, fy, -1) meets y = floor_y
+      if (expected > reach) continue;       // past the floor's far edge
+      ++floor_pixels;
+      EXPECT_NEAR(z, expected, 1e-5f * expected) << x << ", " << y;
+    }
+  EXPECT_GT(floor_pixels, w * h / 3);
+}
+
+// Zero-area triangles, NaN and infinite vertices, indices past the vertices and a triangle in
+// the camera's plane draw nothing; a valid triangle among them is drawn as if alone.
+TEST(DepthRaster, LeavesOutDegenerateAndNonFiniteTriangles) {
+  const int w = 40, h = 30;
+  const Camera camera = origin_camera(w, h);
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  Mesh bad = mesh_of({{0, 0, -2}, {0, 0, -2}, {1, 1, -2}, {nan, 0, -2}, {0, inf, -2}, {-1, 0, 0}, {1, 0, 0}, {0, 1, 0}, {2, 2, -2}},
+                     {{0, 1, 2}, {0, 2, 8}, {3, 0, 2}, {4, 0, 2}, {0, 2, 99}, {5, 6, 7}});
+  const Mesh good = mesh_of({{-0.5f, -0.5f, -2.0f}, {0.5f, -0.5f, -2.0f}, {0.0f, 0.5f, -2.0f}}, {{0, 1, 2}});
+  const Image alone = drawn_depth(scene_of({good}), camera, 2);
+  const Image among = drawn_depth(scene_of({bad, good}), camera, 2);
+  int drawn = 0;
+  for (size_t i = 0; i < alone.pixels.size(); ++i) {
+    ASSERT_TRUE(std::isfinite(among.pixels[i]));
+    ASSERT_EQ(among.pixels[i], alone.pixels[i]) << i;
+    drawn += alone.pixels[i] < kMissDepth;
+  }
+  EXPECT_GT(drawn, 20);
+}
+
+// Depths from 1e-3 to 1e6 m in one image, and a triangle far from the origin seen from a
+// camera beside it: the depths are the planes' to 1e-5.
+TEST(DepthRaster, DepthsOverManyDecadesAndFarFromTheOrigin) {
+  const int w = 48, h = 36;
+  Camera camera = origin_camera(w, h);
+  std::vector<Mesh> meshes;
+  const float depths[4] = {1e-3f, 1.0f, 1e3f, 1e6f};
+  for (int k = 0; k < 4; ++k) {
+    // Quadrant k of the view, a plane facing the camera at depths[k].
+    const float d = depths[k], sx = (k % 2 == 0 ? -1.0f : 1.0f), sy = (k / 2 == 0 ? 1.0f : -1.0f);
+    meshes.push_back(mesh_of({{0, 0, -d}, {sx * d, 0, -d}, {sx * d, sy * d, -d}, {0, sy * d, -d}}, {{0, 1, 2}, {0, 2, 3}}));
+  }
+  const Image drawn = drawn_depth(scene_of(meshes), camera, 2);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const float expected = depths[(x < w / 2 ? 0 : 1) + (y < h / 2 ? 0 : 2)];
+      EXPECT_NEAR(drawn.at(x, y, 0), expected, 1e-5f * expected) << x << ", " << y;
+    }
+  // The same image 1e5 m from the origin.
+  const glm::vec3 far(1e5f, -2e5f, 3e5f);
+  for (Mesh& m : meshes)
+    for (glm::vec3& p : m.positions) p += far;
+  camera.origin += far;
+  const Image moved = drawn_depth(scene_of(meshes), camera, 2);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const float expected = depths[(x < w / 2 ? 0 : 1) + (y < h / 2 ? 0 : 2)];
+      // Float positions 1e5 m out are 8 mm apart: the nearest plane (1 mm) is lost in them.
+      if (expected < 1.0f) continue;
+      EXPECT_NEAR(moved.at(x, y, 0), expected, 2e-2f + 1e-5f * expected) << x << ", " << y;
+    }
+}
+
+}  // namespace
+}  // namespace fdof
