@@ -548,7 +548,6 @@ struct AnalysisCacheData {
   // plane of, and the texture's variance over the smallest window (two texels), which every
   // blur under 2.26 texels reads (see lens_texture_code).
   std::vector<uint16_t> lens_texture_codes;
-  DepthRasterScratch raster;  // the depth map's rasterizer's, where it draws the depth map
 };
 
 namespace {
@@ -627,6 +626,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   // the same depths up to rounding), with the circles of confusion computed in the same pass, and each cell's
   // analysis ray taken from it: the hit of the cell's centre pixel.
   auto t0 = Clock::now();
+  size_t raster_bytes = 0;  // the depth map's rasterizer's scratch, held during the stage
   if (cache.data == nullptr || cache.data->scene != &scene) {
     cache.data = std::make_shared<AnalysisCacheData>();
     cache.data->scene = &scene;
@@ -662,7 +662,14 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
     // The depth map drawn triangle by triangle, and only the cells' analysis rays traced.
     make_images(arena, {{&maps.depth, kMissDepth}, {&maps.coc, 0.0f}}, w, h);
     cell_rays.assign(cells, CellRay{});
-    rasterize_depth(scene, camera, w, h, maps.depth.pixels.data(), arena, cache.data->raster);
+    {
+      // Its scratch (the triangles in camera space, their boxes and the bands' lists: 6.4 MB
+      // for the kitchen) is freed once drawn: kept, with the pose kept too, it took the memory
+      // the analysis holds past the 64 B per pixel asked (70.6 at 1280x720, grid 4).
+      DepthRasterScratch scratch;
+      rasterize_depth(scene, camera, w, h, maps.depth.pixels.data(), arena, scratch);
+      raster_bytes = scratch_bytes(scratch);
+    }
     maps.depth_drawn = true;
     arena.execute([&] {
       tbb::parallel_for(0, h, [&](int y) {
@@ -1610,7 +1617,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
                          bytes(cell_occ_contrast) + bytes(cell_bw) + bytes(cell_rho) + bytes(cell_splat) + bytes(columns) +
                          bytes(row_samples) + bytes(row_rays) + bytes(occ.count) + bytes(occ.widest) + bytes(occ.sharpest) +
                          bytes(occ.nearest) + bytes(cache.data->lens_texture_codes);
-  maps.transient_bytes = std::max(maps.transient_bytes, illumination_bytes) + scratch_bytes(cache.data->raster);
+  maps.transient_bytes = std::max({maps.transient_bytes, illumination_bytes, raster_bytes + bytes(cell_rays)});
   if (cache.keep_pose) {
     if (!posed) {
       cache.data->depth = maps.depth;
