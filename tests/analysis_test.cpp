@@ -172,6 +172,32 @@ TEST(Analysis, DrawsTheDepthMapWhereTheSceneHasFewerTrianglesThanPixels) {
   }
 }
 
+// The memory budget: the analysis holds at most 64 bytes per pixel beyond the image,
+// its 7 float maps included, with the pose kept as the viewer keeps it (the depth map and the
+// pixels' texture codes held for the next call) and the depth map drawn: the kitchen at
+// 640x480 has fewer triangles (186,520) than pixels. Kept past its stage, the rasterizer's
+// scratch alone is 21 bytes per pixel here.
+TEST(Analysis, HoldsAtMost64BytesPerPixelWithItsMaps) {
+  const Scene scene = load_scene(std::string(FDOF_SOURCE_DIR) + "/assets/scenes/kitchen/kitchen.gltf");
+  const auto context = make_scene_context(scene);
+  CameraSettings settings;
+  settings.width = 640;
+  settings.height = 480;
+  const Camera camera = resolve_camera(scene, *context, settings).camera;
+  AnalysisCache cache;  // keep_pose
+  const AnalysisMaps drawn = analyze(*context, camera, AnalysisParams{}, cache);
+  ASSERT_TRUE(drawn.depth_drawn);
+  Camera refocused = camera;
+  refocused.focus_distance *= 1.5f;
+  const AnalysisMaps kept = analyze(*context, refocused, AnalysisParams{}, cache);  // the pose kept
+  for (const AnalysisMaps* m : {&drawn, &kept}) {
+    const double pixels = double(m->width) * double(m->height);
+    const double maps_bytes = 7.0 * 4.0 * pixels;
+    EXPECT_LE((double(m->transient_bytes) + maps_bytes) / pixels, 64.0);
+    EXPECT_GT(double(m->transient_bytes) / pixels, 8.0);  // the figure is measured, not left at 0
+  }
+}
+
 TEST(Analysis, UnshadowedCellsTakeTheirVisibilityFromTheEvenCells) {
   // A plane lit by a point light at the camera: nothing casts a shadow, so only the cells on even
   // rows and columns trace a shadow ray (80x60 at grid 4: 20x15 cells, 10x8 of them even). The
