@@ -1416,6 +1416,10 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
       float* nl = &maps.lens_spp.pixels[size_t(y) * w];
       float* oc = &maps.occlusion.pixels[size_t(y) * w];
       float samples = 0.0f, rays = 0.0f;  // one row's sums: float is exact enough for 1e4 terms
+      // The planes of the four cells around the pixels from column planes_c0's run, for the
+      // texture's pick (they change every `grid` pixels).
+      int planes_c0 = -1, planes_textured = 0;
+      __m128 plane_nx = _mm_setzero_ps(), plane_ny = plane_nx, plane_nz = plane_nx, plane_offset = plane_nx;
       for (int x = 0; x < w; ++x) {
         const Column& col = columns[size_t(x)];
         const size_t c = size_t(cy) * cx_n + size_t(col.cell);
@@ -1471,18 +1475,43 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             if (plane_known) {
               if (*code != kCodeNoPlane) pick = *code >> 14;
             } else {
-              float pick_error = 0.01f * z;
-              for (int i = 0; i < 4; ++i) {
-                const CellTexel& ct = cell_texels[q[i]];
-                if (ct.texture < 0) continue;
-                const float denom = glm::dot(dir, ct.n);
-                if (!(std::abs(denom) > 1e-12f)) continue;
-                const float t = ct.plane_offset / denom;
-                if (std::abs(t - z) <= pick_error) {
-                  pick = i;
-                  pick_t = t;
-                  pick_error = std::abs(t - z);
+              // The four planes at once: the cell whose plane the ray meets within 1% of the
+              // pixel's depth, the nearest to it, the last of equals (as the scalar loop over the
+              // cells, with its <=, picked: the same bits).
+              if (col.c0 != planes_c0) {
+                alignas(16) float nx[4], ny[4], nz[4], offset[4];
+                planes_textured = 0;
+                for (int i = 0; i < 4; ++i) {
+                  const CellTexel& ct = cell_texels[q[i]];
+                  nx[i] = ct.n.x;
+                  ny[i] = ct.n.y;
+                  nz[i] = ct.n.z;
+                  offset[i] = ct.plane_offset;
+                  planes_textured |= ct.texture >= 0 ? 1 << i : 0;
                 }
+                plane_nx = _mm_load_ps(nx);
+                plane_ny = _mm_load_ps(ny);
+                plane_nz = _mm_load_ps(nz);
+                plane_offset = _mm_load_ps(offset);
+                planes_c0 = col.c0;
+              }
+              const __m128 denom = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_set1_ps(dir.x), plane_nx), _mm_mul_ps(_mm_set1_ps(dir.y), plane_ny)),
+                                              _mm_mul_ps(_mm_set1_ps(dir.z), plane_nz));
+              const __m128 abs_bits = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
+              const __m128 t4 = _mm_div_ps(plane_offset, denom);
+              const __m128 error = _mm_and_ps(_mm_sub_ps(t4, _mm_set1_ps(z)), abs_bits);
+              const int near_plane = planes_textured & _mm_movemask_ps(_mm_cmpgt_ps(_mm_and_ps(denom, abs_bits), _mm_set1_ps(1e-12f))) &
+                                     _mm_movemask_ps(_mm_cmple_ps(error, _mm_set1_ps(0.01f * z)));
+              if (near_plane != 0) {
+                alignas(16) float errors[4], ts[4];
+                _mm_store_ps(errors, error);
+                _mm_store_ps(ts, t4);
+                float least = 3.4e38f;
+                for (int i = 0; i < 4; ++i)
+                  if (near_plane >> i & 1) least = std::min(least, errors[i]);
+                for (int i = 0; i < 4; ++i)
+                  if ((near_plane >> i & 1) && errors[i] == least) pick = i;
+                pick_t = ts[pick];
               }
               if (code) *code = pick < 0 ? kCodeNoPlane : uint16_t(pick << 14 | kValueUnread);
             }
