@@ -275,9 +275,10 @@ DepthRasterStats rasterize_depth(const Scene& scene, const Camera& camera, int w
   film_y.resize(static_cast<size_t>(height));
   for (int x = 0; x < width; ++x) film_x[size_t(x)] = (2.0f * (float(x) + 0.5f) / float(width) - 1.0f) * camera.tan_half_x;
   for (int y = 0; y < height; ++y) film_y[size_t(y)] = (1.0f - 2.0f * (float(y) + 0.5f) / float(height)) * camera.tan_half_y;
-  // The camera's rotation is orthonormal: its transpose takes world to camera space. In double,
-  // so that a vertex far from the origin keeps its offset from a camera near it.
-  const glm::dmat3 to_camera = glm::transpose(glm::dmat3(camera.rotation));
+  // World to camera space by the rotation's inverse (its transpose where it is orthonormal, as
+  // scene cameras are made; a pixel's traced ray is rotation (x_film, y_film, -1) either way). In
+  // double, so that a vertex far from the origin keeps its offset from a camera near it.
+  const glm::dmat3 to_camera = glm::inverse(glm::dmat3(camera.rotation));
   const glm::dvec3 origin(camera.origin);
   // Triangle i of mesh m: its vertices' global indices, the count of vertices for one out of range.
   const auto corners = [&](size_t m, size_t i, size_t (&c)[3]) {

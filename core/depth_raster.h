@@ -14,8 +14,9 @@
 
 namespace fdof {
 
-// Scratch memory kept between calls (a call allocates it on first use): a caller that draws
-// every frame, as the viewer's analysis does, then touches no fresh page.
+// Scratch memory, which a caller may keep between calls (a call sizes it on first use) so that
+// later calls touch no fresh page. The analysis does not: kept with its other caches it took the
+// memory the analysis holds past its budget.
 struct DepthRasterScratch {
   std::vector<glm::vec3> vertices;  // camera space
   std::vector<glm::vec2> projected; // continuous pixel coordinates (the vertices in front)
@@ -36,10 +37,12 @@ struct DepthRasterStats {
 // (x + 0.5, y + 0.5) meets at a positive distance; pixels that meet none keep the value they had
 // (the caller's miss value). Film coordinates as the depth pass's: x_film = (2 (x + 0.5) / width
 // - 1) tan_half_x, y_film = (1 - 2 (y + 0.5) / height) tan_half_y.
-// Watertight: a ray through an edge two triangles share meets exactly one of them. Triangles
-// with a non-finite or degenerate projection are left out, as are the parts of a triangle that
-// crosses the camera's plane nearer than 1e-5 of its own depth extent to it. The result does
-// not depend on the thread count.
+// Watertight: a ray through an edge two triangles share, or through a vertex a fan of them
+// shares, meets one of them (of triangles in front of the camera). Triangles with a non-finite
+// corner or a degenerate plane are left out, as are the parts of a triangle that crosses the
+// camera's plane nearer than 1e-5 of its own depth extent to it. The camera's rotation may be any
+// invertible matrix: the depth is t along rotation (x_film, y_film, -1), as the ray tracer's.
+// The result does not depend on the thread count.
 DepthRasterStats rasterize_depth(const Scene& scene, const Camera& camera, int width, int height, float* depth,
                                  tbb::task_arena& arena, DepthRasterScratch& scratch);
 
