@@ -26,8 +26,8 @@ struct Box {
 };
 
 // Camera space: x right, y up, the view along -z; a pixel's ray is t (x_film, y_film, -1), so t
-// is the view depth. `projected` holds the vertices' continuous pixel coordinates, computed once
-// per vertex, for the vertices in front of the camera.
+// is the view depth. `projected` holds the corners' continuous pixel coordinates, computed once
+// per vertex (NaN for a vertex at or behind the camera's plane).
 struct Projection {
   float scale_x, scale_y, centre_x, centre_y;  // pixel = centre + (x, -y) / -z * scale
   glm::vec2 operator()(const glm::vec3& p) const {
@@ -36,37 +36,32 @@ struct Projection {
   }
 };
 
-Box screen_box(const glm::vec3 (&v)[3], const glm::vec2 (&projected)[3], const Projection& project, int width, int height) {
+Box screen_box(const glm::vec3 (&v)[3], const glm::vec2 (&projected)[3], int width, int height) {
   Box box;
   for (const glm::vec3& p : v)
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) return box;
   const float z_min = std::min({v[0].z, v[1].z, v[2].z}), z_max = std::max({v[0].z, v[1].z, v[2].z});
   if (!(z_min < 0.0f)) return box;  // wholly at or behind the camera's plane
-  glm::vec2 corner[4];
-  int n = 0;
-  float z_nearest = z_max;  // z is negative in front: the nearest point has the largest
-  if (z_max < 0.0f) {
-    for (const glm::vec2& q : projected) corner[n++] = q;
-  } else {
-    // Where the triangle crosses the camera's plane, the part nearer than 1e-5 of its depth
-    // extent is left out: its projection reaches to infinity.
-    const float clip = -1e-5f * (z_max - z_min);
-    z_nearest = clip;
-    for (int i = 0; i < 3; ++i) {
-      const glm::vec3 &p = v[i], &q = v[(i + 1) % 3];
-      const bool p_in = p.z <= clip, q_in = q.z <= clip;
-      if (p_in) corner[n++] = projected[i];
-      if (p_in != q_in) corner[n++] = project(p + (clip - p.z) / (q.z - p.z) * (q - p));
-    }
+  bool projected_finite = z_max < 0.0f;
+  for (const glm::vec2& q : projected) projected_finite = projected_finite && std::isfinite(q.x) && std::isfinite(q.y);
+  if (!projected_finite) {
+    // A triangle that crosses the camera's plane (its projection reaches to infinity), or one so
+    // near it that a corner's projection overflows: every row, each row's span found from its
+    // edges as for any triangle.
+    box.x0 = 0;
+    box.x1 = width - 1;
+    box.y0 = 0;
+    box.y1 = height - 1;
+    box.z_near = 0.0f;
+    return box;
   }
-  float x_lo = 3e38f, x_hi = -3e38f, y_lo = 3e38f, y_hi = -3e38f;
-  for (int i = 0; i < n; ++i) {
-    x_lo = std::min(x_lo, corner[i].x);
-    x_hi = std::max(x_hi, corner[i].x);
-    y_lo = std::min(y_lo, corner[i].y);
-    y_hi = std::max(y_hi, corner[i].y);
+  float x_lo = projected[0].x, x_hi = x_lo, y_lo = projected[0].y, y_hi = y_lo;
+  for (const glm::vec2& q : projected) {
+    x_lo = std::min(x_lo, q.x);
+    x_hi = std::max(x_hi, q.x);
+    y_lo = std::min(y_lo, q.y);
+    y_hi = std::max(y_hi, q.y);
   }
-  if (!(x_lo <= x_hi) || !(y_lo <= y_hi)) return box;  // NaN
   // Pixel i's centre is i + 0.5; clamped in float before it becomes an integer.
   const auto first = [](float lo, int size) { return int(std::clamp(std::ceil(lo - 0.5f - kBoxMargin), 0.0f, float(size))); };
   const auto last = [](float hi, int size) { return int(std::clamp(std::floor(hi - 0.5f + kBoxMargin), -1.0f, float(size - 1))); };
@@ -74,7 +69,7 @@ Box screen_box(const glm::vec3 (&v)[3], const glm::vec2 (&projected)[3], const P
   box.x1 = last(x_hi, width);
   box.y0 = first(y_lo, height);
   box.y1 = last(y_hi, height);
-  box.z_near = std::max(0.0f, -z_nearest);
+  box.z_near = -z_max;  // z is negative in front: the nearest corner has the largest
   return box;
 }
 
@@ -91,6 +86,9 @@ bool inside_edge_2d(const glm::vec2 (&f)[3], int k, glm::vec2 q, float turn) {
   const float e = turn * (ux * vy - uy * vx);
   if (e != 0.0f) return e > 0.0f;
   const float gx = turn * (p.y - r.y), gy = turn * (r.x - p.x);
+  // Both corners on the pixel's ray (the edge points at the eye): in 2D the edge is a point and
+  // constrains nothing, on either side (else both triangles across it dropped the pixel).
+  if (gx == 0.0f && gy == 0.0f) return true;
   return gx > 0.0f || (gx == 0.0f && gy > 0.0f);
 }
 
@@ -118,18 +116,26 @@ void draw_triangle(const glm::vec3 (&v)[3], int x0, int x1, int y0, int y1, floa
   // is also the triple product v0 . (v1 x v2), whose sign tells the side of the triangle the eye
   // is on, here without the triple product's cancellation (terms D^3 for a triangle D away that
   // cancel to D s^2 for one of size s: for 2.5 m and 1 cm, 4e-3 of the depth in float).
-  const glm::vec3 normal = glm::cross(v[1] - v[0], v[2] - v[0]);
-  const float offset = glm::dot(normal, v[0]);
+  // Both in double, rounded once: in float the sign came out wrong for needle-thin triangles
+  // nearly edge-on (3 in 10 of a fan of them), and a floor seen at a grazing angle from 1 cm
+  // above lost 4e-5 of its depths (a review's experiments).
+  const glm::dvec3 v0(v[0]);
+  const glm::dvec3 normal_d = glm::cross(glm::dvec3(v[1]) - v0, glm::dvec3(v[2]) - v0);
+  const glm::vec3 normal(normal_d);
+  const float offset = float(glm::dot(normal_d, v0));
   if (!(offset != 0.0f) || !std::isfinite(offset) || !std::isfinite(normal.x) || !std::isfinite(normal.y) ||
       !std::isfinite(normal.z))
     return;  // the plane through the eye, or degenerate
   const float turn = offset > 0.0f ? 1.0f : -1.0f;
   for (glm::vec3& e : edge) e *= turn;
-  // The corners' film coordinates, for the 2D test (in front of the camera only: a triangle
-  // that crosses its plane keeps the 3D test's signs).
-  const bool in_front = v[0].z < 0.0f && v[1].z < 0.0f && v[2].z < 0.0f;
+  // The corners' film coordinates, for the 2D test of an edge whose two corners are in front of
+  // the camera; an edge that reaches behind it keeps the 3D test's sign. Decided per edge, from
+  // its corners alone, so that the triangles on either side of it decide alike (per triangle, a
+  // triangle crossing the camera's plane and its neighbour in front left holes along their edge).
   glm::vec2 corner_film[3];
-  for (int k = 0; k < 3; ++k) corner_film[k] = in_front ? glm::vec2(v[k].x / -v[k].z, v[k].y / -v[k].z) : glm::vec2(0.0f);
+  bool edge_in_front[3];
+  for (int k = 0; k < 3; ++k) corner_film[k] = v[k].z < 0.0f ? glm::vec2(v[k].x / -v[k].z, v[k].y / -v[k].z) : glm::vec2(0.0f);
+  for (int k = 0; k < 3; ++k) edge_in_front[k] = v[k].z < 0.0f && v[(k + 1) % 3].z < 0.0f;
   // e's rounding, per edge: E's to float and the evaluation's (a few ulps of |E.x| max |x_film| +
   // |E.y| max |y_film| + |E.z|), and the double cross product's (1e-15 of |v_k| |v_k+1| |d|).
   // The same for the triangle across the edge.
@@ -139,7 +145,7 @@ void draw_triangle(const glm::vec3 (&v)[3], int x0, int x1, int y0, int y1, floa
   float e_rounding[3];
   for (int k = 0; k < 3; ++k) {
     const glm::vec3& e = edge[k];
-    e_rounding[k] = in_front ? 3e-7f * (std::abs(e.x) * max_film_x + std::abs(e.y) * max_film_y + std::abs(e.z)) +
+    e_rounding[k] = edge_in_front[k] ? 3e-7f * (std::abs(e.x) * max_film_x + std::abs(e.y) * max_film_y + std::abs(e.z)) +
                                    1e-15f * (l1(v[k]) * l1(v[(k + 1) % 3]) * max_d)
                              : 0.0f;
     rounding_e[k] = _mm_set1_ps(e_rounding[k]);
@@ -301,8 +307,8 @@ DepthRasterStats rasterize_depth(const Scene& scene, const Camera& camera, int w
   // Per chunk of triangles and band: how many of the chunk's triangles the band meets, then where
   // they go in the band's list. Each band lists its triangles in the scene's order, so that of
   // two at the same depth the same one is drawn whatever the threads.
-  std::vector<uint32_t>&counts = scratch.counts, &offsets = scratch.offsets, &band_start = scratch.band_start,
-  &listed = scratch.listed;
+  std::vector<uint32_t>&counts = scratch.counts, &listed = scratch.listed;
+  std::vector<uint64_t>&offsets = scratch.offsets, &band_start = scratch.band_start;
   counts.assign(chunks * size_t(bands), 0);
   offsets.resize(chunks * size_t(bands));
   band_start.resize(size_t(bands) + 1);
@@ -322,7 +328,8 @@ DepthRasterStats rasterize_depth(const Scene& scene, const Camera& camera, int w
         for (size_t i = r.begin(); i != r.end(); ++i) {
           const glm::vec3 c(to_camera * (glm::dvec3(p[i]) - origin));
           vertices[vertex_base[m] + i] = c;
-          projected[vertex_base[m] + i] = c.z < 0.0f ? project(c) : glm::vec2(0.0f);  // used only in front
+          // Used only where the triangle is in front (NaN otherwise, which the box test catches).
+          projected[vertex_base[m] + i] = c.z < 0.0f ? project(c) : glm::vec2(std::numeric_limits<float>::quiet_NaN());
         }
       });
     });
@@ -337,13 +344,13 @@ DepthRasterStats rasterize_depth(const Scene& scene, const Camera& camera, int w
           v[k] = c[k] < vertices.size() ? vertices[c[k]] : nan;
           q[k] = c[k] < vertices.size() ? projected[c[k]] : glm::vec2(0.0f);
         }
-        boxes[g] = screen_box(v, q, project, width, height);
+        boxes[g] = screen_box(v, q, width, height);
         if (boxes[g].empty()) return;
         for (int b = boxes[g].y0 / kBandRows; b <= boxes[g].y1 / kBandRows; ++b) ++count[b];
       });
     });
     // Band by band, chunk by chunk: the offsets of each (band, chunk) in the lists.
-    uint32_t total = 0;
+    uint64_t total = 0;  // 64 bits: a list past 2^32 entries fails to allocate, not wraps
     for (int b = 0; b < bands; ++b) {
       band_start[size_t(b)] = total;
       for (size_t c = 0; c < chunks; ++c) {
@@ -354,7 +361,7 @@ DepthRasterStats rasterize_depth(const Scene& scene, const Camera& camera, int w
     band_start[size_t(bands)] = total;
     listed.resize(total);
     tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
-      uint32_t* next = &offsets[c * size_t(bands)];
+      uint64_t* next = &offsets[c * size_t(bands)];
       for_chunk(c, [&](size_t, size_t, size_t g) {
         if (boxes[g].empty()) return;
         for (int b = boxes[g].y0 / kBandRows; b <= boxes[g].y1 / kBandRows; ++b) listed[next[b]++] = uint32_t(g);
@@ -366,7 +373,7 @@ DepthRasterStats rasterize_depth(const Scene& scene, const Camera& camera, int w
       // whatever the threads. (Nearest first, sorted by their nearest depth, was slower: the
       // sort cost more than the pixels it spared.)
       size_t m = 0;
-      for (uint32_t k = band_start[size_t(b)]; k < band_start[size_t(b) + 1]; ++k) {
+      for (uint64_t k = band_start[size_t(b)]; k < band_start[size_t(b) + 1]; ++k) {
         const size_t g = listed[k];
         while (g >= triangle_base[m + 1]) ++m;
         const Box& box = boxes[g];

@@ -21,7 +21,8 @@ struct DepthRasterScratch {
   std::vector<glm::vec3> vertices;  // camera space
   std::vector<glm::vec2> projected; // continuous pixel coordinates (the vertices in front)
   std::vector<int32_t> boxes;       // per triangle: x0, x1, y0, y1 and the nearest depth's bits
-  std::vector<uint32_t> counts, offsets, band_start, listed;
+  std::vector<uint32_t> counts, listed;    // per chunk and band; the bands' triangles
+  std::vector<uint64_t> offsets, band_start;
   std::vector<float> film_x, film_y;
 };
 
@@ -38,9 +39,8 @@ struct DepthRasterStats {
 // (the caller's miss value). Film coordinates as the depth pass's: x_film = (2 (x + 0.5) / width
 // - 1) tan_half_x, y_film = (1 - 2 (y + 0.5) / height) tan_half_y.
 // Watertight: a ray through an edge two triangles share, or through a vertex a fan of them
-// shares, meets one of them (of triangles in front of the camera). Triangles with a non-finite
-// corner or a degenerate plane are left out, as are the parts of a triangle that crosses the
-// camera's plane nearer than 1e-5 of its own depth extent to it. The camera's rotation may be any
+// shares, meets one of them. Triangles with a non-finite corner or a degenerate plane are left
+// out; a triangle that crosses the camera's plane is drawn where it lies in front. The camera's rotation may be any
 // invertible matrix: the depth is t along rotation (x_film, y_film, -1), as the ray tracer's.
 // The result does not depend on the thread count.
 DepthRasterStats rasterize_depth(const Scene& scene, const Camera& camera, int width, int height, float* depth,

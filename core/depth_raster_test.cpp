@@ -79,8 +79,9 @@ TEST(DepthRaster, MatchesTheTracedDepthMapOnTheBuiltInScenes) {
     const Scene scene = load_scene(path);
     const auto context = make_scene_context(scene);
     CameraSettings settings;
-    settings.width = 160;
-    settings.height = 120;
+    // Neither a multiple of 4 (a row's last group) nor of 16 (the last band).
+    settings.width = 161;
+    settings.height = 97;
     const Camera camera = resolve_camera(scene, *context, settings).camera;
     const Image traced = traced_depth(scene, camera);
     const Image drawn = drawn_depth(scene, camera, 2);
@@ -97,9 +98,10 @@ TEST(DepthRaster, MatchesTheTracedDepthMapOnTheBuiltInScenes) {
       if (std::abs(a - b) <= 1e-5f * a) ++agree;
     }
     // A ray through a pixel centre within rounding of a silhouette edge may meet either side:
-    // at 1280x720 the kitchen's 921,600 pixels had 23 such.
+    // at 1280x720 the kitchen's 921,600 pixels had 23 such; at this size none of these scenes
+    // has any.
     EXPECT_GT(hits, 1000) << path;
-    const int allowed = std::max(3, hits / 500);
+    const int allowed = 2;
     EXPECT_LE(coverage_differs, allowed) << path;
     EXPECT_GE(agree, hits - allowed) << path << ": " << hits - agree << " of " << hits << " depths differ";
     // The same bits whatever the threads.
@@ -111,13 +113,15 @@ TEST(DepthRaster, MatchesTheTracedDepthMapOnTheBuiltInScenes) {
 // centres lie on shared edges and at shared vertices (exactly, at a power-of-two depth, where
 // the vertices are the rays' directions scaled exactly); the diagonals alternate and half the
 // triangles are wound the other way. No pixel may fall through the cracks (the 3D edge test
-// alone left pixels at vertices to none of the six triangles around them), and each takes the
-// plane's depth.
+// alone left pixels at vertices to none of the six triangles around them; the 2D test decided
+// per triangle left pixels along the edge between a triangle in front and one crossing the
+// camera's plane to neither), and each takes the plane's depth.
 TEST(DepthRaster, WatertightWherePixelCentresLieOnSharedEdgesAndVertices) {
   const int w = 64, h = 48;
   const Camera camera = origin_camera(w, h);
   for (const float depth : {3.0f, 2.0f, 0.7f, 1024.0f})
-    for (const int n : {16, 7}) {
+    for (const int n : {16, 7})
+      for (const bool last_row_behind : {false, true}) {
       std::vector<glm::vec3> positions;
       std::vector<glm::uvec3> triangles;
       for (int j = 0; j <= n; ++j)
@@ -128,7 +132,11 @@ TEST(DepthRaster, WatertightWherePixelCentresLieOnSharedEdgesAndVertices) {
           const float py = std::round(-1.5f + float(j) * float(h + 2) / float(n));
           const float fx = (2.0f * (px + 0.5f) / float(w) - 1.0f) * camera.tan_half_x;
           const float fy = (1.0f - 2.0f * (py + 0.5f) / float(h)) * camera.tan_half_y;
-          positions.push_back(glm::vec3(fx, fy, -1.0f) * depth);
+          glm::vec3 p = glm::vec3(fx, fy, -1.0f) * depth;
+          // The last row of triangles then crosses the camera's plane: along their edge with the
+          // row above, a triangle in front meets one that reaches behind the camera.
+          if (last_row_behind && j == n) p = glm::vec3(p.x, p.y - 10.0f, 1.0f);
+          positions.push_back(p);
         }
       for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i) {
@@ -142,11 +150,19 @@ TEST(DepthRaster, WatertightWherePixelCentresLieOnSharedEdgesAndVertices) {
             triangles.push_back(flip ? glm::uvec3(b, d, c) : glm::uvec3(b, c, d));
           }
         }
-      const Image drawn = drawn_depth(scene_of({mesh_of(positions, triangles)}), camera, 2);
+      const Scene scene = scene_of({mesh_of(positions, triangles)});
+      const Image drawn = drawn_depth(scene, camera, 2);
+      // Against the traced map where the surface bends behind the camera (the tracer has no
+      // hole there either), else against the plane.
+      const Image traced = last_row_behind ? traced_depth(scene, camera) : Image();
       for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x)
-          ASSERT_NEAR(drawn.at(x, y, 0), depth, 1e-5f * depth) << "pixel " << x << ", " << y << ", depth " << depth << ", n " << n;
-    }
+        for (int x = 0; x < w; ++x) {
+          const float expected = last_row_behind ? traced.at(x, y, 0) : depth;
+          ASSERT_LT(expected, kMissDepth);
+          ASSERT_NEAR(drawn.at(x, y, 0), expected, 1e-5f * expected)
+              << "pixel " << x << ", " << y << ", depth " << depth << ", n " << n << (last_row_behind ? ", last row behind" : "");
+        }
+      }
 }
 
 // A floor far wider than the view, passing under and behind the camera: the part behind is left
@@ -154,7 +170,10 @@ TEST(DepthRaster, WatertightWherePixelCentresLieOnSharedEdgesAndVertices) {
 TEST(DepthRaster, ClipsTrianglesThatCrossTheCameraPlane) {
   const int w = 80, h = 60;
   const Camera camera = origin_camera(w, h);
-  const float floor_y = -1.0f, reach = 1e4f;
+  const float floor_y = -1.0f;
+  // Up to 1e15 m: a clip of the part nearer than 1e-5 of the triangle's depth extent lost the
+  // whole visible floor from 1e8 m.
+  for (const float reach : {1e4f, 1e8f, 1e15f}) {
   const Scene scene = scene_of({mesh_of({{-reach, floor_y, reach}, {reach, floor_y, reach}, {reach, floor_y, -reach}, {-reach, floor_y, -reach}},
                                         {{0, 1, 2}, {0, 2, 3}})});
   const Image drawn = drawn_depth(scene, camera, 2);
@@ -170,9 +189,54 @@ TEST(DepthRaster, ClipsTrianglesThatCrossTheCameraPlane) {
       const float expected = floor_y / fy;  // t (x, fy, -1) meets y = floor_y
       if (expected > reach) continue;       // past the floor's far edge
       ++floor_pixels;
-      EXPECT_NEAR(z, expected, 1e-5f * expected) << x << ", " << y;
+      EXPECT_NEAR(z, expected, 1e-5f * expected) << x << ", " << y << ", reach " << reach;
     }
-  EXPECT_GT(floor_pixels, w * h / 3);
+  EXPECT_GT(floor_pixels, w * h / 3) << "reach " << reach;
+  }
+}
+
+// A floor seen from 1 cm and 10 cm above it by a camera turned about all three axes, in
+// triangles of 20 and 250 m: the plane's depth in camera space is a small difference of large
+// terms. Within 1e-4 (the traced rays, whose world-space floor normal is exact, within 2e-7; in
+// float the triple product missed by 4e-5 at 1 cm before it was taken in double).
+TEST(DepthRaster, FloorAtAGrazingAngle) {
+  const int w = 160, h = 120;
+  for (const float height : {0.01f, 0.1f})
+    for (const int n : {4, 50}) {
+      Camera camera = origin_camera(w, h);
+      camera.origin = glm::vec3(0.123f, height, 0.456f);
+      const float a = 0.37f, b = 0.02f, c = 0.05f;  // radians about y, x and z
+      const glm::mat3 ry(std::cos(a), 0, -std::sin(a), 0, 1, 0, std::sin(a), 0, std::cos(a));
+      const glm::mat3 rx(1, 0, 0, 0, std::cos(b), std::sin(b), 0, -std::sin(b), std::cos(b));
+      const glm::mat3 rz(std::cos(c), std::sin(c), 0, -std::sin(c), std::cos(c), 0, 0, 0, 1);
+      camera.rotation = ry * rx * rz;
+      std::vector<glm::vec3> positions;
+      std::vector<glm::uvec3> triangles;
+      for (int j = 0; j <= n; ++j)
+        for (int i = 0; i <= n; ++i) positions.push_back({-500.0f + 1000.0f * float(i) / float(n), 0.0f, -1000.0f * float(j) / float(n)});
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+          const uint32_t p = uint32_t(j * (n + 1) + i), q = p + 1, r = p + uint32_t(n + 1), t = r + 1;
+          triangles.push_back({p, q, t});
+          triangles.push_back({p, t, r});
+        }
+      const Image drawn = drawn_depth(scene_of({mesh_of(positions, triangles)}), camera, 2);
+      int floor_pixels = 0, past_1e5 = 0;
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+          const glm::vec3 d = pixel_direction(camera, x, y);
+          const double t = -double(camera.origin.y) / double(d.y);  // t along d to y = 0
+          const glm::dvec3 p = glm::dvec3(camera.origin) + t * glm::dvec3(d);
+          if (!(t > 0.0) || std::abs(p.x) > 499.0 || p.z > -1.0 || p.z < -999.0) continue;  // off the floor or by its edge
+          ++floor_pixels;
+          const double z = drawn.at(x, y, 0);
+          EXPECT_NEAR(z, t, 1e-4 * t) << x << ", " << y << ", height " << height << ", cells " << n;
+          past_1e5 += std::abs(z - t) > 1e-5 * t;
+        }
+      EXPECT_GT(floor_pixels, 100) << "height " << height;
+      // The float triple product put two thirds of them past 1e-5; the double one, a few.
+      EXPECT_LE(past_1e5, floor_pixels / 20) << "height " << height << ", cells " << n;
+    }
 }
 
 // Zero-area triangles, NaN and infinite vertices, indices past the vertices and a triangle in
