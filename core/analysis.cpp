@@ -622,9 +622,11 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
     cpu_mark = now;
   };
 
-  // Stage: the full-resolution depth map in coherent 4x4 packets (the rays of render_depth_map,
-  // the same depths up to rounding), with the circles of confusion computed in the same pass, and each cell's
-  // analysis ray taken from it: the hit of the cell's centre pixel.
+  // Stage: the full-resolution depth map, drawn by rasterization where the scene has no more
+  // triangles than the image has pixels (rasterize_depth_map), else traced in coherent 4x4
+  // packets (the rays of render_depth_map, the same depths up to rounding); the circles of
+  // confusion; and each cell's analysis ray, the ray through the cell's centre pixel (traced
+  // alone where the map is drawn, else taken from the map's rays).
   auto t0 = Clock::now();
   size_t raster_bytes = 0;  // the depth map's rasterizer's scratch, held during the stage
   if (cache.data == nullptr || cache.data->scene != &scene) {
