@@ -647,39 +647,40 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
     if (!(z < kMissDepth)) return miss_coc;
     return z > 0.0f ? float(std::min(a_ppr * std::abs(1.0 / double(z) - inv_zf), 1e30)) : 0.0f;
   };
-  if (posed) {
-    // The circles of confusion from the kept depths, as the depth pass computes them.
-    maps.depth = cache.data->depth;
-    make_images(arena, {{&maps.coc, 0.0f}}, w, h);
-    if (lens) {
-      arena.execute([&] {
-        tbb::parallel_for(0, h, [&](int y) {
-          const float* z_row = &maps.depth.pixels[size_t(y) * w];
-          float* coc_row = &maps.coc.pixels[size_t(y) * w];
-          for (int x = 0; x < w; ++x) coc_row[x] = coc_of(z_row[x]);
-        });
-      });
-    }
-  } else if (rasterize_depth_map(scene, w, h)) {
-    // The depth map drawn triangle by triangle, and only the cells' analysis rays traced.
-    make_images(arena, {{&maps.depth, kMissDepth}, {&maps.coc, 0.0f}}, w, h);
-    cell_rays.assign(cells, CellRay{});
-    {
-      // Its scratch (the triangles in camera space, their boxes and the bands' lists: 6.4 MB
-      // for the kitchen) is freed once drawn: kept, with the pose kept too, it took the memory
-      // the analysis holds past the 64 B per pixel asked (70.6 at 1280x720, grid 4).
-      DepthRasterScratch scratch;
-      rasterize_depth(scene, camera, w, h, maps.depth.pixels.data(), arena, scratch);
-      raster_bytes = scratch_bytes(scratch);
-    }
-    maps.depth_drawn = true;
+  // The circles of confusion from a depth map already filled (kept with the pose, or drawn).
+  const auto fill_coc = [&] {
+    if (!lens) return;
     arena.execute([&] {
       tbb::parallel_for(0, h, [&](int y) {
         const float* z_row = &maps.depth.pixels[size_t(y) * w];
         float* coc_row = &maps.coc.pixels[size_t(y) * w];
-        if (lens)
-          for (int x = 0; x < w; ++x) coc_row[x] = coc_of(z_row[x]);
+        for (int x = 0; x < w; ++x) coc_row[x] = coc_of(z_row[x]);
       });
+    });
+  };
+  // The film coordinates of each column and row, divided once rather than per pixel.
+  std::vector<float> film_x, film_y;
+  if (!posed) {
+    film_x.resize(static_cast<size_t>(w));
+    film_y.resize(static_cast<size_t>(h));
+    for (int x = 0; x < w; ++x) film_x[size_t(x)] = (2.0f * (float(x) + 0.5f) / float(w) - 1.0f) * camera.tan_half_x;
+    for (int y = 0; y < h; ++y) film_y[size_t(y)] = (1.0f - 2.0f * (float(y) + 0.5f) / float(h)) * camera.tan_half_y;
+  }
+  if (posed) {
+    maps.depth = cache.data->depth;
+    make_images(arena, {{&maps.coc, 0.0f}}, w, h);
+    fill_coc();
+  } else if (rasterize_depth_map(scene, w, h)) {
+    // The depth map drawn triangle by triangle, and only the cells' analysis rays traced.
+    make_images(arena, {{&maps.depth, kMissDepth}, {&maps.coc, 0.0f}}, w, h);
+    cell_rays.assign(cells, CellRay{});
+    // Its scratch (the triangles in camera space, their boxes and the bands' lists: 6.4 MB for
+    // the kitchen) is freed once drawn: kept, with the pose kept too, it took the memory the
+    // analysis holds past the 64 B per pixel asked (70.6 at 1280x720, grid 4).
+    raster_bytes = rasterize_depth(scene, camera, w, h, maps.depth.pixels.data(), arena).scratch_bytes;
+    maps.depth_drawn = true;
+    fill_coc();
+    arena.execute([&] {
       tbb::parallel_for(tbb::blocked_range<size_t>(0, cells, 16), [&](const tbb::blocked_range<size_t>& r) {
         set_ftz_daz();
         RayPacket16 packet;
@@ -688,10 +689,8 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           const int n = int(std::min<size_t>(16, r.end() - c0));
           for (int i = 0; i < n; ++i) {
             const int cx = int((c0 + size_t(i)) % size_t(cx_n)), cy = int((c0 + size_t(i)) / size_t(cx_n));
-            const float fx = (2.0f * (float(rep_x(cx)) + 0.5f) / float(w) - 1.0f) * camera.tan_half_x;
-            const float fy = (1.0f - 2.0f * (float(rep_y(cy)) + 0.5f) / float(h)) * camera.tan_half_y;
             packet.origin[i] = camera.origin;
-            packet.direction[i] = camera.rotation * glm::vec3(fx, fy, -1.0f);
+            packet.direction[i] = camera.rotation * glm::vec3(film_x[size_t(rep_x(cx))], film_y[size_t(rep_y(cy))], -1.0f);
             packet.tmin[i] = 0.0f;
           }
           packet.active = n;
@@ -710,10 +709,6 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
       std::vector<int> rep_col(size_t(w), -1), rep_row(size_t(h), -1);
       for (int cx = 0; cx < cx_n; ++cx) rep_col[size_t(rep_x(cx))] = cx;
       for (int cy = 0; cy < cy_n; ++cy) rep_row[size_t(rep_y(cy))] = cy;
-      // The film coordinates of each column and row, divided once rather than per pixel.
-      std::vector<float> film_x(static_cast<size_t>(w)), film_y(static_cast<size_t>(h));
-      for (int x = 0; x < w; ++x) film_x[size_t(x)] = (2.0f * (float(x) + 0.5f) / float(w) - 1.0f) * camera.tan_half_x;
-      for (int y = 0; y < h; ++y) film_y[size_t(y)] = (1.0f - 2.0f * (float(y) + 0.5f) / float(h)) * camera.tan_half_y;
       arena.execute([&] {
         tbb::parallel_for(tbb::blocked_range<int>(0, bands, 1), [&](const tbb::blocked_range<int>& r) {
           set_ftz_daz();

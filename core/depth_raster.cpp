@@ -158,7 +158,6 @@ void draw_triangle(const glm::vec3 (&v)[3], int x0, int x1, int y0, int y1, floa
     ex[k] = _mm_set1_ps(e.x);
     tie[k] = _mm_castsi128_ps(_mm_set1_epi32(takes_ties ? -1 : 0));
   }
-  const __m128 abs_bits = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
   // A row's span, the three edges in the lanes of one register (the fourth an edge no pixel is
   // outside of): edge k crosses row y where e_k = a_k x_film + r_k = 0, r_k = b_k y_film - c_k, at
   // pixel column -r_k / a_k s + c. The pixels whose e is within its rounding of 0 are tested, as
@@ -209,7 +208,7 @@ void draw_triangle(const glm::vec3 (&v)[3], int x0, int x1, int y0, int y1, floa
       for (int k = 0; k < 3; ++k) {
         e[k] = _mm_add_ps(_mm_mul_ps(ex[k], fx), row[k]);
         inside = _mm_and_ps(inside, _mm_or_ps(_mm_cmpgt_ps(e[k], zero), _mm_and_ps(_mm_cmpeq_ps(e[k], zero), tie[k])));
-        unsure = _mm_or_ps(unsure, _mm_cmplt_ps(_mm_and_ps(e[k], abs_bits), rounding_e[k]));
+        unsure = _mm_or_ps(unsure, _mm_cmplt_ps(_mm_and_ps(e[k], abs_mask), rounding_e[k]));
       }
       if (const int unsure_lanes = _mm_movemask_ps(_mm_and_ps(unsure, in_span)); unsure_lanes != 0) {
         // A few pixels in a thousand: each unsure edge by the 2D test, the others as they were.
@@ -231,7 +230,6 @@ void draw_triangle(const glm::vec3 (&v)[3], int x0, int x1, int y0, int y1, floa
         inside = _mm_castsi128_ps(_mm_load_si128(reinterpret_cast<const __m128i*>(decided)));
       }
       const int any = _mm_movemask_ps(inside);
-
       if (any == 0) continue;
       const __m128 t = _mm_div_ps(offset4, _mm_add_ps(_mm_mul_ps(nx, fx), normal_row));
       if (whole) {
@@ -250,15 +248,8 @@ void draw_triangle(const glm::vec3 (&v)[3], int x0, int x1, int y0, int y1, floa
 
 }  // namespace
 
-size_t scratch_bytes(const DepthRasterScratch& scratch) {
-  const auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
-  return bytes(scratch.vertices) + bytes(scratch.projected) + bytes(scratch.boxes) + bytes(scratch.counts) +
-         bytes(scratch.offsets) + bytes(scratch.band_start) + bytes(scratch.listed) + bytes(scratch.film_x) +
-         bytes(scratch.film_y);
-}
-
 DepthRasterStats rasterize_depth(const Scene& scene, const Camera& camera, int width, int height, float* depth,
-                                 tbb::task_arena& arena, DepthRasterScratch& scratch) {
+                                 tbb::task_arena& arena) {
   DepthRasterStats stats;
   if (width <= 0 || height <= 0 || !(camera.tan_half_x > 0.0f) || !(camera.tan_half_y > 0.0f)) return stats;
   std::vector<size_t> vertex_base(scene.meshes.size() + 1, 0), triangle_base(scene.meshes.size() + 1, 0);
@@ -267,18 +258,12 @@ DepthRasterStats rasterize_depth(const Scene& scene, const Camera& camera, int w
     triangle_base[m + 1] = triangle_base[m] + scene.meshes[m].triangles.size();
   }
   const size_t triangles = triangle_base.back();
-  std::vector<glm::vec3>& vertices = scratch.vertices;
-  std::vector<glm::vec2>& projected = scratch.projected;
-  vertices.resize(vertex_base.back());
-  projected.resize(vertex_base.back());
+  std::vector<glm::vec3> vertices(vertex_base.back());   // camera space
+  std::vector<glm::vec2> projected(vertex_base.back());  // continuous pixel coordinates
   const Projection project{0.5f * float(width) / camera.tan_half_x, 0.5f * float(height) / camera.tan_half_y, 0.5f * float(width),
                            0.5f * float(height)};
-  static_assert(sizeof(Box) == 5 * sizeof(int32_t), "a box is five words");
-  scratch.boxes.resize(5 * triangles);
-  Box* const boxes = reinterpret_cast<Box*>(scratch.boxes.data());
-  std::vector<float>&film_x = scratch.film_x, &film_y = scratch.film_y;
-  film_x.assign(size_t(width) + 4, 0.0f);
-  film_y.resize(static_cast<size_t>(height));
+  std::vector<Box> boxes(triangles);
+  std::vector<float> film_x(size_t(width) + 4, 0.0f), film_y(static_cast<size_t>(height));
   for (int x = 0; x < width; ++x) film_x[size_t(x)] = (2.0f * (float(x) + 0.5f) / float(width) - 1.0f) * camera.tan_half_x;
   for (int y = 0; y < height; ++y) film_y[size_t(y)] = (1.0f - 2.0f * (float(y) + 0.5f) / float(height)) * camera.tan_half_y;
   // World to camera space by the rotation's inverse (its transpose where it is orthonormal, as
@@ -307,11 +292,8 @@ DepthRasterStats rasterize_depth(const Scene& scene, const Camera& camera, int w
   // Per chunk of triangles and band: how many of the chunk's triangles the band meets, then where
   // they go in the band's list. Each band lists its triangles in the scene's order, so that of
   // two at the same depth the same one is drawn whatever the threads.
-  std::vector<uint32_t>&counts = scratch.counts, &listed = scratch.listed;
-  std::vector<uint64_t>&offsets = scratch.offsets, &band_start = scratch.band_start;
-  counts.assign(chunks * size_t(bands), 0);
-  offsets.resize(chunks * size_t(bands));
-  band_start.resize(size_t(bands) + 1);
+  std::vector<uint32_t> counts(chunks * size_t(bands), 0), listed;
+  std::vector<uint64_t> offsets(chunks * size_t(bands)), band_start(size_t(bands) + 1);
   // A chunk's triangles by (mesh, index): the chunks cut across meshes.
   const auto for_chunk = [&](size_t c, auto&& f) {
     const size_t g0 = c * kChunkTriangles, g1 = std::min(triangles, g0 + kChunkTriangles);
@@ -384,7 +366,10 @@ DepthRasterStats rasterize_depth(const Scene& scene, const Camera& camera, int w
       }
     });
   });
-  for (size_t g = 0; g < triangles; ++g) stats.triangles_drawn += boxes[g].empty() ? 0 : 1;
+  for (const Box& box : boxes) stats.triangles_drawn += box.empty() ? 0 : 1;
+  const auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
+  stats.scratch_bytes = bytes(vertices) + bytes(projected) + bytes(boxes) + bytes(counts) + bytes(offsets) +
+                        bytes(band_start) + bytes(listed) + bytes(film_x) + bytes(film_y);
   return stats;
 }
 

@@ -6,31 +6,17 @@
 
 #include <tbb/task_arena.h>
 
-#include <cstdint>
-#include <vector>
+#include <cstddef>
 
 #include "core/camera.h"
 #include "core/scene.h"
 
 namespace fdof {
 
-// Scratch memory, which a caller may keep between calls (a call sizes it on first use) so that
-// later calls touch no fresh page. The analysis does not: kept with its other caches it took the
-// memory the analysis holds past its budget.
-struct DepthRasterScratch {
-  std::vector<glm::vec3> vertices;  // camera space
-  std::vector<glm::vec2> projected; // continuous pixel coordinates (the vertices in front)
-  std::vector<int32_t> boxes;       // per triangle: x0, x1, y0, y1 and the nearest depth's bits
-  std::vector<uint32_t> counts, listed;    // per chunk and band; the bands' triangles
-  std::vector<uint64_t> offsets, band_start;
-  std::vector<float> film_x, film_y;
-};
-
-// The memory the scratch holds (kept between calls).
-size_t scratch_bytes(const DepthRasterScratch& scratch);
-
 struct DepthRasterStats {
   size_t triangles_drawn = 0;  // triangles that met the image in front of the camera
+  size_t scratch_bytes = 0;    // memory held while drawing (the triangles in camera space, their
+                               // boxes, the bands' lists), freed on return
 };
 
 // Fills depth[y * width + x] (width x height values) with the view depth, in metres along the
@@ -44,6 +30,6 @@ struct DepthRasterStats {
 // invertible matrix: the depth is t along rotation (x_film, y_film, -1), as the ray tracer's.
 // The result does not depend on the thread count.
 DepthRasterStats rasterize_depth(const Scene& scene, const Camera& camera, int width, int height, float* depth,
-                                 tbb::task_arena& arena, DepthRasterScratch& scratch);
+                                 tbb::task_arena& arena);
 
 }  // namespace fdof

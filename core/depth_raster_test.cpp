@@ -43,9 +43,8 @@ Image traced_depth(const Scene& scene, const Camera& camera) {
 
 Image drawn_depth(const Scene& scene, const Camera& camera, int threads) {
   tbb::task_arena arena(threads);
-  DepthRasterScratch scratch;
   Image z(camera.width, camera.height, 1, kMissDepth);
-  rasterize_depth(scene, camera, camera.width, camera.height, z.pixels.data(), arena, scratch);
+  rasterize_depth(scene, camera, camera.width, camera.height, z.pixels.data(), arena);
   return z;
 }
 
