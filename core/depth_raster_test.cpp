@@ -75,13 +75,10 @@ TEST(DepthRaster, MatchesTheTracedDepthMapOnTheBuiltInScenes) {
   const std::string helmet = std::string(FDOF_SHARED_DIR) + "/scenes/damaged-helmet/HelmetRow.gltf";
   if (std::filesystem::exists(helmet)) paths.push_back(helmet);
   for (const std::string& path : paths) {
-    const Scene scene = load_scene(path);
-    const auto context = make_scene_context(scene);
-    CameraSettings settings;
     // Neither a multiple of 4 (a row's last group) nor of 16 (the last band).
-    settings.width = 161;
-    settings.height = 97;
-    const Camera camera = resolve_camera(scene, *context, settings).camera;
+    const testing::SceneView view = testing::load_scene_view(path, 161, 97);
+    const Scene& scene = *view.scene;
+    const Camera& camera = view.camera;
     const Image traced = traced_depth(scene, camera);
     const Image drawn = drawn_depth(scene, camera, 2);
     int hits = 0, agree = 0, coverage_differs = 0;

@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "core/setup.h"
+#include "tests/test_scenes.h"
 
 namespace fdof {
 namespace {
@@ -84,12 +85,9 @@ TEST(ReferenceCache, ReusesTheFileAndMissesOnAChange) {
   const fs::path d = temp_dir("reuse");
   const std::string scene_path = (d / "quad.obj").string();
   std::ofstream(scene_path) << "v -1 -1 -3\nv 1 -1 -3\nv 1 1 -3\nv -1 1 -3\nf 1 2 3 4\n";
-  const Scene scene = load_scene(scene_path);
-  const auto context = make_scene_context(scene);
-  CameraSettings cs;
-  cs.width = 16;
-  cs.height = 12;
-  const Camera camera = resolve_camera(scene, *context, cs).camera;
+  const testing::SceneView view = testing::load_scene_view(scene_path, 16, 12);
+  const auto& context = view.context;
+  const Camera& camera = view.camera;
   ReferenceSettings s;
   s.spp = 8;
   const std::string cache = (d / "cache").string();

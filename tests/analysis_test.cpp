@@ -17,7 +17,9 @@ namespace {
 using testing::make_checker_texture;
 using testing::make_emitter;
 using testing::make_facing_rect;
+using testing::builtin_scene_view;
 using testing::make_origin_camera;
+using testing::SceneView;
 
 bool ran(const AnalysisMaps& m, const std::string& stage) {
   return std::any_of(m.stages.begin(), m.stages.end(), [&](const StageTime& s) { return s.name == stage; });
@@ -63,24 +65,6 @@ AnalysisMaps run(const Scene& scene, float tan_half, int w, int h, float focus, 
   const auto ctx = make_scene_context(scene);
   const Camera cam = make_camera(make_origin_camera(2.0f * std::atan(tan_half)), w, h, LensSettings{focus, aperture, 0, 0.0f});
   return analyze(*ctx, cam, p);
-}
-
-// The built-in cubes scene and its own camera at a size (the scene on the heap: the context
-// refers to it).
-struct CubesView {
-  std::unique_ptr<Scene> scene;
-  std::unique_ptr<SceneContext> context;
-  Camera camera;
-};
-CubesView cubes_view(int width, int height) {
-  CubesView v;
-  v.scene = std::make_unique<Scene>(load_scene(std::string(FDOF_SOURCE_DIR) + "/assets/scenes/cubes/cubes.gltf"));
-  v.context = make_scene_context(*v.scene);
-  CameraSettings settings;
-  settings.width = width;
-  settings.height = height;
-  v.camera = resolve_camera(*v.scene, *v.context, settings).camera;
-  return v;
 }
 
 double mean(const Image& img, int x0, int y0, int x1, int y1) {
@@ -148,19 +132,16 @@ TEST(Analysis, DefocusLowersBandwidthAndRaisesLensVariance) {
 // rounding of a silhouette.
 TEST(Analysis, DrawsTheDepthMapWhereTheSceneHasFewerTrianglesThanPixels) {
   for (const char* name : {"cubes", "kitchen"}) {
-    const Scene scene = load_scene(std::string(FDOF_SOURCE_DIR) + "/assets/scenes/" + name + "/" + name + ".gltf");
-    const auto context = make_scene_context(scene);
-    CameraSettings settings;
-    settings.width = 160;
-    settings.height = 120;
-    const Camera camera = resolve_camera(scene, *context, settings).camera;
-    const AnalysisMaps m = analyze(*context, camera, AnalysisParams{});
+    const SceneView view = builtin_scene_view(name, 160, 120);
+    const SceneContext& context = *view.context;
+    const Camera& camera = view.camera;
+    const AnalysisMaps m = analyze(context, camera, AnalysisParams{});
     // cubes: 78 triangles; the kitchen: 186,520, against 19,200 pixels.
     EXPECT_EQ(m.depth_drawn, std::string(name) == "cubes") << name;
     int differ = 0;
     for (int y = 0; y < m.height; ++y)
       for (int x = 0; x < m.width; ++x) {
-        const std::optional<float> z = depth_at_pixel(*context, camera, glm::vec2(float(x) + 0.5f, float(y) + 0.5f));
+        const std::optional<float> z = depth_at_pixel(context, camera, glm::vec2(float(x) + 0.5f, float(y) + 0.5f));
         const float got = m.depth.at(x, y, 0);
         if (!z) {
           differ += got < kMissDepth;
@@ -178,18 +159,15 @@ TEST(Analysis, DrawsTheDepthMapWhereTheSceneHasFewerTrianglesThanPixels) {
 // 640x480 has fewer triangles (186,520) than pixels. Kept past its stage, the rasterizer's
 // scratch alone is 21 bytes per pixel here.
 TEST(Analysis, HoldsAtMost64BytesPerPixelWithItsMaps) {
-  const Scene scene = load_scene(std::string(FDOF_SOURCE_DIR) + "/assets/scenes/kitchen/kitchen.gltf");
-  const auto context = make_scene_context(scene);
-  CameraSettings settings;
-  settings.width = 640;
-  settings.height = 480;
-  const Camera camera = resolve_camera(scene, *context, settings).camera;
+  const SceneView view = builtin_scene_view("kitchen", 640, 480);
+  const SceneContext& context = *view.context;
+  const Camera& camera = view.camera;
   AnalysisCache cache;  // keep_pose
-  const AnalysisMaps drawn = analyze(*context, camera, AnalysisParams{}, cache);
+  const AnalysisMaps drawn = analyze(context, camera, AnalysisParams{}, cache);
   ASSERT_TRUE(drawn.depth_drawn);
   Camera refocused = camera;
   refocused.focus_distance *= 1.5f;
-  const AnalysisMaps kept = analyze(*context, refocused, AnalysisParams{}, cache);  // the pose kept
+  const AnalysisMaps kept = analyze(context, refocused, AnalysisParams{}, cache);  // the pose kept
   for (const AnalysisMaps* m : {&drawn, &kept}) {
     const double pixels = double(m->width) * double(m->height);
     const double maps_bytes = 7.0 * 4.0 * pixels;
@@ -305,7 +283,7 @@ TEST(Analysis, LensSamplesFollowTheVarianceMapAtEveryPixel) {
   // n_l = k (sigma^2)^(2/3) with k = E^(-4/3), clamped to [1, N_l], pixel by pixel, on cubes
   // (creases, shadows, textures, occluders). 83 pixels wide: rows are not a whole number of
   // the four-pixel groups the counts are computed in.
-  const CubesView cubes = cubes_view(83, 61);
+  const SceneView cubes = builtin_scene_view("cubes", 83, 61);
   AnalysisParams p;
   p.target_error = 0.1f;
   p.max_lens_spp = 64;
@@ -527,7 +505,7 @@ void expect_same_maps(const AnalysisMaps& a, const AnalysisMaps& b, const char* 
 // The viewer's focus and aperture drags: with the pose unchanged the cache's depth map, visible
 // points and shadows serve, no ray is traced, and the maps are a fresh call's, bit for bit.
 TEST(Analysis, FocusAndApertureChangesReuseThePoseAndGiveAFreshCallsMaps) {
-  const CubesView cubes = cubes_view(160, 120);
+  const SceneView cubes = builtin_scene_view("cubes", 160, 120);
   const auto& ctx = cubes.context;
   Camera cam = cubes.camera;
   ASSERT_GT(cam.aperture_radius, 0.0f);

@@ -12,25 +12,15 @@
 #include "core/metrics.h"
 #include "core/render_output.h"
 #include "core/setup.h"
+#include "tests/test_scenes.h"
 
 namespace fdof {
 namespace {
 
-struct LoadedScene {
-  Scene scene;
-  std::unique_ptr<SceneContext> context;
-  Camera camera;
-};
+using LoadedScene = testing::SceneView;
 
 std::unique_ptr<LoadedScene> load(const std::string& name, int width, int height) {
-  auto s = std::make_unique<LoadedScene>();
-  s->scene = load_scene(std::string(FDOF_SOURCE_DIR) + "/assets/scenes/" + name + "/" + name + ".gltf");
-  s->context = make_scene_context(s->scene);
-  CameraSettings settings;
-  settings.width = width;
-  settings.height = height;
-  s->camera = resolve_camera(s->scene, *s->context, settings).camera;
-  return s;
+  return std::make_unique<LoadedScene>(testing::builtin_scene_view(name, width, height));
 }
 
 Image reference_rgb(const LoadedScene& s, int spp) {

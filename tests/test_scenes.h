@@ -1,9 +1,12 @@
 // Small scenes built in code, for tests with analytic answers. The camera sits at the origin
 // looking down -Z with +Y up unless a test moves it.
 #pragma once
+#include <memory>
 #include <string>
 
+#include "core/integrator.h"
 #include "core/scene.h"
+#include "core/setup.h"
 
 namespace fdof::testing {
 
@@ -53,6 +56,29 @@ inline SceneCamera make_origin_camera(float yfov) {
   c.yfov = yfov;
   c.camera_to_world = glm::mat4(1.0f);
   return c;
+}
+
+// A scene loaded from a file, its context, and its own camera resolved at a size (the scene on
+// the heap: the context refers to it).
+struct SceneView {
+  std::unique_ptr<Scene> scene;
+  std::unique_ptr<SceneContext> context;
+  Camera camera;
+};
+inline SceneView load_scene_view(const std::string& path, int width, int height) {
+  SceneView v;
+  v.scene = std::make_unique<Scene>(load_scene(path));
+  v.context = make_scene_context(*v.scene);
+  CameraSettings settings;
+  settings.width = width;
+  settings.height = height;
+  v.camera = resolve_camera(*v.scene, *v.context, settings).camera;
+  return v;
+}
+
+// A built-in scene (assets/scenes/NAME/NAME.gltf) at a size.
+inline SceneView builtin_scene_view(const std::string& name, int width, int height) {
+  return load_scene_view(std::string(FDOF_SOURCE_DIR) + "/assets/scenes/" + name + "/" + name + ".gltf", width, height);
 }
 
 }  // namespace fdof::testing
