@@ -106,8 +106,9 @@ void bench_analysis(const std::string& scene_path, int grid) {
   for (size_t s = 0; s < maps.stages.size() && s < stage_wall.size(); ++s)
     std::printf(" %s %.1f / %.1f", maps.stages[s].name.c_str(), median(stage_wall[s]) * 1e3,
                 s < stage_cpu.size() ? median(stage_cpu[s]) * 1e3 : 0.0);
-  std::printf("\n  rays: %llu (depth map %.0f, shadow %.0f)\n", (unsigned long long)maps.analysis_rays, px,
-              double(maps.analysis_rays) - px);
+  std::printf("\n  rays: %llu (depth stage %llu, the map %s; shadow %llu)\n", (unsigned long long)maps.analysis_rays,
+              (unsigned long long)maps.depth_rays, maps.depth_drawn ? "rasterized, the cells traced" : "traced",
+              (unsigned long long)(maps.analysis_rays - maps.depth_rays));
   std::printf("  one-sample-per-pixel pinhole render (median of 3): %.1f ms; analysis / render = %.2f (target <= 1)\n",
               median(pinhole) * 1e3, median(warm) / median(pinhole));
   std::printf("  memory: maps %.0f B/pixel (7 float layers), transient %.1f B/pixel measured (budget 64)\n", maps_bytes,

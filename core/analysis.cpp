@@ -699,7 +699,8 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         }
       });
     });
-    maps.analysis_rays += uint64_t(cells);
+    maps.depth_rays = uint64_t(cells);
+    maps.analysis_rays += maps.depth_rays;
   } else {
     make_images(arena, {{&maps.depth, kMissDepth}, {&maps.coc, 0.0f}}, w, h);
     cell_rays.assign(cells, CellRay{});
@@ -750,7 +751,8 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         });
       });
     }
-    maps.analysis_rays += uint64_t(w) * uint64_t(h);
+    maps.depth_rays = uint64_t(w) * uint64_t(h);
+    maps.analysis_rays += maps.depth_rays;
   }
   stage(posed ? "coc" : "depth", t0);
 

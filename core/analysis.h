@@ -42,6 +42,7 @@ struct AnalysisMaps {
   double image_samples = 0.0;     // integral of density: image samples the adaptive render will use
   double primary_rays = 0.0;      // sum over image samples of lens samples
   uint64_t analysis_rays = 0;     // rays the analysis itself traced (depth map, shadow)
+  uint64_t depth_rays = 0;        // of those, the depth stage's: every pixel's, or only the cells' where the map was drawn
   bool depth_drawn = false;       // the depth map was rasterized (its stage traced only the cells' rays)
   size_t transient_bytes = 0;     // per-cell and per-column data the analysis held beyond these maps
 };

@@ -381,6 +381,39 @@ inline WindowAxis window_axis(float coordinate, float half, int n) {
 
 inline int wrapped(int i, int n) { return i >= 0 && i < n ? i : ((i % n) + n) % n; }
 
+// The window's relative variance from its weighted sums (offsets from ref): the general path's
+// tail, shared with the narrow one.
+inline float window_relative_variance(float ref, float sum, float sum2, float weight) {
+  if (!(weight > 0.0f)) return 0.0f;
+  const float inv_weight = 1.0f / weight;
+  const float mean_offset = sum * inv_weight;
+  const float variance = std::max(0.0f, sum2 * inv_weight - mean_offset * mean_offset);
+  const float mean = ref + mean_offset;
+  const float relative = variance / (mean * mean + 1e-8f);
+  return std::isfinite(relative) ? std::min(relative, 1e30f) : 0.0f;
+}
+
+// An axis of a window that overlaps at most two texels of its level (the two-texel window read
+// from level 1, what most blurs under 2.3 texels ask): the two texels (wrapped) and their
+// overlaps, computed as window_axis computes them, so that the narrow path gives its bits.
+struct NarrowAxis {
+  int index0 = 0, index1 = 0, centre = 0;
+  float overlap0 = 0.0f, overlap1 = 0.0f;
+};
+
+inline bool narrow_axis(float coordinate, float half, int n, NarrowAxis& a) {
+  const float c = (coordinate - std::floor(coordinate)) * float(n);
+  const float lo = c - half, hi = c + half;
+  const int first = int(std::floor(lo));
+  if (hi > float(first + 2)) return false;
+  a.centre = std::min(int(c), n - 1);
+  a.index0 = wrapped(first, n);
+  a.index1 = wrapped(first + 1, n);
+  a.overlap0 = std::max(0.0f, std::min(hi, float(first) + 1.0f) - std::max(lo, float(first)));
+  a.overlap1 = std::max(0.0f, std::min(hi, float(first + 1) + 1.0f) - std::max(lo, float(first + 1)));
+  return true;
+}
+
 inline float horizontal_sum(__m128 v) {
   const __m128 pairs = _mm_add_ps(v, _mm_movehl_ps(v, v));
   return _mm_cvtss_f32(_mm_add_ss(pairs, _mm_shuffle_ps(pairs, pairs, 1)));
@@ -402,8 +435,26 @@ float local_texture_variance(const TextureBandwidth& bw, glm::vec2 uv, float win
   const float* means = bw.level_mean[size_t(l)].data();
   const float* variances = bw.level_variance[size_t(l)].data();
   // A texel of level l spans width / nx level-0 texels.
-  const WindowAxis ax = window_axis(uv.x, 0.5f * window * float(nx) / float(bw.width), nx);
-  const WindowAxis ay = window_axis(uv.y, 0.5f * window * float(ny) / float(bw.height), ny);
+  const float half_x = 0.5f * window * float(nx) / float(bw.width), half_y = 0.5f * window * float(ny) / float(bw.height);
+  NarrowAxis nx_axis, ny_axis;
+  if (narrow_axis(uv.x, half_x, nx, nx_axis) && narrow_axis(uv.y, half_y, ny, ny_axis)) {
+    const float ref = means[size_t(ny_axis.centre) * size_t(nx) + size_t(nx_axis.centre)];
+    const size_t rows[2] = {size_t(ny_axis.index0) * size_t(nx), size_t(ny_axis.index1) * size_t(nx)};
+    const float row_weight[2] = {ny_axis.overlap0, ny_axis.overlap1};
+    float sum0 = 0.0f, sum1 = 0.0f, sum2_0 = 0.0f, sum2_1 = 0.0f;  // per column, as the lanes below
+    for (int j = 0; j < 2; ++j) {
+      const float w0 = row_weight[j] * nx_axis.overlap0, w1 = row_weight[j] * nx_axis.overlap1;
+      const float d0 = means[rows[j] + size_t(nx_axis.index0)] - ref, d1 = means[rows[j] + size_t(nx_axis.index1)] - ref;
+      sum0 += w0 * d0;
+      sum1 += w1 * d1;
+      sum2_0 += w0 * (d0 * d0 + variances[rows[j] + size_t(nx_axis.index0)]);
+      sum2_1 += w1 * (d1 * d1 + variances[rows[j] + size_t(nx_axis.index1)]);
+    }
+    const float weight = (nx_axis.overlap0 + nx_axis.overlap1) * (ny_axis.overlap0 + ny_axis.overlap1);
+    return window_relative_variance(ref, sum0 + sum1, sum2_0 + sum2_1, weight);
+  }
+  const WindowAxis ax = window_axis(uv.x, half_x, nx);
+  const WindowAxis ay = window_axis(uv.y, half_y, ny);
   // Offsets from the centre texel's mean keep a flat window at exactly 0.
   const float ref = means[size_t(ay.centre) * size_t(nx) + size_t(ax.centre)];
   const __m128 vref = _mm_set1_ps(ref);
@@ -441,13 +492,7 @@ float local_texture_variance(const TextureBandwidth& bw, glm::vec2 uv, float win
     }
   }
   const float weight = horizontal_sum(_mm_add_ps(ax.overlap0, ax.overlap1)) * horizontal_sum(_mm_add_ps(ay.overlap0, ay.overlap1));
-  if (!(weight > 0.0f)) return 0.0f;
-  const float inv_weight = 1.0f / weight;
-  const float mean_offset = horizontal_sum(sum) * inv_weight;
-  const float variance = std::max(0.0f, horizontal_sum(sum2) * inv_weight - mean_offset * mean_offset);
-  const float mean = ref + mean_offset;
-  const float relative = variance / (mean * mean + 1e-8f);
-  return std::isfinite(relative) ? std::min(relative, 1e30f) : 0.0f;
+  return window_relative_variance(ref, horizontal_sum(sum), horizontal_sum(sum2), weight);
 }
 
 }  // namespace fdof

@@ -138,6 +138,9 @@ TEST(Analysis, DrawsTheDepthMapWhereTheSceneHasFewerTrianglesThanPixels) {
     const AnalysisMaps m = analyze(context, camera, AnalysisParams{});
     // cubes: 78 triangles; the kitchen: 186,520, against 19,200 pixels.
     EXPECT_EQ(m.depth_drawn, std::string(name) == "cubes") << name;
+    // Drawn, the stage traces only the cells' rays (grid 4: 40 x 30); traced, every pixel's.
+    EXPECT_EQ(m.depth_rays, m.depth_drawn ? uint64_t(40 * 30) : uint64_t(160 * 120)) << name;
+    EXPECT_LE(m.depth_rays, m.analysis_rays) << name;
     int differ = 0;
     for (int y = 0; y < m.height; ++y)
       for (int x = 0; x < m.width; ++x) {
@@ -184,6 +187,7 @@ TEST(Analysis, UnshadowedCellsTakeTheirVisibilityFromTheEvenCells) {
   const AnalysisMaps m = run(make_plane_scene(3.0f, 40, false), 0.3f, 80, 60, 2.0f, 0.05f);
   EXPECT_TRUE(m.depth_drawn);
   EXPECT_EQ(m.analysis_rays, uint64_t(20 * 15 + 10 * 8));
+  EXPECT_EQ(m.depth_rays, uint64_t(20 * 15));
 }
 
 TEST(Analysis, LensVarianceIsPerPixelAndFollowsTheSurfaceAcrossADepthEdge) {

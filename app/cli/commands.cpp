@@ -225,6 +225,7 @@ std::string analysis_stats_json(const AnalysisMaps& maps) {
   j["image_samples"] = maps.image_samples;
   j["primary_rays"] = maps.primary_rays;
   j["analysis_rays"] = maps.analysis_rays;
+  j["depth_rays"] = maps.depth_rays;
   j["depth_map"] = maps.depth_drawn ? "rasterized" : "traced";
   return j.dump(2) + "\n";
 }
@@ -271,8 +272,8 @@ int run_analyze(const std::vector<std::string>& args) {
     std::printf("  stages:");
     for (const StageTime& s : maps.stages) std::printf(" %s %.2f ms,", s.name.c_str(), s.seconds * 1e3);
     std::printf(" total %.2f ms\n", maps.total_seconds * 1e3);
-    std::printf("  depth map: %s; analysis rays: %llu\n", maps.depth_drawn ? "rasterized" : "traced",
-                (unsigned long long)maps.analysis_rays);
+    std::printf("  depth map: %s; analysis rays: %llu (the depth stage's %llu)\n", maps.depth_drawn ? "rasterized" : "traced",
+                (unsigned long long)maps.analysis_rays, (unsigned long long)maps.depth_rays);
   }
   return 0;
 }
