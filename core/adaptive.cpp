@@ -77,6 +77,11 @@ FourierRender::FourierRender(const SceneContext& context, const Camera& camera, 
   }
   stats_.add_stage("analysis", seconds_since(t0));
   stats_.total_seconds = seconds_since(t0);
+  // The analysis's rays are the render's too, as the other methods count their depth maps: its
+  // camera rays (every pixel's, or only the cells' where the depth map was drawn) and its
+  // shadow rays. Before, an equal-ray comparison left them out in fourier's favour.
+  stats_.rays.camera += maps_.depth_rays;
+  stats_.rays.shadow += maps_.analysis_rays - maps_.depth_rays;
 }
 
 float FourierRender::error_of_pass(int pass) const {
@@ -204,7 +209,8 @@ bool FourierRender::fits_budget(const PassPlan& plan, double time_share) const {
   if (params_.time_budget > 0.0) {
     // Predict the next pass's time from this render's own cost per primary ray. Its plan (the
     // placement) is already billed in total_seconds.
-    const double per_ray = stats_.stage_seconds("trace") / double(std::max<uint64_t>(stats_.rays.camera, 1));
+    const double per_ray =
+        stats_.stage_seconds("trace") / double(std::max<uint64_t>(stats_.rays.camera - maps_.depth_rays, 1));
     // The final reconstruction too. Until one has been timed: 0.25 us per pixel and 0.4 us per
     // sample on 2 threads, fitted to the benchmark's final images (cubes 0.108 s for 87,530
     // samples, the kitchen 0.227 s for 405,412, at 640x480), scaled to the threads in use.
@@ -531,6 +537,31 @@ std::vector<uint32_t> FourierRender::sample_lens_counts() const {
   out.reserve(samples_.size());
   for (const ImageSample& s : samples_) out.push_back(s.lens_done);
   return out;
+}
+
+FourierEstimate estimate_fourier_render(const AnalysisMaps& maps, const FourierParams& params, bool has_lens) {
+  FourierEstimate estimate;
+  if (maps.width <= 0 || maps.height <= 0) return estimate;
+  const float target = clamp_error(params.analysis.target_error);
+  const float first = std::max(clamp_error(params.first_pass_error), target);
+  const auto scale_at = [](float e) {
+    const float s = kDensityReferenceError / e;
+    return std::isfinite(s) ? std::clamp(s, 1e-9f, 1e9f) : 1e9f;
+  };
+  const SafeDensity safe(maps.density, params.reconstruction.neighbours);
+  const Image density = safe.at_scale(scale_at(target));
+  const Image first_density = safe.at_scale(scale_at(first));
+  const float pilot = float(std::min<uint32_t>(kPilotLensSamples, uint32_t(std::max(1, params.analysis.max_lens_spp))));
+  double samples = 0.0, rays = 0.0;
+  for (size_t i = 0; i < density.pixels.size(); ++i) {
+    const float d = density.pixels[i], d_first = std::min(first_density.pixels[i], d);
+    const float n = lens_samples_for(maps.lens_variance.pixels[i] / std::max(1.0f, d), target, params.analysis.max_lens_spp, has_lens);
+    samples += double(d);
+    rays += double(d_first) * double(std::max(n, pilot)) + double(d - d_first) * double(n);
+  }
+  estimate.image_samples = samples;
+  estimate.primary_rays = rays + double(maps.depth_rays);
+  return estimate;
 }
 
 RenderResult render_fourier(const SceneContext& context, const Camera& camera, const FourierParams& params,

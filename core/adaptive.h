@@ -144,6 +144,19 @@ class FourierRender {
   int passes_in_schedule_ = 1;  // passes down to the target error
 };
 
+// What a fourier render to the parameters' target error E plans from its analysis alone, before
+// it has measured any noise: the image samples it places (the map's rho scaled by
+// kDensityReferenceError / E and made reconstruction-safe, as its last pass places them) and their
+// lens samples by the analysis' lens variance (at least the pilot's on the first pass's samples),
+// with the analysis's own camera rays. The render then adds lens samples where the
+// light-sampling noise it measures asks for more (which the analysis does not predict), and
+// takes fewer where that noise is far below the prediction.
+struct FourierEstimate {
+  double image_samples = 0.0;
+  double primary_rays = 0.0;
+};
+FourierEstimate estimate_fourier_render(const AnalysisMaps& maps, const FourierParams& params, bool has_lens);
+
 // Renders with the parameters' schedule and budgets in one call.
 RenderResult render_fourier(const SceneContext& context, const Camera& camera, const FourierParams& params,
                             const ProgressFn& progress = {});

@@ -39,8 +39,10 @@ struct AnalysisMaps {
   std::vector<StageTime> stages;  // stages that ran, with their seconds
   std::vector<StageTime> stage_cpu_seconds;  // the same stages, with the process CPU seconds each took (all threads)
   double total_seconds = 0.0;
-  double image_samples = 0.0;     // integral of density: image samples the adaptive render will use
-  double primary_rays = 0.0;      // sum over image samples of lens samples
+  // The density map summed, and its samples' lens samples: the render scales the density by
+  // kDensityReferenceError / E (estimate_fourier_render in core/adaptive.h gives its plan).
+  double image_samples = 0.0;
+  double primary_rays = 0.0;
   uint64_t analysis_rays = 0;     // rays the analysis itself traced (depth map, shadow)
   uint64_t depth_rays = 0;        // of those, the depth stage's: every pixel's, or only the cells' where the map was drawn
   bool depth_drawn = false;       // the depth map was rasterized (its stage traced only the cells' rays)

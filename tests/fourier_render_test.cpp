@@ -151,7 +151,35 @@ TEST(FourierRender, PassesReuseEverySampleAndFollowTheSchedule) {
   EXPECT_EQ(uint64_t(counted), render.stats().image_samples);
   uint64_t lens_total = 0;
   for (uint32_t n : render.sample_lens_counts()) lens_total += n;
-  EXPECT_EQ(lens_total, render.stats().rays.camera);
+  // The lens samples' rays and the analysis's camera rays (its cells' where the depth map was
+  // drawn, as for cubes' 78 triangles: 16 x 12 of them at grid 4).
+  EXPECT_TRUE(render.maps().depth_drawn);
+  EXPECT_EQ(render.maps().depth_rays, uint64_t(16 * 12));
+  EXPECT_EQ(lens_total + render.maps().depth_rays, render.stats().rays.camera);
+}
+
+// What `fdof analyze` prints as the render's plan: the image samples the render places at each E
+// (the density scaled and made safe, as its last pass places it), and where one pass is all
+// (E at the first pass's error, no noise measured yet) its primary rays too, in expectation.
+// Before, it printed the density map's sum whatever the E: 1.2 to 5.5 times off.
+TEST(FourierRender, TheAnalysisEstimateIsWhatTheRenderPlaces) {
+  const auto s = load("cubes", 128, 96);
+  for (const float e : {1.6f, 0.4f, 0.1f}) {
+    const FourierParams fp = fourier_params(e);
+    FourierRender render(*s->context, s->camera, fp);
+    render.run();
+    const FourierEstimate planned = estimate_fourier_render(render.maps(), fp, true);
+    const double samples = double(render.stats().image_samples), rays = double(render.stats().rays.camera);
+    std::printf("  E %.2f: image samples %.0f planned %.0f, primary rays %.0f planned %.0f\n", double(e), samples,
+                planned.image_samples, rays, planned.primary_rays);
+    EXPECT_NEAR(planned.image_samples, samples, 0.05 * samples) << "E " << e;
+    if (e == fp.first_pass_error) {
+      ASSERT_EQ(render.passes().size(), 1u);
+      EXPECT_NEAR(planned.primary_rays, rays, 0.05 * rays) << "E " << e;
+    }
+    // Every image sample takes a lens sample at least, and the analysis's camera rays are in.
+    EXPECT_GE(planned.primary_rays, planned.image_samples + double(render.maps().depth_rays)) << "E " << e;
+  }
 }
 
 // The viewer's worker takes each pass's image (moved, not copied): the same image as result()

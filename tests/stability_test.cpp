@@ -522,7 +522,7 @@ void run_case(const Case& c) {
     ASSERT_LE(n, uint32_t(n_l));
     lens_total += n;
   }
-  EXPECT_EQ(lens_total, four.stats.rays.camera);
+  EXPECT_EQ(lens_total + render.maps().depth_rays, four.stats.rays.camera);  // and the analysis's
   for (glm::vec2 p : render.sample_positions()) {
     ASSERT_TRUE(p.x >= 0.0f && p.x <= float(c.width) && p.y >= 0.0f && p.y <= float(c.height)) << p.x << "," << p.y;
   }

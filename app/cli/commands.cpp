@@ -210,7 +210,7 @@ int run_render(const std::vector<std::string>& args) {
   return 0;
 }
 
-std::string analysis_stats_json(const AnalysisMaps& maps) {
+std::string analysis_stats_json(const AnalysisMaps& maps, const FourierEstimate& planned) {
   nlohmann::ordered_json j;
   nlohmann::ordered_json seconds;
   seconds["total"] = maps.total_seconds;
@@ -222,8 +222,10 @@ std::string analysis_stats_json(const AnalysisMaps& maps) {
   j["stages"] = stages;
   j["width"] = maps.width;
   j["height"] = maps.height;
-  j["image_samples"] = maps.image_samples;
-  j["primary_rays"] = maps.primary_rays;
+  j["image_samples"] = std::round(planned.image_samples);  // what a fourier render at E places
+  j["primary_rays"] = std::round(planned.primary_rays);
+  j["density_image_samples"] = maps.image_samples;  // the map's rho (Eq. 5) summed
+  j["density_primary_rays"] = maps.primary_rays;
   j["analysis_rays"] = maps.analysis_rays;
   j["depth_rays"] = maps.depth_rays;
   j["depth_map"] = maps.depth_drawn ? "rasterized" : "traced";
@@ -243,6 +245,9 @@ int run_analyze(const std::vector<std::string>& args) {
   const auto context = make_scene_context(scene);
   const ResolvedCamera cam = resolve_camera(scene, *context, o.camera);
   const AnalysisMaps maps = analyze(*context, cam.camera, o.params);
+  FourierParams fourier;
+  fourier.analysis = o.params;
+  const FourierEstimate planned = estimate_fourier_render(maps, fourier, cam.camera.aperture_radius > 0.0f);
 
   ExrFile file;
   file.width = maps.width;
@@ -257,18 +262,23 @@ int run_analyze(const std::vector<std::string>& args) {
   file.attributes["targetError"] = o.params.target_error;
   file.attributes["maxImageSpp"] = o.params.max_image_spp;
   file.attributes["maxLensSpp"] = o.params.max_lens_spp;
-  file.attributes["imageSamples"] = maps.image_samples;
-  file.attributes["primaryRays"] = maps.primary_rays;
+  file.attributes["imageSamples"] = std::round(planned.image_samples);
+  file.attributes["primaryRays"] = std::round(planned.primary_rays);
+  file.attributes["densityImageSamples"] = maps.image_samples;
   file.attributes["analysisSeconds"] = maps.total_seconds;
   write_exr(o.output, file);
   if (o.png) write_analysis_pngs(o.output, maps);
-  if (!o.stats_path.empty()) write_text_file(o.stats_path, analysis_stats_json(maps));
+  if (!o.stats_path.empty()) write_text_file(o.stats_path, analysis_stats_json(maps, planned));
   if (!o.quiet) {
     std::printf("analysis of %s at %dx%d, focus %.4g m, aperture %.4g m (f/%.3g), grid %d:\n", o.scene.c_str(), maps.width,
                 maps.height, double(cam.lens.focus_distance), double(cam.lens.aperture_diameter), double(cam.fstop), o.params.grid);
-    std::printf("  image samples the adaptive render will use: %.0f (%.3f per pixel)\n", maps.image_samples,
-                maps.image_samples / double(maps.width * maps.height));
-    std::printf("  primary rays: %.0f (%.2f per pixel)\n", maps.primary_rays, maps.primary_rays / double(maps.width * maps.height));
+    const double pixels = double(maps.width) * double(maps.height);
+    std::printf("  image samples a fourier render at E %.3g places: %.0f (%.3f per pixel); the density map (rho, Eq. 5) "
+                "sums to %.0f\n",
+                double(o.params.target_error), planned.image_samples, planned.image_samples / pixels, maps.image_samples);
+    std::printf("  primary rays it plans from the analysis: %.0f (%.2f per pixel, the analysis's %llu camera rays "
+                "included); it adds lens samples where the light-sampling noise it measures asks for them\n",
+                planned.primary_rays, planned.primary_rays / pixels, (unsigned long long)maps.depth_rays);
     std::printf("  stages:");
     for (const StageTime& s : maps.stages) std::printf(" %s %.2f ms,", s.name.c_str(), s.seconds * 1e3);
     std::printf(" total %.2f ms\n", maps.total_seconds * 1e3);
