@@ -1,13 +1,14 @@
 // False-colour previews of the analysis maps, one PNG per layer with its legend in real units.
 #include <string>
 
+#include "app/cli/cli_util.h"
 #include "app/cli/commands.h"
 #include "core/analysis.h"
 #include "core/false_color.h"
 
 namespace fdof::cli {
 
-void write_analysis_pngs(const std::string& exr_path, const AnalysisMaps& maps) {
+void write_analysis_pngs(const std::string& exr_path, const AnalysisMaps& maps, OutputFiles& outputs) {
   const size_t dot = exr_path.rfind('.');
   const std::string stem = dot == std::string::npos ? exr_path : exr_path.substr(0, dot);
   struct Layer {
@@ -28,7 +29,7 @@ void write_analysis_pngs(const std::string& exr_path, const AnalysisMaps& maps) 
   };
   for (const Layer& l : layers) {
     const FalseColorScale scale = auto_scale(*l.image, l.log, l.unit, l.title);
-    write_false_color_png(stem + "." + l.name + ".png", *l.image, scale);
+    outputs.write(stem + "." + l.name + ".png", [&](const std::string& to) { write_false_color_png(to, *l.image, scale); });
   }
 }
 

@@ -12,6 +12,8 @@
 #include <sstream>
 #include <string>
 
+#include "app/cli/cli_util.h"
+#include "core/error.h"
 #include "core/exr_io.h"
 #include "core/memory.h"
 
@@ -126,6 +128,72 @@ TEST_F(CommandLine, BadValuesAreRefusedWithExitCode2AndNoOutput) {
     EXPECT_FALSE(fs::exists(out("x.exr"))) << c.args;
   }
   EXPECT_TRUE(dir_holds_only({"quad.obj"}));
+}
+
+// An output that cannot be written is found before the render, and none of the command's other
+// outputs (the EXR, its PNGs) is left behind. Before, the render ran, wrote its EXR and PNG, and
+// only then failed on the --stats path.
+TEST_F(CommandLine, AnOutputThatCannotBeWrittenLeavesNoneOfTheOthers) {
+  fs::create_directories(dir / "s.json");  // a folder where a file is asked for
+  struct Case {
+    std::string args, must_mention;
+  };
+  const std::vector<Case> cases = {
+      {"render " + scene + " --png --stats " + out("missing/s.json") + " -o " + out("x.exr"), "missing"},
+      {"render " + scene + " --png --stats " + out("s.json") + " -o " + out("x.exr"), "is a folder"},
+      {"render " + scene + " --png --report " + out("missing/r.csv") + " --reference " + out("x.exr") + " -o " + out("y.exr"),
+       "--report"},
+      {"render " + scene + " --png -o " + out("missing/x.exr"), "--outfile"},
+      {"analyze " + scene + " --png --stats " + out("missing/s.json") + " -o " + out("x.exr"), "missing"},
+      {"analyze " + scene + " --png --stats " + out("s.json") + " -o " + out("x.exr"), "is a folder"},
+  };
+  for (const Case& c : cases) {
+    const CliRun r = run_fdof(c.args + " --width 16 --height 12 --quiet");
+    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.must_mention), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_TRUE(dir_holds_only({"quad.obj", "s.json"})) << c.args;
+  }
+}
+
+TEST(OutputFiles, WritesAllOrNone) {
+  const fs::path dir = fs::path(::testing::TempDir()) / ("fdof_outputs_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const auto write_text = [](const std::string& text) {
+    return [text](const std::string& to) { std::ofstream(to) << text; };
+  };
+  const auto entries = [&] {
+    size_t n = 0;
+    for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++n;
+    return n;
+  };
+  {
+    // The second file fails after the first was written: neither is left, nor a temporary.
+    fdof::cli::OutputFiles outputs;
+    outputs.write((dir / "a.txt").string(), write_text("a"));
+    try {
+      outputs.write((dir / "b.txt").string(), [](const std::string&) { throw fdof::InputError("b", "", "disk full"); });
+      ADD_FAILURE() << "the failing write did not throw";
+    } catch (const fdof::InputError& e) {
+      // Named by the path asked for, not by its temporary.
+      EXPECT_EQ(std::string(e.what()), (dir / "b.txt").string() + ": b: disk full");
+    }
+  }
+  EXPECT_EQ(entries(), 0u);
+  {
+    fdof::cli::OutputFiles outputs;
+    outputs.write((dir / "a.txt").string(), write_text("a"));
+    outputs.write((dir / "b.txt").string(), write_text("b"));
+    EXPECT_EQ(entries(), 2u);  // the temporaries
+    EXPECT_FALSE(fs::exists(dir / "a.txt"));
+    outputs.commit();
+  }
+  EXPECT_EQ(entries(), 2u);
+  std::string a, b;
+  std::ifstream(dir / "a.txt") >> a;
+  std::ifstream(dir / "b.txt") >> b;
+  EXPECT_EQ(a + b, "ab");
+  fs::remove_all(dir);
 }
 
 TEST_F(CommandLine, BadScenesAreRefusedNamingTheFile) {

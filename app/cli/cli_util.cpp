@@ -3,7 +3,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 
 #include "core/error.h"
 #include "core/exr_io.h"
@@ -33,5 +36,39 @@ void ProgressBar::finish() {
   shown_ = false;
 }
 
+
+OutputFiles::~OutputFiles() {
+  for (const auto& [temporary, path] : staged_) discard_temporary(temporary);
+}
+
+void OutputFiles::write(const std::string& path, const std::function<void(const std::string& temporary)>& write) {
+  const std::string temporary = temporary_path_for(path);
+  staged_.emplace_back(temporary, path);
+  try {
+    write(temporary);
+  } catch (const InputError& e) {
+    // The writers name the file they were given; the user gave `path`.
+    std::string why = e.what();
+    if (why.rfind(temporary, 0) == 0) why = why.substr(temporary.size() + (why.compare(temporary.size(), 2, ": ") == 0 ? 2 : 0));
+    throw InputError(path, "", why);
+  }
+}
+
+void OutputFiles::commit() {
+  for (const auto& [temporary, path] : staged_) commit_temporary(temporary, path);
+  staged_.clear();
+}
+
+void check_output_folder(const std::string& flag, const std::string& path) {
+  namespace fs = std::filesystem;
+  const fs::path folder = fs::path(path).parent_path().empty() ? fs::path(".") : fs::path(path).parent_path();
+  std::error_code error;
+  if (fs::is_directory(fs::path(path), error)) throw InputError(flag, path, "is a folder, not a file");
+  if (!fs::is_directory(folder, error)) throw InputError(flag, path, "its folder " + folder.string() + " does not exist");
+  if (::access(folder.c_str(), W_OK | X_OK) != 0) {
+    const int error_number = errno;
+    throw InputError(flag, path, "cannot write into its folder " + folder.string() + ": " + std::strerror(error_number));
+  }
+}
 
 }  // namespace fdof::cli

@@ -1,8 +1,11 @@
 // Pieces every command shares: the progress bar and reading a reference image.
 #pragma once
 #include <chrono>
+#include <functional>
 #include <mutex>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/image.h"
 
@@ -24,5 +27,26 @@ class ProgressBar {
   int last_percent_ = -1;
   bool shown_ = false;
 };
+
+// The files one command writes, all or none: each is written to a temporary beside its path, and
+// commit() renames them all into place. A command that fails before commit() (a file that
+// cannot be written, after others were) leaves none of them.
+class OutputFiles {
+ public:
+  OutputFiles() = default;
+  OutputFiles(const OutputFiles&) = delete;
+  OutputFiles& operator=(const OutputFiles&) = delete;
+  ~OutputFiles();  // discards the temporaries of a set not committed
+  // Writes `path` by write(temporary); an error names `path`, not the temporary.
+  void write(const std::string& path, const std::function<void(const std::string& temporary)>& write);
+  void commit();
+
+ private:
+  std::vector<std::pair<std::string, std::string>> staged_;  // temporary, path
+};
+
+// Throws InputError naming `flag` where `path`'s folder does not exist or cannot be written
+// into, before any work that would be lost.
+void check_output_folder(const std::string& flag, const std::string& path);
 
 }  // namespace fdof::cli

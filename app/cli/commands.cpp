@@ -41,6 +41,7 @@ void check_output_path(const std::string& flag, const std::string& path, const s
                   std::equal(extension.rbegin(), extension.rend(), path.rbegin(),
                              [](char a, char b) { return std::tolower((unsigned char)a) == std::tolower((unsigned char)b); });
   if (!ok) throw InputError(flag, path, "must end in " + extension);
+  check_output_folder(flag, path);
 }
 
 }  // namespace
@@ -190,10 +191,12 @@ int run_render(const std::vector<std::string>& args) {
 
   RenderMetadata meta = make_render_metadata(o.scene, o.method, cam, params);
   if (o.method == "fourier" || o.method == "adaptive-lens") meta.target_error = o.analysis.target_error;
-  write_exr(o.output, make_render_exr(result, meta, layers));
-  if (o.png) write_png_tonemapped(png_path_for(o.output), beauty_rgb(result.beauty));
-  if (!o.stats_path.empty()) write_text_file(o.stats_path, render_stats_json(result.stats));
-  if (!o.report_path.empty()) write_text_file(o.report_path, report);
+  OutputFiles outputs;
+  outputs.write(o.output, [&](const std::string& to) { write_exr(to, make_render_exr(result, meta, layers)); });
+  if (o.png) outputs.write(png_path_for(o.output), [&](const std::string& to) { write_png_tonemapped(to, beauty_rgb(result.beauty)); });
+  if (!o.stats_path.empty()) outputs.write(o.stats_path, [&](const std::string& to) { write_text_file(to, render_stats_json(result.stats)); });
+  if (!o.report_path.empty()) outputs.write(o.report_path, [&](const std::string& to) { write_text_file(to, report); });
+  outputs.commit();
 
   if (!o.quiet) {
     std::fprintf(stderr, "fdof: %s %dx%d, %llu image samples, focus %.4g m, aperture %.4g m (f/%.3g): %.2f s, %llu primary rays\n",
@@ -266,9 +269,11 @@ int run_analyze(const std::vector<std::string>& args) {
   file.attributes["primaryRays"] = std::round(planned.primary_rays);
   file.attributes["densityImageSamples"] = maps.image_samples;
   file.attributes["analysisSeconds"] = maps.total_seconds;
-  write_exr(o.output, file);
-  if (o.png) write_analysis_pngs(o.output, maps);
-  if (!o.stats_path.empty()) write_text_file(o.stats_path, analysis_stats_json(maps, planned));
+  OutputFiles outputs;
+  outputs.write(o.output, [&](const std::string& to) { write_exr(to, file); });
+  if (o.png) write_analysis_pngs(o.output, maps, outputs);
+  if (!o.stats_path.empty()) outputs.write(o.stats_path, [&](const std::string& to) { write_text_file(to, analysis_stats_json(maps, planned)); });
+  outputs.commit();
   if (!o.quiet) {
     std::printf("analysis of %s at %dx%d, focus %.4g m, aperture %.4g m (f/%.3g), grid %d:\n", o.scene.c_str(), maps.width,
                 maps.height, double(cam.lens.focus_distance), double(cam.lens.aperture_diameter), double(cam.fstop), o.params.grid);

@@ -8,8 +8,11 @@ struct AnalysisMaps;
 
 namespace fdof::cli {
 
+class OutputFiles;
+
 // One false-colour PNG per map beside the EXR (maps.exr -> maps.bandwidth.png, ...).
-void write_analysis_pngs(const std::string& exr_path, const AnalysisMaps& maps);
+// Written through `outputs`, with the command's other files.
+void write_analysis_pngs(const std::string& exr_path, const AnalysisMaps& maps, OutputFiles& outputs);
 
 // Each returns the process exit code; InputError propagates to main (exit code 2).
 int run_render(const std::vector<std::string>& args);
