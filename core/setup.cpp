@@ -1,5 +1,6 @@
 #include "core/setup.h"
 
+#include <algorithm>
 #include <cmath>
 #include <glm/gtc/matrix_transform.hpp>
 
@@ -66,12 +67,12 @@ ResolvedCamera resolve_camera(const Scene& scene, const SceneContext& context, c
   const SceneCamera& sc = out.scene_camera;
   require(s.width >= 0 && s.width <= 65536, "--width", std::to_string(s.width), "must be between 1 and 65536 pixels");
   require(s.height >= 0 && s.height <= 65536, "--height", std::to_string(s.height), "must be between 1 and 65536 pixels");
-  int width = s.width > 0 ? s.width : 640;
-  int height = s.height;
-  if (height == 0) {
-    const float aspect = sc.aspect_ratio > 0.0f ? sc.aspect_ratio : 4.0f / 3.0f;
-    height = s.width > 0 || sc.aspect_ratio > 0.0f ? std::max(1, int(std::lround(float(width) / aspect))) : 480;
-  }
+  // A size not given follows the other and the camera's aspect ratio (4:3 where it has none).
+  const float aspect = sc.aspect_ratio > 0.0f ? sc.aspect_ratio : 4.0f / 3.0f;
+  int width = s.width, height = s.height;
+  if (width == 0 && height == 0) width = 640;
+  if (width == 0) width = std::clamp(int(std::lround(double(height) * double(aspect))), 1, 65536);
+  if (height == 0) height = std::max(1, int(std::lround(float(width) / aspect)));
   // A render keeps a few hundred bytes per pixel (beauty, depth, normals, albedo, the analysis
   // maps, the samples): 2^25 pixels, 8K UHD (7680x4320) and a little more, stay within memory.
   constexpr long long kMaxPixels = 1LL << 25;

@@ -238,6 +238,45 @@ TEST_F(CommandLine, InfoPrintsCountsAndTheDepthRange) {
   EXPECT_NE(r.output.find("depth"), std::string::npos) << r.output;
 }
 
+// info resolves the camera as render does: at 640x480 by default (it used 320x240, so that
+// --focus-at 330,250 was refused by info and taken by render), and refuses a bad flag before it
+// prints anything.
+TEST_F(CommandLine, InfoResolvesTheCameraAsRenderDoes) {
+  const CliRun r = run_fdof("info " + scene + " --focus-at 330,250");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("on the surface at pixel 330,250 of 640x480"), std::string::npos) << r.output;
+  const CliRun bad = run_fdof("info " + scene + " --focus-at 0,0");  // the quad does not reach the corner
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_EQ(bad.output.find("triangles"), std::string::npos) << bad.output;
+}
+
+// A pinhole's f-number is infinite: said so in words, and left out of the header (it read f/0,
+// an infinitely wide lens).
+TEST_F(CommandLine, APinholeIsNamedAndHasNoFNumber) {
+  for (const std::string command : {"render", "analyze", "info"}) {
+    const std::string output = command == "info" ? "" : " -o " + out(command + ".exr");
+    const CliRun r = run_fdof(command + " " + scene + " --width 16 --height 12 --aperture 0" + output);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find("pinhole (aperture 0 m)"), std::string::npos) << command << "\n" << r.output;
+    EXPECT_EQ(r.output.find("f/0"), std::string::npos) << command << "\n" << r.output;
+    if (!output.empty()) EXPECT_EQ(fdof::read_exr(out(command + ".exr")).attributes.count("fstop"), 0u) << command;
+  }
+  const CliRun lens = run_fdof("render " + scene + " --width 16 --height 12 --fstop 2 --quiet -o " + out("lens.exr"));
+  ASSERT_EQ(lens.exit_code, 0) << lens.output;
+  EXPECT_EQ(std::get<float>(fdof::read_exr(out("lens.exr")).attributes.at("fstop")), 2.0f);
+}
+
+// One size given, the other follows the camera's aspect ratio (4:3 for the OBJ's default camera):
+// --height alone kept the default width of 640.
+TEST_F(CommandLine, OneSizeGivenTheOtherFollowsTheAspectRatio) {
+  ASSERT_EQ(run_fdof("render " + scene + " --height 30 --spp 1 --quiet -o " + out("h.exr")).exit_code, 0);
+  const fdof::ExrFile h = fdof::read_exr(out("h.exr"));
+  EXPECT_EQ(h.width, 40);
+  EXPECT_EQ(h.height, 30);
+  ASSERT_EQ(run_fdof("render " + scene + " --width 40 --spp 1 --quiet -o " + out("w.exr")).exit_code, 0);
+  EXPECT_EQ(fdof::read_exr(out("w.exr")).height, 30);
+}
+
 TEST_F(CommandLine, ReportLogsErrorAgainstTimeAtEachPass) {
   ASSERT_EQ(run_fdof("render " + scene + " --width 16 --height 12 --spp 64 --seed 1 --quiet -o " + out("ref.exr")).exit_code, 0);
   const CliRun r = run_fdof("render " + scene + " --width 16 --height 12 --spp 8 --quiet --reference " + out("ref.exr") +

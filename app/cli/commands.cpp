@@ -199,9 +199,9 @@ int run_render(const std::vector<std::string>& args) {
   outputs.commit();
 
   if (!o.quiet) {
-    std::fprintf(stderr, "fdof: %s %dx%d, %llu image samples, focus %.4g m, aperture %.4g m (f/%.3g): %.2f s, %llu primary rays\n",
+    std::fprintf(stderr, "fdof: %s %dx%d, %llu image samples, focus %.4g m, %s: %.2f s, %llu primary rays\n",
                  o.method.c_str(), params.width, params.height, (unsigned long long)result.stats.image_samples,
-                 double(cam.lens.focus_distance), double(cam.lens.aperture_diameter), double(cam.fstop),
+                 double(cam.lens.focus_distance), describe_aperture(cam.lens.aperture_diameter, cam.fstop).c_str(),
                  result.stats.total_seconds, (unsigned long long)result.stats.rays.camera);
   }
   if (!reference.pixels.empty()) {
@@ -260,7 +260,7 @@ int run_analyze(const std::vector<std::string>& args) {
   file.attributes["scene"] = o.scene;
   file.attributes["focusDistance"] = cam.lens.focus_distance;
   file.attributes["apertureDiameter"] = cam.lens.aperture_diameter;
-  file.attributes["fstop"] = cam.fstop;
+  if (cam.lens.aperture_diameter > 0.0f && cam.fstop > 0.0f) file.attributes["fstop"] = cam.fstop;
   file.attributes["grid"] = o.params.grid;
   file.attributes["targetError"] = o.params.target_error;
   file.attributes["maxImageSpp"] = o.params.max_image_spp;
@@ -275,8 +275,8 @@ int run_analyze(const std::vector<std::string>& args) {
   if (!o.stats_path.empty()) outputs.write(o.stats_path, [&](const std::string& to) { write_text_file(to, analysis_stats_json(maps, planned)); });
   outputs.commit();
   if (!o.quiet) {
-    std::printf("analysis of %s at %dx%d, focus %.4g m, aperture %.4g m (f/%.3g), grid %d:\n", o.scene.c_str(), maps.width,
-                maps.height, double(cam.lens.focus_distance), double(cam.lens.aperture_diameter), double(cam.fstop), o.params.grid);
+    std::printf("analysis of %s at %dx%d, focus %.4g m, %s, grid %d:\n", o.scene.c_str(), maps.width, maps.height,
+                double(cam.lens.focus_distance), describe_aperture(cam.lens.aperture_diameter, cam.fstop).c_str(), o.params.grid);
     const double pixels = double(maps.width) * double(maps.height);
     std::printf("  image samples a fourier render at E %.3g places: %.0f (%.3f per pixel); the density map (rho, Eq. 5) "
                 "sums to %.0f\n",
@@ -311,6 +311,14 @@ int run_info(const std::vector<std::string>& args) {
   size_t emissive = 0;
   for (const Material& m : scene.materials) emissive += material_is_emissive(scene, m) ? 1 : 0;
   const Bounds b = scene_bounds(scene);
+  // The camera as fdof render resolves it (the same size, so that --focus-at picks the same
+  // pixel), before anything is printed: a bad flag leaves no half report.
+  std::unique_ptr<SceneContext> context;
+  ResolvedCamera cam;
+  if (!b.empty()) {
+    context = make_scene_context(scene);
+    cam = resolve_camera(scene, *context, settings);
+  }
   std::printf("scene      %s\n", path.c_str());
   std::printf("meshes     %zu\ntriangles  %zu\nvertices   %zu\n", scene.meshes.size(), triangles, vertices);
   std::printf("materials  %zu (%zu emissive)\ntextures   %zu\n", scene.materials.size(), emissive, scene.textures.size());
@@ -329,11 +337,13 @@ int run_info(const std::vector<std::string>& args) {
   }
   std::printf("bounds     (%g, %g, %g) to (%g, %g, %g) m\n", double(b.min.x), double(b.min.y), double(b.min.z),
               double(b.max.x), double(b.max.y), double(b.max.z));
-  const auto context = make_scene_context(scene);
+  // The depth range from a smaller image of the same view, at the focus found above.
   CameraSettings small = settings;
-  if (small.width == 0) small.width = 320;
-  const ResolvedCamera cam = resolve_camera(scene, *context, small);
-  const Image depth = render_depth_map(*context, cam.camera);
+  small.width = std::min(cam.camera.width, 320);
+  small.height = std::max(1, int(std::lround(double(cam.camera.height) * double(small.width) / double(cam.camera.width))));
+  small.focus = cam.lens.focus_distance;
+  small.focus_at.reset();
+  const Image depth = render_depth_map(*context, resolve_camera(scene, *context, small).camera);
   float zmin = kMissDepth, zmax = 0.0f;
   size_t hits = 0;
   for (float z : depth.pixels)
@@ -342,9 +352,15 @@ int run_info(const std::vector<std::string>& args) {
       zmax = std::max(zmax, z);
       ++hits;
     }
-  std::printf("camera     '%s', focus %.4g m%s, aperture %.4g m (f/%.3g)\n", cam.scene_camera.name.c_str(),
-              double(cam.lens.focus_distance), cam.autofocused ? " (autofocus)" : "", double(cam.lens.aperture_diameter),
-              double(cam.fstop));
+  std::string focused_how;
+  if (settings.focus_at)
+    focused_how = " (on the surface at pixel " + std::to_string(int(settings.focus_at->x)) + "," +
+                  std::to_string(int(settings.focus_at->y)) + " of " + std::to_string(cam.camera.width) + "x" +
+                  std::to_string(cam.camera.height) + ")";
+  else if (cam.autofocused)
+    focused_how = " (autofocus on the image centre)";
+  std::printf("camera     '%s', focus %.4g m%s, %s\n", cam.scene_camera.name.c_str(), double(cam.lens.focus_distance),
+              focused_how.c_str(), describe_aperture(cam.lens.aperture_diameter, cam.fstop).c_str());
   if (hits) {
     std::printf("depth      %.4g to %.4g m seen from the camera (%.1f%% of pixels hit geometry)\n", double(zmin),
                 double(zmax), 100.0 * double(hits) / double(depth.pixel_count()));

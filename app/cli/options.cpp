@@ -138,8 +138,8 @@ std::optional<glm::vec2> get_pair(const ParsedArgs& a, const std::string& flag) 
 const std::vector<FlagSpec>& camera_flags() {
   static const std::vector<FlagSpec> flags = {
       {"--camera", "NAME|INDEX", "scene camera by name or index (default: the first; a framing camera if none)"},
-      {"--width", "W", "image width in pixels (default 640)"},
-      {"--height", "H", "image height in pixels (default: width / the camera's aspect ratio, else 480)"},
+      {"--width", "W", "image width in pixels (default 640; with --height alone, height x the camera's aspect ratio)"},
+      {"--height", "H", "image height in pixels (default: width / the camera's aspect ratio, 4:3 where it has none)"},
       {"--focus", "D", "distance of the plane in focus along the view axis, metres (default: the scene camera's, else autofocus on the image centre)"},
       {"--focus-at", "X,Y", "focus on the surface seen at pixel (X,Y), (0,0) = top-left"},
       {"--fstop", "N", "f-number; aperture diameter A = F / N with F = 12 mm / tan(yfov/2) (default: the scene camera's, else 2.8)"},

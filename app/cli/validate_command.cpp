@@ -389,7 +389,7 @@ int run_validate(const std::vector<std::string>& args) {
   cj["focus_distance"] = cam.lens.focus_distance;
   cj["autofocused"] = cam.autofocused;
   cj["aperture_diameter"] = cam.lens.aperture_diameter;
-  cj["fstop"] = cam.fstop;
+  cj["fstop"] = cam.lens.aperture_diameter > 0.0f && cam.fstop > 0.0f ? nlohmann::ordered_json(cam.fstop) : nlohmann::ordered_json();  // null: a pinhole
   cj["blades"] = cam.lens.blades;
   cj["blade_rotation"] = cam.lens.blade_rotation;
   cj["yfov"] = camera.yfov;
