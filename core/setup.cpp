@@ -36,7 +36,11 @@ SceneCamera select_scene_camera(const Scene& scene, const std::string& camera) {
   if (end && *end == '\0' && index >= 0 && size_t(index) < scene.cameras.size()) return scene.cameras[size_t(index)];
   std::string names;
   for (size_t i = 0; i < scene.cameras.size(); ++i) names += (i ? ", " : "") + std::to_string(i) + " '" + scene.cameras[i].name + "'";
-  throw InputError("--camera", camera, scene.cameras.empty() ? "the scene has no camera" : "no such camera; the scene has " + names);
+  const size_t n = scene.cameras.size();
+  throw InputError("--camera", camera,
+                   n == 0 ? "the scene has no camera"
+                          : "no such camera; the scene has " + std::to_string(n) + (n == 1 ? " camera" : " cameras") +
+                                " (index and name): " + names);
 }
 
 std::optional<float> depth_at_pixel(const SceneContext& context, const Camera& camera, glm::vec2 pixel) {

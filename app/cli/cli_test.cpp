@@ -277,6 +277,19 @@ TEST_F(CommandLine, OneSizeGivenTheOtherFollowsTheAspectRatio) {
   EXPECT_EQ(fdof::read_exr(out("w.exr")).height, 30);
 }
 
+// fdof validate writes its JSON and side-by-side PNGs; where the image has no interior pixel for
+// the 64x64 windows the bandwidth figures read n/a, as the JSON's null (they printed nan%).
+TEST_F(CommandLine, ValidateSaysNotApplicableWhereNothingIsMeasured) {
+  const CliRun r = run_fdof("validate " + scene + " --width 48 --height 36 --reference-spp 4 -o " + out("v"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("at n/a of 0 interior pixels"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("nan"), std::string::npos) << r.output;
+  std::ifstream in(out("v/validation.json"));
+  const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(json.find("\"bandwidth_median_ratio\": null"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"lens_variance_spearman\""), std::string::npos) << json;
+}
+
 TEST_F(CommandLine, ReportLogsErrorAgainstTimeAtEachPass) {
   ASSERT_EQ(run_fdof("render " + scene + " --width 16 --height 12 --spp 64 --seed 1 --quiet -o " + out("ref.exr")).exit_code, 0);
   const CliRun r = run_fdof("render " + scene + " --width 16 --height 12 --spp 8 --quiet --reference " + out("ref.exr") +

@@ -431,16 +431,27 @@ int run_validate(const std::vector<std::string>& args) {
   write_text_file(out("validation.json"), j.dump(2) + "\n");
 
   if (!o.quiet) {
-    std::printf("validation of %s, %dx%d, focus %.4g m, aperture %.4g m (f/%.3g), written to %s\n", o.scene.c_str(), w, h,
-                double(cam.lens.focus_distance), double(cam.lens.aperture_diameter), double(cam.fstop),
+    // A figure with nothing to measure it on (an image with no interior pixel) reads n/a, as
+    // the JSON's null.
+    const auto figure = [](double v, const char* format, double scale = 1.0) {
+      if (!std::isfinite(v)) return std::string("n/a");
+      char text[32];
+      std::snprintf(text, sizeof text, format, v * scale);
+      return std::string(text);
+    };
+    std::printf("validation of %s, %dx%d, focus %.4g m, %s, written to %s\n", o.scene.c_str(), w, h,
+                double(cam.lens.focus_distance), describe_aperture(cam.lens.aperture_diameter, cam.fstop).c_str(),
                 o.output_dir.c_str());
-    std::printf("  bandwidth:     prediction >= measurement at %.1f%% of %zu interior pixels (stride %d); median "
-                "predicted/measured %.3g over %zu\n",
-                100.0 * bw.conservative_fraction, bw.pixels, stride, bw.median_ratio, bw.positive);
-    std::printf("  lens variance: Spearman %.3f; prediction >= measurement at %.1f%% of %zu pixels (%d lens samples)\n",
-                lv.spearman, 100.0 * lv.conservative_fraction, lv.pixels, lens.samples);
-    std::printf("  occlusion:     recall %.3f, precision %.3f (%zu truly occluded, %zu predicted, %zu both)%s\n", oc.recall,
-                oc.precision, oc.truth, oc.predicted, oc.true_positive, pinhole ? " - pinhole: recall 1 by convention" : "");
+    std::printf("  bandwidth:     prediction >= measurement at %s of %zu interior pixels (stride %d); median "
+                "predicted/measured %s over %zu\n",
+                figure(bw.conservative_fraction, "%.1f%%", 100.0).c_str(), bw.pixels, stride,
+                figure(bw.median_ratio, "%.3g").c_str(), bw.positive);
+    std::printf("  lens variance: Spearman %s; prediction >= measurement at %s of %zu pixels (%d lens samples)\n",
+                figure(lv.spearman, "%.3f").c_str(), figure(lv.conservative_fraction, "%.1f%%", 100.0).c_str(), lv.pixels,
+                lens.samples);
+    std::printf("  occlusion:     recall %s, precision %s (%zu truly occluded, %zu predicted, %zu both)%s\n",
+                figure(oc.recall, "%.3f").c_str(), figure(oc.precision, "%.3f").c_str(), oc.truth, oc.predicted,
+                oc.true_positive, pinhole ? " - pinhole: recall 1 by convention" : "");
     std::printf("  seconds:       reference %.2f, analysis %.2f, FFT %.2f, lens %.2f, total %.2f\n",
                 seconds["reference"].get<double>(), seconds["analysis"].get<double>(),
                 seconds["bandwidth_measurement"].get<double>(), seconds["lens_measurement"].get<double>(),
