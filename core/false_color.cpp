@@ -358,6 +358,7 @@ FalseColorPicture compose(const std::vector<const Image*>& maps,
   std::string title = s.title;
   if (!s.unit.empty()) title += (title.empty() ? "(" : " (") + s.unit + ")";
   if (s.log) title += title.empty() ? "log scale" : ", log scale";
+  if (!s.note.empty()) title += (title.empty() ? "" : ", ") + s.note;
   bool any_no_data = false;
   for (const Image* m : maps) any_no_data = any_no_data || has_no_data(*m, s);
   const std::string no_data_text = "no data";
@@ -501,15 +502,25 @@ FalseColorScale auto_scale(const std::vector<const Image*>& maps, bool log,
   s.title = title;
   s.missing_below = missing_below;
   std::vector<double> values;
+  float data_min = std::numeric_limits<float>::infinity(), data_max = -data_min;  // every value with data
   for (const Image* map : maps) {
     for (float v : map->pixels) {
-      if (is_no_data(s, v) || (log && !(v > 0.0f))) continue;
+      if (is_no_data(s, v)) continue;
+      data_min = std::min(data_min, v);
+      data_max = std::max(data_max, v);
+      if (log && !(v > 0.0f)) continue;
       values.push_back(log ? std::log10(double(v)) : double(v));
     }
   }
+  const auto number = [](float v) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3g", double(v));
+    return std::string(text);
+  };
   if (values.empty()) {
     s.lo = log ? 1.0f : 0.0f;
     s.hi = log ? 10.0f : 1.0f;
+    if (data_min == data_max) s.note = "every pixel " + number(data_max);
     return s;
   }
   double lo = percentile(values, 0.01);
@@ -525,11 +536,18 @@ FalseColorScale auto_scale(const std::vector<const Image*>& maps, bool log,
     if (log) {
       s.lo = float(c * std::pow(10.0, -0.05));
       s.hi = float(c * std::pow(10.0, 0.05));
+    } else if (c != 0.0) {
+      s.lo = float(c - 0.05 * std::abs(c));
+      s.hi = float(c + 0.05 * std::abs(c));
     } else {
-      const double half = c != 0.0 ? 0.05 * std::abs(c) : 0.5;
-      s.lo = float(c - half);
-      s.hi = float(c + half);
+      s.lo = 0.0f;  // not -0.5: a count or a size of 0 is no reason for negative ticks
+      s.hi = 1.0f;
     }
+  }
+  if (data_min == data_max) {
+    s.note = "every pixel " + number(data_max);
+  } else if (data_min < s.lo || data_max > s.hi) {
+    s.note = "data " + number(data_min) + " to " + number(data_max) + ", clipped";
   }
   return s;
 }

@@ -23,12 +23,17 @@ struct FalseColorScale {
   std::string title;   // "depth", "circle of confusion", ...
   // Values below this are "no data" too (validation marks unmeasured pixels with -1).
   float missing_below = -std::numeric_limits<float>::infinity();
+  // Printed after the title: what the colours cannot say (auto_scale: a constant map's value, the
+  // data's range where the scale clips it).
+  std::string note;
 };
 
 // Robust range of the map's data: 1st to 99th percentile (interpolated; in log10 for log
 // scales) of the values that are finite, below kFalseColorNoData, not below missing_below
 // and, for log scales, > 0. A constant map gets value -+5% (log: value / 10^0.05 .. value *
-// 10^0.05; value 0: -0.5 .. 0.5); a map without such values gets 0 .. 1 (log: 1 .. 10).
+// 10^0.05; value 0: 0 .. 1) and the note "every pixel V"; a map without such values gets 0 .. 1
+// (log: 1 .. 10), noted "every pixel 0" where its data are all 0. Where data lie outside the
+// range, the note gives their whole range ("data 0 to 196, clipped").
 FalseColorScale auto_scale(const Image& map, bool log, const std::string& unit,
                            const std::string& title,
                            float missing_below = -std::numeric_limits<float>::infinity());

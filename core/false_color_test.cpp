@@ -329,6 +329,8 @@ TEST(FalseColor, AutoScaleIgnoresNoDataAndUsesPercentiles) {
   EXPECT_NEAR(std::log10(l.lo), 0.04, 1e-5);
   EXPECT_NEAR(std::log10(l.hi), 4.0 * 98.01 / 99.0, 1e-5);
   EXPECT_TRUE(l.log);
+  // The percentiles clip the data's ends, and the note says how far they reach.
+  EXPECT_EQ(l.note, "data -1 to 1e+04, clipped");
 
   // missing_below drops the -1 markers of unmeasured pixels.
   Image marked(4, 1, 1);
@@ -344,18 +346,31 @@ TEST(FalseColor, AutoScaleConstantAndEmptyMaps) {
   EXPECT_GT(c.hi, 5.0f);
   EXPECT_NEAR(0.5f * (c.lo + c.hi), 5.0f, 1e-6f);
   EXPECT_NEAR(c.hi - c.lo, 0.5f, 1e-5f);
+  EXPECT_EQ(c.note, "every pixel 5");
+  // A map of zeros (a pinhole's circles of confusion, a scene without occluders): 0 to 1, not
+  // -0.5 to 0.5, whose negative ticks a count or a size cannot have.
   const FalseColorScale z = auto_scale(Image(5, 5, 1, 0.0f), false, "", "");
-  EXPECT_FLOAT_EQ(z.lo, -0.5f);
-  EXPECT_FLOAT_EQ(z.hi, 0.5f);
+  EXPECT_FLOAT_EQ(z.lo, 0.0f);
+  EXPECT_FLOAT_EQ(z.hi, 1.0f);
+  EXPECT_EQ(z.note, "every pixel 0");
   const FalseColorScale g = auto_scale(Image(5, 5, 1, 5.0f), true, "", "");
   EXPECT_NEAR(std::sqrt(double(g.lo) * g.hi), 5.0, 1e-5);
   EXPECT_NEAR(std::log10(double(g.hi) / g.lo), 0.1, 1e-5);
   const FalseColorScale e = auto_scale(Image(3, 3, 1, kNaN), false, "", "");
   EXPECT_EQ(e.lo, 0.0f);
   EXPECT_EQ(e.hi, 1.0f);
+  EXPECT_EQ(e.note, "");  // no data: nothing to say of it
   const FalseColorScale el = auto_scale(Image(3, 3, 1, -2.0f), true, "", "");
   EXPECT_EQ(el.lo, 1.0f);
   EXPECT_EQ(el.hi, 10.0f);
+  EXPECT_EQ(el.note, "every pixel -2");
+  // A log map of zeros (a pinhole's lens variance) says so rather than showing 1 to 10.
+  const FalseColorScale zl = auto_scale(Image(3, 3, 1, 0.0f), true, "rel.", "lens variance");
+  EXPECT_EQ(zl.note, "every pixel 0");
+  bool noted = false;
+  for (const std::string& t : render_false_color(Image(3, 3, 1, 0.0f), zl).strings)
+    noted = noted || t == "lens variance (rel.), log scale, every pixel 0";
+  EXPECT_TRUE(noted);
   // Every auto scale is drawable.
   for (const FalseColorScale* s : {&c, &z, &g, &e, &el}) {
     EXPECT_NO_THROW(render_false_color(Image(2, 2, 1, 5.0f), *s));
