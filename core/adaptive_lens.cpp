@@ -195,9 +195,7 @@ bool AdaptiveLensRender::trace_to_counts(int pass, const std::atomic<bool>* canc
   count_ = std::move(target);
   stats_.rays += rays;
   stats_.image_samples += total;
-  uint64_t most = 0;
-  for (uint32_t n : count_) most = std::max<uint64_t>(most, n);
-  stats_.spp = int(most);
+  stats_.spp = 0;  // the pixels' counts differ (RenderStats::spp); samples.Y has them
   const double dt = seconds_since(t0);
   stats_.add_stage("trace", dt);
   stats_.total_seconds += dt;

@@ -35,6 +35,8 @@ struct RenderStats {
   std::vector<StageTime> stages;
   uint64_t image_samples = 0;  // points of the image plane that got a radiance estimate
   RayCounts rays;              // rays.camera = primary rays
+  // Samples per pixel where every pixel takes as many (stratified, blur); 0 where they differ
+  // (fourier, adaptive-lens: image_samples and the samples.Y layer say how many).
   int spp = 0;
   double stage_seconds(const std::string& name) const;
   void add_stage(const std::string& name, double seconds);

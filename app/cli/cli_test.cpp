@@ -290,6 +290,21 @@ TEST_F(CommandLine, ValidateSaysNotApplicableWhereNothingIsMeasured) {
   EXPECT_NE(json.find("\"lens_variance_spearman\""), std::string::npos) << json;
 }
 
+// A budget smaller than the first pass is overrun (the first pass always runs), and the render
+// says so rather than exiting as if it had kept to it; one it keeps to is not mentioned.
+TEST_F(CommandLine, ABudgetTheRenderWentPastIsReported) {
+  for (const std::string method : {"fourier", "adaptive-lens"}) {
+    const CliRun over = run_fdof("render " + scene + " --width 16 --height 12 --quiet --method " + method +
+                                 " --ray-budget 10 -o " + out(method + ".exr"));
+    ASSERT_EQ(over.exit_code, 0) << over.output;
+    EXPECT_NE(over.output.find("warning: --ray-budget 10: the render took"), std::string::npos) << method << "\n" << over.output;
+    const CliRun within = run_fdof("render " + scene + " --width 16 --height 12 --quiet --method " + method +
+                                   " --ray-budget 100000000 -o " + out(method + ".exr"));
+    ASSERT_EQ(within.exit_code, 0) << within.output;
+    EXPECT_EQ(within.output.find("--ray-budget"), std::string::npos) << method << "\n" << within.output;
+  }
+}
+
 TEST_F(CommandLine, ReportLogsErrorAgainstTimeAtEachPass) {
   ASSERT_EQ(run_fdof("render " + scene + " --width 16 --height 12 --spp 64 --seed 1 --quiet -o " + out("ref.exr")).exit_code, 0);
   const CliRun r = run_fdof("render " + scene + " --width 16 --height 12 --spp 8 --quiet --reference " + out("ref.exr") +

@@ -135,8 +135,12 @@ RenderResult render_adaptive_lens_command(const RenderOptions& o, const SceneCon
   layers.push_back({"variance.Y", render.relative_variance()});
   if (!o.quiet)
     for (const AdaptiveLensPass& p : render.passes())
-      std::fprintf(stderr, "fdof: pass E %.4g: %.3f s, %llu primary rays\n", double(p.target_error), p.seconds,
-                   (unsigned long long)p.primary_rays);
+      if (p.target_error > 0.0f)
+        std::fprintf(stderr, "fdof: pass E %.4g: %.3f s, %llu primary rays\n", double(p.target_error), p.seconds,
+                     (unsigned long long)p.primary_rays);
+      else  // the pilot: a fixed count per pixel, no target error
+        std::fprintf(stderr, "fdof: pilot pass, %d spp: %.3f s, %llu primary rays\n", ap.pilot_spp, p.seconds,
+                     (unsigned long long)p.primary_rays);
   return render.result();
 }
 
@@ -189,6 +193,17 @@ int run_render(const std::vector<std::string>& args) {
       : o.method == "blur"          ? render_blur_command(o, *context, cam.camera, params, reference, report, layers)
                                     : render_stratified_command(o, *context, cam.camera, params, reference, report);
 
+  // A budget the render went past says so: the first pass (and fourier's analysis) always run,
+  // and a pass that fit by the prediction may take longer than predicted.
+  if (o.ray_budget > 0 && result.stats.rays.camera > o.ray_budget)
+    warn("--ray-budget " + std::to_string(o.ray_budget) + ": the render took " + std::to_string(result.stats.rays.camera) +
+         " primary rays; its first pass always runs, whatever the budget");
+  if (o.time_budget > 0.0 && result.stats.total_seconds > o.time_budget) {
+    char text[160];
+    std::snprintf(text, sizeof text, "--time-budget %g: the render took %.3f s; its first pass always runs, and a pass is "
+                  "started on a prediction of its time", o.time_budget, result.stats.total_seconds);
+    warn(text);
+  }
   RenderMetadata meta = make_render_metadata(o.scene, o.method, cam, params);
   if (o.method == "fourier" || o.method == "adaptive-lens") meta.target_error = o.analysis.target_error;
   OutputFiles outputs;
