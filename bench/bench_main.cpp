@@ -144,6 +144,14 @@ int main(int argc, char** argv) {
   fdof::use_transparent_huge_pages(argv);
   fdof::keep_freed_memory_for_reuse();
   const std::string root = FDOF_SOURCE_DIR;
+  if (argc > 1 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
+    std::printf(
+        "usage: fdof_bench [SCENE]          the ray rate and the analysis on SCENE (default: the kitchen), then the\n"
+        "                                   method comparison (make bench runs this)\n"
+        "       fdof_bench analysis [SCENE] the analysis alone, at 1280x720\n"
+        "       fdof_bench fourier          the method comparison alone (cubes, snooker, kitchen, HelmetRow at 640x480)\n");
+    return 0;
+  }
   // `fdof_bench fourier` runs the method comparison alone.
   // `fdof_bench analysis [SCENE]` the analysis alone.
   const bool fourier_only = argc > 1 && std::string(argv[1]) == "fourier";

@@ -666,7 +666,7 @@ TEST(BadInputCli, UnknownFlagsAndBadValuesAreRefused) {
       {"--fstop 1e-300", {"--fstop", "positive f-number"}},
       {"--aperture -1", {"--aperture: -1", ">= 0 metres"}},
       {"--blades 2", {"--blades: 2", "0 (a disk) or 3 to 64"}},
-      {"--blades 65", {"--blades: 65", "between 0 and 64"}},
+      {"--blades 65", {"--blades: 65", "must be 0 (a disk) or 3 to 64"}},
       {"--blade-rotation 1e39", {"--blade-rotation", "finite"}},
       {"--focus-at 5", {"--focus-at: 5", "two numbers X,Y"}},
       {"--focus-at 1e39,0", {"--focus-at", "inside the 16x12 image"}},

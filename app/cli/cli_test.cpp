@@ -101,7 +101,8 @@ TEST_F(CommandLine, BadValuesAreRefusedWithExitCode2AndNoOutput) {
       {"--width 0", "--width"},
       {"--spp 0", "--spp"},
       {"--spp many", "--spp"},
-      {"--blades 2", "--blades"},
+      {"--blades 2", "--blades: 2: must be 0 (a disk) or 3 to 64"},
+      {"--blades 65", "--blades: 65: must be 0 (a disk) or 3 to 64"},
       {"--bounces -1", "--bounces"},
       {"--no-such-flag", "--no-such-flag"},
       {"--focus-at 999,999", "--focus-at"},
@@ -229,6 +230,10 @@ TEST_F(CommandLine, HelpDocumentsEveryFlagWithItsUnit) {
   EXPECT_NE(r.output.find("degrees"), std::string::npos);
   EXPECT_EQ(run_fdof("").exit_code, 2);
   EXPECT_EQ(run_fdof("frobnicate").exit_code, 2);
+  // `fdof help render` is `fdof render --help` (it printed the top-level usage).
+  const CliRun help = run_fdof("help render");
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_EQ(help.output, r.output);
 }
 
 TEST_F(CommandLine, InfoPrintsCountsAndTheDepthRange) {

@@ -387,6 +387,7 @@ int run_info(const std::vector<std::string>& args) {
 
 int run_command_line(const std::vector<std::string>& argv) {
   try {
+    if (argv.size() >= 3 && argv[1] == "help") return run_command_line({argv[0], argv[2], "--help"});  // fdof help render
     if (argv.size() < 2 || argv[1] == "--help" || argv[1] == "-h" || argv[1] == "help") {
       std::printf("%s", usage().c_str());
       return argv.size() < 2 ? 2 : 0;

@@ -211,7 +211,8 @@ MethodRun run_method_within_budget(const std::string& method, const CompareOptio
       reconstruction_before = r.stats.stage_seconds("reconstruction");
       rec.record(r);
       const PassPlan plan = render.plan_next_pass();
-      const double per_ray = r.stats.stage_seconds("trace") / double(std::max<uint64_t>(r.stats.rays.camera, 1));
+      const double per_ray = r.stats.stage_seconds("trace") /
+                             double(std::max<uint64_t>(r.stats.rays.camera - render.maps().depth_rays, 1));  // the passes' rays
       const double predicted = per_ray * double(plan.primary_rays) + 2.0 * (placement + reconstruction);
       if (r.stats.total_seconds + predicted > o.time_budget) break;
     }
@@ -384,10 +385,13 @@ int run_compare(const std::vector<std::string>& args) {
   md << "# Error against render time: " << fs::path(o.scene).filename().string() << "\n\n";
   char line[1024];
   std::snprintf(line, sizeof line,
-                "Scene `%s`, %dx%d, focus %.4g m, aperture %.4g m (f/%.3g), %d bounces, seed %llu, time budget %.3g s "
-                "per method.\n\n",
+                "Scene `%s`, %dx%d, focus %.4g m, %s, %d bounces, seed %llu, time budget %.3g s per method. Each "
+                "method stops after the last of its passes that its prediction says fits the budget; its passes "
+                "grow (stratified's and blur's double, adaptive-lens's halve E, fourier's take 2.5 to 3 times the "
+                "rays of the one before), so a method can stop well before the budget.\n\n",
                 o.scene.c_str(), camera.width, camera.height, double(cam.lens.focus_distance),
-                double(cam.lens.aperture_diameter), double(cam.fstop), o.bounces, (unsigned long long)o.seed, budget);
+                describe_aperture(cam.lens.aperture_diameter, cam.fstop).c_str(), o.bounces, (unsigned long long)o.seed,
+                budget);
   md << line;
   md << "Reference: " << reference_note << ".\n\n";
   md << "Errors against the reference, over the RGB channels of linear radiance:\n\n"

@@ -167,7 +167,7 @@ const std::vector<FlagSpec>& render_flags() {
       {"--threads", "T", "worker threads, 0 = all cores (default 0); the image does not depend on it"},
       {"--outfile", "OUT.exr", "output OpenEXR file (also -o); required"},
       {"--png", nullptr, "also write a tone-mapped PNG preview beside the EXR"},
-      {"--quiet", nullptr, "no progress bar"},
+      {"--quiet", nullptr, "no progress bar, pass lines or summary (warnings and errors still print)"},
       {"--stats", "FILE.json", "write timings, ray and sample counts as JSON"},
       {"--reference", "REF.exr", "report the error against this reference when the render ends"},
       {"--report", "FILE.csv", "log error against time at each progressive pass (needs --reference): method,seconds,primary_rays,relmse,rmse,psnr,ssim"},
@@ -218,7 +218,7 @@ const std::vector<FlagSpec>& analyze_flags() {
     own.push_back({"--threads", "T", "worker threads, 0 = all cores (default 0)"});
     own.push_back({"--outfile", "maps.exr", "output OpenEXR file of the maps (also -o); required"});
     own.push_back({"--png", nullptr, "also write a false-colour PNG per layer, with a legend in real units"});
-    own.push_back({"--quiet", nullptr, "print nothing but errors"});
+    own.push_back({"--quiet", nullptr, "print nothing but warnings and errors"});
     own.push_back({"--stats", "FILE.json", "write the stages that ran, their seconds and the totals as JSON"});
     return with_camera(own);
   }();
@@ -268,9 +268,16 @@ CameraSettings parse_camera_settings(const ParsedArgs& a) {
       throw InputError("--aperture", *a.value("--aperture"), "must be a diameter >= 0 metres, at most 1e15 (the scene coordinates' limit)");
     s.aperture = float(*ap);
   }
-  if (auto b = get_int(a, "--blades", 0, 64)) {
-    if (*b == 1 || *b == 2) throw InputError("--blades", *a.value("--blades"), "must be 0 (a disk) or 3 to 64");
-    s.blades = *b;
+  // One message for every count refused (get_int's "between 0 and 64" hid the gap at 1 and 2).
+  std::optional<int> blades;
+  try {
+    blades = get_int(a, "--blades", 0, 64);
+  } catch (const InputError&) {
+    blades = -1;
+  }
+  if (blades) {
+    if (*blades < 0 || *blades == 1 || *blades == 2) throw InputError("--blades", a.value("--blades") ? *a.value("--blades") : "", "must be 0 (a disk) or 3 to 64");
+    s.blades = *blades;
   }
   if (auto r = get_double(a, "--blade-rotation")) s.blade_rotation = float(*r);
   return s;
