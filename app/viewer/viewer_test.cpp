@@ -286,7 +286,8 @@ TEST(RenderSession, FourierPassesPublishTheMapsAndMatchTheOneShotRender) {
   EXPECT_EQ(snap->sample_positions->size(), snap->image_samples);
   uint64_t lens_total = 0;
   for (uint32_t n : *snap->sample_lens_counts) lens_total += n;
-  EXPECT_EQ(lens_total, snap->primary_rays);
+  // The lens samples and the analysis's rays through its 24 x 18 cells (the depth map drawn).
+  EXPECT_EQ(lens_total + 24 * 18, snap->primary_rays);
   // The viewer's passes are the command line's: the same image.
   fdof::FourierParams fp = r.fourier;
   fp.bounces = 0;
