@@ -41,6 +41,12 @@ constexpr float kMeasuredVarianceMargin = 4.0f;
 
 float clamp_error(float e) { return std::isfinite(e) ? std::clamp(e, 1e-6f, 1e9f) : 1e9f; }
 
+// The factor on the analysis' density at target error E.
+float density_scale_at(float target_error) {
+  const float s = kDensityReferenceError / clamp_error(target_error);
+  return std::isfinite(s) ? std::clamp(s, 1e-9f, 1e9f) : 1e9f;
+}
+
 }  // namespace
 
 float lens_samples_for(float variance, float target_error, int max_lens_spp, bool has_lens) {
@@ -89,10 +95,7 @@ float FourierRender::error_of_pass(int pass) const {
   return params_.analysis.target_error * std::exp2(float(passes_in_schedule_ - 1 - pass) / kPassesPerHalving);
 }
 
-float FourierRender::density_scale(float target_error) const {
-  const float s = kDensityReferenceError / clamp_error(target_error);
-  return std::isfinite(s) ? std::clamp(s, 1e-9f, 1e9f) : 1e9f;
-}
+float FourierRender::density_scale(float target_error) const { return density_scale_at(target_error); }
 
 uint32_t FourierRender::lens_count(const ImageSample& s, float target_error, const Image& density) const {
   const int px = std::clamp(int(s.film.x), 0, maps_.width - 1), py = std::clamp(int(s.film.y), 0, maps_.height - 1);
@@ -544,13 +547,9 @@ FourierEstimate estimate_fourier_render(const AnalysisMaps& maps, const FourierP
   if (maps.width <= 0 || maps.height <= 0) return estimate;
   const float target = clamp_error(params.analysis.target_error);
   const float first = std::max(clamp_error(params.first_pass_error), target);
-  const auto scale_at = [](float e) {
-    const float s = kDensityReferenceError / e;
-    return std::isfinite(s) ? std::clamp(s, 1e-9f, 1e9f) : 1e9f;
-  };
   const SafeDensity safe(maps.density, params.reconstruction.neighbours);
-  const Image density = safe.at_scale(scale_at(target));
-  const Image first_density = safe.at_scale(scale_at(first));
+  const Image density = safe.at_scale(density_scale_at(target));
+  const Image first_density = safe.at_scale(density_scale_at(first));
   const float pilot = float(std::min<uint32_t>(kPilotLensSamples, uint32_t(std::max(1, params.analysis.max_lens_spp))));
   double samples = 0.0, rays = 0.0;
   for (size_t i = 0; i < density.pixels.size(); ++i) {
