@@ -35,7 +35,8 @@ void main() {
     return;
   }
   float v = t.r;
-  if (isnan(v) || v >= u_no_data) {
+  // Grey: nothing there, or 0 (or less) on a log scale, which has no colour for it.
+  if (isnan(v) || v >= u_no_data || (u_log == 1 && v <= 0.0)) {
     frag_colour = vec4(0.25, 0.25, 0.25, 1.0);
     return;
   }

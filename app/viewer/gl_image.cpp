@@ -170,6 +170,7 @@ void GlImage::upload_samples(const std::vector<glm::vec2>& positions, const std:
   }
   samples_count_ = int(data.size() / 3);
   samples_log_max_ = std::log(float(max_lens));
+  samples_max_lens_ = samples_count_ > 0 ? max_lens : 0;
   gl.BindBuffer(GL_ARRAY_BUFFER, samples_vbo_);
   gl.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(data.size() * sizeof(float)), data.data(), GL_STATIC_DRAW);
   gl.BindBuffer(GL_ARRAY_BUFFER, 0);

@@ -72,6 +72,8 @@ class GlImage {
   static constexpr size_t kMaxOverlayPoints = 400000;
   void upload_samples(const std::vector<glm::vec2>& positions, const std::vector<uint32_t>& lens_counts);
   void draw_samples(const ImageViewport& viewport, int window_width, int window_height);
+  // The most lens samples an uploaded point has: the top of the overlay's colour scale (0 = none).
+  uint32_t samples_max_lens() const { return samples_max_lens_; }
 
  private:
   struct Layer {
@@ -89,6 +91,7 @@ class GlImage {
   unsigned samples_vao_ = 0, samples_vbo_ = 0;
   int samples_count_ = 0;
   float samples_log_max_ = 0.0f;
+  uint32_t samples_max_lens_ = 0;
   int u_samples_viewport_ = -1, u_samples_window_ = -1, u_samples_log_max_ = -1, u_samples_size_ = -1,
       u_samples_colormap_ = -1;
   unsigned vao_ = 0;

@@ -197,6 +197,7 @@ int run(int argc, char** argv) {
     using Clock = std::chrono::steady_clock;
     const auto start = Clock::now();
     auto frame_start = start - std::chrono::seconds(1);
+    std::string titled_scene = options.scene;
     while (!glfwWindowShouldClose(window) && !app.exit_code() && !g_stop) {
       const double since_frame = seconds_between(frame_start, Clock::now());
       if (since_frame < kFramePeriod) {  // pace to 60 frames per second; input still gets handled
@@ -220,6 +221,10 @@ int run(int argc, char** argv) {
         g_dropped.clear();
       }
       app.update(seconds_between(start, frame_start), ww, wh);
+      if (app.scene_path() != titled_scene) {  // a scene opened since
+        titled_scene = app.scene_path();
+        glfwSetWindowTitle(window, ("fdof-view - " + titled_scene).c_str());
+      }
       ImGui::Render();
       gl.Viewport(0, 0, fw, fh);
       gl.ClearColor(0.10f, 0.10f, 0.11f, 1.0f);

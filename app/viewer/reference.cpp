@@ -38,8 +38,8 @@ ReferenceErrors compare_to_reference(const Image& beauty, const Image& reference
     sum += e;
   }
   out.relmse = sum / (3.0 * double(reference.pixel_count()));
-  out.difference = make_layer(std::move(difference));
-  out.relative = make_layer(std::move(relative));
+  out.difference = make_layer(std::move(difference), true);
+  out.relative = make_layer(std::move(relative), true);
   return out;
 }
 

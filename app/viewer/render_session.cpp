@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/false_color.h"
+
 namespace fdof::view {
 
 int next_pass_samples(int samples_done, int max_spp) {
@@ -102,35 +104,29 @@ namespace {
 
 }  // namespace
 
-MapLayer make_layer(Image image) {
-  // The colour range: the 1st to 99th percentile of the positive finite values, so that a few
-  // extreme pixels do not squeeze the rest of the map into one colour.
-  std::vector<float> values;
-  values.reserve(image.pixels.size());
-  for (float v : image.pixels)
-    if (std::isfinite(v) && v > 0.0f) values.push_back(v);
+MapLayer make_layer(Image image, bool log_scale) {
+  // The colour range of fdof analyze's PNGs: the 1st to 99th percentile (of the positive values
+  // on a log scale), so that a few extreme pixels do not squeeze the rest of the map into one
+  // colour, with the note of a constant map's value or of data past the range.
+  const FalseColorScale scale = auto_scale(image, log_scale, "", "");
   MapLayer l;
-  if (!values.empty()) {
-    const size_t lo = values.size() / 100, hi = values.size() - 1 - values.size() / 100;
-    std::nth_element(values.begin(), values.begin() + ptrdiff_t(lo), values.end());
-    l.min = values[lo];
-    std::nth_element(values.begin(), values.begin() + ptrdiff_t(hi), values.end());
-    l.max = values[hi];
-  }
-  l.max = std::max(l.max, l.min * 1.0001f + 1e-12f);
+  l.min = scale.lo;
+  l.max = scale.hi;
+  l.note = scale.note;
   l.image = std::move(image);
   return l;
 }
 
 std::map<std::string, MapLayer> make_map_layers(const AnalysisMaps& maps, const Image& samples_per_pixel) {
   std::map<std::string, MapLayer> out;
-  out["coc"] = make_layer(maps.coc);
-  out["bandwidth"] = make_layer(maps.bandwidth);
-  out["density"] = make_layer(maps.density);
-  out["lens_spp"] = make_layer(maps.lens_spp);
-  out["lens_variance"] = make_layer(maps.lens_variance);
-  out["occlusion"] = make_layer(maps.occlusion);
-  out["samples"] = make_layer(samples_per_pixel);
+  // On the scale of the view that shows each (kViews).
+  out["coc"] = make_layer(maps.coc, true);
+  out["bandwidth"] = make_layer(maps.bandwidth, true);
+  out["density"] = make_layer(maps.density, true);
+  out["lens_spp"] = make_layer(maps.lens_spp, true);
+  out["lens_variance"] = make_layer(maps.lens_variance, true);
+  out["occlusion"] = make_layer(maps.occlusion, false);
+  out["samples"] = make_layer(samples_per_pixel, false);
   return out;
 }
 

@@ -37,6 +37,7 @@ struct RenderRequest {
 struct MapLayer {
   Image image;
   float min = 0.0f, max = 0.0f;  // the colour range (see make_layer)
+  std::string note;              // what the colours cannot say: a constant value, clipped data
 };
 
 // What the worker publishes after each progressive pass.
@@ -64,7 +65,7 @@ struct Snapshot {
 };
 
 // A map as a viewer layer: its colour range is the 1st to 99th percentile of its positive values.
-MapLayer make_layer(Image image);
+MapLayer make_layer(Image image, bool log_scale);
 
 // The fourier render's maps as viewer layers, with their ranges (positive values for log views).
 std::map<std::string, MapLayer> make_map_layers(const AnalysisMaps& maps, const Image& samples_per_pixel);

@@ -12,6 +12,12 @@
 
 namespace fdof::view {
 
+void keep_lens_valid(ViewerControls& c, float fallback_focus_m) {
+  if (!std::isfinite(c.focus_m) || !(c.focus_m > 0.0f)) c.focus_m = fallback_focus_m;
+  c.focus_m = std::clamp(c.focus_m, kMinTypedFocus, kMaxTypedFocus);
+  c.fstop = std::isfinite(c.fstop) ? std::clamp(c.fstop, kMinTypedFstop, kMaxTypedFstop) : ViewerControls().fstop;
+}
+
 void remember_recent(ViewerControls& controls, const std::string& path) {
   auto& r = controls.recent;
   r.erase(std::remove(r.begin(), r.end(), path), r.end());

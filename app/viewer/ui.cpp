@@ -15,20 +15,51 @@
 namespace fdof::view {
 namespace {
 
+// Not while the item is held: a slider's tooltip covered its value for the whole drag.
 void tip(const char* text) {
-  if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", text);
+  if (ImGui::IsItemHovered() && !ImGui::IsItemActive()) ImGui::SetTooltip("%s", text);
+}
+
+// The labels of a colour bar `width` wide, lo to hi: five (the quarters) where they fit side by
+// side, else three, else the two ends, each centred on its place and kept inside the bar.
+void bar_labels(float lo, float hi, bool log, float width) {
+  const float gap = ImGui::CalcTextSize("  ").x;
+  for (const int count : {5, 3, 2}) {
+    char labels[5][32];
+    float total = 0.0f;
+    for (int i = 0; i < count; ++i) {
+      const float t = float(i) / float(count - 1);
+      const float v = log && lo > 0.0f ? lo * std::pow(hi / lo, t) : lo + t * (hi - lo);
+      std::snprintf(labels[i], sizeof labels[i], "%.3g", double(v));
+      total += ImGui::CalcTextSize(labels[i]).x + gap;
+    }
+    if (total > width && count > 2) continue;
+    float next_free = 0.0f;  // where the last label ended, so that none overlaps it
+    for (int i = 0; i < count; ++i) {
+      const float t = float(i) / float(count - 1);
+      const float w = ImGui::CalcTextSize(labels[i]).x;
+      const float x = std::max(std::clamp(t * width - 0.5f * w, 0.0f, width - w), next_free);
+      if (i > 0) ImGui::SameLine(x + ImGui::GetStyle().WindowPadding.x);
+      ImGui::TextUnformatted(labels[i]);
+      next_free = x + w + gap;
+    }
+    return;
+  }
 }
 
 void lens_controls(ViewerControls& c, const PanelStatus& s) {
   ImGui::SliderFloat("focus", &c.focus_m, s.focus_min_m, s.focus_max_m, "%.3f m",
                      ImGuiSliderFlags_Logarithmic | ImGuiSliderFlags_NoRoundToFormat);
   tip("Focus distance along the view axis, metres (log scale).\n"
-      "Left-click the image to focus on the surface under the cursor.\nCtrl+click to type a value.");
+      "Left-click the image to focus on the surface under the cursor.\n"
+      "Ctrl+click to type a value (beyond the scene's depth range too, up to 1e9 m).");
   ImGui::BeginDisabled(c.pinhole);
   ImGui::SliderFloat("f-number", &c.fstop, 0.5f, 64.0f, "f/%.2f",
                      ImGuiSliderFlags_Logarithmic | ImGuiSliderFlags_NoRoundToFormat);
-  tip("Aperture as an f-number N: diameter = focal length / N.\nSmaller N = wider aperture = more blur.");
+  tip("Aperture as an f-number N: diameter = focal length / N.\nSmaller N = wider aperture = more blur.\n"
+      "Ctrl+click to type a value, f/0.05 to f/10000.");
   ImGui::EndDisabled();
+  keep_lens_valid(c, s.focus_min_m);
   ImGui::Checkbox("pinhole", &c.pinhole);
   tip("Zero aperture: everything in focus.");
   ImGui::SameLine();
@@ -61,7 +92,7 @@ void sampling_controls(ViewerControls& c) {
   tip("fourier: the frequency analysis places image samples by bandwidth and lens samples by\n"
       "variance (the maps appear first, then passes of decreasing error).\n"
       "stratified: the same samples in every pixel, the baseline.");
-  ImGui::SliderInt("bounces", &c.bounces, 0, 16);
+  ImGui::SliderInt("bounces", &c.bounces, 0, 16, "%d", ImGuiSliderFlags_AlwaysClamp);
   tip("Indirect bounces per path; 0 = direct lighting only.");
   if (c.method == Method::fourier) {
     ImGui::SliderFloat("target error", &c.target_error, 0.005f, 0.8f, "%.3f",
@@ -107,17 +138,23 @@ void legend(const ViewInfo& view, const ViewerControls& c, const PanelStatus& s)
     const float x = origin.x + t * width;
     ImGui::GetWindowDrawList()->AddLine(ImVec2(x, origin.y - 2), ImVec2(x, origin.y + 16), IM_COL32(255, 255, 255, 255), 2.0f);
   }
-  char label[32];
-  for (int i = 0; i <= 4; ++i) {
-    const float t = float(i) / 4.0f;
-    const float z = lo * std::pow(hi / lo, t);
-    std::snprintf(label, sizeof label, "%.3g", double(z));
-    const float w = ImGui::CalcTextSize(label).x;
-    if (i > 0) ImGui::SameLine(std::clamp(t * width - 0.5f * w, 0.0f, width - w) + ImGui::GetStyle().WindowPadding.x);
-    ImGui::TextUnformatted(label);
-  }
+  bar_labels(lo, hi, true, width);
   ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
   ImGui::TextWrapped("metres, log scale; white line = focus distance; grey = no surface");
+  if (c.focus_m > hi) ImGui::TextWrapped("focus %.4g m: beyond the farthest surface", double(c.focus_m));
+  if (c.focus_m < lo) ImGui::TextWrapped("focus %.4g m: nearer than the nearest surface", double(c.focus_m));
+  ImGui::PopStyleColor();
+}
+
+// The sample overlay's points: their colour is the lens samples per image sample.
+void overlay_legend(const PanelStatus& s) {
+  if (!(s.overlay_max_lens > 0.0f)) return;
+  const float width = ImGui::GetContentRegionAvail().x;
+  ImGui::Image((ImTextureID)(intptr_t)s.colormap_texture, ImVec2(width, 8.0f));
+  tip("The overlay's points: each image sample coloured by its lens samples.");
+  bar_labels(1.0f, std::max(s.overlay_max_lens, 1.0001f), true, width);
+  ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
+  ImGui::TextWrapped("points: lens samples per image sample, log scale");
   ImGui::PopStyleColor();
 }
 
@@ -131,18 +168,11 @@ void map_legend(const ViewInfo& view, const PanelStatus& s) {
   const float width = ImGui::GetContentRegionAvail().x;
   ImGui::Image((ImTextureID)(intptr_t)s.colormap_texture, ImVec2(width, 14.0f));
   tip(view.tooltip);
-  char label[32];
-  for (int i = 0; i <= 4; ++i) {
-    const float t = float(i) / 4.0f;
-    const float v = view.log_scale && lo > 0.0f ? lo * std::pow(hi / lo, t) : lo + t * (hi - lo);
-    std::snprintf(label, sizeof label, "%.3g", double(v));
-    const float w = ImGui::CalcTextSize(label).x;
-    if (i > 0) ImGui::SameLine(std::clamp(t * width - 0.5f * w, 0.0f, width - w) + ImGui::GetStyle().WindowPadding.x);
-    ImGui::TextUnformatted(label);
-  }
-  ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
   const bool log_labels = view.log_scale && lo > 0.0f;
-  ImGui::TextWrapped("%s%s%s", view.unit, *view.unit && log_labels ? ", " : "", log_labels ? "log scale" : "");
+  bar_labels(lo, hi, log_labels, width);
+  ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
+  ImGui::TextWrapped("%s%s%s", view.unit, *view.unit && log_labels ? ", " : "", log_labels ? "log scale; grey = 0 or none" : "");
+  if (!s.range_note.empty()) ImGui::TextWrapped("%s", s.range_note.c_str());
   ImGui::PopStyleColor();
 }
 
@@ -285,6 +315,14 @@ PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s
   const std::string name = std::filesystem::path(s.scene).filename().string();
   ImGui::Text("%s  (%dx%d)", name.c_str(), s.width, s.height);
   tip(s.scene.c_str());
+  // The last action's outcome and a failed render, at the top where they are seen (at the
+  // bottom they were below the panel's fold).
+  if (!s.worker_error.empty()) ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "render failed: %s", s.worker_error.c_str());
+  if (!s.message.empty()) {
+    if (s.message_is_error) ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1, 0.4f, 0.4f, 1));
+    ImGui::TextWrapped("%s", s.message.c_str());
+    if (s.message_is_error) ImGui::PopStyleColor();
+  }
   if (ImGui::CollapsingHeader("lens", ImGuiTreeNodeFlags_DefaultOpen)) lens_controls(c, s);
   if (ImGui::CollapsingHeader("sampling", ImGuiTreeNodeFlags_DefaultOpen)) sampling_controls(c);
   if (ImGui::CollapsingHeader("view", ImGuiTreeNodeFlags_DefaultOpen)) {
@@ -295,7 +333,7 @@ PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s
     }
     const ViewInfo& view = kViews[std::clamp(c.view, 0, kViewCount - 1)];
     if (view.kind == ViewKind::colour) {
-      ImGui::SliderFloat("exposure", &c.exposure_ev, -10.0f, 10.0f, "%+.1f EV");
+      ImGui::SliderFloat("exposure", &c.exposure_ev, -10.0f, 10.0f, "%+.1f EV", ImGuiSliderFlags_AlwaysClamp);
       tip("Display brightness: the image is multiplied by 2^EV before encoding.");
       ImGui::Checkbox("filmic tone map", &c.tonemap);
       tip("ACES filmic curve instead of clipping at 1 (then sRGB).");
@@ -307,6 +345,7 @@ PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s
     ImGui::Checkbox("sample overlay", &c.sample_overlay);
     tip("Method fourier: every image sample as a point on the view, coloured by its lens samples\n"
         "(false colour, log scale from 1 to the most any sample has). Zoom in to tell them apart.");
+    overlay_legend(s);
     a.fit = ImGui::Button("Fit");
     tip("Zoom so the whole image fits the window.");
     ImGui::SameLine();
@@ -316,17 +355,10 @@ PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s
     ImGui::TextDisabled("zoom %.0f%%", double(100.0f * s.zoom));
     tip("Scroll over the image to zoom about the cursor; drag with the right or middle button to pan.");
   }
-  if (ImGui::CollapsingHeader("pixel", ImGuiTreeNodeFlags_DefaultOpen)) inspector(s);
   if (ImGui::CollapsingHeader("status", ImGuiTreeNodeFlags_DefaultOpen)) status_lines(s);
+  if (ImGui::CollapsingHeader("pixel", ImGuiTreeNodeFlags_DefaultOpen)) inspector(s);
   if (ImGui::CollapsingHeader("files", ImGuiTreeNodeFlags_DefaultOpen)) file_actions(c, text, a);
   if (ImGui::CollapsingHeader("help")) help_lines();
-  if (!s.worker_error.empty()) ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "render failed: %s", s.worker_error.c_str());
-  if (!s.message.empty()) {
-    if (s.message_is_error)
-      ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1, 0.4f, 0.4f, 1));
-    ImGui::TextWrapped("%s", s.message.c_str());
-    if (s.message_is_error) ImGui::PopStyleColor();
-  }
   if (!s.warnings.empty() && ImGui::CollapsingHeader("warnings")) {
     for (const std::string& w : s.warnings) ImGui::TextWrapped("%s", w.c_str());
   }

@@ -34,6 +34,13 @@ struct ViewerControls {
   std::vector<std::string> recent;  // scenes opened, most recent first (at most kMaxRecent)
 };
 
+// Ctrl+click types a value past a slider's range: the lens is kept to what renders. A typed f/0
+// was an infinite aperture (a black frame, and an EXR saying so); a focus of 0 or less, a plane
+// at or behind the lens. A focus that is not positive becomes `fallback_focus_m`.
+constexpr float kMinTypedFocus = 1e-4f, kMaxTypedFocus = 1e9f;   // metres
+constexpr float kMinTypedFstop = 0.05f, kMaxTypedFstop = 1e4f;
+void keep_lens_valid(ViewerControls& controls, float fallback_focus_m);
+
 constexpr size_t kMaxRecent = 8;
 // Puts `path` first in the recent list (once), keeping at most kMaxRecent.
 void remember_recent(ViewerControls& controls, const std::string& path);
@@ -73,6 +80,8 @@ struct PanelStatus {
   std::vector<std::string> warnings;
   int max_spp = 0;                   // the budget now (may be below the shown spp)
   float range_min = 0.0f, range_max = 0.0f;  // the scalar view's colour range (0, 0 = no data)
+  std::string range_note;            // what its colours cannot say ("every pixel 0", "data 1 to 256, clipped")
+  float overlay_max_lens = 0.0f;     // the sample overlay's colour range: 1 to this many lens samples (0 = none)
   // Error against time for the live plot: relMSE against a loaded reference, else (fourier)
   // the target error of each pass; empty = nothing to plot.
   const std::vector<float>* error_history = nullptr;

@@ -107,8 +107,19 @@ void ViewerApp::update(double now_seconds, int window_width, int window_height) 
   if (scene_) {
     const glm::vec2 area_min(kPanelWidth, 0.0f), area_size(float(window_width) - kPanelWidth, float(window_height));
     const glm::vec2 size(float(scene_->camera.camera.width), float(scene_->camera.camera.height));
-    if (a.fit) viewport_.fit(area_min, area_size, size);
-    if (a.one_to_one) viewport_.one_to_one(area_min, area_size, size);
+    if (area_size != last_area_size_ && last_area_size_ != glm::vec2(0.0f)) {
+      if (viewport_fitted_) viewport_.fit(area_min, area_size, size);
+      else viewport_.offset = glm::floor(viewport_.offset + 0.5f * (area_size - last_area_size_));
+    }
+    last_area_size_ = area_size;
+    if (a.fit) {
+      viewport_.fit(area_min, area_size, size);
+      viewport_fitted_ = true;
+    }
+    if (a.one_to_one) {
+      viewport_.one_to_one(area_min, area_size, size);
+      viewport_fitted_ = false;
+    }
   }
   if (a.export_exr) {
     const std::string error = export_exr(text_.export_path, 0);
@@ -140,7 +151,7 @@ void ViewerApp::poll_loading(int window_width, int window_height) {
   if (!load_error_.empty()) {
     // The first scene failing ends the viewer; a later one keeps the scene on screen.
     if (!scene_) fail("fdof-view: error: " + load_error_, 2);
-    else report("could not open " + loading_path_ + ": " + load_error_, true);
+    else report("could not open the scene: " + load_error_, true);  // the error names the file
     return;
   }
   // The old scene's worker is joined before the scene it renders goes.
@@ -168,6 +179,7 @@ void ViewerApp::poll_loading(int window_width, int window_height) {
   controls_.pinhole = cam.lens.aperture_diameter <= 0.0f;
   viewport_.fit(glm::vec2(kPanelWidth, 0.0f), glm::vec2(float(window_width) - kPanelWidth, float(window_height)),
                 glm::vec2(float(cam.camera.width), float(cam.camera.height)));
+  viewport_fitted_ = true;
   session_ = std::make_unique<RenderSession>(*scene_->context);
   apply_controls();
   image_.reserve("beauty", cam.camera.width, cam.camera.height, 4);  // nothing if warm_up's size
@@ -277,9 +289,12 @@ void ViewerApp::handle_mouse(int window_width, int window_height) {
   if (io.MouseWheel != 0.0f) {
     const float zoom = std::clamp(viewport_.zoom * std::pow(1.25f, io.MouseWheel), 1.0f / 64.0f, 64.0f);
     viewport_.zoom_about(mouse, zoom / viewport_.zoom);
+    viewport_fitted_ = false;
   }
-  if (ImGui::IsMouseDown(ImGuiMouseButton_Right) || ImGui::IsMouseDown(ImGuiMouseButton_Middle))
+  if (ImGui::IsMouseDown(ImGuiMouseButton_Right) || ImGui::IsMouseDown(ImGuiMouseButton_Middle)) {
     viewport_.offset += glm::vec2(io.MouseDelta.x, io.MouseDelta.y);
+    if (io.MouseDelta.x != 0.0f || io.MouseDelta.y != 0.0f) viewport_fitted_ = false;
+  }
   const glm::vec2 p = glm::floor(viewport_.to_image(mouse));
   const int x = int(p.x), y = int(p.y);
   const bool on_image = p.x >= 0 && p.y >= 0 && x < scene_->camera.camera.width && y < scene_->camera.camera.height;
@@ -534,10 +549,21 @@ DrawSettings ViewerApp::draw_settings() const {
     s.range_max = m.max;
   } else if (shown_ && shown_->maps && shown_->maps->count(v.layer)) {
     const MapLayer& m = shown_->maps->at(v.layer);
-    s.range_min = v.log_scale ? m.min : 0.0f;
+    s.range_min = m.min;
     s.range_max = m.max;
+  } else if (v.kind == ViewKind::scalar) {
+    s.range_min = s.range_max = 0.0f;  // no data for this view (the legend says so)
   }
   return s;
+}
+
+std::string ViewerApp::range_note() const {
+  const ViewInfo& v = kViews[std::clamp(controls_.view, 0, kViewCount - 1)];
+  const std::string_view layer = v.layer;
+  if (shown_ && reference_ && (layer == "difference" || layer == "relerror"))
+    return layer == "difference" ? reference_errors_.difference.note : reference_errors_.relative.note;
+  if (shown_ && shown_->maps && shown_->maps->count(v.layer)) return shown_->maps->at(v.layer).note;
+  return "";
 }
 
 PanelStatus ViewerApp::panel_status() const {
@@ -563,6 +589,9 @@ PanelStatus ViewerApp::panel_status() const {
   const DrawSettings d = draw_settings();
   s.range_min = d.range_min;
   s.range_max = d.range_max;
+  s.range_note = range_note();
+  s.overlay_max_lens =
+      controls_.sample_overlay && shown_ && shown_->sample_positions ? float(image_.samples_max_lens()) : 0.0f;
   if (shown_ && history_.generation == shown_->generation) s.error_history = &history_.error;
   s.error_is_relmse = reference_.has_value();
   s.reference = reference_path_;

@@ -60,6 +60,8 @@ class ViewerApp final : public ScriptHost {
   // Waits for the files still being written (their errors count as script errors) and
   // returns the exit code.
   int finish();
+  // The scene on screen (the window's title follows it).
+  const std::string& scene_path() const { return options_.scene; }
 
   // Loads another scene in the background; the current one stays on screen until it is ready
   // (and stays if it fails). "" = started.
@@ -95,6 +97,7 @@ class ViewerApp final : public ScriptHost {
   std::string focus_at(int x, int y);
   std::string save_png(const std::string& path);
   DrawSettings draw_settings() const;
+  std::string range_note() const;  // the shown scalar map's note (MapLayer::note), "" for none
   PanelStatus panel_status() const;
   // Writes a file on a background thread so PNG and EXR encoding never stalls a frame.
   // script_line > 0: a failure ends the script run.
@@ -137,6 +140,10 @@ class ViewerApp final : public ScriptHost {
   std::vector<Write> writes_;
   std::optional<HoverInfo> hover_;
   ImageViewport viewport_;
+  // Whether the image still fits the window as Fit (or the scene's load) left it: a resize then
+  // fits it again; after a zoom or pan, a resize keeps the image's centre where it was.
+  bool viewport_fitted_ = true;
+  glm::vec2 last_area_size_{0.0f};
   std::optional<ScriptRunner> script_;
   std::string pending_screenshot_;
   int pending_screenshot_line_ = 0;

@@ -5,6 +5,7 @@
 #include <fstream>
 #include "app/viewer/script.h"
 #include "app/viewer/render_session.h"
+#include "app/viewer/ui.h"
 #include "app/viewer/views.h"
 
 using namespace fdof::view;
@@ -251,6 +252,50 @@ TEST(RenderSession, DepthRangeIgnoresMisses) {
   EXPECT_EQ(depth_range(d), std::make_pair(0.5f, 2.0f));
   d.pixels = {fdof::kMissDepth, fdof::kMissDepth, fdof::kMissDepth};
   EXPECT_EQ(depth_range(d), std::make_pair(0.0f, 0.0f));
+}
+
+// Values typed into the lens sliders (Ctrl+click) are kept to a lens that renders: a user's
+// review typed f/0 (an infinite aperture, a black frame) and focus 0 and -2 m.
+TEST(Controls, TypedLensValuesAreKeptToALensThatRenders) {
+  struct Case {
+    float focus, fstop, want_focus, want_fstop;
+  };
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  for (const Case& k : std::vector<Case>{{2.0f, 2.8f, 2.0f, 2.8f},
+                                         {0.0f, 0.0f, 0.3f, kMinTypedFstop},
+                                         {-2.0f, -1.0f, 0.3f, kMinTypedFstop},
+                                         {nan, nan, 0.3f, ViewerControls().fstop},
+                                         {inf, inf, 0.3f, ViewerControls().fstop},
+                                         {1e12f, 1e6f, kMaxTypedFocus, kMaxTypedFstop},
+                                         {1e-9f, 0.01f, kMinTypedFocus, kMinTypedFstop},
+                                         {500.0f, 0.7f, 500.0f, 0.7f}}) {  // beyond the depth range: kept
+    ViewerControls c;
+    c.focus_m = k.focus;
+    c.fstop = k.fstop;
+    keep_lens_valid(c, 0.3f);
+    EXPECT_EQ(c.focus_m, k.want_focus) << k.focus;
+    EXPECT_EQ(c.fstop, k.want_fstop) << k.fstop;
+  }
+}
+
+// A view's colour range says what its colours cannot: a constant map's value, data past the
+// 1st to 99th percentile; and counts from 0 are on a linear scale where 0 and 1 differ (on the
+// log scale the samples view used, both were its lowest colour).
+TEST(RenderSession, MapLayersNoteConstantAndClippedData) {
+  const MapLayer pinhole_coc = make_layer(fdof::Image(8, 8, 1, 0.0f), true);
+  EXPECT_EQ(pinhole_coc.note, "every pixel 0");
+  const MapLayer lens = make_layer(fdof::Image(8, 8, 1, 1.0f), true);
+  EXPECT_EQ(lens.note, "every pixel 1");
+  EXPECT_LT(lens.min, 1.0f);
+  EXPECT_GT(lens.max, 1.0f);
+  fdof::Image counts(100, 2, 1, 0.0f);
+  for (int i = 0; i < 200; ++i) counts.pixels[size_t(i)] = float(i % 4);  // 0, 1, 2, 3 samples
+  counts.pixels[0] = 256.0f;
+  const MapLayer samples = make_layer(counts, false);
+  EXPECT_EQ(samples.min, 0.0f);
+  EXPECT_GE(samples.max, 3.0f);
+  EXPECT_LT(samples.max, 256.0f);
+  EXPECT_EQ(samples.note, "data 0 to 256, clipped");
 }
 
 TEST(RenderSession, FourierPassesPublishTheMapsAndMatchTheOneShotRender) {

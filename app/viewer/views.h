@@ -37,10 +37,14 @@ inline constexpr ViewInfo kViews[] = {
      "Image sample density rho of Eq. 5, samples per pixel, clamped to [rho_min, N_s] (fourier)."},
     {"lens", "lens_spp", ViewKind::scalar, true, "samples",
      "Lens samples per image sample n_l of Eq. 6 at the target error, clamped to [1, N_l] (fourier)."},
+    {"variance", "lens_variance", ViewKind::scalar, true, "rel.",
+     "Lens variance sigma^2: the predicted variance of the radiance over the lens, relative to the pixel's\n"
+     "(L^2 + 0.01), which Eq. 6 turns into the lens samples n_l (fourier)."},
     {"occlusion", "occlusion", ViewKind::scalar, false, "occluders",
      "Occluders found for the pixel from depth discontinuities (0 = none) (fourier)."},
-    {"samples", "samples", ViewKind::scalar, true, "samples/px",
-     "Image samples placed in each pixel so far (fourier): the progressive passes fill it in."},
+    {"samples", "samples", ViewKind::scalar, false, "samples/px",
+     "Image samples placed in each pixel so far (fourier): the progressive passes fill it in.\n"
+     "Linear from 0, so that a pixel of one sample is told from an empty one."},
     {"difference", "difference", ViewKind::scalar, true, "luminance",
      "With a reference loaded: |luminance of the render - luminance of the reference|."},
     {"relerror", "relerror", ViewKind::scalar, true, "",
