@@ -340,6 +340,21 @@ inline float fast_log2(float v) {
   return e + (-2.4968461f + (4.0285482f + (-2.0812144f + (0.62887372f - 0.079158177f * m) * m) * m) * m);
 }
 
+// (sin x / x)^2 for x >= 0, the pixel box's power transfer, within 4e-7 of it (and 1e-4 of
+// itself where it exceeds 1e-6; swept over every 4e-6th step of x from 1e-3 to 1e6): sin^2 has
+// period pi, so x is reduced to r in [-pi/2, pi/2] (pi in two parts) and sin r is its Taylor
+// series to r^11 (error 6e-8). libm's sinf, called for every spectrum sample, was a tenth of
+// the spectra stage.
+inline float box_power(float x) {
+  if (!(x > 1e-3f)) return 1.0f;
+  if (!(x < 1e6f)) return 0.0f;  // below 1e-12: nothing any percentile or sum sees
+  const float k = std::nearbyint(x * 0.318309886f);
+  const float r = (x - k * 3.14159274f) + k * 8.74227766e-8f;  // pi = 3.14159274 - 8.74e-8
+  const float r2 = r * r;
+  const float s = r * (1.0f + r2 * (-1.66666667e-1f + r2 * (8.33333333e-3f + r2 * (-1.98412698e-4f + r2 * (2.75573192e-6f - r2 * 2.50521084e-8f)))));
+  return (s * s) / (x * x);
+}
+
 // |a_hat|^2 tabulated over x = pi A |u| (and, for a polygon, over the direction): the spectra loop
 // calls it for every sample, in single precision.
 class ApertureTable {
@@ -1254,12 +1269,11 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           // is the light field's times the box's transfer, sinc^2 of the frequency in cycles
           // per pixel. The sample density keeps the unfiltered weight: energy past the pixel
           // Nyquist (a glint, a sub-pixel texture) is what more samples per pixel integrate.
-          const float x = 3.14159265f * (std::abs(b_lens) * inv_ppr);
-          const float box = x > 1e-3f ? std::sin(x) / x : 1.0f;
-          image_weight[ns] = keep * box * box;
+          const float box2 = box_power(3.14159265f * (std::abs(b_lens) * inv_ppr));
+          image_weight[ns] = keep * box2;
           ++ns;
           kept += keep;
-          image_kept += keep * box * box;
+          image_kept += keep * box2;
         }
         // xi: the 98th percentile of the kept energy over |b|: the largest |b| such that the
         // samples at or above it hold more than 2% of the kept weight. Without a sort: the
