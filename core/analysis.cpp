@@ -200,6 +200,11 @@ float texture_variance_over(const TextureBandwidth& tb, glm::vec2 uv, float blur
   return std::isfinite(v) ? v : 0.0f;
 }
 
+inline float horizontal_sum4(__m128 v) {
+  const __m128 pairs = _mm_add_ps(v, _mm_movehl_ps(v, v));
+  return _mm_cvtss_f32(_mm_add_ss(pairs, _mm_shuffle_ps(pairs, pairs, 1)));
+}
+
 // A pixel's lens-texture code (AnalysisCacheData::lens_texture_codes), for the pose: in the top
 // two bits which of the four cells around the pixel its ray lies on the plane of, in the other
 // 14 the texture's variance over the two-texel window there (a float's exponent and top six
@@ -1433,6 +1438,12 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
       // texture's pick (they change every `grid` pixels).
       int planes_c0 = -1, planes_textured = 0;
       __m128 plane_nx = _mm_setzero_ps(), plane_ny = plane_nx, plane_nz = plane_nx, plane_offset = plane_nx;
+      // The four cells' splat values, lane i for cell q[i], likewise loaded once per run.
+      int cells_c0 = -1;
+      __m128 cell_depth = _mm_setzero_ps(), cell_inv_tolerance = cell_depth, cell_variance = cell_depth,
+             cell_texture_variance = cell_depth;
+      uint8_t cell_visible[4] = {};
+      const __m128 weight_y = _mm_setr_ps(1.0f - ty, 1.0f - ty, ty, ty);
       for (int x = 0; x < w; ++x) {
         const Column& col = columns[size_t(x)];
         const size_t c = size_t(cy) * cx_n + size_t(col.cell);
@@ -1445,31 +1456,44 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           const float tx = col.t;
           const float z = zrow[x];
           const size_t q[4] = {size_t(cy0) * cx_n + cx0, size_t(cy0) * cx_n + cx1, size_t(cy1) * cx_n + cx0, size_t(cy1) * cx_n + cx1};
-          const float bilinear[4] = {(1.0f - tx) * (1.0f - ty), tx * (1.0f - ty), (1.0f - tx) * ty, tx * ty};
           // The surface's shading: the bilinear mean of the bracketing cells weighted by how
           // close their depth is to the pixel's (within 5%: they see its surface), so that each
           // pixel takes the variance of the surface it sees; if none sees it (a feature thinner
-          // than a cell), the plain bilinear mean.
-          float sum_w = 0.0f, sum_v = 0.0f, sum_t = 0.0f, same_w[4];
-          bool on_surface = false;  // some cell around sees the pixel's surface
-          uint8_t lit_any = 0, lit_all = 0xff;
-          for (int i = 0; i < 4; ++i) {
-            const CellSplat& cs = cell_splat[q[i]];
-            const float dz = (cs.depth - z) * cs.inv_tolerance;
-            const float similar = std::max(0.0f, 1.0f - dz * dz);
-            same_w[i] = bilinear[i] * similar;
-            if (similar > 0.0f) {
-              on_surface = true;
-              lit_any |= cs.visible;
-              lit_all &= cs.visible;
+          // than a cell), the plain bilinear mean. The four cells in the lanes of a register.
+          if (col.c0 != cells_c0) {
+            alignas(16) float depth4[4], inv_tolerance4[4], variance4[4], texture_variance4[4];
+            for (int i = 0; i < 4; ++i) {
+              const CellSplat& cs = cell_splat[q[i]];
+              depth4[i] = cs.depth;
+              inv_tolerance4[i] = cs.inv_tolerance;
+              variance4[i] = cs.variance;
+              texture_variance4[i] = cs.texture_variance;
+              cell_visible[i] = cs.visible;
             }
-            const float wi = bilinear[i] * similar + 1e-6f;
-            sum_w += wi;
-            sum_v += wi * cs.variance;
-            sum_t += wi * cs.texture_variance;
+            cell_depth = _mm_load_ps(depth4);
+            cell_inv_tolerance = _mm_load_ps(inv_tolerance4);
+            cell_variance = _mm_load_ps(variance4);
+            cell_texture_variance = _mm_load_ps(texture_variance4);
+            cells_c0 = col.c0;
           }
-          var = sum_v / sum_w;
-          float texture_var = sum_t / sum_w;  // the cells' own, where the pixel's cannot be read
+          const __m128 bilinear = _mm_mul_ps(_mm_setr_ps(1.0f - tx, tx, 1.0f - tx, tx), weight_y);
+          const __m128 dz = _mm_mul_ps(_mm_sub_ps(cell_depth, _mm_set1_ps(z)), cell_inv_tolerance);
+          const __m128 similar = _mm_max_ps(_mm_setzero_ps(), _mm_sub_ps(_mm_set1_ps(1.0f), _mm_mul_ps(dz, dz)));
+          const __m128 same = _mm_mul_ps(bilinear, similar);
+          alignas(16) float same_w[4];
+          _mm_store_ps(same_w, same);
+          const int seen = _mm_movemask_ps(_mm_cmpgt_ps(similar, _mm_setzero_ps()));
+          const bool on_surface = seen != 0;  // some cell around sees the pixel's surface
+          uint8_t lit_any = 0, lit_all = 0xff;
+          for (int i = 0; i < 4; ++i)
+            if (seen >> i & 1) {
+              lit_any |= cell_visible[i];
+              lit_all &= cell_visible[i];
+            }
+          const __m128 wi = _mm_add_ps(same, _mm_set1_ps(1e-6f));
+          const float inv_sum_w = 1.0f / horizontal_sum4(wi);
+          var = horizontal_sum4(_mm_mul_ps(wi, cell_variance)) * inv_sum_w;
+          float texture_var = horizontal_sum4(_mm_mul_ps(wi, cell_texture_variance)) * inv_sum_w;  // the cells' own, where the pixel's cannot be read
           // The texture as this pixel's own lens sees it: the pixel's ray meets the plane of
           // the cell around it whose plane it lies on (the depth there is the pixel's own, within
           // 1%: a cell on the other face of a crease is no guide), which gives its uv, and the
