@@ -12,6 +12,7 @@
 #include <emmintrin.h>
 #include <ctime>
 #include <initializer_list>
+#include <limits>
 
 #include "core/aperture_spectrum.h"
 #include "core/depth_raster.h"
@@ -1444,6 +1445,121 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
              cell_texture_variance = cell_depth;
       uint8_t cell_visible[4] = {};
       const __m128 weight_y = _mm_setr_ps(1.0f - ty, 1.0f - ty, ty, ty);
+      // The texture as each pixel's own lens sees it, in two sweeps of the row: the first picks
+      // the pixel's plane and finds its uv and window, the second reads the windows one after
+      // another. Inside the pixel's long loop each read waited for the one before it (its chain
+      // of divisions); in a loop of their own the processor overlaps them. pixel_texture[x] is
+      // NaN where the cells' own variance serves.
+      // The texture as this pixel's own lens sees it: the pixel's ray meets the plane of
+      // the cell around it whose plane it lies on (the depth there is the pixel's own, within
+      // 1%: a cell on the other face of a crease is no guide), which gives its uv, and the
+      // blur there its window. Where the blur spans two cells or more, the window hardly
+      // changes from pixel to pixel, and the cells' own values serve. A cell whose texture is
+      // flat over its whole neighbourhood (the window reaching a cell past it) reads 0 for
+      // every pixel around it without a lookup. (Read at every other pixel only, the
+      // kitchen's Spearman fell from 0.82 to 0.74.)
+      std::vector<float> pixel_texture;
+      struct TextureRead {
+        int x, texture;
+        glm::vec2 uv;
+        float window, scale, rel;
+        uint16_t* code;       // the pixel's code, where the two-texel value is kept in it
+        uint16_t pick_bits;   // the code's plane bits
+        bool two_texel;       // rounded as the codes keep it
+      };
+      std::vector<TextureRead> reads;
+      if (lens && !cell_texels.empty()) {
+        pixel_texture.assign(size_t(w), std::numeric_limits<float>::quiet_NaN());
+        reads.reserve(size_t(w));
+        for (int x = 0; x < w; ++x) {
+          if (!(coc_row[x] < 2.0f * float(grid))) continue;
+          const Column& col = columns[size_t(x)];
+          const size_t q[4] = {size_t(cy0) * cx_n + size_t(col.c0), size_t(cy0) * cx_n + size_t(col.c1),
+                               size_t(cy1) * cx_n + size_t(col.c0), size_t(cy1) * cx_n + size_t(col.c1)};
+          const float z = zrow[x];
+          // Not normalised: its camera-space z is -1, so the ray's t is the view depth.
+          const glm::vec3 dir = dir_row + float(x) * dir_step;
+          uint16_t* code = lens_texture_codes ? lens_texture_codes + size_t(y) * size_t(w) + size_t(x) : nullptr;
+          const bool plane_known = code && *code != kCodeUnfilled;
+          int pick = -1;
+          float pick_t = 0.0f;
+          if (plane_known) {
+            if (*code != kCodeNoPlane) pick = *code >> 14;
+          } else {
+            // The four planes at once: the cell whose plane the ray meets within 1% of the
+            // pixel's depth, the nearest to it, the last of equals (as the scalar loop over the
+            // cells, with its <=, picked: the same bits).
+            if (col.c0 != planes_c0) {
+              alignas(16) float nx[4], ny[4], nz[4], offset[4];
+              planes_textured = 0;
+              for (int i = 0; i < 4; ++i) {
+                const CellTexel& ct = cell_texels[q[i]];
+                nx[i] = ct.n.x;
+                ny[i] = ct.n.y;
+                nz[i] = ct.n.z;
+                offset[i] = ct.plane_offset;
+                planes_textured |= ct.texture >= 0 ? 1 << i : 0;
+              }
+              plane_nx = _mm_load_ps(nx);
+              plane_ny = _mm_load_ps(ny);
+              plane_nz = _mm_load_ps(nz);
+              plane_offset = _mm_load_ps(offset);
+              planes_c0 = col.c0;
+            }
+            const __m128 denom = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_set1_ps(dir.x), plane_nx), _mm_mul_ps(_mm_set1_ps(dir.y), plane_ny)),
+                                            _mm_mul_ps(_mm_set1_ps(dir.z), plane_nz));
+            const __m128 abs_bits = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
+            const __m128 t4 = _mm_div_ps(plane_offset, denom);
+            const __m128 error = _mm_and_ps(_mm_sub_ps(t4, _mm_set1_ps(z)), abs_bits);
+            const int near_plane = planes_textured & _mm_movemask_ps(_mm_cmpgt_ps(_mm_and_ps(denom, abs_bits), _mm_set1_ps(1e-12f))) &
+                                   _mm_movemask_ps(_mm_cmple_ps(error, _mm_set1_ps(0.01f * z)));
+            if (near_plane != 0) {
+              alignas(16) float errors[4], ts[4];
+              _mm_store_ps(errors, error);
+              _mm_store_ps(ts, t4);
+              float least = 3.4e38f;
+              for (int i = 0; i < 4; ++i)
+                if (near_plane >> i & 1) least = std::min(least, errors[i]);
+              for (int i = 0; i < 4; ++i)
+                if ((near_plane >> i & 1) && errors[i] == least) pick = i;
+              pick_t = ts[pick];
+            }
+            if (code) *code = pick < 0 ? kCodeNoPlane : uint16_t(pick << 14 | kValueUnread);
+          }
+          if (pick < 0) continue;
+          const CellTexel& ct = cell_texels[q[pick]];
+          const float blur_texels = aperture * std::abs(1.0f - z / z_f) * ct.inv_cos * ct.texels_per_metre;
+          pixel_texture[size_t(x)] = 0.0f;  // in focus, unlit, or flat all around
+          if (!(blur_texels > 1e-3f && ct.rel > 0.0f && ct.textured_around)) continue;
+          const TextureBlur blur = texture_blur(blur_texels);
+          const bool two_texel = !(blur.window_texels > 2.0f);
+          if (two_texel && code && (*code & kValueUnread) != kValueUnread) {
+            const float v = two_texel_value(*code) * blur.scale;
+            pixel_texture[size_t(x)] = ct.rel * (std::isfinite(v) ? v : 0.0f);
+            continue;
+          }
+          if (plane_known) pick_t = ct.plane_offset / glm::dot(dir, ct.n);  // as the pick found it
+          const glm::vec3 d = camera.origin + pick_t * dir - ct.p;
+          const glm::vec2 uv = ct.uv + glm::vec2(glm::dot(ct.grad_u, d), glm::dot(ct.grad_v, d));
+          // The two-texel value is kept only where no other texture can take the cell's place at
+          // another blur.
+          reads.push_back({x, ct.texture, uv, blur.window_texels, blur.scale, ct.rel, two_texel && ct.one_lens_texture ? code : nullptr,
+                           uint16_t(pick << 14), two_texel});
+        }
+        for (const TextureRead& r : reads) {
+          // The window's variance at the pixel's uv, 0 where that is not finite.
+          float window_var = std::isfinite(r.uv.x) && std::isfinite(r.uv.y)
+                                 ? local_texture_variance(cache.data->textures[size_t(r.texture)], r.uv, r.window)
+                                 : 0.0f;
+          if (r.two_texel) {
+            const uint16_t bits = two_texel_value_bits(window_var);
+            window_var = two_texel_value(bits);
+            if (r.code) *r.code = uint16_t(r.pick_bits | bits);
+          }
+          const float v = window_var * r.scale;
+          pixel_texture[size_t(r.x)] = r.rel * (std::isfinite(v) ? v : 0.0f);
+        }
+      }
       for (int x = 0; x < w; ++x) {
         const Column& col = columns[size_t(x)];
         const size_t c = size_t(cy) * cx_n + size_t(col.cell);
@@ -1494,94 +1610,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           const float inv_sum_w = 1.0f / horizontal_sum4(wi);
           var = horizontal_sum4(_mm_mul_ps(wi, cell_variance)) * inv_sum_w;
           float texture_var = horizontal_sum4(_mm_mul_ps(wi, cell_texture_variance)) * inv_sum_w;  // the cells' own, where the pixel's cannot be read
-          // The texture as this pixel's own lens sees it: the pixel's ray meets the plane of
-          // the cell around it whose plane it lies on (the depth there is the pixel's own, within
-          // 1%: a cell on the other face of a crease is no guide), which gives its uv, and the
-          // blur there its window. Where the blur spans two cells or more, the window hardly
-          // changes from pixel to pixel, and the cells' own values serve. A cell whose texture is
-          // flat over its whole neighbourhood (the window reaching a cell past it) reads 0 for
-          // every pixel around it without a lookup. (Read at every other pixel only, the
-          // kitchen's Spearman fell from 0.82 to 0.74.)
-          if (!cell_texels.empty() && coc_row[x] < 2.0f * float(grid)) {
-            // Not normalised: its camera-space z is -1, so the ray's t is the view depth.
-            const glm::vec3 dir = dir_row + float(x) * dir_step;
-            uint16_t* code = lens_texture_codes ? lens_texture_codes + size_t(y) * size_t(w) + size_t(x) : nullptr;
-            const bool plane_known = code && *code != kCodeUnfilled;
-            int pick = -1;
-            float pick_t = 0.0f;
-            if (plane_known) {
-              if (*code != kCodeNoPlane) pick = *code >> 14;
-            } else {
-              // The four planes at once: the cell whose plane the ray meets within 1% of the
-              // pixel's depth, the nearest to it, the last of equals (as the scalar loop over the
-              // cells, with its <=, picked: the same bits).
-              if (col.c0 != planes_c0) {
-                alignas(16) float nx[4], ny[4], nz[4], offset[4];
-                planes_textured = 0;
-                for (int i = 0; i < 4; ++i) {
-                  const CellTexel& ct = cell_texels[q[i]];
-                  nx[i] = ct.n.x;
-                  ny[i] = ct.n.y;
-                  nz[i] = ct.n.z;
-                  offset[i] = ct.plane_offset;
-                  planes_textured |= ct.texture >= 0 ? 1 << i : 0;
-                }
-                plane_nx = _mm_load_ps(nx);
-                plane_ny = _mm_load_ps(ny);
-                plane_nz = _mm_load_ps(nz);
-                plane_offset = _mm_load_ps(offset);
-                planes_c0 = col.c0;
-              }
-              const __m128 denom = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_set1_ps(dir.x), plane_nx), _mm_mul_ps(_mm_set1_ps(dir.y), plane_ny)),
-                                              _mm_mul_ps(_mm_set1_ps(dir.z), plane_nz));
-              const __m128 abs_bits = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
-              const __m128 t4 = _mm_div_ps(plane_offset, denom);
-              const __m128 error = _mm_and_ps(_mm_sub_ps(t4, _mm_set1_ps(z)), abs_bits);
-              const int near_plane = planes_textured & _mm_movemask_ps(_mm_cmpgt_ps(_mm_and_ps(denom, abs_bits), _mm_set1_ps(1e-12f))) &
-                                     _mm_movemask_ps(_mm_cmple_ps(error, _mm_set1_ps(0.01f * z)));
-              if (near_plane != 0) {
-                alignas(16) float errors[4], ts[4];
-                _mm_store_ps(errors, error);
-                _mm_store_ps(ts, t4);
-                float least = 3.4e38f;
-                for (int i = 0; i < 4; ++i)
-                  if (near_plane >> i & 1) least = std::min(least, errors[i]);
-                for (int i = 0; i < 4; ++i)
-                  if ((near_plane >> i & 1) && errors[i] == least) pick = i;
-                pick_t = ts[pick];
-              }
-              if (code) *code = pick < 0 ? kCodeNoPlane : uint16_t(pick << 14 | kValueUnread);
-            }
-            if (pick >= 0) {
-              const CellTexel& ct = cell_texels[q[pick]];
-              const float blur_texels = aperture * std::abs(1.0f - z / z_f) * ct.inv_cos * ct.texels_per_metre;
-              texture_var = 0.0f;  // in focus, unlit, or flat all around
-              if (blur_texels > 1e-3f && ct.rel > 0.0f && ct.textured_around) {
-                const TextureBlur blur = texture_blur(blur_texels);
-                // The window's variance at the pixel's uv, 0 where that is not finite.
-                const auto read = [&] {
-                  if (plane_known) pick_t = ct.plane_offset / glm::dot(dir, ct.n);  // as the pick found it
-                  const glm::vec3 d = camera.origin + pick_t * dir - ct.p;
-                  const glm::vec2 uv = ct.uv + glm::vec2(glm::dot(ct.grad_u, d), glm::dot(ct.grad_v, d));
-                  if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) return 0.0f;
-                  return local_texture_variance(cache.data->textures[size_t(ct.texture)], uv, blur.window_texels);
-                };
-                float window_var;
-                if (blur.window_texels > 2.0f) {
-                  window_var = read();
-                } else if (code && (*code & kValueUnread) != kValueUnread) {
-                  window_var = two_texel_value(*code);
-                } else {
-                  const uint16_t bits = two_texel_value_bits(read());
-                  window_var = two_texel_value(bits);
-                  // Kept only where no other texture can take the cell's place at another blur.
-                  if (code && ct.one_lens_texture) *code = uint16_t(pick << 14 | bits);
-                }
-                const float v = window_var * blur.scale;
-                texture_var = ct.rel * (std::isfinite(v) ? v : 0.0f);
-              }
-            }
-          }
+          if (!pixel_texture.empty() && !std::isnan(pixel_texture[size_t(x)])) texture_var = pixel_texture[size_t(x)];
           var += texture_var;
 
           // Creases: where the cells around the pixel lie on one surface but face different ways
