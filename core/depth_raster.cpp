@@ -1,6 +1,5 @@
 #include "core/depth_raster.h"
 
-#include <smmintrin.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -9,6 +8,8 @@
 #include <cstdint>
 #include <limits>
 #include <vector>
+
+#include "core/simd.h"
 
 namespace fdof {
 namespace {
@@ -187,8 +188,8 @@ void draw_triangle(const glm::vec3 (&v)[3], int x0, int x1, int y0, int y1, floa
     // Wholly and surely outside an edge that runs along the row.
     if (_mm_movemask_ps(_mm_and_ps(flat, _mm_cmplt_ps(r, _mm_sub_ps(zero, e_bound)))) != 0) continue;
     const __m128 crossing = _mm_add_ps(_mm_mul_ps(r, to_column), column_offset4);
-    __m128 lo4 = _mm_blendv_ps(minus_inf, _mm_sub_ps(crossing, band), rising);
-    __m128 hi4 = _mm_blendv_ps(plus_inf, _mm_add_ps(crossing, band), falling);
+    __m128 lo4 = simd::select(minus_inf, _mm_sub_ps(crossing, band), rising);
+    __m128 hi4 = simd::select(plus_inf, _mm_add_ps(crossing, band), falling);
     lo4 = _mm_max_ps(lo4, _mm_movehl_ps(lo4, lo4));
     hi4 = _mm_min_ps(hi4, _mm_movehl_ps(hi4, hi4));
     const float lo = std::max(float(x0), _mm_cvtss_f32(_mm_max_ss(lo4, _mm_shuffle_ps(lo4, lo4, 1))));
@@ -235,7 +236,7 @@ void draw_triangle(const glm::vec3 (&v)[3], int x0, int x1, int y0, int y1, floa
       if (whole) {
         const __m128 current = _mm_loadu_ps(z_row + x);
         const __m128 nearer = _mm_and_ps(_mm_and_ps(inside, _mm_cmpgt_ps(t, zero)), _mm_cmplt_ps(t, current));
-        _mm_storeu_ps(z_row + x, _mm_blendv_ps(current, t, nearer));
+        _mm_storeu_ps(z_row + x, simd::select(current, t, nearer));
       } else {
         alignas(16) float tv[4];
         _mm_store_ps(tv, t);
