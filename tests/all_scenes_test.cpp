@@ -38,6 +38,9 @@ TEST(AllScenes, TheBuiltInScenesExist) {
 }
 
 TEST(AllScenes, EachLoadsRendersFiniteAndRoundTripsThroughExr) {
+  ASSERT_TRUE(fs::is_directory(fs::path(FDOF_SHARED_DIR) / "scenes"))
+      << "the shared scenes are missing: " << (fs::path(FDOF_SHARED_DIR) / "scenes")
+      << " (the folder beside the checkout that CI provides; README, \"Set up\")";
   const std::vector<std::string> files = scene_files();
   ASSERT_GE(files.size(), 10u);  // 4 built-in + the shared set
   const fs::path dir = fs::path(::testing::TempDir()) / ("fdof_all_scenes_" + std::to_string(::getpid()));
