@@ -19,6 +19,7 @@
 #include "core/material.h"
 #include "core/occlusion.h"
 #include "core/sampling.h"
+#include "core/simd.h"
 #include "core/texture_bandwidth.h"
 
 namespace fdof {
@@ -1514,14 +1515,20 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             const int near_plane = planes_textured & _mm_movemask_ps(_mm_cmpgt_ps(_mm_and_ps(denom, abs_bits), _mm_set1_ps(1e-12f))) &
                                    _mm_movemask_ps(_mm_cmple_ps(error, _mm_set1_ps(0.01f * z)));
             if (near_plane != 0) {
-              alignas(16) float errors[4], ts[4];
-              _mm_store_ps(errors, error);
+              // The least error over the planes near enough, and the last plane with it, in the
+              // register (through memory and a branch per plane, this waited on the division).
+              alignas(16) static constexpr int32_t kLaneMasks[16][4] = {
+                  {0, 0, 0, 0},   {-1, 0, 0, 0},   {0, -1, 0, 0},   {-1, -1, 0, 0},   {0, 0, -1, 0},   {-1, 0, -1, 0},
+                  {0, -1, -1, 0}, {-1, -1, -1, 0}, {0, 0, 0, -1},   {-1, 0, 0, -1},   {0, -1, 0, -1},  {-1, -1, 0, -1},
+                  {0, 0, -1, -1}, {-1, 0, -1, -1}, {0, -1, -1, -1}, {-1, -1, -1, -1}};
+              const __m128 near_lanes = _mm_load_ps(reinterpret_cast<const float*>(kLaneMasks[near_plane]));
+              const __m128 candidates = simd::select(_mm_set1_ps(3.4e38f), error, near_lanes);
+              __m128 least = _mm_min_ps(candidates, _mm_shuffle_ps(candidates, candidates, _MM_SHUFFLE(2, 3, 0, 1)));
+              least = _mm_min_ps(least, _mm_shuffle_ps(least, least, _MM_SHUFFLE(1, 0, 3, 2)));
+              const int equal = near_plane & _mm_movemask_ps(_mm_cmpeq_ps(candidates, least));
+              pick = 31 - __builtin_clz(unsigned(equal));
+              alignas(16) float ts[4];
               _mm_store_ps(ts, t4);
-              float least = 3.4e38f;
-              for (int i = 0; i < 4; ++i)
-                if (near_plane >> i & 1) least = std::min(least, errors[i]);
-              for (int i = 0; i < 4; ++i)
-                if ((near_plane >> i & 1) && errors[i] == least) pick = i;
               pick_t = ts[pick];
             }
             if (code) *code = pick < 0 ? kCodeNoPlane : uint16_t(pick << 14 | kValueUnread);
