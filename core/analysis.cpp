@@ -202,11 +202,6 @@ float texture_variance_over(const TextureBandwidth& tb, glm::vec2 uv, float blur
   return std::isfinite(v) ? v : 0.0f;
 }
 
-inline float horizontal_sum4(__m128 v) {
-  const __m128 pairs = _mm_add_ps(v, _mm_movehl_ps(v, v));
-  return _mm_cvtss_f32(_mm_add_ss(pairs, _mm_shuffle_ps(pairs, pairs, 1)));
-}
-
 // A pixel's lens-texture code (AnalysisCacheData::lens_texture_codes), for the pose: in the top
 // two bits which of the four cells around the pixel its ray lies on the plane of, in the other
 // 14 the texture's variance over the two-texel window there (a float's exponent and top six
@@ -1446,12 +1441,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
              cell_texture_variance = cell_depth;
       uint8_t cell_visible[4] = {};
       const __m128 weight_y = _mm_setr_ps(1.0f - ty, 1.0f - ty, ty, ty);
-      // The texture as each pixel's own lens sees it, in two sweeps of the row: the first picks
-      // the pixel's plane and finds its uv and window, the second reads the windows one after
-      // another. Inside the pixel's long loop each read waited for the one before it (its chain
-      // of divisions); in a loop of their own the processor overlaps them. pixel_texture[x] is
-      // NaN where the cells' own variance serves.
-      // The texture as this pixel's own lens sees it: the pixel's ray meets the plane of
+      // The texture as each pixel's own lens sees it: the pixel's ray meets the plane of
       // the cell around it whose plane it lies on (the depth there is the pixel's own, within
       // 1%: a cell on the other face of a crease is no guide), which gives its uv, and the
       // blur there its window. Where the blur spans two cells or more, the window hardly
@@ -1459,6 +1449,10 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
       // flat over its whole neighbourhood (the window reaching a cell past it) reads 0 for
       // every pixel around it without a lookup. (Read at every other pixel only, the
       // kitchen's Spearman fell from 0.82 to 0.74.)
+      // In two sweeps of the row: the first picks each pixel's plane and finds its uv and
+      // window, the second reads the windows one after another. Inside the pixel's long loop
+      // each read waited for the one before it (its chain of divisions); in a loop of their own
+      // the processor overlaps them. pixel_texture[x] is NaN where the cells' own variance serves.
       std::vector<float> pixel_texture;
       struct TextureRead {
         int x, texture;
@@ -1517,12 +1511,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             if (near_plane != 0) {
               // The least error over the planes near enough, and the last plane with it, in the
               // register (through memory and a branch per plane, this waited on the division).
-              alignas(16) static constexpr int32_t kLaneMasks[16][4] = {
-                  {0, 0, 0, 0},   {-1, 0, 0, 0},   {0, -1, 0, 0},   {-1, -1, 0, 0},   {0, 0, -1, 0},   {-1, 0, -1, 0},
-                  {0, -1, -1, 0}, {-1, -1, -1, 0}, {0, 0, 0, -1},   {-1, 0, 0, -1},   {0, -1, 0, -1},  {-1, -1, 0, -1},
-                  {0, 0, -1, -1}, {-1, 0, -1, -1}, {0, -1, -1, -1}, {-1, -1, -1, -1}};
-              const __m128 near_lanes = _mm_load_ps(reinterpret_cast<const float*>(kLaneMasks[near_plane]));
-              const __m128 candidates = simd::select(_mm_set1_ps(3.4e38f), error, near_lanes);
+              const __m128 candidates = simd::select(_mm_set1_ps(3.4e38f), error, simd::lane_mask(near_plane));
               __m128 least = _mm_min_ps(candidates, _mm_shuffle_ps(candidates, candidates, _MM_SHUFFLE(2, 3, 0, 1)));
               least = _mm_min_ps(least, _mm_shuffle_ps(least, least, _MM_SHUFFLE(1, 0, 3, 2)));
               const int equal = near_plane & _mm_movemask_ps(_mm_cmpeq_ps(candidates, least));
@@ -1614,9 +1603,9 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
               lit_all &= cell_visible[i];
             }
           const __m128 wi = _mm_add_ps(same, _mm_set1_ps(1e-6f));
-          const float inv_sum_w = 1.0f / horizontal_sum4(wi);
-          var = horizontal_sum4(_mm_mul_ps(wi, cell_variance)) * inv_sum_w;
-          float texture_var = horizontal_sum4(_mm_mul_ps(wi, cell_texture_variance)) * inv_sum_w;  // the cells' own, where the pixel's cannot be read
+          const float inv_sum_w = 1.0f / simd::horizontal_sum(wi);
+          var = simd::horizontal_sum(_mm_mul_ps(wi, cell_variance)) * inv_sum_w;
+          float texture_var = simd::horizontal_sum(_mm_mul_ps(wi, cell_texture_variance)) * inv_sum_w;  // the cells' own, where the pixel's cannot be read
           if (!pixel_texture.empty() && !std::isnan(pixel_texture[size_t(x)])) texture_var = pixel_texture[size_t(x)];
           var += texture_var;
 

@@ -14,6 +14,8 @@
 #include <stdexcept>
 #include <type_traits>
 
+#include "core/simd.h"
+
 namespace fdof {
 namespace {
 
@@ -157,11 +159,7 @@ struct RegisterBest {
   // branch: a branch for each lane (is it still under the k-th?) mispredicted (17% of a query).
   // Returns how many it added.
   int insert_lanes(__m128 d2, int mask, uint32_t o) {
-    alignas(16) static constexpr int32_t kLaneMasks[16][4] = {
-        {0, 0, 0, 0},   {-1, 0, 0, 0},   {0, -1, 0, 0},   {-1, -1, 0, 0},   {0, 0, -1, 0},   {-1, 0, -1, 0},
-        {0, -1, -1, 0}, {-1, -1, -1, 0}, {0, 0, 0, -1},   {-1, 0, 0, -1},   {0, -1, 0, -1},  {-1, -1, 0, -1},
-        {0, 0, -1, -1}, {-1, 0, -1, -1}, {0, -1, -1, -1}, {-1, -1, -1, -1}};
-    const __m128 keep = _mm_load_ps(reinterpret_cast<const float*>(kLaneMasks[mask]));
+    const __m128 keep = simd::lane_mask(mask);
     const __m128 v = _mm_or_ps(_mm_and_ps(keep, d2), _mm_andnot_ps(keep, _mm_set1_ps(std::numeric_limits<float>::infinity())));
     insert_broadcast(_mm_shuffle_ps(v, v, _MM_SHUFFLE(0, 0, 0, 0)), o);
     insert_broadcast(_mm_shuffle_ps(v, v, _MM_SHUFFLE(1, 1, 1, 1)), o + 1);

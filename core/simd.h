@@ -2,6 +2,8 @@
 // x86-64 build (FDOF_ARCH_FLAGS empty): the same results lane for lane.
 #pragma once
 #include <emmintrin.h>
+
+#include <cstdint>
 #if defined(__SSE4_1__)
 #include <smmintrin.h>
 #endif
@@ -28,6 +30,21 @@ inline __m128 floor(__m128 x) {
   const __m128 keep = _mm_or_ps(_mm_cmpge_ps(_mm_andnot_ps(_mm_set1_ps(-0.0f), x), _mm_set1_ps(8388608.0f)), _mm_cmpunord_ps(x, x));
   return select(floored, x, keep);
 #endif
+}
+
+// (v0 + v2) + (v1 + v3).
+inline float horizontal_sum(__m128 v) {
+  const __m128 pairs = _mm_add_ps(v, _mm_movehl_ps(v, v));
+  return _mm_cvtss_f32(_mm_add_ss(pairs, _mm_shuffle_ps(pairs, pairs, 1)));
+}
+
+// All ones in lane i where bit i of `bits` (0 to 15) is set, else zeros.
+inline __m128 lane_mask(int bits) {
+  alignas(16) static constexpr int32_t kLaneMasks[16][4] = {
+      {0, 0, 0, 0},   {-1, 0, 0, 0},   {0, -1, 0, 0},   {-1, -1, 0, 0},   {0, 0, -1, 0},   {-1, 0, -1, 0},
+      {0, -1, -1, 0}, {-1, -1, -1, 0}, {0, 0, 0, -1},   {-1, 0, 0, -1},   {0, -1, 0, -1},  {-1, -1, 0, -1},
+      {0, 0, -1, -1}, {-1, 0, -1, -1}, {0, -1, -1, -1}, {-1, -1, -1, -1}};
+  return _mm_load_ps(reinterpret_cast<const float*>(kLaneMasks[bits & 15]));
 }
 
 }  // namespace fdof::simd

@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "core/error.h"
+#include "core/simd.h"
 
 namespace fdof {
 namespace {
@@ -414,11 +415,6 @@ inline bool narrow_axis(float coordinate, float half, int n, NarrowAxis& a) {
   return true;
 }
 
-inline float horizontal_sum(__m128 v) {
-  const __m128 pairs = _mm_add_ps(v, _mm_movehl_ps(v, v));
-  return _mm_cvtss_f32(_mm_add_ss(pairs, _mm_shuffle_ps(pairs, pairs, 1)));
-}
-
 }  // namespace
 
 float local_texture_variance(const TextureBandwidth& bw, glm::vec2 uv, float window_texels) {
@@ -491,8 +487,8 @@ float local_texture_variance(const TextureBandwidth& bw, glm::vec2 uv, float win
       sum2 = _mm_add_ps(sum2, _mm_mul_ps(w1, _mm_add_ps(_mm_mul_ps(d1, d1), _mm_loadu_ps(v + 4))));
     }
   }
-  const float weight = horizontal_sum(_mm_add_ps(ax.overlap0, ax.overlap1)) * horizontal_sum(_mm_add_ps(ay.overlap0, ay.overlap1));
-  return window_relative_variance(ref, horizontal_sum(sum), horizontal_sum(sum2), weight);
+  const float weight = simd::horizontal_sum(_mm_add_ps(ax.overlap0, ax.overlap1)) * simd::horizontal_sum(_mm_add_ps(ay.overlap0, ay.overlap1));
+  return window_relative_variance(ref, simd::horizontal_sum(sum), simd::horizontal_sum(sum2), weight);
 }
 
 }  // namespace fdof
