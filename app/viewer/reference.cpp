@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "app/viewer/views.h"
 #include "core/error.h"
 #include "core/exr_io.h"
 #include "core/material.h"
@@ -38,8 +39,8 @@ ReferenceErrors compare_to_reference(const Image& beauty, const Image& reference
     sum += e;
   }
   out.relmse = sum / (3.0 * double(reference.pixel_count()));
-  out.difference = make_layer(std::move(difference), true);
-  out.relative = make_layer(std::move(relative), true);
+  out.difference = make_layer(std::move(difference), layer_log_scale("difference"));
+  out.relative = make_layer(std::move(relative), layer_log_scale("relerror"));
   return out;
 }
 

@@ -6,7 +6,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
+#include <utility>
 
+#include "app/viewer/views.h"
 #include "core/false_color.h"
 
 namespace fdof::view {
@@ -119,14 +122,11 @@ MapLayer make_layer(Image image, bool log_scale) {
 
 std::map<std::string, MapLayer> make_map_layers(const AnalysisMaps& maps, const Image& samples_per_pixel) {
   std::map<std::string, MapLayer> out;
-  // On the scale of the view that shows each (kViews).
-  out["coc"] = make_layer(maps.coc, true);
-  out["bandwidth"] = make_layer(maps.bandwidth, true);
-  out["density"] = make_layer(maps.density, true);
-  out["lens_spp"] = make_layer(maps.lens_spp, true);
-  out["lens_variance"] = make_layer(maps.lens_variance, true);
-  out["occlusion"] = make_layer(maps.occlusion, false);
-  out["samples"] = make_layer(samples_per_pixel, false);
+  // Each on the scale of the view that shows it.
+  for (const auto& [name, image] : std::initializer_list<std::pair<const char*, const Image*>>{
+           {"coc", &maps.coc}, {"bandwidth", &maps.bandwidth}, {"density", &maps.density}, {"lens_spp", &maps.lens_spp},
+           {"lens_variance", &maps.lens_variance}, {"occlusion", &maps.occlusion}, {"samples", &samples_per_pixel}})
+    out[name] = make_layer(*image, layer_log_scale(name));
   return out;
 }
 

@@ -543,27 +543,27 @@ DrawSettings ViewerApp::draw_settings() const {
   if (shown_ && std::string_view(v.layer) == "depth") {
     s.range_min = shown_->depth_min;
     s.range_max = std::max(shown_->depth_max, shown_->depth_min * 1.0001f);
-  } else if (shown_ && reference_ && (std::string_view(v.layer) == "difference" || std::string_view(v.layer) == "relerror")) {
-    const MapLayer& m = std::string_view(v.layer) == "difference" ? reference_errors_.difference : reference_errors_.relative;
-    s.range_min = m.min;
-    s.range_max = m.max;
-  } else if (shown_ && shown_->maps && shown_->maps->count(v.layer)) {
-    const MapLayer& m = shown_->maps->at(v.layer);
-    s.range_min = m.min;
-    s.range_max = m.max;
+  } else if (const MapLayer* m = shown_map()) {
+    s.range_min = m->min;
+    s.range_max = m->max;
   } else if (v.kind == ViewKind::scalar) {
     s.range_min = s.range_max = 0.0f;  // no data for this view (the legend says so)
   }
   return s;
 }
 
-std::string ViewerApp::range_note() const {
-  const ViewInfo& v = kViews[std::clamp(controls_.view, 0, kViewCount - 1)];
-  const std::string_view layer = v.layer;
-  if (shown_ && reference_ && (layer == "difference" || layer == "relerror"))
-    return layer == "difference" ? reference_errors_.difference.note : reference_errors_.relative.note;
-  if (shown_ && shown_->maps && shown_->maps->count(v.layer)) return shown_->maps->at(v.layer).note;
-  return "";
+const MapLayer* ViewerApp::shown_map() const {
+  const std::string_view layer = kViews[std::clamp(controls_.view, 0, kViewCount - 1)].layer;
+  if (!shown_) return nullptr;
+  if (layer == "difference" || layer == "relerror") {
+    if (!reference_) return nullptr;
+    return layer == "difference" ? &reference_errors_.difference : &reference_errors_.relative;
+  }
+  if (shown_->maps) {
+    const auto it = shown_->maps->find(std::string(layer));
+    if (it != shown_->maps->end()) return &it->second;
+  }
+  return nullptr;
 }
 
 PanelStatus ViewerApp::panel_status() const {
@@ -589,7 +589,7 @@ PanelStatus ViewerApp::panel_status() const {
   const DrawSettings d = draw_settings();
   s.range_min = d.range_min;
   s.range_max = d.range_max;
-  s.range_note = range_note();
+  if (const MapLayer* m = shown_map()) s.range_note = m->note;
   s.overlay_max_lens =
       controls_.sample_overlay && shown_ && shown_->sample_positions ? float(image_.samples_max_lens()) : 0.0f;
   if (shown_ && history_.generation == shown_->generation) s.error_history = &history_.error;

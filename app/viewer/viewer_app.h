@@ -97,7 +97,7 @@ class ViewerApp final : public ScriptHost {
   std::string focus_at(int x, int y);
   std::string save_png(const std::string& path);
   DrawSettings draw_settings() const;
-  std::string range_note() const;  // the shown scalar map's note (MapLayer::note), "" for none
+  const MapLayer* shown_map() const;  // the current view's map on screen (not depth), or none
   PanelStatus panel_status() const;
   // Writes a file on a background thread so PNG and EXR encoding never stalls a frame.
   // script_line > 0: a failure ends the script run.

@@ -56,6 +56,13 @@ inline constexpr int kViewCount = int(sizeof(kViews) / sizeof(kViews[0]));
 // The methods the viewer renders progressively.
 inline bool viewer_supports(Method m) { return m == Method::stratified || m == Method::fourier; }
 
+// Whether the view that shows `layer` colours it on a log scale (false if none shows it).
+inline bool layer_log_scale(std::string_view layer) {
+  for (const ViewInfo& v : kViews)
+    if (layer == v.layer) return v.log_scale;
+  return false;
+}
+
 // Index into kViews, or -1.
 inline int find_view(std::string_view name) {
   for (int i = 0; i < kViewCount; ++i)
