@@ -28,7 +28,7 @@ ExrFile make_render_exr(const RenderResult& result, const RenderMetadata& meta, 
   file.attributes["bounceRays"] = double(s.rays.bounce);
   file.attributes["focusDistance"] = meta.focus_distance;
   file.attributes["apertureDiameter"] = meta.aperture_diameter;
-  if (meta.fstop > 0.0f && meta.aperture_diameter > 0.0f) file.attributes["fstop"] = meta.fstop;
+  if (has_f_number(meta.aperture_diameter, meta.fstop)) file.attributes["fstop"] = meta.fstop;
   file.attributes["blades"] = meta.blades;
   file.attributes["bladeRotation"] = meta.blade_rotation;
   file.attributes["seed"] = std::to_string(meta.seed);
@@ -77,7 +77,7 @@ std::string render_stats_json(const RenderStats& stats) {
 
 std::string describe_aperture(float aperture_diameter_m, float fstop) {
   char text[96];
-  if (aperture_diameter_m > 0.0f && fstop > 0.0f)
+  if (has_f_number(aperture_diameter_m, fstop))
     std::snprintf(text, sizeof text, "aperture %.4g m (f/%.3g)", double(aperture_diameter_m), double(fstop));
   else
     std::snprintf(text, sizeof text, "pinhole (aperture 0 m)");

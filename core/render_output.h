@@ -38,8 +38,10 @@ ExrFile make_render_exr(const RenderResult& result, const RenderMetadata& meta,
                         const std::vector<ExtraLayer>& extra = {});
 std::string render_stats_json(const RenderStats& stats);
 
-// "aperture 0.0123 m (f/2.8)", or "pinhole (aperture 0 m)": a pinhole's f-number is infinite,
-// not 0 (f/0 would be an infinitely wide lens). EXR headers leave `fstop` out for a pinhole.
+// Whether the lens has an f-number to report: a pinhole's is infinite, not 0 (f/0 would be an
+// infinitely wide lens). EXR headers leave `fstop` out for a pinhole, JSON writes null.
+inline bool has_f_number(float aperture_diameter_m, float fstop) { return aperture_diameter_m > 0.0f && fstop > 0.0f; }
+// "aperture 0.0123 m (f/2.8)", or "pinhole (aperture 0 m)".
 std::string describe_aperture(float aperture_diameter_m, float fstop);
 // Writes text to path atomically.
 void write_text_file(const std::string& path, const std::string& text);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -57,6 +58,13 @@ void OutputFiles::write(const std::string& path, const std::function<void(const 
 void OutputFiles::commit() {
   for (const auto& [temporary, path] : staged_) commit_temporary(temporary, path);
   staged_.clear();
+}
+
+std::string format_figure(const char* format, double v, const char* missing) {
+  if (!std::isfinite(v)) return missing;
+  char text[64];
+  std::snprintf(text, sizeof text, format, v);
+  return text;
 }
 
 void check_output_folder(const std::string& flag, const std::string& path) {

@@ -45,6 +45,10 @@ class OutputFiles {
   std::vector<std::pair<std::string, std::string>> staged_;  // temporary, path
 };
 
+// `v` printed with `format` (one double), or `missing` where it is not finite (a figure with
+// nothing to measure it on).
+std::string format_figure(const char* format, double v, const char* missing);
+
 // Throws InputError naming `flag` where `path`'s folder does not exist or cannot be written
 // into, before any work that would be lost.
 void check_output_folder(const std::string& flag, const std::string& path);

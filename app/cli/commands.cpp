@@ -275,7 +275,7 @@ int run_analyze(const std::vector<std::string>& args) {
   file.attributes["scene"] = o.scene;
   file.attributes["focusDistance"] = cam.lens.focus_distance;
   file.attributes["apertureDiameter"] = cam.lens.aperture_diameter;
-  if (cam.lens.aperture_diameter > 0.0f && cam.fstop > 0.0f) file.attributes["fstop"] = cam.fstop;
+  if (has_f_number(cam.lens.aperture_diameter, cam.fstop)) file.attributes["fstop"] = cam.fstop;
   file.attributes["grid"] = o.params.grid;
   file.attributes["targetError"] = o.params.target_error;
   file.attributes["maxImageSpp"] = o.params.max_image_spp;

@@ -225,12 +225,7 @@ MethodRun run_method_within_budget(const std::string& method, const CompareOptio
 
 namespace {
 
-std::string fmt(const char* format, double v) {
-  if (!std::isfinite(v)) return "—";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, format, v);
-  return buf;
-}
+std::string fmt(const char* format, double v) { return format_figure(format, v, "—"); }
 
 unsigned char display_byte(float linear) {
   const float v = std::clamp(std::isfinite(linear) ? linear : 0.0f, 0.0f, 1.0f);

@@ -389,7 +389,7 @@ int run_validate(const std::vector<std::string>& args) {
   cj["focus_distance"] = cam.lens.focus_distance;
   cj["autofocused"] = cam.autofocused;
   cj["aperture_diameter"] = cam.lens.aperture_diameter;
-  cj["fstop"] = cam.lens.aperture_diameter > 0.0f && cam.fstop > 0.0f ? nlohmann::ordered_json(cam.fstop) : nlohmann::ordered_json();  // null: a pinhole
+  cj["fstop"] = has_f_number(cam.lens.aperture_diameter, cam.fstop) ? nlohmann::ordered_json(cam.fstop) : nlohmann::ordered_json();
   cj["blades"] = cam.lens.blades;
   cj["blade_rotation"] = cam.lens.blade_rotation;
   cj["yfov"] = camera.yfov;
@@ -433,12 +433,7 @@ int run_validate(const std::vector<std::string>& args) {
   if (!o.quiet) {
     // A figure with nothing to measure it on (an image with no interior pixel) reads n/a, as
     // the JSON's null.
-    const auto figure = [](double v, const char* format, double scale = 1.0) {
-      if (!std::isfinite(v)) return std::string("n/a");
-      char text[32];
-      std::snprintf(text, sizeof text, format, v * scale);
-      return std::string(text);
-    };
+    const auto figure = [](double v, const char* format, double scale = 1.0) { return format_figure(format, v * scale, "n/a"); };
     std::printf("validation of %s, %dx%d, focus %.4g m, %s, written to %s\n", o.scene.c_str(), w, h,
                 double(cam.lens.focus_distance), describe_aperture(cam.lens.aperture_diameter, cam.fstop).c_str(),
                 o.output_dir.c_str());
