@@ -1441,6 +1441,12 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
              cell_texture_variance = cell_depth;
       uint8_t cell_visible[4] = {};
       const __m128 weight_y = _mm_setr_ps(1.0f - ty, 1.0f - ty, ty, ty);
+      // The cells whose centres bracket a pixel of column col, lane by lane: top left, top right,
+      // bottom left, bottom right.
+      const auto cells_around = [&](const Column& col) {
+        return std::array<size_t, 4>{size_t(cy0) * cx_n + size_t(col.c0), size_t(cy0) * cx_n + size_t(col.c1),
+                                     size_t(cy1) * cx_n + size_t(col.c0), size_t(cy1) * cx_n + size_t(col.c1)};
+      };
       // The texture as each pixel's own lens sees it: the pixel's ray meets the plane of
       // the cell around it whose plane it lies on (the depth there is the pixel's own, within
       // 1%: a cell on the other face of a crease is no guide), which gives its uv, and the
@@ -1469,8 +1475,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         for (int x = 0; x < w; ++x) {
           if (!(coc_row[x] < 2.0f * float(grid))) continue;
           const Column& col = columns[size_t(x)];
-          const size_t q[4] = {size_t(cy0) * cx_n + size_t(col.c0), size_t(cy0) * cx_n + size_t(col.c1),
-                               size_t(cy1) * cx_n + size_t(col.c0), size_t(cy1) * cx_n + size_t(col.c1)};
+          const std::array<size_t, 4> q = cells_around(col);
           const float z = zrow[x];
           // Not normalised: its camera-space z is -1, so the ray's t is the view depth.
           const glm::vec3 dir = dir_row + float(x) * dir_step;
@@ -1482,8 +1487,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
             if (*code != kCodeNoPlane) pick = *code >> 14;
           } else {
             // The four planes at once: the cell whose plane the ray meets within 1% of the
-            // pixel's depth, the nearest to it, the last of equals (as the scalar loop over the
-            // cells, with its <=, picked: the same bits).
+            // pixel's depth, the nearest to it, the last of equals.
             if (col.c0 != planes_c0) {
               alignas(16) float nx[4], ny[4], nz[4], offset[4];
               planes_textured = 0;
@@ -1564,10 +1568,9 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
         de[x] = cell_rho[b];
         float var = 0.0f;
         if (lens) {
-          const int cx0 = col.c0, cx1 = col.c1;
           const float tx = col.t;
           const float z = zrow[x];
-          const size_t q[4] = {size_t(cy0) * cx_n + cx0, size_t(cy0) * cx_n + cx1, size_t(cy1) * cx_n + cx0, size_t(cy1) * cx_n + cx1};
+          const std::array<size_t, 4> q = cells_around(col);
           // The surface's shading: the bilinear mean of the bracketing cells weighted by how
           // close their depth is to the pixel's (within 5%: they see its surface), so that each
           // pixel takes the variance of the surface it sees; if none sees it (a feature thinner
