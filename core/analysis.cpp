@@ -1,6 +1,7 @@
 #include "core/analysis.h"
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -1412,6 +1413,21 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
     const int c0 = std::clamp(int(std::floor(fx)), 0, cx_n - 1);
     columns[size_t(x)] = {std::min(x / grid, cx_n - 1), c0, std::min(c0 + 1, cx_n - 1), std::clamp(fx - float(c0), 0.0f, 1.0f)};
   }
+  // Each thread's buffers for the rows it splats, kept from row to row (a row's own were 2 x 720
+  // allocations per call at 1280x720).
+  struct SplatRowScratch {
+    struct TextureRead {
+      int x, texture;
+      glm::vec2 uv;
+      float window, scale, rel;
+      uint16_t* code;      // the pixel's code, where the two-texel value is kept in it
+      uint16_t pick_bits;  // the code's plane bits
+      bool two_texel;      // rounded as the codes keep it
+    };
+    std::vector<float> pixel_texture;
+    std::vector<TextureRead> reads;
+  };
+  tbb::enumerable_thread_specific<SplatRowScratch> row_scratch;
   arena.execute([&] {
     tbb::parallel_for(0, h, [&](int y) {
       const int cy = std::min(y / grid, cy_n - 1);
@@ -1459,19 +1475,13 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
       // window, the second reads the windows one after another. Inside the pixel's long loop
       // each read waited for the one before it (its chain of divisions); in a loop of their own
       // the processor overlaps them. pixel_texture[x] is NaN where the cells' own variance serves.
-      std::vector<float> pixel_texture;
-      struct TextureRead {
-        int x, texture;
-        glm::vec2 uv;
-        float window, scale, rel;
-        uint16_t* code;       // the pixel's code, where the two-texel value is kept in it
-        uint16_t pick_bits;   // the code's plane bits
-        bool two_texel;       // rounded as the codes keep it
-      };
-      std::vector<TextureRead> reads;
+      SplatRowScratch& scratch = row_scratch.local();
+      std::vector<float>& pixel_texture = scratch.pixel_texture;
+      std::vector<SplatRowScratch::TextureRead>& reads = scratch.reads;
+      pixel_texture.clear();
+      reads.clear();
       if (lens && !cell_texels.empty()) {
         pixel_texture.assign(size_t(w), std::numeric_limits<float>::quiet_NaN());
-        reads.reserve(size_t(w));
         for (int x = 0; x < w; ++x) {
           if (!(coc_row[x] < 2.0f * float(grid))) continue;
           const Column& col = columns[size_t(x)];
@@ -1546,7 +1556,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
           reads.push_back({x, ct.texture, uv, blur.window_texels, blur.scale, ct.rel, two_texel && ct.one_lens_texture ? code : nullptr,
                            uint16_t(pick << 14), two_texel});
         }
-        for (const TextureRead& r : reads) {
+        for (const SplatRowScratch::TextureRead& r : reads) {
           // The window's variance at the pixel's uv, 0 where that is not finite.
           float window_var = std::isfinite(r.uv.x) && std::isfinite(r.uv.y)
                                  ? local_texture_variance(cache.data->textures[size_t(r.texture)], r.uv, r.window)

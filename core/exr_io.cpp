@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <atomic>
 #include <cerrno>
 #include <climits>
@@ -346,6 +347,23 @@ std::string temporary_path_for(const std::string& path) {
   const std::string base = slash == std::string::npos ? path : path.substr(slash + 1);
   return directory + "." + base + ".tmp-" + std::to_string(long(::getpid())) + "-" +
          std::to_string(counter.fetch_add(1));
+}
+
+std::string replace_temporary_names(std::string message, const std::string& temporary, const std::string& path) {
+  // A temporary's own temporaries are named "." + its name + ".tmp-...": the longest first.
+  const size_t slash = temporary.find_last_of('/');
+  const std::string inner = temporary.substr(0, slash == std::string::npos ? 0 : slash + 1) + "." +
+                            temporary.substr(slash == std::string::npos ? 0 : slash + 1) + ".tmp-";
+  for (const bool is_inner : {true, false}) {
+    const std::string& name = is_inner ? inner : temporary;
+    for (size_t at = message.find(name); at != std::string::npos; at = message.find(name, at + path.size())) {
+      size_t end = at + name.size();
+      if (is_inner)  // through the inner temporary's suffix, digits and dashes
+        while (end < message.size() && (std::isdigit(static_cast<unsigned char>(message[end])) || message[end] == '-')) ++end;
+      message.replace(at, end - at, path);
+    }
+  }
+  return message;
 }
 
 void commit_temporary(const std::string& temp_path, const std::string& path) {

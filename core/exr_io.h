@@ -7,6 +7,7 @@
 #include <variant>
 #include <vector>
 
+#include "core/error.h"
 #include "core/image.h"
 
 namespace fdof {
@@ -49,6 +50,9 @@ void write_png_bytes(const std::string& path, int width, int height, int channel
 template <class WriteFn>
 void write_atomically(const std::string& path, WriteFn&& write);
 std::string temporary_path_for(const std::string& path);
+// `message` with every temporary made for `path` by temporary_path_for (and those made for
+// them in turn, whose names begin with it) named as `path`: what a user is told of a write.
+std::string replace_temporary_names(std::string message, const std::string& temporary, const std::string& path);
 void commit_temporary(const std::string& temp_path, const std::string& path);
 void discard_temporary(const std::string& temp_path);
 
@@ -58,6 +62,9 @@ void write_atomically(const std::string& path, WriteFn&& write) {
   try {
     write(temp);
     commit_temporary(temp, path);
+  } catch (const InputError& e) {
+    discard_temporary(temp);
+    throw InputError(replace_temporary_names(e.what(), temp, path));
   } catch (...) {
     discard_temporary(temp);
     throw;

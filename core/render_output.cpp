@@ -1,5 +1,8 @@
 #include "core/render_output.h"
 
+#include <cerrno>
+#include <cstring>
+
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -87,7 +90,10 @@ std::string describe_aperture(float aperture_diameter_m, float fstop) {
 void write_text_file(const std::string& path, const std::string& text) {
   write_atomically(path, [&](const std::string& temp) {
     std::ofstream out(temp, std::ios::binary);
-    if (!out) throw InputError(path, "", "cannot open for writing");
+    if (!out) {
+      const int error_number = errno;
+      throw InputError(path, "", std::string("cannot open for writing: ") + std::strerror(error_number));
+    }
     out << text;
     out.close();
     if (!out) throw InputError(path, "", "write failed");

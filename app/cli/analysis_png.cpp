@@ -1,5 +1,7 @@
 // False-colour previews of the analysis maps, one PNG per layer with its legend in real units.
+#include <iterator>
 #include <string>
+#include <vector>
 
 #include "app/cli/cli_util.h"
 #include "app/cli/commands.h"
@@ -8,28 +10,45 @@
 
 namespace fdof::cli {
 
-void write_analysis_pngs(const std::string& exr_path, const AnalysisMaps& maps, OutputFiles& outputs) {
+namespace {
+
+constexpr const char* kLayerNames[] = {"Z", "coc", "bandwidth", "density", "lens_variance", "lens_spp", "occlusion"};
+
+std::string png_path_of(const std::string& exr_path, const char* layer) {
   const size_t dot = exr_path.rfind('.');
-  const std::string stem = dot == std::string::npos ? exr_path : exr_path.substr(0, dot);
+  return (dot == std::string::npos ? exr_path : exr_path.substr(0, dot)) + "." + layer + ".png";
+}
+
+}  // namespace
+
+std::vector<std::string> analysis_png_paths(const std::string& exr_path) {
+  std::vector<std::string> paths;
+  for (const char* name : kLayerNames) paths.push_back(png_path_of(exr_path, name));
+  return paths;
+}
+
+void write_analysis_pngs(const std::string& exr_path, const AnalysisMaps& maps, OutputFiles& outputs) {
   struct Layer {
-    const char* name;
     const Image* image;
     bool log;
     const char* unit;
     const char* title;
   };
+  // In kLayerNames' order.
   const Layer layers[] = {
-      {"Z", &maps.depth, true, "m", "depth"},
-      {"coc", &maps.coc, false, "px", "circle of confusion"},
-      {"bandwidth", &maps.bandwidth, false, "cycles/px", "image bandwidth"},
-      {"density", &maps.density, true, "samples/px", "image sample density"},
-      {"lens_variance", &maps.lens_variance, true, "rel.", "lens variance"},
-      {"lens_spp", &maps.lens_spp, true, "samples", "lens samples per image sample"},
-      {"occlusion", &maps.occlusion, false, "occluders", "occlusion"},
+      {&maps.depth, true, "m", "depth"},
+      {&maps.coc, false, "px", "circle of confusion"},
+      {&maps.bandwidth, false, "cycles/px", "image bandwidth"},
+      {&maps.density, true, "samples/px", "image sample density"},
+      {&maps.lens_variance, true, "rel.", "lens variance"},
+      {&maps.lens_spp, true, "samples", "lens samples per image sample"},
+      {&maps.occlusion, false, "occluders", "occlusion"},
   };
-  for (const Layer& l : layers) {
+  static_assert(std::size(layers) == std::size(kLayerNames));
+  for (size_t i = 0; i < std::size(layers); ++i) {
+    const Layer& l = layers[i];
     const FalseColorScale scale = auto_scale(*l.image, l.log, l.unit, l.title);
-    outputs.write(stem + "." + l.name + ".png", [&](const std::string& to) { write_false_color_png(to, *l.image, scale); });
+    outputs.write(png_path_of(exr_path, kLayerNames[i]), [&](const std::string& to) { write_false_color_png(to, *l.image, scale); });
   }
 }
 

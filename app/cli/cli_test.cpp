@@ -16,6 +16,7 @@
 #include "core/error.h"
 #include "core/exr_io.h"
 #include "core/memory.h"
+#include "core/render_output.h"
 
 namespace fs = std::filesystem;
 
@@ -195,6 +196,102 @@ TEST(OutputFiles, WritesAllOrNone) {
   std::ifstream(dir / "b.txt") >> b;
   EXPECT_EQ(a + b, "ab");
   fs::remove_all(dir);
+}
+
+// A commit that cannot finish leaves the folders as they were: a folder where a file goes fails
+// it before any file is replaced, and a rename that fails after others succeeded puts back the
+// files they had replaced.
+TEST(OutputFiles, ACommitThatFailsPutsBackWhatWasThere) {
+  const fs::path dir = fs::path(::testing::TempDir()) / ("fdof_commit_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "one");
+  fs::create_directories(dir / "two");
+  const auto write_text = [](const std::string& text) {
+    return [text](const std::string& to) { std::ofstream(to) << text; };
+  };
+  const auto read = [](const fs::path& p) {
+    std::string s;
+    std::ifstream(p) >> s;
+    return s;
+  };
+  const auto entries = [](const fs::path& d) {
+    size_t n = 0;
+    for ([[maybe_unused]] const auto& e : fs::directory_iterator(d)) ++n;
+    return n;
+  };
+  std::ofstream(dir / "one" / "a.txt") << "old";
+  {
+    fdof::cli::OutputFiles outputs;
+    outputs.write((dir / "one" / "a.txt").string(), write_text("new"));
+    outputs.write((dir / "one" / "b.txt").string(), write_text("b"));
+    fs::create_directory(dir / "one" / "b.txt");  // a folder where the second file goes
+    EXPECT_THROW(outputs.commit(), fdof::InputError);
+  }
+  EXPECT_EQ(read(dir / "one" / "a.txt"), "old");
+  EXPECT_EQ(entries(dir / "one"), 2u) << "a.txt and the folder, no temporary";
+  fs::remove(dir / "one" / "b.txt");
+  {
+    fdof::cli::OutputFiles outputs;
+    outputs.write((dir / "one" / "a.txt").string(), write_text("new"));
+    outputs.write((dir / "two" / "c.txt").string(), write_text("c"));
+    fs::remove_all(dir / "two");  // the second rename fails, after the first replaced a.txt
+    EXPECT_THROW(outputs.commit(), fdof::InputError);
+  }
+  EXPECT_EQ(read(dir / "one" / "a.txt"), "old") << "the replaced file is put back";
+  EXPECT_EQ(entries(dir / "one"), 1u) << "no temporary or kept copy left";
+  fs::create_directories(dir / "two");
+  {
+    fdof::cli::OutputFiles outputs;
+    outputs.write((dir / "one" / "a.txt").string(), write_text("new"));
+    outputs.write((dir / "two" / "c.txt").string(), write_text("c"));
+    outputs.commit();
+  }
+  EXPECT_EQ(read(dir / "one" / "a.txt") + read(dir / "two" / "c.txt"), "newc");
+  EXPECT_EQ(entries(dir / "one") + entries(dir / "two"), 2u);
+  fs::remove_all(dir);
+}
+
+// What a user is told of a failed write names the file asked for, never a temporary, nor the
+// temporary of a temporary (a writer that makes its own beside the one it was given).
+TEST(OutputFiles, AWriteErrorNamesThePathAskedFor) {
+  const std::string path = "out/x.exr";
+  const std::string temporary = fdof::temporary_path_for(path);
+  const std::string inner = fdof::temporary_path_for(temporary);
+  EXPECT_EQ(fdof::replace_temporary_names("cannot create " + inner + ": No space", temporary, path),
+            "cannot create out/x.exr: No space");
+  EXPECT_EQ(fdof::replace_temporary_names("Failed to write \"" + temporary + "\"; " + inner, temporary, path),
+            "Failed to write \"out/x.exr\"; out/x.exr");
+  EXPECT_EQ(fdof::replace_temporary_names("nothing to replace", temporary, path), "nothing to replace");
+  fdof::cli::OutputFiles outputs;
+  try {
+    outputs.write("/proc/fdof_no_such_folder/x.exr", [](const std::string& to) { fdof::write_text_file(to, "x"); });
+    ADD_FAILURE() << "the write into /proc did not fail";
+  } catch (const fdof::InputError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.find(".tmp-"), std::string::npos) << what;
+    EXPECT_EQ(what.rfind("/proc/fdof_no_such_folder/x.exr: cannot open for writing: ", 0), 0u) << what;
+  }
+}
+
+TEST_F(CommandLine, ValidateAndCompareWriteTheirFilesAllOrNone) {
+  // A folder where a file goes is found before the work; a reference that cannot be read leaves
+  // no output folder made for it.
+  fs::create_directories(dir / "v" / "maps.exr");
+  CliRun r = run_fdof("validate " + scene + " --width 16 --height 12 --reference-spp 4 --quiet -o " + out("v"));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("/v/maps.exr: is a folder"), std::string::npos) << r.output;
+  size_t n = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir / "v")) ++n;
+  EXPECT_EQ(n, 1u) << "only the folder that was there";
+  fs::create_directories(dir / "c" / "summary.md");
+  r = run_fdof("compare " + scene + " --width 16 --height 12 --time-budget 0.1 --no-cache --no-plots --quiet -o " + out("c"));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  n = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir / "c")) ++n;
+  EXPECT_EQ(n, 1u);
+  r = run_fdof("compare " + scene + " --width 16 --height 12 --reference " + out("missing.exr") + " --quiet -o " + out("fresh"));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "fresh"));
 }
 
 TEST_F(CommandLine, BadScenesAreRefusedNamingTheFile) {

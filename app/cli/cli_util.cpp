@@ -47,17 +47,70 @@ void OutputFiles::write(const std::string& path, const std::function<void(const 
   staged_.emplace_back(temporary, path);
   try {
     write(temporary);
-  } catch (const InputError& e) {
-    // The writers name the file they were given; the user gave `path`.
+  } catch (const std::exception& e) {
+    // The writers name the file they were given, and the temporaries of their own beside it
+    // (whose names begin with it); the user gave `path`.
     std::string why = e.what();
-    if (why.rfind(temporary, 0) == 0) why = why.substr(temporary.size() + (why.compare(temporary.size(), 2, ": ") == 0 ? 2 : 0));
-    throw InputError(path, "", why);
+    if (why.rfind(temporary + ": ", 0) == 0) why = why.substr(temporary.size() + 2);
+    throw InputError(path, "", replace_temporary_names(why, temporary, path));
   }
 }
 
 void OutputFiles::commit() {
-  for (const auto& [temporary, path] : staged_) commit_temporary(temporary, path);
+  namespace fs = std::filesystem;
+  std::error_code error;
+  for (const auto& [temporary, path] : staged_)
+    if (fs::is_directory(fs::path(path), error)) throw InputError(path, "", "is a folder, not a file");
+  // The files already there, kept under a second name (a hard link) until every rename has
+  // succeeded; where one cannot be linked, the set is committed without its safety net.
+  std::vector<std::string> kept(staged_.size());
+  for (size_t i = 0; i < staged_.size(); ++i) {
+    const std::string& path = staged_[i].second;
+    if (!fs::is_regular_file(fs::path(path), error)) continue;
+    const std::string backup = temporary_path_for(path) + ".old";
+    if (::link(path.c_str(), backup.c_str()) == 0) kept[i] = backup;
+  }
+  size_t done = 0;
+  try {
+    for (; done < staged_.size(); ++done) commit_temporary(staged_[done].first, staged_[done].second);
+  } catch (...) {
+    for (size_t i = 0; i < done; ++i) {
+      const std::string& path = staged_[i].second;
+      if (!kept[i].empty())
+        std::rename(kept[i].c_str(), path.c_str());
+      else
+        std::remove(path.c_str());
+    }
+    for (size_t i = done; i < kept.size(); ++i)
+      if (!kept[i].empty()) std::remove(kept[i].c_str());
+    throw;
+  }
+  for (const std::string& backup : kept)
+    if (!backup.empty()) std::remove(backup.c_str());
   staged_.clear();
+}
+
+OutputFolder::OutputFolder(const std::string& flag, const std::string& path) : path_(path) {
+  namespace fs = std::filesystem;
+  std::error_code error;
+  if (fs::is_directory(fs::path(path), error)) return;
+  made_ = fs::create_directories(fs::path(path), error);
+  if (error || !fs::is_directory(fs::path(path), error))
+    throw InputError(flag, path, "cannot create the folder" + (error ? ": " + error.message() : std::string()));
+}
+
+OutputFolder::~OutputFolder() {
+  std::error_code error;
+  if (made_) std::filesystem::remove(std::filesystem::path(path_), error);  // only if empty
+}
+
+void check_not_folders(const std::string& flag, const std::string& folder, const std::vector<std::string>& names) {
+  namespace fs = std::filesystem;
+  std::error_code error;
+  for (const std::string& name : names) {
+    const fs::path path = fs::path(folder) / name;
+    if (fs::is_directory(path, error)) throw InputError(flag, path.string(), "is a folder, where the command writes a file");
+  }
 }
 
 std::string format_figure(const char* format, double v, const char* missing) {

@@ -30,7 +30,8 @@ class ProgressBar {
 
 // The files one command writes, all or none: each is written to a temporary beside its path, and
 // commit() renames them all into place. A command that fails before commit() (a file that
-// cannot be written, after others were) leaves none of them.
+// cannot be written, after others were) leaves none of them; commit() checks every path before
+// it replaces any, and a rename that fails puts back the files it had replaced.
 class OutputFiles {
  public:
   OutputFiles() = default;
@@ -44,6 +45,25 @@ class OutputFiles {
  private:
   std::vector<std::pair<std::string, std::string>> staged_;  // temporary, path
 };
+
+// The folder a command writes into, made if it is not there (InputError(flag, ...) if it cannot
+// be), and removed again if the command leaves it empty (a failure before its files were
+// committed).
+class OutputFolder {
+ public:
+  OutputFolder(const std::string& flag, const std::string& path);
+  OutputFolder(const OutputFolder&) = delete;
+  OutputFolder& operator=(const OutputFolder&) = delete;
+  ~OutputFolder();
+
+ private:
+  std::string path_;
+  bool made_ = false;
+};
+
+// Throws InputError(flag, ...) where folder/name, for any of the names, is a folder: the
+// outputs of a command that writes into a folder, checked before its work.
+void check_not_folders(const std::string& flag, const std::string& folder, const std::vector<std::string>& names);
 
 // `v` printed with `format` (one double), or `missing` where it is not finite (a figure with
 // nothing to measure it on).

@@ -172,6 +172,7 @@ int run_render(const std::vector<std::string>& args) {
   }
   const RenderOptions o = parse_render_options(parsed);
   check_output_path("--outfile", o.output, ".exr");
+  if (o.png) check_output_folder("--png", png_path_for(o.output));
   if (!o.stats_path.empty()) check_output_path("--stats", o.stats_path, ".json");
   if (!o.report_path.empty()) check_output_path("--report", o.report_path, ".csv");
 
@@ -258,6 +259,8 @@ int run_analyze(const std::vector<std::string>& args) {
   }
   const AnalyzeOptions o = parse_analyze_options(parsed);
   check_output_path("--outfile", o.output, ".exr");
+  if (o.png)
+    for (const std::string& path : analysis_png_paths(o.output)) check_output_folder("--png", path);
   if (!o.stats_path.empty()) check_output_path("--stats", o.stats_path, ".json");
   const Scene scene = load_scene(o.scene);
   const auto context = make_scene_context(scene);

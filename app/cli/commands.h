@@ -13,6 +13,8 @@ class OutputFiles;
 // One false-colour PNG per map beside the EXR (maps.exr -> maps.bandwidth.png, ...).
 // Written through `outputs`, with the command's other files.
 void write_analysis_pngs(const std::string& exr_path, const AnalysisMaps& maps, OutputFiles& outputs);
+// The paths write_analysis_pngs writes.
+std::vector<std::string> analysis_png_paths(const std::string& exr_path);
 
 // Each returns the process exit code; InputError propagates to main (exit code 2).
 int run_render(const std::vector<std::string>& args);

@@ -225,6 +225,9 @@ MethodRun run_method_within_budget(const std::string& method, const CompareOptio
 
 namespace {
 
+constexpr int kCropCount = 3;  // crops where the methods differ most
+
+
 std::string fmt(const char* format, double v) { return format_figure(format, v, "—"); }
 
 unsigned char display_byte(float linear) {
@@ -277,16 +280,22 @@ int run_compare(const std::vector<std::string>& args) {
   const auto context = make_scene_context(scene);
   const ResolvedCamera cam = resolve_camera(scene, *context, o.camera);
   const Camera& camera = cam.camera;
-  std::error_code ec;
-  fs::create_directories(o.output_dir, ec);
-  if (ec || !fs::is_directory(o.output_dir)) throw InputError("--outfile", o.output_dir, "cannot create the output directory");
+  // The reference given, read before anything is made.
+  Reference ref;
+  if (!o.reference_path.empty()) ref.rgb = read_reference_rgb("--reference", o.reference_path, camera.width, camera.height);
+  const OutputFolder folder("--outfile", o.output_dir);
   const fs::path dir(o.output_dir);
+  std::vector<std::string> names = {"reference.png", "errors.csv", "error_vs_time.png", "error_vs_rays.png", "summary.md"};
+  for (const std::string& method : o.methods)
+    for (const char* ext : {".exr", ".png"}) names.push_back(method + ext);
+  for (int i = 1; i <= kCropCount; ++i) names.push_back("crop_" + std::to_string(i) + ".png");
+  check_not_folders("--outfile", o.output_dir, names);
+  // Every file at the end, all or none: a failure after the renders leaves none of them.
+  OutputFiles outputs;
 
   // The reference.
-  Reference ref;
   std::string reference_note;
   if (!o.reference_path.empty()) {
-    ref.rgb = read_reference_rgb("--reference", o.reference_path, camera.width, camera.height);
     ref.path = o.reference_path;
     reference_note = "given: `" + o.reference_path + "`";
     if (!o.quiet) std::fprintf(stderr, "fdof: reference %s (given)\n", o.reference_path.c_str());
@@ -314,7 +323,7 @@ int run_compare(const std::vector<std::string>& args) {
       std::printf("reference: rendered %d spp in %.2f s%s%s\n", rs.spp, ref.render_seconds,
                   ref.path.empty() ? "" : ", cached as ", ref.path.c_str());
   }
-  write_png_tonemapped((dir / "reference.png").string(), ref.rgb);
+  outputs.write((dir / "reference.png").string(), [&](const std::string& to) { write_png_tonemapped(to, ref.rgb); });
 
   // Every method within the budget.
   std::vector<MethodRun> runs;
@@ -328,8 +337,10 @@ int run_compare(const std::vector<std::string>& args) {
     params.bounces = o.bounces;
     params.seed = o.seed;
     const RenderMetadata meta = make_render_metadata(o.scene, method, cam, params);
-    write_exr((dir / (method + ".exr")).string(), make_render_exr(run.final, meta, run.layers));
-    write_png_tonemapped((dir / (method + ".png")).string(), beauty_rgb(run.final.beauty));
+    outputs.write((dir / (method + ".exr")).string(),
+                  [&](const std::string& to) { write_exr(to, make_render_exr(run.final, meta, run.layers)); });
+    outputs.write((dir / (method + ".png")).string(),
+                  [&](const std::string& to) { write_png_tonemapped(to, beauty_rgb(run.final.beauty)); });
     if (!o.quiet) {
       const Checkpoint& last = run.curve.checkpoints.back();
       std::fprintf(stderr, "fdof: %-13s %2zu checkpoints, %.2f s, %llu primary rays, relMSE %.5g\n", method.c_str(),
@@ -337,9 +348,10 @@ int run_compare(const std::vector<std::string>& args) {
     }
     runs.push_back(std::move(run));
   }
-  write_text_file((dir / "errors.csv").string(), csv);
+  outputs.write((dir / "errors.csv").string(), [&](const std::string& to) { write_text_file(to, csv); });
 
-  // Plots.
+  // Plots, drawn in a folder of their own beside the outputs (the script reads its errors.csv and
+  // writes its PNGs there), then staged with the rest.
   std::string plot_note;
   if (o.plots) {
     const std::string script = find_plot_script();
@@ -347,12 +359,23 @@ int run_compare(const std::vector<std::string>& args) {
       warn("scripts/plot_errors.sh not found (set FDOF_PLOT_SCRIPT): no plots");
       plot_note = "not drawn: scripts/plot_errors.sh was not found";
     } else {
-      const std::string cmd = "sh " + shell_quote(script) + " " + shell_quote(dir.string()) + (o.quiet ? " >/dev/null 2>&1" : "");
-      const int rc = std::system(cmd.c_str());
+      const fs::path plots = temporary_path_for((dir / "plots").string());
+      std::error_code error;
+      fs::create_directory(plots, error);
+      if (!error) write_text_file((plots / "errors.csv").string(), csv);
+      const std::string cmd = "sh " + shell_quote(script) + " " + shell_quote(plots.string()) + (o.quiet ? " >/dev/null 2>&1" : "");
+      const int rc = error ? -1 : std::system(cmd.c_str());
       if (rc != 0) {
         warn("the plot script failed (" + cmd + ")");
         plot_note = "not drawn: `" + cmd + "` failed";
+      } else {
+        for (const char* name : {"error_vs_time.png", "error_vs_rays.png"})
+          outputs.write((dir / name).string(), [&](const std::string& to) {
+            fs::rename(plots / name, to, error);
+            if (error) throw InputError((dir / name).string(), "", "the plot script wrote no such file: " + error.message());
+          });
       }
+      fs::remove_all(plots, error);
     }
   } else {
     plot_note = "not drawn (--no-plots); run `scripts/plot_errors.sh " + dir.string() + "`";
@@ -364,12 +387,13 @@ int run_compare(const std::vector<std::string>& args) {
   std::vector<const Image*> images;
   for (const Image& i : finals) images.push_back(&i);
   const int crop_size = std::clamp(std::min(camera.width, camera.height) / 4, std::min({16, camera.width, camera.height}), 64);
-  const std::vector<CropRegion> crops = regions_of_disagreement(ref.rgb, images, crop_size, 3);
+  const std::vector<CropRegion> crops = regions_of_disagreement(ref.rgb, images, crop_size, kCropCount);
   const int scale = std::max(1, 128 / crop_size);
   std::vector<const Image*> tiles = {&ref.rgb};
   tiles.insert(tiles.end(), images.begin(), images.end());
   for (size_t i = 0; i < crops.size(); ++i)
-    write_crop_strip((dir / ("crop_" + std::to_string(i + 1) + ".png")).string(), crops[i], tiles, scale);
+    outputs.write((dir / ("crop_" + std::to_string(i + 1) + ".png")).string(),
+                  [&](const std::string& to) { write_crop_strip(to, crops[i], tiles, scale); });
 
   // The summary.
   const double budget = o.time_budget;
@@ -488,12 +512,14 @@ int run_compare(const std::vector<std::string>& args) {
   }
   md << "Files: `errors.csv` (" << kErrorCsvHeader << "), `METHOD.exr` and `METHOD.png` (each method's last "
         "checkpoint; the EXR header's primaryRays is the CSV's last row), `reference.png`.\n";
-  write_text_file((dir / "summary.md").string(), md.str());
+  outputs.write((dir / "summary.md").string(), [&](const std::string& to) { write_text_file(to, md.str()); });
+  outputs.commit();
 
   if (!o.quiet)
     for (const auto& [t, label] : times) {
       std::printf("relMSE at %.3f s (%s):", t, label.c_str());
-      for (const MethodRun& r : runs) std::printf(" %s %.5g;", r.curve.method.c_str(), relmse_at_time(r.curve, t));
+      for (const MethodRun& r : runs)
+        std::printf(" %s %s;", r.curve.method.c_str(), format_figure("%.5g", relmse_at_time(r.curve, t), "n/a").c_str());
       std::printf("\n");
     }
   std::printf("summary: %s\n", (dir / "summary.md").string().c_str());

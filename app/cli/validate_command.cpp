@@ -111,7 +111,7 @@ Image occluded_or_not(const Image& counts) {
   return out;
 }
 
-void write_pictures(const std::string& dir, const BandwidthMap& measured_bandwidth, const Image& predicted_bandwidth,
+void write_pictures(OutputFiles& outputs, const std::string& dir, const BandwidthMap& measured_bandwidth, const Image& predicted_bandwidth,
                     const Image& measured_variance, const Image& predicted_variance, const Image& truth_map,
                     const Image& predicted_occlusion, bool pinhole) {
   const fs::path d(dir);
@@ -120,10 +120,12 @@ void write_pictures(const std::string& dir, const BandwidthMap& measured_bandwid
   FalseColorScale bw = auto_scale({&filled, &predicted_bandwidth}, false, "cycles/px",
                                   "image bandwidth, 98th percentile", -0.5f);
   bw.lo = std::min(bw.lo, 0.0f);
-  write_side_by_side_png((d / "bandwidth.png").string(), filled, predicted_bandwidth, bw);
+  outputs.write((d / "bandwidth.png").string(),
+                [&](const std::string& to) { write_side_by_side_png(to, filled, predicted_bandwidth, bw); });
   const FalseColorScale lv = auto_scale({&measured_variance, &predicted_variance}, true, "var / (L^2 + 0.01)",
                                         "lens variance, relative");
-  write_side_by_side_png((d / "lens_variance.png").string(), measured_variance, predicted_variance, lv);
+  outputs.write((d / "lens_variance.png").string(),
+                [&](const std::string& to) { write_side_by_side_png(to, measured_variance, predicted_variance, lv); });
   FalseColorScale oc;
   oc.lo = 0.0f;
   oc.hi = 1.0f;
@@ -131,8 +133,10 @@ void write_pictures(const std::string& dir, const BandwidthMap& measured_bandwid
   oc.title = "partially occluded";
   Image truth = truth_map;
   if (pinhole) std::fill(truth.pixels.begin(), truth.pixels.end(), kFalseColorNoData);  // nothing to measure
-  write_side_by_side_png((d / "occlusion.png").string(), truth, occluded_or_not(predicted_occlusion), oc,
-                         pinhole ? "measured (pinhole: none)" : "measured (brute force)", "predicted (occluders > 0)");
+  outputs.write((d / "occlusion.png").string(), [&](const std::string& to) {
+    write_side_by_side_png(to, truth, occluded_or_not(predicted_occlusion), oc,
+                           pinhole ? "measured (pinhole: none)" : "measured (brute force)", "predicted (occluders > 0)");
+  });
 }
 
 nlohmann::ordered_json rays_json(const RayCounts& r) {
@@ -193,14 +197,14 @@ int run_validate(const std::vector<std::string>& args) {
     reference_rgb[0] = read_reference_rgb("--reference", o.reference_path, w, h);
     reference_rgb[1] = read_reference_rgb("--reference2", o.reference2_path, w, h);
   }
+  const OutputFolder folder("--outfile", o.output_dir);
   const fs::path dir(o.output_dir);
-  {
-    std::error_code ec;
-    fs::create_directories(dir, ec);
-    if (ec || !fs::is_directory(dir))
-      throw InputError("--outfile", o.output_dir, ec ? "cannot create the directory: " + ec.message() : "is not a directory");
-  }
   const auto out = [&](const std::string& name) { return (dir / name).string(); };
+  // Every file at the end, all or none: a failure after the references leaves none of them.
+  check_not_folders("--outfile", o.output_dir,
+                    {"reference.exr", "reference2.exr", "reference.png", "bandwidth.png", "lens_variance.png", "occlusion.png",
+                     "maps.exr", "validation.json"});
+  OutputFiles outputs;
   std::vector<std::string> files;
 
   nlohmann::ordered_json seconds;
@@ -226,7 +230,7 @@ int run_validate(const std::vector<std::string>& args) {
       reference_rgb[k] = beauty_rgb(r.beauty);
       const RenderMetadata meta = make_render_metadata(o.scene, "stratified", cam, rp);
       const std::string name = k == 0 ? "reference.exr" : "reference2.exr";
-      write_exr(out(name), make_render_exr(r, meta));
+      outputs.write(out(name), [&](const std::string& to) { write_exr(to, make_render_exr(r, meta)); });
       files.push_back(name);
       reference_rays += r.stats.rays;
     }
@@ -299,8 +303,8 @@ int run_validate(const std::vector<std::string>& args) {
 
   // 6. Pictures, maps and the summary.
   t0 = Clock::now();
-  write_png_tonemapped(out("reference.png"), reference_mean_rgb);
-  write_pictures(o.output_dir, measured_bandwidth, predicted_bandwidth, lens.variance, predicted_variance, lens.occluded,
+  outputs.write(out("reference.png"), [&](const std::string& to) { write_png_tonemapped(to, reference_mean_rgb); });
+  write_pictures(outputs, o.output_dir, measured_bandwidth, predicted_bandwidth, lens.variance, predicted_variance, lens.occluded,
                  predicted_occlusion, pinhole);
   ExrFile exr;
   exr.width = w;
@@ -314,7 +318,7 @@ int run_validate(const std::vector<std::string>& args) {
   exr.add_image(reference_lum1, {"reference_luminance.Y"});
   exr.add_image(reference_lum2, {"reference2_luminance.Y"});
   exr.attributes["scene"] = o.scene;
-  write_exr(out("maps.exr"), exr);
+  outputs.write(out("maps.exr"), [&](const std::string& to) { write_exr(to, exr); });
   for (const char* f : {"reference.png", "bandwidth.png", "lens_variance.png", "occlusion.png", "maps.exr"}) files.push_back(f);
   seconds["output"] = seconds_since(t0);
   seconds["total"] = seconds_since(t_start);
@@ -428,7 +432,8 @@ int run_validate(const std::vector<std::string>& args) {
   j["analysis_stages"] = stages;
   files.push_back("validation.json");
   j["files"] = files;
-  write_text_file(out("validation.json"), j.dump(2) + "\n");
+  outputs.write(out("validation.json"), [&](const std::string& to) { write_text_file(to, j.dump(2) + "\n"); });
+  outputs.commit();
 
   if (!o.quiet) {
     // A figure with nothing to measure it on (an image with no interior pixel) reads n/a, as
