@@ -11,6 +11,7 @@
 #include "core/sample_placement.h"
 #include "core/material.h"
 #include "core/sampling.h"
+#include "core/threads.h"
 
 namespace fdof {
 namespace {
@@ -19,7 +20,7 @@ namespace {
 // reconstruction, whose parallel loops take no thread count of their own, honour --threads.
 template <class F>
 auto with_threads(int threads, F&& f) {
-  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  tbb::task_arena arena(arena_concurrency(threads));
   return arena.execute(std::forward<F>(f));
 }
 
@@ -39,7 +40,7 @@ constexpr uint32_t kPilotLensSamples = 2;
 constexpr float kTrustedDegreesOfFreedom = 16.0f;
 constexpr float kMeasuredVarianceMargin = 4.0f;
 
-float clamp_error(float e) { return std::isfinite(e) ? std::clamp(e, 1e-6f, 1e9f) : 1e9f; }
+float clamp_error(float e) { return std::isfinite(e) ? std::clamp(e, kMinTargetError, kMaxTargetError) : kMaxTargetError; }
 
 // The factor on the analysis' density at target error E.
 float density_scale_at(float target_error) {
@@ -304,7 +305,7 @@ bool FourierRender::run_pass(const std::atomic<bool>* cancel, const ProgressFn& 
   std::vector<RayCounts> task_rays(task_start.size());
   const uint32_t lens_seed_x = sobol_dimension_seed(2, hash_keys(params_.analysis.seed, 0x1e25eedULL));
   const uint32_t lens_seed_y = sobol_dimension_seed(3, hash_keys(params_.analysis.seed, 0x1e25eedULL));
-  tbb::task_arena arena(params_.analysis.threads > 0 ? params_.analysis.threads : tbb::task_arena::automatic);
+  tbb::task_arena arena(arena_concurrency(params_.analysis.threads));
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, task_start.size() - 1, 1), [&](const tbb::blocked_range<size_t>& r) {
       set_ftz_daz();

@@ -10,6 +10,7 @@
 #include <mutex>
 
 #include "core/sampling.h"
+#include "core/threads.h"
 
 namespace fdof {
 namespace {
@@ -134,7 +135,7 @@ bool AdaptiveLensRender::trace_to_counts(int pass, const std::atomic<bool>* canc
   std::atomic<bool> cancelled{false};
   std::atomic<uint64_t> done{0};
   const int tiles_y = (height_ + kTile - 1) / kTile, tiles_x = (width_ + kTile - 1) / kTile;
-  tbb::task_arena arena(params_.threads > 0 ? params_.threads : tbb::task_arena::automatic);
+  tbb::task_arena arena(arena_concurrency(params_.threads));
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range2d<int>(0, tiles_y, 1, 0, tiles_x, 1), [&](const tbb::blocked_range2d<int>& r) {
       set_ftz_daz();
@@ -168,7 +169,7 @@ bool AdaptiveLensRender::trace_to_counts(int pass, const std::atomic<bool>* canc
               for (int c = 0; c < 3; ++c) {
                 const double m = double(est.mean[c]);
                 sum[p][c] += m * n;
-                sum_sq[p][c] += double(est.variance[c]) * (n - 1.0) + n * m * m;
+                sum_sq[p][c] += est.variance[c] * (n - 1.0) + n * m * m;
               }
               normal[p] += est.normal * float(count);
               albedo[p] += est.albedo * float(count);
@@ -255,7 +256,8 @@ Image AdaptiveLensRender::relative_variance() const {
       const double mean = sum_[p][c] / n;
       v += std::max(0.0, (sum_sq_[p][c] - n * mean * mean) / double(n - 1)) / (mean * mean + kRelativeEpsilon);
     }
-    out.pixels[p] = float(v / 3.0);
+    // Finite whatever the radiance (an emitter near the float limit squares past it).
+    out.pixels[p] = float(std::min(v / 3.0, 3e38));
   }
   return out;
 }

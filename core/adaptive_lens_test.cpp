@@ -22,11 +22,11 @@ struct TwoPlanes {
 };
 constexpr int kWidth = 64, kHeight = 48;
 
-std::unique_ptr<TwoPlanes> make_two_planes() {
+std::unique_ptr<TwoPlanes> make_two_planes(float radiance = 1.0f) {
   auto t = std::make_unique<TwoPlanes>();
   const float tan_half = 0.15f;
   t->scene.textures.push_back(testing::make_checker_texture(2));
-  t->scene.materials.push_back(testing::make_emitter(glm::vec3(1.0f), 0));
+  t->scene.materials.push_back(testing::make_emitter(glm::vec3(radiance), 0));
   const float px_near = 2.0f * 2.0f * tan_half / kHeight, px_far = 3.0f * px_near;
   Mesh near = testing::make_facing_rect(-160 * px_near, 0.0f, -80 * px_near, 80 * px_near, 2.0f, 0);
   for (glm::vec2& uv : near.uvs) uv *= glm::vec2(20.0f, 20.0f);
@@ -119,6 +119,27 @@ TEST(AdaptiveLens, ConvergesAndSamplesTheBlurredRegionMore) {
   uint64_t total = 0;
   for (float v : spp.pixels) total += uint64_t(v);
   EXPECT_EQ(total + uint64_t(kWidth * kHeight), render.stats().rays.camera);  // + the depth map
+}
+
+// Radiance of 1e20 (an emitter the loaders accept) squares past the float limit: the sample
+// variance, kept in float, became infinite, and the render spent the most samples on every
+// blurred pixel. The relative variance is scale-free where the radiance dwarfs its epsilon
+// (0.01): the same at 1e20 as at 1e4, within the rounding of the larger numbers.
+TEST(AdaptiveLens, RadianceNearTheFloatLimitKeepsTheVarianceFiniteAndScaleFree) {
+  AdaptiveLensParams ap;
+  ap.bounces = 0;
+  ap.pilot_spp = 8;
+  const auto unit = make_two_planes(1e4f), huge = make_two_planes(1e20f);
+  AdaptiveLensRender a(*unit->context, unit->camera, ap), b(*huge->context, huge->camera, ap);
+  const Image va = a.relative_variance(), vb = b.relative_variance();
+  double worst = 0.0, largest = 0.0;
+  for (size_t p = 0; p < va.pixels.size(); ++p) {
+    ASSERT_TRUE(std::isfinite(vb.pixels[p])) << p;
+    largest = std::max(largest, double(va.pixels[p]));
+    worst = std::max(worst, std::abs(double(vb.pixels[p]) - double(va.pixels[p])));
+  }
+  EXPECT_GT(largest, 0.01) << "the blurred checker has lens variance";
+  EXPECT_LT(worst, 1e-4 * largest);
 }
 
 TEST(AdaptiveLens, StopsWithinTheRayBudget) {

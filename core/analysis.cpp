@@ -22,6 +22,7 @@
 #include "core/sampling.h"
 #include "core/simd.h"
 #include "core/texture_bandwidth.h"
+#include "core/threads.h"
 
 namespace fdof {
 namespace {
@@ -606,7 +607,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   const float n_s_max = clamp_or(params.max_image_spp, 1e-6f, 1e6f, AnalysisParams{}.max_image_spp);
   const float rho_min = clamp_or(params.min_image_spp, 1e-9f, n_s_max, std::min(AnalysisParams{}.min_image_spp, n_s_max));
   const float n_l_max = float(std::clamp(params.max_lens_spp, 1, 1 << 24));
-  const float target = clamp_or(params.target_error, 1e-6f, 1e9f, AnalysisParams{}.target_error);
+  const float target = clamp_or(params.target_error, kMinTargetError, kMaxTargetError, AnalysisParams{}.target_error);
   const float k = std::pow(target, -4.0f / 3.0f);
   const bool lens = camera.aperture_radius > 0.0f;
   const float aperture = 2.0f * camera.aperture_radius;
@@ -619,7 +620,7 @@ AnalysisMaps analyze(const SceneContext& context, const Camera& camera, const An
   const float ppr = pixels_per_radian(camera);
   // Image angular frequencies past what N_s samples per pixel can represent are not worth telling apart.
   const float b_max = ppr * std::sqrt(n_s_max) * 0.5f * 2.0f;  // cycles per radian, with a factor 2 of margin
-  tbb::task_arena arena(params.threads > 0 ? params.threads : tbb::task_arena::automatic);
+  tbb::task_arena arena(arena_concurrency(params.threads));
   const int cx_n = (w + grid - 1) / grid, cy_n = (h + grid - 1) / grid;
   const size_t cells = size_t(cx_n) * size_t(cy_n);
   // The pixel whose view ray is a cell's analysis ray: the one at the cell's centre (clamped to

@@ -15,6 +15,9 @@
 
 namespace fdof {
 
+// The target errors E the analysis and the adaptive renders take; the command line refuses others.
+constexpr float kMinTargetError = 1e-6f, kMaxTargetError = 1e9f;
+
 struct AnalysisParams {
   int grid = 4;                   // one analysis ray per grid x grid pixels, 1 to 64 (the paper: 2 to 10, 1/4 to 1/100 of them)
   float max_image_spp = 4.0f;     // N_s: image samples per pixel at most (paper: 4)

@@ -8,6 +8,8 @@
 #include <chrono>
 #include <cmath>
 
+#include "core/threads.h"
+
 namespace fdof {
 namespace {
 
@@ -57,7 +59,7 @@ Image blur_by_coc(const Image& image, const Image& depth, const Image& coc, int 
     for (int dx = -reach; dx <= reach; ++dx)
       distance[size_t(dy + reach) * side + size_t(dx + reach)] = std::sqrt(float(dx * dx + dy * dy));
   Image out(w, h, nc);
-  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  tbb::task_arena arena(arena_concurrency(threads));
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
       std::vector<double> acc(static_cast<size_t>(nc));

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <vector>
 
@@ -434,7 +435,7 @@ RadianceEstimate estimate_radiance(const SceneContext& context, const Camera& ca
   est.count = n;
   if (n > 0) {
     est.mean = glm::vec3(mean);
-    est.variance = n > 1 ? glm::vec3(m2 / double(n - 1)) : glm::vec3(0.0f);
+    est.variance = n > 1 ? m2 / double(n - 1) : glm::dvec3(0.0);
     est.normal = glm::vec3(normal / double(n));
     est.albedo = glm::vec3(albedo / double(n));
     est.coverage = float(coverage / double(n));

@@ -56,11 +56,12 @@ struct TraceSettings {
 };
 
 // Mean radiance of the samples and the unbiased sample variance of a single sample's
-// radiance (per channel); the variance of the mean is variance / count. First-hit aovs
+// radiance (per channel, in double: the square of a radiance near the float limit is past it);
+// the variance of the mean is variance / count. First-hit aovs
 // are averaged over the samples (miss = zero normal, zero albedo, zero coverage).
 struct RadianceEstimate {
   glm::vec3 mean{0.0f};
-  glm::vec3 variance{0.0f};
+  glm::dvec3 variance{0.0};
   int count = 0;
   glm::vec3 normal{0.0f};
   glm::vec3 albedo{0.0f};

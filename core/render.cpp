@@ -8,6 +8,7 @@
 #include <mutex>
 
 #include "core/sampling.h"
+#include "core/threads.h"
 
 namespace fdof {
 namespace {
@@ -19,7 +20,7 @@ constexpr int kTile = 16;  // pixels; a tile is one task
 
 template <class Body>
 void parallel_tiles(int width, int height, int threads, Body&& body) {
-  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  tbb::task_arena arena(arena_concurrency(threads));
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range2d<int>(0, (height + kTile - 1) / kTile, 1, 0, (width + kTile - 1) / kTile, 1),
                       [&](const tbb::blocked_range2d<int>& r) {

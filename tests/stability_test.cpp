@@ -813,8 +813,8 @@ TEST_F(StabilityCli, InvalidValuesAreRefusedNamingTheFlagAndWhy) {
       {"--method fourier --max-lens-spp -3", "--max-lens-spp", "between 1 and"},
       {"--method fourier --max-lens-spp 1.5", "--max-lens-spp", "not an integer"},
       {"--method fourier --max-lens-spp 1e9", "--max-lens-spp", "between 1 and"},
-      {"--method fourier --target-error 0", "--target-error", "> 0"},
-      {"--method fourier --target-error -0.1", "--target-error", "> 0"},
+      {"--method fourier --target-error 0", "--target-error", "from 1e-06 to 1e+09"},
+      {"--method fourier --target-error -0.1", "--target-error", "from 1e-06 to 1e+09"},
       {"--method fourier --target-error nan", "--target-error", "finite"},
       {"--method fourier --grid 0", "--grid", "between"},
   };
@@ -825,8 +825,11 @@ TEST_F(StabilityCli, InvalidValuesAreRefusedNamingTheFlagAndWhy) {
         const std::string method = "--method fourier ";
         if (args.rfind(method, 0) == 0) args = args.substr(method.size());
       }
-      const CliRun r =
-          testing::run_fdof(command + " " + scene + " --width 8 --height 6 --quiet " + args + " -o " + out("x.exr"));
+      // The small size, but for the dimension under test (a flag may be given once).
+      std::string size;
+      if (args.find("--width") == std::string::npos) size += " --width 8";
+      if (args.find("--height") == std::string::npos) size += " --height 6";
+      const CliRun r = testing::run_fdof(command + " " + scene + size + " --quiet " + args + " -o " + out("x.exr"));
       EXPECT_EQ(r.exit_code, 2) << command << " " << args << "\n" << r.output;
       EXPECT_NE(r.output.find(c.flag), std::string::npos) << command << " " << args << "\n" << r.output;
       EXPECT_NE(r.output.find(c.why), std::string::npos) << command << " " << args << "\n" << r.output;

@@ -122,6 +122,17 @@ TEST_F(CommandLine, BadValuesAreRefusedWithExitCode2AndNoOutput) {
       {"--method blur --pilot-spp 4", "--pilot-spp"},
       {"--method stratified --max-blur-radius 4", "--max-blur-radius"},
       {"--method fourier --max-spp 64", "--max-spp"},
+      // Beyond the target errors the renders take, where the header would record another E.
+      {"--method fourier --target-error 1e300", "--target-error: 1e300: must be a relative error from 1e-06 to 1e+09"},
+      {"--method adaptive-lens --target-error 1e-30", "--target-error"},
+      // A pilot larger than every pixel's samples, which the render capped without a word.
+      {"--method adaptive-lens --pilot-spp 64 --max-spp 4", "--pilot-spp: 64: the pilot's 64 samples per pixel must fit"},
+      // A flag given twice: one was dropped without a word.
+      {"--spp 1 --spp 2", "--spp: 2: is given twice (first 1)"},
+      // Hexadecimal, empty, and too small for a double (it read as 0: a pinhole).
+      {"--focus 0x10", "--focus: 0x10: is not a decimal number"},
+      {"--spp=", "--spp: is empty"},
+      {"--aperture 1e-400", "--aperture: 1e-400: is too small"},
   };
   for (const Case& c : cases) {
     const CliRun r = run_fdof("render " + scene + " --width 16 --height 12 --quiet " + c.args + " -o " + out("x.exr"));
@@ -271,6 +282,15 @@ TEST(OutputFiles, AWriteErrorNamesThePathAskedFor) {
     EXPECT_EQ(what.find(".tmp-"), std::string::npos) << what;
     EXPECT_EQ(what.rfind("/proc/fdof_no_such_folder/x.exr: cannot open for writing: ", 0), 0u) << what;
   }
+}
+
+TEST_F(CommandLine, CompareRefusesAnEmptyNameInItsMethodList) {
+  for (const char* list : {"fourier,", ",fourier", "fourier,,blur"}) {
+    const CliRun r = run_fdof("compare " + scene + " --width 16 --height 12 --methods " + list + " --quiet -o " + out("c"));
+    EXPECT_EQ(r.exit_code, 2) << list << "\n" << r.output;
+    EXPECT_NE(r.output.find("has an empty name in the list"), std::string::npos) << list << "\n" << r.output;
+  }
+  EXPECT_FALSE(fs::exists(out("c")));
 }
 
 TEST_F(CommandLine, ValidateAndCompareWriteTheirFilesAllOrNone) {

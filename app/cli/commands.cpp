@@ -391,9 +391,13 @@ int run_info(const std::vector<std::string>& args) {
 int run_command_line(const std::vector<std::string>& argv) {
   try {
     if (argv.size() >= 3 && argv[1] == "help") return run_command_line({argv[0], argv[2], "--help"});  // fdof help render
-    if (argv.size() < 2 || argv[1] == "--help" || argv[1] == "-h" || argv[1] == "help") {
+    if (argv.size() < 2) {  // a mistake: the usage to stderr
+      std::fprintf(stderr, "%s", usage().c_str());
+      return 2;
+    }
+    if (argv[1] == "--help" || argv[1] == "-h" || argv[1] == "help") {
       std::printf("%s", usage().c_str());
-      return argv.size() < 2 ? 2 : 0;
+      return 0;
     }
     const std::string command = argv[1];
     const std::vector<std::string> args(argv.begin() + 2, argv.end());

@@ -305,7 +305,18 @@ int run_compare(const std::vector<std::string>& args) {
     rs.bounces = o.bounces;
     rs.seed = o.seed;
     rs.threads = o.threads;
-    const std::string cache = o.no_cache ? "" : (o.cache_dir.empty() ? default_reference_cache_dir() : o.cache_dir);
+    std::string cache = o.no_cache ? "" : (o.cache_dir.empty() ? default_reference_cache_dir() : o.cache_dir);
+    if (!cache.empty()) {
+      // Made before the reference is rendered: a cache that cannot be written is known before
+      // that work, which then goes uncached rather than lost.
+      std::error_code error;
+      fs::create_directories(cache, error);
+      if (error || !fs::is_directory(cache, error)) {
+        warn(std::string(o.cache_dir.empty() ? "the reference cache " : "--cache-dir ") + cache + ": cannot be made (" +
+             (error ? error.message() : "not a folder") + "); the reference will not be cached");
+        cache.clear();
+      }
+    }
     ProgressBar bar(o.quiet, "reference");
     ref = cached_reference(*context, o.scene, camera, rs, cache, [&](float f) { bar.update(f); });
     bar.finish();

@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <sstream>
 
 #include "core/error.h"
@@ -42,6 +43,7 @@ ParsedArgs parse_flags(const std::string& command, const std::vector<std::string
         inline_value = true;
       }
       if (arg == "-o") arg = "--outfile";
+      if (arg == "-h") arg = "--help";
       const FlagSpec* spec = nullptr;
       for (const FlagSpec& f : flags)
         if (arg == f.name) spec = &f;
@@ -57,6 +59,9 @@ ParsedArgs parse_flags(const std::string& command, const std::vector<std::string
           throw InputError(arg, "", std::string("needs a value (") + spec->value_name + ")");
         value = args[++i];
       }
+      // Given twice, one would be dropped without a word: which the user meant is theirs to say.
+      if (const auto it = out.values.find(arg); it != out.values.end())
+        throw InputError(arg, value, "is given twice (first " + it->second + ")");
       out.values[arg] = value;
     } else {
       out.positional.push_back(arg);
@@ -78,6 +83,7 @@ static std::optional<double> integral_number(const std::string& v) {
 std::optional<int> get_int(const ParsedArgs& a, const std::string& flag, long min, long max) {
   const std::string* v = a.value(flag);
   if (!v) return std::nullopt;
+  if (v->empty()) throw InputError(flag, "", "is empty: an integer is needed");
   errno = 0;
   char* end = nullptr;
   const long x = std::strtol(v->c_str(), &end, 10);
@@ -113,10 +119,17 @@ std::optional<uint64_t> get_u64(const ParsedArgs& a, const std::string& flag) {
 std::optional<double> get_double(const ParsedArgs& a, const std::string& flag) {
   const std::string* v = a.value(flag);
   if (!v) return std::nullopt;
+  if (v->empty()) throw InputError(flag, "", "is empty: a number is needed");
+  // Decimal only, as the integers: strtod would also read hexadecimal ("0x10" is 16).
+  if (v->find_first_of("xX") != std::string::npos) throw InputError(flag, *v, "is not a decimal number");
+  errno = 0;
   char* end = nullptr;
   const double x = std::strtod(v->c_str(), &end);
-  if (v->empty() || *end != '\0') throw InputError(flag, *v, "is not a number");
+  if (*end != '\0') throw InputError(flag, *v, "is not a number");
   if (!std::isfinite(x)) throw InputError(flag, *v, "must be finite");
+  // A value too small for a double reads as 0 (or a denormal): not what was written.
+  if (errno == ERANGE && std::abs(x) < std::numeric_limits<double>::min())
+    throw InputError(flag, *v, "is too small to be represented (below 2.2e-308)");
   return x;
 }
 
@@ -167,7 +180,7 @@ const std::vector<FlagSpec>& render_flags() {
       {"--threads", "T", "worker threads, 0 = all cores (default 0); the image does not depend on it"},
       {"--outfile", "OUT.exr", "output OpenEXR file (also -o); required"},
       {"--png", nullptr, "also write a tone-mapped PNG preview beside the EXR"},
-      {"--quiet", nullptr, "no progress bar, pass lines or summary (warnings and errors still print)"},
+      {"--quiet", nullptr, "no progress bar, pass lines or summary (warnings, errors and the error against --reference still print)"},
       {"--stats", "FILE.json", "write timings, ray and sample counts as JSON"},
       {"--reference", "REF.exr", "report the error against this reference when the render ends"},
       {"--report", "FILE.csv", "log error against time at each progressive pass (needs --reference): method,seconds,primary_rays,relmse,rmse,psnr,ssim"},
@@ -186,9 +199,10 @@ const std::vector<FlagSpec>& render_flags() {
 const std::vector<FlagSpec>& analysis_flags() {
   static const std::vector<FlagSpec> flags = {
       {"--grid", "G", "one analysis ray per GxG pixels, 1..64 (default 4; the paper used 2..10)"},
-      {"--max-image-spp", "Ns", "image samples per pixel at most, N_s (default 4)"},
+      {"--max-image-spp", "Ns", "N_s: the density map's image samples per pixel at most (default 4); a fourier render at E places "
+                                "0.05 / E times the map (density.Y), so more than N_s below E 0.05 (samples.Y: what it placed)"},
       {"--max-lens-spp", "Nl", "lens samples per image sample at most, N_l (default 256)"},
-      {"--target-error", "E", "target relative standard error per pixel; k = E^(-4/3) (default 0.05)"},
+      {"--target-error", "E", "target relative standard error per pixel, 1e-06 to 1e+09; k = E^(-4/3) (default 0.05)"},
   };
   return flags;
 }
@@ -203,7 +217,10 @@ AnalysisParams parse_analysis_params(const ParsedArgs& a) {
   }
   if (auto n = get_int(a, "--max-lens-spp", 1, 1 << 24)) p.max_lens_spp = *n;
   if (auto e = get_double(a, "--target-error")) {
-    if (!(*e > 0.0)) throw InputError("--target-error", *a.value("--target-error"), "must be a relative error > 0");
+    // Checked as the float it is kept in: the renders take E in [1e-6, 1e9] (a smaller one would
+    // take forever, a larger one places a sample or two), and a header records it as used.
+    if (!(*e >= double(kMinTargetError) && *e <= double(kMaxTargetError)))
+      throw InputError("--target-error", *a.value("--target-error"), "must be a relative error from 1e-06 to 1e+09");
     p.target_error = float(*e);
   }
   if (auto s = get_u64(a, "--seed")) p.seed = *s;
@@ -320,6 +337,12 @@ RenderOptions parse_render_options(const ParsedArgs& a) {
                      "applies to --method stratified and blur; " + o.method + " takes --target-error, --time-budget or --ray-budget");
   if (auto n = get_int(a, "--pilot-spp", 2, 1 << 16)) o.pilot_spp = *n;
   if (auto n = get_int(a, "--max-spp", 1, 1 << 24)) o.max_spp = *n;
+  // The pilot is part of every pixel's samples (the render would cap it silently).
+  if (adaptive && o.pilot_spp > std::max(2, o.max_spp))
+    throw InputError(a.value("--pilot-spp") ? "--pilot-spp" : "--max-spp",
+                     std::to_string(a.value("--pilot-spp") ? o.pilot_spp : o.max_spp),
+                     "the pilot's " + std::to_string(o.pilot_spp) + " samples per pixel must fit within --max-spp " +
+                         std::to_string(o.max_spp));
   if (auto n = get_int(a, "--max-blur-radius", 1, 4096)) o.max_blur_radius = *n;
   if (auto n = get_int(a, "--spp", 1, 1 << 24)) o.params.spp = *n;
   if (auto n = get_int(a, "--bounces", 0, 64)) o.params.bounces = *n;
@@ -342,7 +365,8 @@ const std::vector<FlagSpec>& compare_flags() {
         {"--time-budget", "S", "seconds of render time per method, analysis and reconstruction included (default 5)"},
         {"--reference", "REF.exr", "measure against this image instead of a cached stratified reference"},
         {"--reference-spp", "N", "samples per pixel of the stratified reference (default 4096)"},
-        {"--cache-dir", "DIR", "where references are cached (default $FDOF_CACHE_DIR, else ~/.cache/fdof)"},
+        {"--cache-dir", "DIR", "where references are cached (default $FDOF_CACHE_DIR, else $XDG_CACHE_HOME/fdof, else "
+                               "~/.cache/fdof, else out/cache)"},
         {"--no-cache", nullptr, "render the reference without reading or writing the cache"},
         {"--bounces", "N", "indirect bounces of every method and the reference (default 0: direct light, as the paper's figures)"},
         {"--seed", "S", "seed of every method; the reference uses a stream derived from it (default 0)"},
@@ -351,7 +375,7 @@ const std::vector<FlagSpec>& compare_flags() {
         {"--max-blur-radius", "R", "blur: circles of confusion clamped to R pixels of radius (default 64)"},
         {"--outfile", "DIR", "output directory (also -o); required"},
         {"--no-plots", nullptr, "do not run gnuplot (scripts/plot_errors.gp)"},
-        {"--quiet", nullptr, "print only the summary's path and errors"},
+        {"--quiet", nullptr, "print only where the reference came from, the summary's path, warnings and errors"},
     };
     for (const FlagSpec& f : analysis_flags())
       if (std::string(f.name) != "--target-error") own.push_back(f);
@@ -370,9 +394,16 @@ CompareOptions parse_compare_options(const ParsedArgs& a) {
   o.camera = parse_camera_settings(a);
   if (const std::string* v = a.value("--methods")) {
     o.methods.clear();
-    std::stringstream list(*v);
-    std::string name;
-    while (std::getline(list, name, ',')) {
+    // Every entry between commas, the empty ones too (a trailing comma is a name left out).
+    std::vector<std::string> names;
+    for (size_t start = 0;;) {
+      const size_t comma = v->find(',', start);
+      names.push_back(v->substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+      if (comma == std::string::npos) break;
+      start = comma + 1;
+    }
+    for (const std::string& name : names) {
+      if (name.empty()) throw InputError("--methods", *v, "has an empty name in the list (two commas, or one at an end)");
       if (!method_from_name(name)) throw InputError("--methods", name, "unknown method; available: " + method_names());
       if (std::find(o.methods.begin(), o.methods.end(), name) != o.methods.end())
         throw InputError("--methods", name, "is listed twice");

@@ -281,7 +281,7 @@ int run_validate(const std::vector<std::string>& args) {
   // common random numbers.
   const bool direct = o.bounces == 0;
   say(std::to_string(o.lens_samples) + " lens samples per pixel" +
-      (direct ? std::string(", direct light from every light at each (") + std::to_string(kDirectLightSamples) +
+      (direct ? std::string(", direct light from every light at each lens point (") + std::to_string(kDirectLightSamples) +
                     " stratified samples of the emitters, common to the pixel)"
               : std::string(" in ") + std::to_string(o.lens_streams) + " common-random-number streams"));
   t0 = Clock::now();
@@ -415,8 +415,10 @@ int run_validate(const std::vector<std::string>& args) {
                               : nlohmann::ordered_json(nullptr);
   pj["reference_spp"] = o.reference_path.empty() ? nlohmann::ordered_json(o.reference_spp) : nlohmann::ordered_json(nullptr);
   pj["lens_samples"] = o.lens_samples;
-  pj["lens_streams"] = o.lens_streams;
-  pj["lens_random"] = "common";
+  // As measured: direct light samples every light at each lens point, one stream; with bounces
+  // the lens samples are split into streams of common random numbers.
+  pj["lens_streams"] = lens.streams;
+  pj["lens_random"] = direct ? "every light at each lens point, the emitters' samples common to the pixel" : "common";
   pj["bounces"] = o.bounces;
   pj["fft_window"] = kBandwidthWindow;
   pj["fft_stride"] = stride;
