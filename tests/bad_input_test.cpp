@@ -120,8 +120,22 @@ struct CubesCopy {
 // The accessors of the cubes scene's first mesh ("floor"): 4 vertices, 2 triangles.
 constexpr int kFloorPositions = 0, kFloorNormals = 1, kFloorUvs = 2, kFloorIndices = 3;
 
+// kSmall without the flags `extra` gives (a flag may be given once), and without --spp where
+// extra names a method that takes none.
+std::string small_flags_for(const std::string& extra) {
+  std::string out;
+  for (const char* flag : {" --width 16", " --height 12", " --spp 1", " --quiet"}) {
+    const std::string name = std::string(flag).substr(1, std::string(flag).find(' ', 1) - 1);
+    const bool spp_refused = name == "--spp" && (extra.find("--method fourier") != std::string::npos ||
+                                                 extra.find("--method adaptive-lens") != std::string::npos);
+    if (extra.find(name) == std::string::npos && !spp_refused) out += flag;
+  }
+  return out;
+}
+
 CliRun render(const fs::path& scene, const fs::path& dir, const std::string& extra = "") {
-  return run_fdof("render " + quoted(scene.string()) + kSmall + " -o " + quoted((dir / "out/o.exr").string()) + extra);
+  return run_fdof("render " + quoted(scene.string()) + small_flags_for(extra) + " -o " + quoted((dir / "out/o.exr").string()) +
+                  extra);
 }
 
 std::vector<std::string> files_in(const fs::path& dir) {
@@ -677,7 +691,7 @@ TEST(BadInputCli, UnknownFlagsAndBadValuesAreRefused) {
       {"--threads 5000", {"--threads: 5000", "between 0 and 1024"}},
       {"--bounces 100", {"--bounces: 100", "between 0 and 64"}},
       {"--method nope", {"--method: nope", "unknown method"}},
-      {"--method fourier", {"--spp", "applies to --method stratified and blur"}},
+      {"--method fourier --spp 1", {"--spp", "applies to --method stratified and blur"}},
       {"--camera 7", {"--camera: 7", "no such camera"}},
       {"--png=1", {"--png", "takes no value"}},
       {"--report r.csv", {"--report", "needs --reference"}},

@@ -14,6 +14,9 @@
 //     The beauty view (exposure 0, clamped) shows the exported image: at 98% of its pixels or
 //     more, the screenshot's colour is the EXR's R, G, B clamped and sRGB-encoded, to within
 //     3 of 255 per channel.
+//   fdof_screenshot_check image-area-differs A.png B.png
+//     Prints how many image-area pixels (right of the panel) differ between two screenshots, and
+//     exits 0 if any does, 1 if none.
 //   fdof_screenshot_check depth-at EXPORT.exr X Y
 //     Prints the Z layer at image pixel X, Y.
 //   fdof_screenshot_check layer-range EXPORT.exr CHANNEL
@@ -236,16 +239,34 @@ int check_band(char** argv) {
 }
 }  // namespace
 
+int image_area_differs(const char* a_path, const char* b_path) {
+  const Screenshot a = load(a_path), b = load(b_path);
+  if (a.width != b.width || a.height != b.height) {
+    std::fprintf(stderr, "%s and %s differ in size\n", a_path, b_path);
+    return 2;
+  }
+  long differ = 0;
+  for (int y = 0; y < a.height; ++y)
+    for (int x = int(kPanelWidth); x < a.width; ++x) {
+      const size_t i = 3 * (size_t(y) * size_t(a.width) + size_t(x));
+      differ += a.rgb[i] != b.rgb[i] || a.rgb[i + 1] != b.rgb[i + 1] || a.rgb[i + 2] != b.rgb[i + 2];
+    }
+  std::printf("%ld image-area pixels differ between %s and %s\n", differ, a_path, b_path);
+  return differ > 0 ? 0 : 1;
+}
+
 int main(int argc, char** argv) {
   const std::string mode = argc > 1 ? argv[1] : "";
   if (mode == "band" && argc == 7) return check_band(argv + 1);
   if (mode == "overlay" && argc == 5) return check_overlay(argv[2], argv[3], std::atol(argv[4]));
   if (mode == "beauty" && argc == 4) return check_beauty(argv[2], argv[3]);
   if (mode == "layer-range" && argc == 4) return print_layer_range(argv[2], argv[3]);
+  if (mode == "image-area-differs" && argc == 4) return image_area_differs(argv[2], argv[3]);
   if (mode == "depth-at" && argc == 5) return print_depth_at(argv[2], std::atoi(argv[3]), std::atoi(argv[4]));
   std::fprintf(stderr, "usage: %s band BEFORE.png FOCUS_BEFORE AFTER.png FOCUS_AFTER DEPTH.exr\n"
                        "       %s overlay PLAIN.png OVERLAY.png MIN_DOTS\n       %s beauty SHOT.png EXPORT.exr\n"
+                       "       %s image-area-differs A.png B.png\n"
                        "       %s depth-at EXPORT.exr X Y\n       %s layer-range EXPORT.exr CHANNEL\n",
-               argv[0], argv[0], argv[0], argv[0], argv[0]);
+               argv[0], argv[0], argv[0], argv[0], argv[0], argv[0]);
   return 2;
 }

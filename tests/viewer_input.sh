@@ -3,7 +3,8 @@
 #  1. dragging the focus slider to the left moves the focus nearer, and the in-focus band of the
 #     density view (read back from the screenshots) moves with it;
 #  2. a left click on the image focuses on the surface under the cursor;
-#  3. a press on the depth view focuses there and dragging up moves the focus farther.
+#  3. on the depth view, a press and a drag down move the focus nearer, from the focus it had (the
+#     press does not first focus on the surface under it).
 # The script only waits, screenshots and exports: what changes the focus is the mouse. The
 # mouse waits for a flag file the script's `wait file` is blocked on, so no step depends on how
 # fast the machine is. The pointer moves, then presses only once the viewer has drawn a frame
@@ -64,9 +65,10 @@ pid=\$!
 wait_for() { for i in \$(seq 1 600); do [ -e "\$1" ] && return 0; kill -0 \$pid 2>/dev/null || return 1; sleep 0.1; done; return 1; }
 if wait_for "$work/before.exr"; then
   sleep 0.5
-  # 1. Press on the focus slider and drag its grab to the left end of the track.
+  # 1. Press on the focus slider and drag its grab left, to about 1.5 m (the track spans half
+  #    the nearest depth, 0.44 m, to 1.25 times the farthest, 10 m, on a log scale).
   xdotool mousemove 150 76; sleep 0.3; xdotool mousedown 1
-  for x in 145 140 135 130 125; do xdotool mousemove \$x 76; sleep 0.05; done
+  for x in 140 130 120 110 100 95; do xdotool mousemove \$x 76; sleep 0.05; done
   xdotool mouseup 1
   sleep 0.3
   touch "$work/slid"
@@ -86,14 +88,14 @@ if wait_for "$work/after.exr"; then
 fi
 if wait_for "$work/clicked.exr"; then
   sleep 0.5
-  # 3. On the depth view: press on the grey cube (image pixel 75, 188) and drag up 100 px.
+  # 3. On the depth view: press on the grey cube (image pixel 75, 188) and drag down 100 px.
   xdotool mousemove 560 560
   touch "$work/moved2"
   wait_for "$work/ack2.png"
   xdotool mousedown 1
   touch "$work/pressed"
   wait_for "$work/ack3.png"
-  for i in 1 2 3 4 5 6 7 8 9 10; do xdotool mousemove_relative -- 0 -10; sleep 0.05; done
+  for i in 1 2 3 4 5 6 7 8 9 10; do xdotool mousemove_relative -- 0 10; sleep 0.05; done
   touch "$work/moved3"
   wait_for "$work/ack4.png"
   xdotool mouseup 1
@@ -114,7 +116,7 @@ clicked=$(focus_of "$work/clicked.exr")
 dragged=$(focus_of "$work/dragged.exr")
 echo "focus: start $before m, after the slider drag $after m, after the click $clicked m, after press and drag $dragged m"
 
-# 1. The slider's left end is the nearest depth in view: well in front of the start.
+# 1. The drag moved the focus well in front of the start.
 awk -v b="$before" -v a="$after" 'BEGIN { exit !(a < 0.6 * b) }' || { echo "the slider drag did not move the focus nearer"; exit 1; }
 "$screenshot_check" band "$work/before.png" "$before" "$work/after.png" "$after" "$work/before.exr"
 
@@ -123,6 +125,7 @@ awk -v b="$before" -v a="$after" 'BEGIN { exit !(a < 0.6 * b) }' || { echo "the 
 wall=$(cat "$work/wall_depth.txt")
 awk -v f="$clicked" -v z="$wall" 'BEGIN { exit !(f > 0.97 * z && f < 1.03 * z) }' || { echo "the click focused at $clicked m, not on the wall at $wall m"; exit 1; }
 
-# 3. The press focused on the near cube (about 1 m) and the 100 px drag multiplied that by e^1.
-awk -v f="$dragged" -v c="$clicked" 'BEGIN { exit !(f > 1.5 && f < 6.0 && (f < 0.97 * c || f > 1.03 * c)) }' || { echo "the press and drag did not move the focus as expected (focus $dragged m)"; exit 1; }
+# 3. The drag multiplied the focus it had, the wall's, by e^-1 (1% per window pixel): the press
+#    did not first focus on the grey cube under it (about 1 m).
+awk -v f="$dragged" -v c="$clicked" 'BEGIN { w = c * exp(-1); exit !(f > 0.95 * w && f < 1.05 * w) }' || { echo "the press and drag did not move the focus from the wall's by e^-1 (focus $dragged m)"; exit 1; }
 echo "viewer input test passed"

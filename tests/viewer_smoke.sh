@@ -47,6 +47,16 @@ set max-image-spp 0.5
 set max-lens-spp 3
 wait passes 2
 export $work/capped.exr
+# A map of another method shows nothing, as a view never shown does (it showed the texture it had).
+view density
+wait seconds 0.3
+screenshot $work/density_fourier.png
+method stratified
+wait passes 1
+screenshot $work/density_stratified.png
+view occlusion
+wait seconds 0.3
+screenshot $work/occlusion_stratified.png
 quit
 SCRIPT
 xvfb-run -a -s '-screen 0 1280x720x24' sh -c "\"$viewer\" \"$source_dir/assets/scenes/default/default.gltf\" --width 160 --height 120 --script \"$work/script.txt\" --frame-log \"$work/frames.txt\" > \"$work/log.txt\" 2>&1; echo \$? > \"$work/rc\""
@@ -71,6 +81,13 @@ cmp -s "$work/depth.png" "$work/density.png" && { echo "density view identical t
 "$screenshot_check" beauty "$work/first.png" "$work/first.exr"
 # The sample overlay draws the finished render's samples as dots in the false-colour map.
 "$screenshot_check" overlay "$work/plain.png" "$work/overlay.png" 1000
+# Switched to stratified, the density view drops the fourier map it showed: its image area is
+# that of a view never shown with stratified.
+"$screenshot_check" image-area-differs "$work/density_fourier.png" "$work/occlusion_stratified.png" > /dev/null ||
+  { echo "the density view showed no map with fourier"; exit 1; }
+if "$screenshot_check" image-area-differs "$work/density_stratified.png" "$work/occlusion_stratified.png"; then
+  echo "with stratified, the density view still shows the fourier map it had"; exit 1
+fi
 # N_s and N_l set in the viewer clamp the exported maps.
 read -r _ density_max _ < <("$screenshot_check" layer-range "$work/capped.exr" density.Y)
 read -r _ lens_max _ < <("$screenshot_check" layer-range "$work/capped.exr" lens_spp.Y)

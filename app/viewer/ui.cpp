@@ -17,7 +17,8 @@ namespace {
 
 // Not while the item is held: a slider's tooltip covered its value for the whole drag.
 void tip(const char* text) {
-  if (ImGui::IsItemHovered() && !ImGui::IsItemActive()) ImGui::SetTooltip("%s", text);
+  // Disabled controls too (the f-number of a pinhole says what it would do).
+  if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled) && !ImGui::IsItemActive()) ImGui::SetTooltip("%s", text);
 }
 
 // The labels of a colour bar `width` wide, lo to hi: five (the quarters) where they fit side by
@@ -48,7 +49,7 @@ void bar_labels(float lo, float hi, bool log, float width) {
 }
 
 void lens_controls(ViewerControls& c, const PanelStatus& s) {
-  ImGui::SliderFloat("focus", &c.focus_m, s.focus_min_m, s.focus_max_m, "%.3f m",
+  ImGui::SliderFloat("focus", &c.focus_m, s.focus_min_m, s.focus_max_m, "%.4g m",
                      ImGuiSliderFlags_Logarithmic | ImGuiSliderFlags_NoRoundToFormat);
   tip("Focus distance along the view axis, metres (log scale).\n"
       "Left-click the image to focus on the surface under the cursor.\n"
@@ -64,7 +65,7 @@ void lens_controls(ViewerControls& c, const PanelStatus& s) {
   tip("Zero aperture: everything in focus.");
   ImGui::SameLine();
   const float aperture_mm = c.pinhole || c.fstop <= 0.0f ? 0.0f : 1000.0f * s.focal_length_m / c.fstop;
-  ImGui::TextDisabled("A = %.2f mm, F = %.1f mm", double(aperture_mm), double(1000.0f * s.focal_length_m));
+  ImGui::TextDisabled("A = %.3g mm, F = %.3g mm", double(aperture_mm), double(1000.0f * s.focal_length_m));
   tip("Aperture diameter and focal length (24 mm sensor height).");
 
   const char* blade_names[] = {"disk", "3", "4", "5", "6", "7", "8", "9", "10", "11", "12"};
@@ -95,7 +96,7 @@ void sampling_controls(ViewerControls& c) {
   ImGui::SliderInt("bounces", &c.bounces, 0, 16, "%d", ImGuiSliderFlags_AlwaysClamp);
   tip("Indirect bounces per path; 0 = direct lighting only.");
   if (c.method == Method::fourier) {
-    ImGui::SliderFloat("target error", &c.target_error, 0.005f, 0.8f, "%.3f",
+    ImGui::SliderFloat("target error", &c.target_error, 0.005f, 0.8f, "%.3g",
                        ImGuiSliderFlags_Logarithmic | ImGuiSliderFlags_NoRoundToFormat);
     tip("Target relative error per pixel E: lens samples n_l = E^(-4/3) (sigma^2)^(2/3) (Eq. 6).\n"
         "Passes run from E between 1.6 and 2.3 down to this value, a factor sqrt(2) apart\n"
@@ -123,7 +124,11 @@ void sampling_controls(ViewerControls& c) {
 
 void legend(const ViewInfo& view, const ViewerControls& c, const PanelStatus& s) {
   const Snapshot* shot = s.shown;
-  if (!shot || shot->depth_max <= 0.0f) {
+  if (!shot) {
+    ImGui::TextDisabled("no depth map yet: the first pass is rendering");
+    return;
+  }
+  if (shot->depth_max <= 0.0f) {
     ImGui::TextDisabled("no surface in view");
     return;
   }
@@ -161,7 +166,16 @@ void overlay_legend(const PanelStatus& s) {
 // The colour bar of a scalar map other than depth, in its unit.
 void map_legend(const ViewInfo& view, const PanelStatus& s) {
   if (!(s.range_max > s.range_min)) {
-    ImGui::TextDisabled("no data (method fourier shows the analysis maps)");
+    ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
+    ImGui::TextWrapped("no data: %s", s.no_data_reason.c_str());
+    ImGui::PopStyleColor();
+    return;
+  }
+  // A constant map has no scale to read: its one value, in its unit.
+  if (s.range_note.rfind("every pixel", 0) == 0) {
+    ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
+    ImGui::TextWrapped("%s %s%s", s.range_note.c_str(), view.unit, view.log_scale ? " (log scale: grey = 0 or none)" : "");
+    ImGui::PopStyleColor();
     return;
   }
   const float lo = s.range_min, hi = s.range_max;
@@ -251,8 +265,9 @@ void status_lines(const PanelStatus& s) {
 }
 
 void file_actions(ViewerControls& c, PanelText& text, PanelActions& a) {
-  ImGui::InputText("##scene", text.scene_path, sizeof text.scene_path);
-  tip("A scene to open: glTF 2.0 (.gltf, .glb) or OBJ. Dropping a file on the window opens it too.");
+  if (ImGui::InputText("##scene", text.scene_path, sizeof text.scene_path, ImGuiInputTextFlags_EnterReturnsTrue))
+    a.open_scene = text.scene_path;
+  tip("A scene to open: glTF 2.0 (.gltf, .glb) or OBJ; Enter or Open loads it. Dropping a file on the window opens it too.");
   ImGui::SameLine();
   if (ImGui::Button("Open")) a.open_scene = text.scene_path;
   tip("Load the scene in the background; the current one stays until it is ready.");
@@ -262,11 +277,12 @@ void file_actions(ViewerControls& c, PanelText& text, PanelActions& a) {
     ImGui::EndCombo();
   }
   if (!c.recent.empty()) tip("Scenes opened before (kept between runs).");
-  ImGui::InputText("##reference", text.reference_path, sizeof text.reference_path);
+  const bool reference_entered =
+      ImGui::InputText("##reference", text.reference_path, sizeof text.reference_path, ImGuiInputTextFlags_EnterReturnsTrue);
   tip("A reference EXR of the same size (e.g. a long stratified render): the error against it shows in the status,\n"
       "the live plot and the difference and relerror views.");
   ImGui::SameLine();
-  a.load_reference = ImGui::Button("Reference");
+  a.load_reference = ImGui::Button("Reference") || reference_entered;
   tip("Load the reference EXR named at the left.");
   ImGui::InputText("##exr", text.export_path, sizeof text.export_path);
   tip("Where Export EXR writes (the same multi-layer file `fdof render` writes).");
@@ -278,7 +294,8 @@ void file_actions(ViewerControls& c, PanelText& text, PanelActions& a) {
   tip("Where Save PNG writes.");
   ImGui::SameLine();
   a.save_png = ImGui::Button("Save PNG");
-  tip("Write the current view as shown (exposure, tone map, false colour) at the render's resolution.");
+  tip("Write the current view as shown (exposure, tone map, false colour) at the render's resolution,\n"
+      "without the sample overlay.");
 }
 
 void help_lines() {
@@ -309,20 +326,23 @@ PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s
   ImGui::SetNextWindowPos(ImVec2(0, 0));
   ImGui::SetNextWindowSize(ImVec2(kPanelWidth, float(window_height)));
   ImGui::SetNextWindowBgAlpha(1.0f);  // opaque: the image may pan underneath
-  ImGui::Begin("fdof-view", nullptr, ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse);
-  ImGui::PushItemWidth(-90.0f);
+  ImGui::Begin("fdof-view", nullptr,
+               ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoScrollbar);
   // The file name only, on one line, so the controls below keep their place whatever the path.
   const std::string name = std::filesystem::path(s.scene).filename().string();
   ImGui::Text("%s  (%dx%d)", name.c_str(), s.width, s.height);
   tip(s.scene.c_str());
-  // The last action's outcome and a failed render, at the top where they are seen (at the
-  // bottom they were below the panel's fold).
-  if (!s.worker_error.empty()) ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "render failed: %s", s.worker_error.c_str());
-  if (!s.message.empty()) {
-    if (s.message_is_error) ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1, 0.4f, 0.4f, 1));
-    ImGui::TextWrapped("%s", s.message.c_str());
-    if (s.message_is_error) ImGui::PopStyleColor();
-  }
+  // The last action's outcome and a failed render, in a footer under the controls, which scroll
+  // above it: in sight whatever their scroll, and moving none of them (at the panel's top they
+  // pushed the controls under the cursor down, and a scrolled panel hid them).
+  const std::string failed = s.worker_error.empty() ? "" : "render failed: " + s.worker_error;
+  const float wrap = ImGui::GetContentRegionAvail().x;
+  float footer = 0.0f;
+  for (const std::string* text : {&failed, &s.message})
+    if (!text->empty()) footer += ImGui::CalcTextSize(text->c_str(), nullptr, false, wrap).y + ImGui::GetStyle().ItemSpacing.y;
+  if (footer > 0.0f) footer += 2.0f * ImGui::GetStyle().ItemSpacing.y;  // the separator
+  ImGui::BeginChild("##controls", ImVec2(0.0f, footer > 0.0f ? -footer : 0.0f));
+  ImGui::PushItemWidth(-90.0f);
   if (ImGui::CollapsingHeader("lens", ImGuiTreeNodeFlags_DefaultOpen)) lens_controls(c, s);
   if (ImGui::CollapsingHeader("sampling", ImGuiTreeNodeFlags_DefaultOpen)) sampling_controls(c);
   if (ImGui::CollapsingHeader("view", ImGuiTreeNodeFlags_DefaultOpen)) {
@@ -333,7 +353,7 @@ PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s
     }
     const ViewInfo& view = kViews[std::clamp(c.view, 0, kViewCount - 1)];
     if (view.kind == ViewKind::colour) {
-      ImGui::SliderFloat("exposure", &c.exposure_ev, -10.0f, 10.0f, "%+.1f EV", ImGuiSliderFlags_AlwaysClamp);
+      ImGui::SliderFloat("exposure", &c.exposure_ev, -kMaxExposureEv, kMaxExposureEv, "%+.1f EV", ImGuiSliderFlags_AlwaysClamp);
       tip("Display brightness: the image is multiplied by 2^EV before encoding.");
       ImGui::Checkbox("filmic tone map", &c.tonemap);
       tip("ACES filmic curve instead of clipping at 1 (then sRGB).");
@@ -363,6 +383,21 @@ PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s
     for (const std::string& w : s.warnings) ImGui::TextWrapped("%s", w.c_str());
   }
   ImGui::PopItemWidth();
+  ImGui::EndChild();
+  if (footer > 0.0f) {
+    ImGui::Separator();
+    const ImVec4 red(1, 0.4f, 0.4f, 1);
+    if (!failed.empty()) {
+      ImGui::PushStyleColor(ImGuiCol_Text, red);
+      ImGui::TextWrapped("%s", failed.c_str());
+      ImGui::PopStyleColor();
+    }
+    if (!s.message.empty()) {
+      if (s.message_is_error) ImGui::PushStyleColor(ImGuiCol_Text, red);
+      ImGui::TextWrapped("%s", s.message.c_str());
+      if (s.message_is_error) ImGui::PopStyleColor();
+    }
+  }
   ImGui::End();
   return a;
 }

@@ -28,7 +28,7 @@ struct ViewerControls {
   int max_spp = 1024;          // stratified
   int seed = 0;
   int view = 0;  // index into kViews
-  float exposure_ev = 0.0f;
+  float exposure_ev = 0.0f;  // within +-kMaxExposureEv, the slider's range and the keys'
   bool tonemap = false;
   bool sample_overlay = false;  // fourier: the image samples as points, coloured by lens count
   std::vector<std::string> recent;  // scenes opened, most recent first (at most kMaxRecent)
@@ -40,6 +40,8 @@ struct ViewerControls {
 constexpr float kMinTypedFocus = 1e-4f, kMaxTypedFocus = 1e9f;   // metres
 constexpr float kMinTypedFstop = 0.05f, kMaxTypedFstop = 1e4f;
 void keep_lens_valid(ViewerControls& controls, float fallback_focus_m);
+
+constexpr float kMaxExposureEv = 10.0f;
 
 constexpr size_t kMaxRecent = 8;
 // Puts `path` first in the recent list (once), keeping at most kMaxRecent.
@@ -81,6 +83,7 @@ struct PanelStatus {
   int max_spp = 0;                   // the budget now (may be below the shown spp)
   float range_min = 0.0f, range_max = 0.0f;  // the scalar view's colour range (0, 0 = no data)
   std::string range_note;            // what its colours cannot say ("every pixel 0", "data 1 to 256, clipped")
+  std::string no_data_reason;        // why the scalar view has no data, where it has none
   float overlay_max_lens = 0.0f;     // the sample overlay's colour range: 1 to this many lens samples (0 = none)
   // Error against time for the live plot: relMSE against a loaded reference, else (fourier)
   // the target error of each pass; empty = nothing to plot.

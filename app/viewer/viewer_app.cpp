@@ -71,7 +71,9 @@ void ViewerApp::start_loading(const std::string& path) {
       l->camera = resolve_camera(*l->scene, *l->context, settings);
       const auto [lo, hi] = depth_range(render_depth_map(*l->context, l->camera.camera));
       const float focus = l->camera.lens.focus_distance;
-      l->near_depth_m = std::min(0.05f, hi > 0.0f ? 0.5f * lo : 0.05f);
+      // From half the nearest surface's depth (a focus in front of it blurs everything) and
+      // never past the camera's own focus; a scene with no surface in view keeps 5 cm to 100 m.
+      l->near_depth_m = hi > 0.0f ? std::min(0.5f * lo, 0.8f * focus) : std::min(0.05f, 0.8f * focus);
       l->far_depth_m = std::max(hi > 0.0f ? 1.25f * hi : 100.0f, 1.25f * focus);
       incoming_ = std::move(l);
     } catch (const std::exception& e) {
@@ -164,8 +166,8 @@ void ViewerApp::poll_loading(int window_width, int window_height) {
   scene_ = loaded_.get();
   reference_.reset();  // of another scene, perhaps another size
   reference_path_.clear();
-  image_.remove("difference");
-  image_.remove("relerror");
+  for (const ViewInfo& v : kViews)  // the old scene's: none is drawn until the new one's first pass
+    if (std::string_view(v.layer) != "beauty") image_.remove(v.layer);
   history_ = ErrorHistory();
   options_.scene = loading_path_;
   scene_name_ = std::filesystem::path(options_.scene).stem().string();
@@ -183,6 +185,7 @@ void ViewerApp::poll_loading(int window_width, int window_height) {
   session_ = std::make_unique<RenderSession>(*scene_->context);
   apply_controls();
   image_.reserve("beauty", cam.camera.width, cam.camera.height, 4);  // nothing if warm_up's size
+  if (!message_.empty()) report("opened " + options_.scene, false);  // in place of "loading ..."
 }
 
 void ViewerApp::poll_snapshot() {
@@ -232,6 +235,9 @@ void ViewerApp::upload_current_layer() {
   }
   if (reference_ && layer == "difference") image_.upload(layer, reference_errors_.difference.image);
   if (reference_ && layer == "relerror") image_.upload(layer, reference_errors_.relative.image);
+  // A view with no data in this snapshot (a map of another method, or of the scene before)
+  // shows nothing rather than the texture it had.
+  if (layer != "beauty" && layer != "depth" && !shown_map()) image_.remove(layer);
   serial = shown_serial_;
 }
 
@@ -315,14 +321,21 @@ void ViewerApp::handle_mouse(int window_width, int window_height) {
     hover_ = h;
   }
   // On the depth view, dragging with the left button moves the focus: up = farther, 1% per
-  // window pixel, within the depth range of the scene.
-  if (std::string_view(kViews[std::clamp(controls_.view, 0, kViewCount - 1)].name) == "depth" &&
-      ImGui::IsMouseDragging(ImGuiMouseButton_Left, 2.0f) && io.MouseDelta.y != 0.0f) {
-    controls_.focus_m = std::clamp(controls_.focus_m * std::exp(-0.01f * io.MouseDelta.y), scene_->near_depth_m,
-                                   scene_->far_depth_m);
+  // window pixel, within the depth range of the scene, from the focus it had.
+  const bool depth_view = std::string_view(kViews[std::clamp(controls_.view, 0, kViewCount - 1)].name) == "depth";
+  constexpr float kDragPixels = 2.0f;
+  if (depth_view && ImGui::IsMouseDragging(ImGuiMouseButton_Left, kDragPixels)) {
+    if (io.MouseDelta.y != 0.0f)
+      controls_.focus_m = std::clamp(controls_.focus_m * std::exp(-0.01f * io.MouseDelta.y), scene_->near_depth_m,
+                                     scene_->far_depth_m);
     return;
   }
-  if (ImGui::IsMouseClicked(ImGuiMouseButton_Left)) {
+  // A click focuses on the surface under the cursor: at the press, but on the depth view at the
+  // release of a press that did not drag (a drag there must start from the focus it had).
+  const bool click = depth_view ? ImGui::IsMouseReleased(ImGuiMouseButton_Left) &&
+                                      io.MouseDragMaxDistanceSqr[ImGuiMouseButton_Left] < kDragPixels * kDragPixels
+                                : ImGui::IsMouseClicked(ImGuiMouseButton_Left);
+  if (click) {
     if (!on_image) {
       report("click on the image to focus on a surface", false);
       return;
@@ -346,8 +359,8 @@ void ViewerApp::handle_keys(PanelActions& a) {
       case ShortcutAction::overlay: controls_.sample_overlay = !controls_.sample_overlay; break;
       case ShortcutAction::export_exr: a.export_exr = true; break;
       case ShortcutAction::save_png: a.save_png = true; break;
-      case ShortcutAction::exposure_up: controls_.exposure_ev += 0.5f; break;
-      case ShortcutAction::exposure_down: controls_.exposure_ev -= 0.5f; break;
+      case ShortcutAction::exposure_up: controls_.exposure_ev = std::min(controls_.exposure_ev + 0.5f, kMaxExposureEv); break;
+      case ShortcutAction::exposure_down: controls_.exposure_ev = std::max(controls_.exposure_ev - 0.5f, -kMaxExposureEv); break;
     }
   }
 }
@@ -552,6 +565,15 @@ DrawSettings ViewerApp::draw_settings() const {
   return s;
 }
 
+std::string ViewerApp::no_data_reason() const {
+  const std::string_view layer = kViews[std::clamp(controls_.view, 0, kViewCount - 1)].layer;
+  if (layer == "difference" || layer == "relerror")
+    return reference_ ? "the first pass is rendering" : "load a reference EXR (files, below) to compare against";
+  if (!shown_) return "the first pass is rendering";
+  if (shown_->method != Method::fourier) return "the analysis maps come with method fourier";
+  return "the analysis is running";
+}
+
 const MapLayer* ViewerApp::shown_map() const {
   const std::string_view layer = kViews[std::clamp(controls_.view, 0, kViewCount - 1)].layer;
   if (!shown_) return nullptr;
@@ -582,14 +604,19 @@ PanelStatus ViewerApp::panel_status() const {
   s.hover = hover_;
   s.zoom = viewport_.zoom;
   s.colormap_texture = image_.colormap_texture();
-  s.message = message_;
-  s.message_is_error = message_is_error_;
+  constexpr double kMessageSeconds = 10.0, kErrorSeconds = 30.0;
+  const double message_age = std::chrono::duration<double>(std::chrono::steady_clock::now() - message_time_).count();
+  if (message_age < (message_is_error_ ? kErrorSeconds : kMessageSeconds)) {
+    s.message = message_;
+    s.message_is_error = message_is_error_;
+  }
   s.worker_error = session_ ? session_->error() : "";
   s.max_spp = controls_.max_spp;
   const DrawSettings d = draw_settings();
   s.range_min = d.range_min;
   s.range_max = d.range_max;
   if (const MapLayer* m = shown_map()) s.range_note = m->note;
+  s.no_data_reason = no_data_reason();
   s.overlay_max_lens =
       controls_.sample_overlay && shown_ && shown_->sample_positions ? float(image_.samples_max_lens()) : 0.0f;
   if (shown_ && history_.generation == shown_->generation) s.error_history = &history_.error;
@@ -604,6 +631,7 @@ PanelStatus ViewerApp::panel_status() const {
 void ViewerApp::report(const std::string& message, bool error) {
   message_ = message;
   message_is_error_ = error;
+  message_time_ = std::chrono::steady_clock::now();
 }
 
 void ViewerApp::fail(const std::string& message, int code) {

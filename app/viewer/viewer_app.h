@@ -3,6 +3,7 @@
 // the image and runs the script. main.cpp owns the window and the frame loop around it.
 #pragma once
 #include <atomic>
+#include <chrono>
 #include <functional>
 #include <future>
 #include <map>
@@ -33,7 +34,7 @@ struct LoadedScene {
   std::unique_ptr<Scene> scene;  // a pointer: the context points into it
   std::unique_ptr<SceneContext> context;
   ResolvedCamera camera;
-  float near_depth_m = 0.05f;  // the focus slider's range: the nearest and farthest surfaces
+  float near_depth_m = 0.05f;  // the focus slider's range: half the nearest surface's depth to 1.25 times the farthest
   float far_depth_m = 100.0f;
 };
 
@@ -98,6 +99,8 @@ class ViewerApp final : public ScriptHost {
   std::string save_png(const std::string& path);
   DrawSettings draw_settings() const;
   const MapLayer* shown_map() const;  // the current view's map on screen (not depth), or none
+  // Why the current scalar view has no data (the legend's words).
+  std::string no_data_reason() const;
   PanelStatus panel_status() const;
   // Writes a file on a background thread so PNG and EXR encoding never stalls a frame.
   // script_line > 0: a failure ends the script run.
@@ -148,8 +151,11 @@ class ViewerApp final : public ScriptHost {
   std::string pending_screenshot_;
   int pending_screenshot_line_ = 0;
   std::optional<int> exit_code_;
+  // The last action's outcome, shown for a while (an error longer): a message that outlived its
+  // action (a focus since changed another way, an old error) misled.
   std::string message_;
   bool message_is_error_ = false;
+  std::chrono::steady_clock::time_point message_time_;
 };
 
 }  // namespace fdof::view

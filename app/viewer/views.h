@@ -36,7 +36,9 @@ inline constexpr ViewInfo kViews[] = {
     {"density", "density", ViewKind::scalar, true, "samples/px",
      "Image sample density rho of Eq. 5, samples per pixel, clamped to [rho_min, N_s] (fourier)."},
     {"lens", "lens_spp", ViewKind::scalar, true, "samples",
-     "Lens samples per image sample n_l of Eq. 6 at the target error, clamped to [1, N_l] (fourier)."},
+     "Lens samples per image sample n_l of Eq. 6 at the target error, clamped to [1, N_l] (fourier): the\n"
+     "analysis's plan. The render adds lens samples where it measures light-sampling noise (a pinhole\n"
+     "too); the sample overlay shows what each image sample got."},
     {"variance", "lens_variance", ViewKind::scalar, true, "rel.",
      "Lens variance sigma^2: the predicted variance of the radiance over the lens, relative to the pixel's\n"
      "(L^2 + 0.01), which Eq. 6 turns into the lens samples n_l (fourier)."},
