@@ -83,6 +83,7 @@ FourierRender::FourierRender(const SceneContext& context, const Camera& camera, 
     maps_ = analyze(context, camera, params_.analysis);
   }
   stats_.add_stage("analysis", seconds_since(t0));
+  stats_.analysis_stages = maps_.stages;
   stats_.total_seconds = seconds_since(t0);
   // The analysis's rays are the render's too, as the other methods count their depth maps: its
   // camera rays (every pixel's, or only the cells' where the depth map was drawn) and its

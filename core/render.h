@@ -33,6 +33,7 @@ struct RenderStats {
   std::string method = "stratified";
   double total_seconds = 0.0;
   std::vector<StageTime> stages;
+  std::vector<StageTime> analysis_stages;  // fourier: the analysis's own stages, which ran (AnalysisMaps::stages)
   uint64_t image_samples = 0;  // points of the image plane that got a radiance estimate
   RayCounts rays;              // rays.camera = primary rays
   // Samples per pixel where every pixel takes as many (stratified, blur); 0 where they differ

@@ -73,6 +73,13 @@ std::string render_stats_json(const RenderStats& stats) {
   nlohmann::ordered_json stages = nlohmann::ordered_json::array();
   for (const StageTime& s : stats.stages) stages.push_back(s.name);
   j["stages"] = stages;
+  if (!stats.analysis_stages.empty()) {
+    // Which of the analysis's stages ran (a scene without textures has no texture stage, a
+    // pinhole no lens stages), and their seconds, as `fdof analyze --stats` lists them.
+    nlohmann::ordered_json analysis;
+    for (const StageTime& s : stats.analysis_stages) analysis[s.name] = s.seconds;
+    j["analysis_stages"] = analysis;
+  }
   // The heap's memory in huge pages (core/memory.h): 0 with ordinary pages.
   j["heap_huge_page_bytes"] = heap_huge_page_bytes();
   return j.dump(2) + "\n";

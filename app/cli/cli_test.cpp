@@ -535,6 +535,12 @@ TEST_F(CommandLine, FourierRenderWritesTheMapsTheSamplesAndTheStageTimes) {
   ss << stats.rdbuf();
   for (const char* key : {"\"analysis\"", "\"placement\"", "\"trace\"", "\"reconstruction\"", "\"image_samples\""})
     EXPECT_NE(ss.str().find(key), std::string::npos) << key << "\n" << ss.str();
+  // The analysis's stages that ran, as analyze lists them: the quad has no texture to analyse.
+  const size_t analysis_stages = ss.str().find("\"analysis_stages\"");
+  ASSERT_NE(analysis_stages, std::string::npos) << ss.str();
+  for (const char* key : {"\"depth\"", "\"occlusion\"", "\"splat\""})
+    EXPECT_NE(ss.str().find(key, analysis_stages), std::string::npos) << key << "\n" << ss.str();
+  EXPECT_EQ(ss.str().find("\"texture\""), std::string::npos) << ss.str();
   // A ray budget stops early.
   const CliRun b = run_fdof("render " + scene + " --width 32 --height 24 --method fourier --ray-budget 3000 --focus 2 --fstop 1 " +
                             "--quiet -o " + out("b.exr"));
