@@ -153,6 +153,79 @@ OverflowingFaces blank_overflowing_faces(std::string& text) {
   return found;
 }
 
+// Whether `token` is a decimal number as OBJ writes them: [+-] digits [. digits] [e [+-] digits],
+// or with the digits after the point only (".5").
+bool is_obj_number(std::string_view token) {
+  size_t i = 0;
+  const auto digits = [&] {
+    const size_t from = i;
+    while (i < token.size() && token[i] >= '0' && token[i] <= '9') ++i;
+    return i > from;
+  };
+  if (i < token.size() && (token[i] == '+' || token[i] == '-')) ++i;
+  bool mantissa = digits();
+  if (i < token.size() && token[i] == '.') {
+    ++i;
+    mantissa = digits() || mantissa;
+  }
+  if (!mantissa) return false;
+  if (i < token.size() && (token[i] == 'e' || token[i] == 'E')) {
+    ++i;
+    if (i < token.size() && (token[i] == '+' || token[i] == '-')) ++i;
+    if (!digits()) return false;
+  }
+  return i == token.size();
+}
+
+// The numbers of vertex, normal and uv lines that are not numbers: tinyobjloader reads "nan",
+// "inf" and "12abc" as 0, 0 and 12 without a word. Each is rewritten as 1e999, which it reads as
+// infinite, so that the loader's own checks drop the triangles of such a vertex and replace such
+// a normal or uv, with their warnings.
+struct BadNumbers {
+  int count = 0, first_line = 0;
+  std::string first;
+};
+BadNumbers mark_bad_vertex_numbers(std::string& text) {
+  BadNumbers found;
+  std::string out;
+  int line = 0;
+  size_t copied = 0;  // text before this is in `out` (only once a number is rewritten)
+  for (size_t start = 0; start < text.size();) {
+    size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    ++line;
+    size_t stop = text.find('#', start);
+    if (stop == std::string::npos || stop > end) stop = end;
+    size_t i = start;
+    const auto token = [&] {
+      while (i < stop && (text[i] == ' ' || text[i] == '\t' || text[i] == '\r')) ++i;
+      const size_t from = i;
+      while (i < stop && text[i] != ' ' && text[i] != '\t' && text[i] != '\r') ++i;
+      return std::pair<size_t, size_t>(from, i);
+    };
+    const auto [k0, k1] = token();
+    const std::string_view keyword(text.data() + k0, k1 - k0);
+    if (keyword == "v" || keyword == "vn" || keyword == "vt" || keyword == "vp") {
+      for (auto [t0, t1] = token(); t1 > t0; std::tie(t0, t1) = token()) {
+        if (is_obj_number(std::string_view(text.data() + t0, t1 - t0))) continue;
+        if (found.count++ == 0) {
+          found.first_line = line;
+          found.first = text.substr(t0, t1 - t0);
+        }
+        out.append(text, copied, t0 - copied);
+        out += "1e999";
+        copied = t1;
+      }
+    }
+    start = end + 1;
+  }
+  if (found.count > 0) {
+    out.append(text, copied, std::string::npos);
+    text = std::move(out);
+  }
+  return found;
+}
+
 class ObjReader {
  public:
   // folder: where mtllib and map_Kd paths resolve; "" = read no file at all.
@@ -160,6 +233,12 @@ class ObjReader {
 
   // `mtl_text`: served for every mtllib instead of reading files (nullptr: read them).
   void read(std::string obj_text, const std::string* mtl_text) {
+    const BadNumbers bad = mark_bad_vertex_numbers(obj_text);
+    if (bad.count > 0)
+      warn(path_ + ": " + (bad.count == 1 ? std::string("a coordinate that is not a number")
+                                          : std::to_string(bad.count) + " coordinates that are not numbers") +
+           " ('" + bad.first + "' on line " + std::to_string(bad.first_line) +
+           ") read as infinite: a vertex's triangles are dropped, a normal or uv replaced");
     const OverflowingFaces overflowing = blank_overflowing_faces(obj_text);
     if (overflowing.count > 0)
       warn(path_ + ": skipped " + std::to_string(overflowing.count) + " faces with an index too large for a " +

@@ -585,8 +585,11 @@ TEST(BadInputObj, BadFacesAndNumbersWarnAndRenderTheRest) {
       {"texcoord index past the end", kQuad + "f 1/99 2/1 3/1\n" + good, {"texcoord indices out of bounds", "skipped 1 faces"}},
       {"normal index past the end", kQuad + "f 1//7 2//1 3//1\n" + good, {"skipped 1 faces"}},
       {"truncated vertex lines", "v 0 0\nv 1\nv\n" + kQuad + "f 4 5 6\n", {}},
+      // tinyobjloader read "x" and "nan" as 0 without a word: they are taken as infinite, as 1e999 is.
       {"garbage and overflowing numbers", "v 0 x 0\nv 1e999 0 0\nv 0 1 nan\n" + kQuad + "f 1 2 3\nf 4 5 6\n",
-       {"mesh 0 'a'", "with non-finite positions"}},
+       {"2 coordinates that are not numbers ('x' on line 1)", "mesh 0 'a'", "with non-finite positions"}},
+      {"a number with letters after it", "v 12abc 0 0\n" + kQuad + "f 1 2 3\nf 2 3 4\n",
+       {"a coordinate that is not a number ('12abc' on line 1)", "1 with non-finite positions"}},
       {"NaN and Inf normals", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn nan nan nan\nvn 1e999 0 0\nf 1//1 2//2 3//1\n",
        {"3 non-finite or zero normals replaced"}},
       {"Inf texcoords", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 1e999 0\nvt 0 -1e999\nf 1/1 2/2 3/1\n",
