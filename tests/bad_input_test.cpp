@@ -681,6 +681,8 @@ TEST(BadInputCli, UnknownFlagsAndBadValuesAreRefused) {
       {"--focus 1e39", {"--focus", "> 0 metres"}},
       {"--fstop 0", {"--fstop: 0", "positive f-number"}},
       {"--fstop 1e-300", {"--fstop", "positive f-number"}},
+      {"--fstop 1e300", {"--fstop: 1e300", "below 3.4e38"}},  // as typed, not as the float's inf
+      {"--blade-rotation 1e300", {"--blade-rotation: 1e300", "finite degrees"}},
       {"--aperture -1", {"--aperture: -1", ">= 0 metres"}},
       {"--blades 2", {"--blades: 2", "0 (a disk) or 3 to 64"}},
       {"--blades 65", {"--blades: 65", "must be 0 (a disk) or 3 to 64"}},

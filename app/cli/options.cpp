@@ -277,6 +277,9 @@ CameraSettings parse_camera_settings(const ParsedArgs& a) {
   if (s.focus && s.focus_at) throw InputError("--focus-at", "", "give either --focus or --focus-at, not both");
   if (auto n = get_double(a, "--fstop")) {
     if (!(*n > 0.0) || !(float(*n) > 0.0f)) throw InputError("--fstop", *a.value("--fstop"), "must be a positive f-number");
+    // As typed: as a float it would be infinite, and the message would say so.
+    if (!std::isfinite(float(*n)))
+      throw InputError("--fstop", *a.value("--fstop"), "must be a positive f-number below 3.4e38 (a float's range)");
     s.fstop = float(*n);
   }
   if (auto ap = get_double(a, "--aperture")) {
@@ -296,7 +299,11 @@ CameraSettings parse_camera_settings(const ParsedArgs& a) {
     if (*blades < 0 || *blades == 1 || *blades == 2) throw InputError("--blades", a.value("--blades") ? *a.value("--blades") : "", "must be 0 (a disk) or 3 to 64");
     s.blades = *blades;
   }
-  if (auto r = get_double(a, "--blade-rotation")) s.blade_rotation = float(*r);
+  if (auto r = get_double(a, "--blade-rotation")) {
+    if (!std::isfinite(float(*r)))
+      throw InputError("--blade-rotation", *a.value("--blade-rotation"), "must be finite degrees, below 3.4e38 (a float's range)");
+    s.blade_rotation = float(*r);
+  }
   return s;
 }
 
