@@ -430,6 +430,7 @@ std::string join_path(const std::string& folder, const std::string& relative) {
 }
 
 Scene load_scene(const std::string& path) {
+  if (path.empty()) throw InputError("SCENE", "", "the scene's path is empty");
   const std::string ext = lower_extension(path);
   Scene scene;
   if (ext == ".gltf" || ext == ".glb") {

@@ -107,7 +107,7 @@ RenderResult render_fourier_command(const RenderOptions& o, const SceneContext& 
   layers.push_back({"samples.Y", render.samples_per_pixel()});
   if (!o.quiet) {
     for (const FourierPass& p : render.passes())
-      std::fprintf(stderr, "fdof: pass E %.4g: %.3f s, %llu image samples, %llu primary rays\n", double(p.target_error),
+      std::fprintf(stderr, "fdof: pass E %.4g: %.3f s, %llu image samples, %llu primary rays (all so far)\n", double(p.target_error),
                    p.seconds, (unsigned long long)p.image_samples, (unsigned long long)p.primary_rays);
   }
   return render.result();
@@ -136,7 +136,7 @@ RenderResult render_adaptive_lens_command(const RenderOptions& o, const SceneCon
   if (!o.quiet)
     for (const AdaptiveLensPass& p : render.passes())
       if (p.target_error > 0.0f)
-        std::fprintf(stderr, "fdof: pass E %.4g: %.3f s, %llu primary rays\n", double(p.target_error), p.seconds,
+        std::fprintf(stderr, "fdof: pass E %.4g: %.3f s, %llu primary rays (all so far)\n", double(p.target_error), p.seconds,
                      (unsigned long long)p.primary_rays);
       else  // the pilot: a fixed count per pixel, no target error
         std::fprintf(stderr, "fdof: pilot pass, %d spp: %.3f s, %llu primary rays\n", ap.pilot_spp, p.seconds,
