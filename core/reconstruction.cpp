@@ -103,20 +103,16 @@ SampleIndex::SampleIndex(std::span<const glm::vec2> positions, int width, int he
       level.sorted[o] = positions_[i];
     }
     // Samples in each cell's 3x3 block, which picks a query's level.
-    // Rows of cells in parallel too: the finest level's 307,200 cells at 640x480 were the
-    // build's longest task, most of it here.
-    level.block.resize(cells);
-    tbb::parallel_for(tbb::blocked_range<int>(0, level.cells_y, 16), [&](const tbb::blocked_range<int>& rows) {
-      for (int cy = rows.begin(); cy != rows.end(); ++cy)
-        for (int cx = 0; cx < level.cells_x; ++cx) {
-          uint32_t n = 0;
-          for (int y = std::max(0, cy - 1); y <= std::min(level.cells_y - 1, cy + 1); ++y) {
-            const size_t row = size_t(y) * level.cells_x;
-            n += level.start[row + size_t(std::min(level.cells_x - 1, cx + 1)) + 1] - level.start[row + size_t(std::max(0, cx - 1))];
-          }
-          level.block[size_t(cy) * level.cells_x + cx] = n;
+    level.block.assign(cells, 0);
+    for (int cy = 0; cy < level.cells_y; ++cy)
+      for (int cx = 0; cx < level.cells_x; ++cx) {
+        uint32_t n = 0;
+        for (int y = std::max(0, cy - 1); y <= std::min(level.cells_y - 1, cy + 1); ++y) {
+          const size_t row = size_t(y) * level.cells_x;
+          n += level.start[row + size_t(std::min(level.cells_x - 1, cx + 1)) + 1] - level.start[row + size_t(std::max(0, cx - 1))];
         }
-    });
+        level.block[size_t(cy) * level.cells_x + cx] = n;
+      }
   });
 }
 
