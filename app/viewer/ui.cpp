@@ -36,11 +36,12 @@ void bar_labels(float lo, float hi, bool log, float width) {
     }
     if (total > width && count > 2) continue;
     float next_free = 0.0f;  // where the last label ended, so that none overlaps it
+    const float line_start = ImGui::GetCursorPosX();  // the bar's left edge, in the window's coordinates
     for (int i = 0; i < count; ++i) {
       const float t = float(i) / float(count - 1);
       const float w = ImGui::CalcTextSize(labels[i]).x;
       const float x = std::max(std::clamp(t * width - 0.5f * w, 0.0f, width - w), next_free);
-      if (i > 0) ImGui::SameLine(x + ImGui::GetStyle().WindowPadding.x);
+      if (i > 0) ImGui::SameLine(line_start + x);
       ImGui::TextUnformatted(labels[i]);
       next_free = x + w + gap;
     }
