@@ -369,8 +369,7 @@ std::string replace_temporary_names(std::string message, const std::string& temp
 void commit_temporary(const std::string& temp_path, const std::string& path) {
   if (std::rename(temp_path.c_str(), path.c_str()) != 0) {
     const int error_number = errno;
-    throw InputError(path, "", "cannot rename " + temp_path + " into place: " +
-                                   errno_text(error_number));
+    throw InputError(path, "", "cannot be put in place (renamed from its temporary): " + errno_text(error_number));
   }
 }
 

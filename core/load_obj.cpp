@@ -5,12 +5,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <limits>
 #include <map>
 #include <sstream>
+#include <string_view>
+#include <tuple>
 #include <unordered_map>
 
 #include "core/error.h"
@@ -194,8 +197,10 @@ BadNumbers mark_bad_vertex_numbers(std::string& text) {
     size_t end = text.find('\n', start);
     if (end == std::string::npos) end = text.size();
     ++line;
-    size_t stop = text.find('#', start);
-    if (stop == std::string::npos || stop > end) stop = end;
+    // The line's comment, searched for within the line (through the whole text, each line's
+    // search was quadratic in the file's size).
+    const void* hash = std::memchr(text.data() + start, '#', end - start);
+    const size_t stop = hash ? size_t(static_cast<const char*>(hash) - text.data()) : end;
     size_t i = start;
     const auto token = [&] {
       while (i < stop && (text[i] == ' ' || text[i] == '\t' || text[i] == '\r')) ++i;

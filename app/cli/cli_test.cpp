@@ -99,7 +99,7 @@ TEST_F(CommandLine, BadValuesAreRefusedWithExitCode2AndNoOutput) {
       {"--focus nan", "--focus"},
       {"--aperture -0.1", "--aperture"},
       {"--fstop 0", "--fstop"},
-      {"--width 0", "--width"},
+      {"--width 0", "--width: 0: must be between 1 and"},
       {"--spp 0", "--spp"},
       {"--spp many", "--spp"},
       {"--blades 2", "--blades: 2: must be 0 (a disk) or 3 to 64"},
@@ -127,6 +127,7 @@ TEST_F(CommandLine, BadValuesAreRefusedWithExitCode2AndNoOutput) {
       {"--method adaptive-lens --target-error 1e-30", "--target-error"},
       // A pilot larger than every pixel's samples, which the render capped without a word.
       {"--method adaptive-lens --pilot-spp 64 --max-spp 4", "--pilot-spp: 64: the pilot's 64 samples per pixel must fit"},
+      {"--method adaptive-lens --max-spp 1", "--max-spp: 1: must be between 2 and"},  // the pilot's variance needs two
       // A flag given twice: one was dropped without a word.
       {"--spp 1 --spp 2", "--spp: 2: is given twice (first 1)"},
       // Hexadecimal, empty, and too small for a double (it read as 0: a pinhole).
@@ -135,7 +136,11 @@ TEST_F(CommandLine, BadValuesAreRefusedWithExitCode2AndNoOutput) {
       {"--aperture 1e-400", "--aperture: 1e-400: is too small"},
   };
   for (const Case& c : cases) {
-    const CliRun r = run_fdof("render " + scene + " --width 16 --height 12 --quiet " + c.args + " -o " + out("x.exr"));
+    // The small size, but for a dimension under test (a flag may be given once).
+    std::string size;
+    if (c.args.find("--width") == std::string::npos) size += " --width 16";
+    if (c.args.find("--height") == std::string::npos) size += " --height 12";
+    const CliRun r = run_fdof("render " + scene + size + " --quiet " + c.args + " -o " + out("x.exr"));
     EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.output;
     EXPECT_NE(r.output.find(c.must_mention), std::string::npos) << c.args << "\n" << r.output;
     EXPECT_FALSE(fs::exists(out("x.exr"))) << c.args;
@@ -284,6 +289,24 @@ TEST(OutputFiles, AWriteErrorNamesThePathAskedFor) {
   }
 }
 
+// Plots are extras: a plot script that draws only one of its two plots (or fails) is a warning,
+// and every other file is written, with no folder of the plots' left behind.
+TEST_F(CommandLine, CompareWritesItsFilesWhenThePlotsFail) {
+  const std::string script = out("plot_one.sh");
+  std::ofstream(script) << "#!/bin/sh\nprintf 'x' > \"$1/error_vs_time.png\"\n";
+  const CliRun r = run_fdof("compare " + scene + " --width 16 --height 12 --methods blur --time-budget 0.05 --no-cache " +
+                                "--reference-spp 4 --quiet -o " + out("c"),
+                            "FDOF_PLOT_SCRIPT=" + script);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("no plots"), std::string::npos) << r.output;
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir / "c")) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  std::string listing;
+  for (const std::string& n : names) listing += n + " ";
+  EXPECT_EQ(listing, "blur.exr blur.png crop_1.png errors.csv reference.png summary.md ") << "no plot, no hidden folder";
+}
+
 TEST_F(CommandLine, CompareRefusesAnEmptyNameInItsMethodList) {
   for (const char* list : {"fourier,", ",fourier", "fourier,,blur"}) {
     const CliRun r = run_fdof("compare " + scene + " --width 16 --height 12 --methods " + list + " --quiet -o " + out("c"));
@@ -312,6 +335,18 @@ TEST_F(CommandLine, ValidateAndCompareWriteTheirFilesAllOrNone) {
   r = run_fdof("compare " + scene + " --width 16 --height 12 --reference " + out("missing.exr") + " --quiet -o " + out("fresh"));
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_FALSE(fs::exists(dir / "fresh"));
+  // The output folder and the folders made above it go again if left empty; one that holds a
+  // file stays, and so do the folders above it.
+  {
+    const fdof::cli::OutputFolder folder("--outfile", out("deep/er/v"));
+    EXPECT_TRUE(fs::is_directory(dir / "deep" / "er" / "v"));
+  }
+  EXPECT_FALSE(fs::exists(dir / "deep")) << "the folders made for the output";
+  {
+    const fdof::cli::OutputFolder folder("--outfile", out("deep/er/v"));
+    std::ofstream(dir / "deep" / "er" / "v" / "kept.txt") << "x";
+  }
+  EXPECT_TRUE(fs::exists(dir / "deep" / "er" / "v" / "kept.txt"));
 }
 
 TEST_F(CommandLine, BadScenesAreRefusedNamingTheFile) {

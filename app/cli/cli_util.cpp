@@ -47,9 +47,9 @@ void OutputFiles::write(const std::string& path, const std::function<void(const 
   staged_.emplace_back(temporary, path);
   try {
     write(temporary);
-  } catch (const std::exception& e) {
+  } catch (const InputError& e) {
     // The writers name the file they were given, and the temporaries of their own beside it
-    // (whose names begin with it); the user gave `path`.
+    // (whose names begin with it); the user gave `path`. (Anything else is a bug, as it was.)
     std::string why = e.what();
     if (why.rfind(temporary + ": ", 0) == 0) why = why.substr(temporary.size() + 2);
     throw InputError(path, "", replace_temporary_names(why, temporary, path));
@@ -64,21 +64,31 @@ void OutputFiles::commit() {
   // The files already there, kept under a second name (a hard link) until every rename has
   // succeeded; where one cannot be linked, the set is committed without its safety net.
   std::vector<std::string> kept(staged_.size());
+  std::vector<bool> existed(staged_.size(), false);
   for (size_t i = 0; i < staged_.size(); ++i) {
     const std::string& path = staged_[i].second;
-    if (!fs::is_regular_file(fs::path(path), error)) continue;
+    existed[i] = fs::exists(fs::symlink_status(fs::path(path), error));
+    if (!existed[i] || !fs::is_regular_file(fs::path(path), error)) continue;
     const std::string backup = temporary_path_for(path) + ".old";
     if (::link(path.c_str(), backup.c_str()) == 0) kept[i] = backup;
   }
   size_t done = 0;
   try {
-    for (; done < staged_.size(); ++done) commit_temporary(staged_[done].first, staged_[done].second);
+    for (; done < staged_.size(); ++done) {
+      const auto& [temporary, path] = staged_[done];
+      if (std::rename(temporary.c_str(), path.c_str()) != 0) {
+        const int error_number = errno;
+        throw InputError(path, "", std::string("cannot be put in place (renamed from its temporary): ") + std::strerror(error_number));
+      }
+    }
   } catch (...) {
+    // Undone: each file replaced goes back, each made anew goes; a file that was there and
+    // could not be kept stays replaced (its new version is better than none).
     for (size_t i = 0; i < done; ++i) {
       const std::string& path = staged_[i].second;
       if (!kept[i].empty())
         std::rename(kept[i].c_str(), path.c_str());
-      else
+      else if (!existed[i])
         std::remove(path.c_str());
     }
     for (size_t i = done; i < kept.size(); ++i)
@@ -90,18 +100,25 @@ void OutputFiles::commit() {
   staged_.clear();
 }
 
-OutputFolder::OutputFolder(const std::string& flag, const std::string& path) : path_(path) {
+OutputFolder::OutputFolder(const std::string& flag, const std::string& path) {
   namespace fs = std::filesystem;
   std::error_code error;
-  if (fs::is_directory(fs::path(path), error)) return;
-  made_ = fs::create_directories(fs::path(path), error);
-  if (error || !fs::is_directory(fs::path(path), error))
+  // The folders to be made, the deepest first: each is removed again if left empty.
+  for (fs::path p = fs::path(path).lexically_normal(); !p.empty() && !fs::exists(p, error); p = p.parent_path()) {
+    made_.push_back(p.string());
+    if (p == p.parent_path()) break;
+  }
+  fs::create_directories(fs::path(path), error);
+  if (error || !fs::is_directory(fs::path(path), error)) {
+    made_.clear();
     throw InputError(flag, path, "cannot create the folder" + (error ? ": " + error.message() : std::string()));
+  }
 }
 
 OutputFolder::~OutputFolder() {
   std::error_code error;
-  if (made_) std::filesystem::remove(std::filesystem::path(path_), error);  // only if empty
+  for (const std::string& folder : made_)
+    if (!std::filesystem::remove(std::filesystem::path(folder), error)) break;  // only an empty one goes
 }
 
 void check_not_folders(const std::string& flag, const std::string& folder, const std::vector<std::string>& names) {

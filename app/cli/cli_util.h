@@ -47,8 +47,8 @@ class OutputFiles {
 };
 
 // The folder a command writes into, made if it is not there (InputError(flag, ...) if it cannot
-// be), and removed again if the command leaves it empty (a failure before its files were
-// committed).
+// be), and removed again, with the folders made for it, if the command leaves them empty (a
+// failure before its files were committed).
 class OutputFolder {
  public:
   OutputFolder(const std::string& flag, const std::string& path);
@@ -57,8 +57,7 @@ class OutputFolder {
   ~OutputFolder();
 
  private:
-  std::string path_;
-  bool made_ = false;
+  std::vector<std::string> made_;  // the folders this made, the deepest first
 };
 
 // Throws InputError(flag, ...) where folder/name, for any of the names, is a folder: the

@@ -370,21 +370,32 @@ int run_compare(const std::vector<std::string>& args) {
       warn("scripts/plot_errors.sh not found (set FDOF_PLOT_SCRIPT): no plots");
       plot_note = "not drawn: scripts/plot_errors.sh was not found";
     } else {
+      // Any failure here is the plots' alone: a warning, and the other files are written.
       const fs::path plots = temporary_path_for((dir / "plots").string());
       std::error_code error;
-      fs::create_directory(plots, error);
-      if (!error) write_text_file((plots / "errors.csv").string(), csv);
-      const std::string cmd = "sh " + shell_quote(script) + " " + shell_quote(plots.string()) + (o.quiet ? " >/dev/null 2>&1" : "");
-      const int rc = error ? -1 : std::system(cmd.c_str());
-      if (rc != 0) {
-        warn("the plot script failed (" + cmd + ")");
-        plot_note = "not drawn: `" + cmd + "` failed";
-      } else {
+      bool drawn = false;
+      std::string cmd;
+      if (fs::create_directory(plots, error) && !error) {
+        try {
+          write_text_file((plots / "errors.csv").string(), csv);
+          cmd = "sh " + shell_quote(script) + " " + shell_quote(plots.string()) + (o.quiet ? " >/dev/null 2>&1" : "");
+          drawn = std::system(cmd.c_str()) == 0;
+          for (const char* name : {"error_vs_time.png", "error_vs_rays.png"}) drawn = drawn && fs::is_regular_file(plots / name, error);
+        } catch (const std::exception& e) {
+          warn(std::string("the plots' errors.csv could not be written: ") + e.what());
+        }
+      }
+      if (drawn) {
         for (const char* name : {"error_vs_time.png", "error_vs_rays.png"})
           outputs.write((dir / name).string(), [&](const std::string& to) {
-            fs::rename(plots / name, to, error);
-            if (error) throw InputError((dir / name).string(), "", "the plot script wrote no such file: " + error.message());
+            std::error_code moved;
+            fs::rename(plots / name, to, moved);
+            if (moved) throw InputError(to, "", "cannot move the plot into place: " + moved.message());
           });
+      } else {
+        const std::string what = cmd.empty() ? "a folder for the plots could not be made" : "`" + cmd + "` drew no plots";
+        warn("no plots: " + what);
+        plot_note = "not drawn: " + what;
       }
       fs::remove_all(plots, error);
     }

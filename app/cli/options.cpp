@@ -129,7 +129,7 @@ std::optional<double> get_double(const ParsedArgs& a, const std::string& flag) {
   if (!std::isfinite(x)) throw InputError(flag, *v, "must be finite");
   // A value too small for a double reads as 0 (or a denormal): not what was written.
   if (errno == ERANGE && std::abs(x) < std::numeric_limits<double>::min())
-    throw InputError(flag, *v, "is too small to be represented (below 2.2e-308)");
+    throw InputError(flag, *v, "is too small for a double's normal range (below 2.2e-308)");
   return x;
 }
 
@@ -343,13 +343,17 @@ RenderOptions parse_render_options(const ParsedArgs& a) {
     throw InputError("--spp", *a.value("--spp"),
                      "applies to --method stratified and blur; " + o.method + " takes --target-error, --time-budget or --ray-budget");
   if (auto n = get_int(a, "--pilot-spp", 2, 1 << 16)) o.pilot_spp = *n;
-  if (auto n = get_int(a, "--max-spp", 1, 1 << 24)) o.max_spp = *n;
-  // The pilot is part of every pixel's samples (the render would cap it silently).
-  if (adaptive && o.pilot_spp > std::max(2, o.max_spp))
-    throw InputError(a.value("--pilot-spp") ? "--pilot-spp" : "--max-spp",
-                     std::to_string(a.value("--pilot-spp") ? o.pilot_spp : o.max_spp),
-                     "the pilot's " + std::to_string(o.pilot_spp) + " samples per pixel must fit within --max-spp " +
-                         std::to_string(o.max_spp));
+  // At least the pilot's two samples per pixel, whose variance the pilot measures.
+  if (auto n = get_int(a, "--max-spp", 2, 1 << 24)) o.max_spp = *n;
+  // The pilot is part of every pixel's samples: one asked for must fit (the render capped it
+  // without a word); the default one is made to fit.
+  if (adaptive && o.pilot_spp > o.max_spp) {
+    if (a.value("--pilot-spp"))
+      throw InputError("--pilot-spp", *a.value("--pilot-spp"),
+                       "the pilot's " + std::to_string(o.pilot_spp) + " samples per pixel must fit within --max-spp " +
+                           std::to_string(o.max_spp));
+    o.pilot_spp = o.max_spp;
+  }
   if (auto n = get_int(a, "--max-blur-radius", 1, 4096)) o.max_blur_radius = *n;
   if (auto n = get_int(a, "--spp", 1, 1 << 24)) o.params.spp = *n;
   if (auto n = get_int(a, "--bounces", 0, 64)) o.params.bounces = *n;

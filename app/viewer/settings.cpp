@@ -80,8 +80,8 @@ void parse_settings(const std::string& text, ViewerControls& c) {
       c.bounces = int(number);
     } else if (key == "max-spp" && number >= 1 && number <= (1 << 20)) {
       c.max_spp = int(number);
-    } else if (key == "exposure" && std::abs(number) <= double(kMaxExposureEv)) {
-      c.exposure_ev = float(number);
+    } else if (key == "exposure" && std::abs(number) <= 40.0) {  // settings of before: +-40 EV
+      c.exposure_ev = std::clamp(float(number), -kMaxExposureEv, kMaxExposureEv);
     } else if (key == "tonemap") {
       c.tonemap = number != 0.0;
     } else if (key == "overlay") {

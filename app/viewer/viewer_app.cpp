@@ -185,7 +185,7 @@ void ViewerApp::poll_loading(int window_width, int window_height) {
   session_ = std::make_unique<RenderSession>(*scene_->context);
   apply_controls();
   image_.reserve("beauty", cam.camera.width, cam.camera.height, 4);  // nothing if warm_up's size
-  if (!message_.empty()) report("opened " + options_.scene, false);  // in place of "loading ..."
+  if (message_.rfind("loading ", 0) == 0) report("opened " + options_.scene, false);  // in place of "loading ..."
 }
 
 void ViewerApp::poll_snapshot() {
@@ -332,7 +332,9 @@ void ViewerApp::handle_mouse(int window_width, int window_height) {
   }
   // A click focuses on the surface under the cursor: at the press, but on the depth view at the
   // release of a press that did not drag (a drag there must start from the focus it had).
+  // (A press ImGui took, one that closed a popup say, is no click on the image.)
   const bool click = depth_view ? ImGui::IsMouseReleased(ImGuiMouseButton_Left) &&
+                                      !io.MouseDownOwned[ImGuiMouseButton_Left] &&
                                       io.MouseDragMaxDistanceSqr[ImGuiMouseButton_Left] < kDragPixels * kDragPixels
                                 : ImGui::IsMouseClicked(ImGuiMouseButton_Left);
   if (click) {
