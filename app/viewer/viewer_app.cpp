@@ -350,21 +350,24 @@ void ViewerApp::handle_mouse(int window_width, int window_height) {
 void ViewerApp::handle_keys(PanelActions& a) {
   // Shortcuts act on the image, not while a text field or slider has the keyboard. ImGui 1.86
   // indexes keys by the GLFW backend's key codes.
+  std::vector<int> pressed;
+  pressed.swap(pressed_keys_);
   if (ImGui::GetIO().WantCaptureKeyboard) return;
-  for (const Shortcut& s : shortcuts()) {
-    if (!ImGui::IsKeyPressed(s.key, false)) continue;
-    switch (s.action) {
-      case ShortcutAction::fit: a.fit = true; break;
-      case ShortcutAction::one_to_one: a.one_to_one = true; break;
-      case ShortcutAction::next_view: controls_.view = (controls_.view + 1) % kViewCount; break;
-      case ShortcutAction::previous_view: controls_.view = (controls_.view + kViewCount - 1) % kViewCount; break;
-      case ShortcutAction::overlay: controls_.sample_overlay = !controls_.sample_overlay; break;
-      case ShortcutAction::export_exr: a.export_exr = true; break;
-      case ShortcutAction::save_png: a.save_png = true; break;
-      case ShortcutAction::exposure_up: controls_.exposure_ev = std::min(controls_.exposure_ev + 0.5f, kMaxExposureEv); break;
-      case ShortcutAction::exposure_down: controls_.exposure_ev = std::max(controls_.exposure_ev - 0.5f, -kMaxExposureEv); break;
+  for (const int key : pressed)
+    for (const Shortcut& s : shortcuts()) {
+      if (s.key != key) continue;
+      switch (s.action) {
+        case ShortcutAction::fit: a.fit = true; break;
+        case ShortcutAction::one_to_one: a.one_to_one = true; break;
+        case ShortcutAction::next_view: controls_.view = (controls_.view + 1) % kViewCount; break;
+        case ShortcutAction::previous_view: controls_.view = (controls_.view + kViewCount - 1) % kViewCount; break;
+        case ShortcutAction::overlay: controls_.sample_overlay = !controls_.sample_overlay; break;
+        case ShortcutAction::export_exr: a.export_exr = true; break;
+        case ShortcutAction::save_png: a.save_png = true; break;
+        case ShortcutAction::exposure_up: controls_.exposure_ev = std::min(controls_.exposure_ev + 0.5f, kMaxExposureEv); break;
+        case ShortcutAction::exposure_down: controls_.exposure_ev = std::max(controls_.exposure_ev - 0.5f, -kMaxExposureEv); break;
+      }
     }
-  }
 }
 
 ViewerApp::RenderKey ViewerApp::render_key() const {

@@ -11,6 +11,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 #include <thread>
 
 #include "app/viewer/gl_image.h"
@@ -44,6 +45,10 @@ class ViewerApp final : public ScriptHost {
   ViewerApp(ViewerOptions options, std::optional<ScriptRunner> script, const std::string& shader_dir);
   ~ViewerApp() override;
 
+  // A key pressed (a GLFW key code), from the window's key callback, for the next update's
+  // shortcuts: ImGui 1.86 reads keys as their state at the frame, and lost a press and release
+  // that fell within one frame (a quick tap).
+  void key_pressed(int key) { pressed_keys_.push_back(key); }
   // The frame's work between ImGui::NewFrame() and drawing: window size in window pixels.
   void update(double now_seconds, int window_width, int window_height);
   // Compiles the image shader's variants before the first frame (see GlImage::warm_up), and
@@ -153,6 +158,7 @@ class ViewerApp final : public ScriptHost {
   std::optional<int> exit_code_;
   // The last action's outcome, shown for a while (an error longer): a message that outlived its
   // action (a focus since changed another way, an old error) misled.
+  std::vector<int> pressed_keys_;  // since the last update
   std::string message_;
   bool message_is_error_ = false;
   std::chrono::steady_clock::time_point message_time_;
