@@ -166,6 +166,14 @@ Reference cached_reference(const SceneContext& context, const std::string& scene
     }
   }
 
+  // The folder made before the render: one that cannot be made is known before that work, which
+  // then goes uncached rather than lost.
+  if (!ref.path.empty()) fs::create_directories(cache_dir, ec);
+  if (!ref.path.empty() && (ec || !fs::is_directory(cache_dir, ec))) {
+    warn("the reference cache folder " + cache_dir + " cannot be made (" + (ec ? ec.message() : "not a folder") +
+         "); the reference will not be cached");
+    ref.path.clear();
+  }
   RenderParams p;
   p.width = camera.width;
   p.height = camera.height;
@@ -180,8 +188,6 @@ Reference cached_reference(const SceneContext& context, const std::string& scene
   ref.render_seconds = r.stats.total_seconds;
   ref.primary_rays = r.stats.rays.camera;
   if (!ref.path.empty()) {
-    fs::create_directories(cache_dir, ec);
-    if (ec) throw InputError(cache_dir, "", "cannot create the reference cache directory: " + ec.message());
     ExrFile file;
     file.width = camera.width;
     file.height = camera.height;

@@ -50,7 +50,9 @@ struct Reference {
 
 // The cached reference if `cache_dir` holds one for this key (its stored key text must match),
 // else renders it and writes it there atomically (reference-KEY.exr). An empty cache_dir renders
-// without caching. A cache file that cannot be read is rendered again, with a warning.
+// without caching, as does one that cannot be made (with a warning, before the render; the
+// Reference's path is then empty). A cache file that cannot be read is rendered again, with a
+// warning.
 Reference cached_reference(const SceneContext& context, const std::string& scene_path, const Camera& camera,
                            const ReferenceSettings& settings, const std::string& cache_dir,
                            const ProgressFn& progress = {});

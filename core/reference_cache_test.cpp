@@ -7,6 +7,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include "core/error.h"
 #include "core/setup.h"
@@ -127,6 +129,18 @@ TEST(ReferenceCache, ReusesTheFileAndMissesOnAChange) {
   const Reference e = cached_reference(*context, scene_path, camera, s, "");
   EXPECT_FALSE(e.reused);
   EXPECT_TRUE(e.path.empty());
+  // A cache folder that cannot be made (a file is in its way): rendered uncached with a warning,
+  // not thrown away after the render.
+  std::ofstream(d / "a_file") << "x";
+  static std::vector<std::string> warnings;
+  warnings.clear();
+  set_warning_sink([](const std::string& m) { warnings.push_back(m); });
+  const Reference f = cached_reference(*context, scene_path, camera, s, (d / "a_file" / "cache").string());
+  set_warning_sink(nullptr);
+  EXPECT_TRUE(f.path.empty());
+  EXPECT_EQ(f.rgb.pixels, c.rgb.pixels);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("cannot be made"), std::string::npos) << warnings[0];
   fs::remove_all(d);
 }
 

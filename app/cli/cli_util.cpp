@@ -74,13 +74,7 @@ void OutputFiles::commit() {
   }
   size_t done = 0;
   try {
-    for (; done < staged_.size(); ++done) {
-      const auto& [temporary, path] = staged_[done];
-      if (std::rename(temporary.c_str(), path.c_str()) != 0) {
-        const int error_number = errno;
-        throw InputError(path, "", std::string("cannot be put in place (renamed from its temporary): ") + std::strerror(error_number));
-      }
-    }
+    for (; done < staged_.size(); ++done) commit_temporary(staged_[done].first, staged_[done].second);
   } catch (...) {
     // Undone: each file replaced goes back, each made anew goes; a file that was there and
     // could not be kept stays replaced (its new version is better than none).

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <iterator>
 #include <sstream>
 
 #include "app/cli/cli_util.h"
@@ -226,7 +227,7 @@ MethodRun run_method_within_budget(const std::string& method, const CompareOptio
 namespace {
 
 constexpr int kCropCount = 3;  // crops where the methods differ most
-
+constexpr const char* kPlotNames[] = {"error_vs_time.png", "error_vs_rays.png"};  // scripts/plot_errors.sh's
 
 std::string fmt(const char* format, double v) { return format_figure(format, v, "—"); }
 
@@ -285,7 +286,8 @@ int run_compare(const std::vector<std::string>& args) {
   if (!o.reference_path.empty()) ref.rgb = read_reference_rgb("--reference", o.reference_path, camera.width, camera.height);
   const OutputFolder folder("--outfile", o.output_dir);
   const fs::path dir(o.output_dir);
-  std::vector<std::string> names = {"reference.png", "errors.csv", "error_vs_time.png", "error_vs_rays.png", "summary.md"};
+  std::vector<std::string> names = {"reference.png", "errors.csv", "summary.md"};
+  names.insert(names.end(), std::begin(kPlotNames), std::end(kPlotNames));
   for (const std::string& method : o.methods)
     for (const char* ext : {".exr", ".png"}) names.push_back(method + ext);
   for (int i = 1; i <= kCropCount; ++i) names.push_back("crop_" + std::to_string(i) + ".png");
@@ -305,18 +307,7 @@ int run_compare(const std::vector<std::string>& args) {
     rs.bounces = o.bounces;
     rs.seed = o.seed;
     rs.threads = o.threads;
-    std::string cache = o.no_cache ? "" : (o.cache_dir.empty() ? default_reference_cache_dir() : o.cache_dir);
-    if (!cache.empty()) {
-      // Made before the reference is rendered: a cache that cannot be written is known before
-      // that work, which then goes uncached rather than lost.
-      std::error_code error;
-      fs::create_directories(cache, error);
-      if (error || !fs::is_directory(cache, error)) {
-        warn(std::string(o.cache_dir.empty() ? "the reference cache " : "--cache-dir ") + cache + ": cannot be made (" +
-             (error ? error.message() : "not a folder") + "); the reference will not be cached");
-        cache.clear();
-      }
-    }
+    const std::string cache = o.no_cache ? "" : (o.cache_dir.empty() ? default_reference_cache_dir() : o.cache_dir);
     ProgressBar bar(o.quiet, "reference");
     ref = cached_reference(*context, o.scene, camera, rs, cache, [&](float f) { bar.update(f); });
     bar.finish();
@@ -380,13 +371,13 @@ int run_compare(const std::vector<std::string>& args) {
           write_text_file((plots / "errors.csv").string(), csv);
           cmd = "sh " + shell_quote(script) + " " + shell_quote(plots.string()) + (o.quiet ? " >/dev/null 2>&1" : "");
           drawn = std::system(cmd.c_str()) == 0;
-          for (const char* name : {"error_vs_time.png", "error_vs_rays.png"}) drawn = drawn && fs::is_regular_file(plots / name, error);
+          for (const char* name : kPlotNames) drawn = drawn && fs::is_regular_file(plots / name, error);
         } catch (const std::exception& e) {
           warn(std::string("the plots' errors.csv could not be written: ") + e.what());
         }
       }
       if (drawn) {
-        for (const char* name : {"error_vs_time.png", "error_vs_rays.png"})
+        for (const char* name : kPlotNames)
           outputs.write((dir / name).string(), [&](const std::string& to) {
             std::error_code moved;
             fs::rename(plots / name, to, moved);
