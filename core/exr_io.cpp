@@ -371,9 +371,13 @@ void commit_temporary(const std::string& temp_path, const std::string& path) {
     const int error_number = errno;
     throw InputError(path, "", "cannot be put in place (renamed from its temporary): " + errno_text(error_number));
   }
+  untrack_made_file(temp_path);
 }
 
-void discard_temporary(const std::string& temp_path) { std::remove(temp_path.c_str()); }
+void discard_temporary(const std::string& temp_path) {
+  std::remove(temp_path.c_str());
+  untrack_made_file(temp_path);
+}
 
 Image read_reference_rgb(const std::string& flag, const std::string& path, int width, int height) {
   ExrFile ref;

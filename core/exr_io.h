@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "core/image.h"
+#include "core/made_files.h"
 
 namespace fdof {
 
@@ -46,19 +47,21 @@ void write_png_bytes(const std::string& path, int width, int height, int channel
                      const unsigned char* bytes);
 
 // Writes a file atomically: `write(temp_path)` then rename to path. Removes the temporary
-// file on any exception and rethrows.
+// file on any exception and rethrows, and on a signal (core/made_files.h).
 template <class WriteFn>
 void write_atomically(const std::string& path, WriteFn&& write);
 std::string temporary_path_for(const std::string& path);
 // `message` with every temporary made for `path` by temporary_path_for (and those made for
 // them in turn, whose names begin with it) named as `path`: what a user is told of a write.
 std::string replace_temporary_names(std::string message, const std::string& temporary, const std::string& path);
+// Both untrack the temporary (track_made_file) once it is gone.
 void commit_temporary(const std::string& temp_path, const std::string& path);
 void discard_temporary(const std::string& temp_path);
 
 template <class WriteFn>
 void write_atomically(const std::string& path, WriteFn&& write) {
   const std::string temp = temporary_path_for(path);
+  track_made_file(temp);
   try {
     write(temp);
     commit_temporary(temp, path);

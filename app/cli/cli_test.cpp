@@ -3,9 +3,11 @@
 
 #include "tests/cli_run.h"
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -305,6 +307,39 @@ TEST_F(CommandLine, CompareWritesItsFilesWhenThePlotsFail) {
   std::string listing;
   for (const std::string& n : names) listing += n + " ";
   EXPECT_EQ(listing, "blur.exr blur.png crop_1.png errors.csv reference.png summary.md ") << "no plot, no hidden folder";
+}
+
+TEST_F(CommandLine, AnInterruptedCommandLeavesNothingBehind) {
+  // validate stages its first reference in a hidden temporary, then renders the second: a Ctrl-C
+  // then ends it with a temporary to remove and a folder (two deep) it made.
+  const fs::path folder = dir / "v" / "deeper";
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::freopen("/dev/null", "w", stdout);
+    ::freopen("/dev/null", "w", stderr);
+    ::execl(FDOF_CLI_PATH, FDOF_CLI_PATH, "validate", scene.c_str(), "--width", "48", "--height", "36", "--reference-spp",
+            "8192", "--quiet", "-o", folder.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ASSERT_GT(pid, 0);
+  bool seen = false;
+  int status = 0;
+  for (int i = 0; i < 60000 && !seen; ++i) {  // 2 ms apart: up to 2 minutes
+    std::error_code error;
+    for (const auto& e : fs::directory_iterator(folder, error))
+      if (e.path().filename().string().rfind(".reference.exr.tmp-", 0) == 0) seen = true;
+    if (seen) {
+      ::kill(pid, SIGINT);
+      break;
+    }
+    if (::waitpid(pid, &status, WNOHANG) == pid) break;  // ended before: the test cannot tell
+    ::usleep(2000);
+  }
+  if (seen) ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(seen) << "validate ended (status " << status << ") before its first reference was staged";
+  ASSERT_TRUE(WIFSIGNALED(status)) << "status " << status;
+  EXPECT_EQ(WTERMSIG(status), SIGINT);
+  EXPECT_FALSE(fs::exists(dir / "v")) << "the folders it made, emptied, are gone";
 }
 
 TEST_F(CommandLine, CompareRefusesAnEmptyNameInItsMethodList) {

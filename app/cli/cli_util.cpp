@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "core/exr_io.h"
+#include "core/made_files.h"
 
 namespace fdof::cli {
 
@@ -44,6 +45,7 @@ OutputFiles::~OutputFiles() {
 
 void OutputFiles::write(const std::string& path, const std::function<void(const std::string& temporary)>& write) {
   const std::string temporary = temporary_path_for(path);
+  track_made_file(temporary);
   staged_.emplace_back(temporary, path);
   try {
     write(temporary);
@@ -70,7 +72,11 @@ void OutputFiles::commit() {
     existed[i] = fs::exists(fs::symlink_status(fs::path(path), error));
     if (!existed[i] || !fs::is_regular_file(fs::path(path), error)) continue;
     const std::string backup = temporary_path_for(path) + ".old";
-    if (::link(path.c_str(), backup.c_str()) == 0) kept[i] = backup;
+    track_made_file(backup);
+    if (::link(path.c_str(), backup.c_str()) == 0)
+      kept[i] = backup;
+    else
+      untrack_made_file(backup);
   }
   size_t done = 0;
   try {
@@ -87,10 +93,14 @@ void OutputFiles::commit() {
     }
     for (size_t i = done; i < kept.size(); ++i)
       if (!kept[i].empty()) std::remove(kept[i].c_str());
+    for (const std::string& backup : kept) untrack_made_file(backup);
     throw;
   }
   for (const std::string& backup : kept)
-    if (!backup.empty()) std::remove(backup.c_str());
+    if (!backup.empty()) {
+      std::remove(backup.c_str());
+      untrack_made_file(backup);
+    }
   staged_.clear();
 }
 
@@ -100,10 +110,12 @@ OutputFolder::OutputFolder(const std::string& flag, const std::string& path) {
   // The folders to be made, the deepest first: each is removed again if left empty.
   for (fs::path p = fs::path(path).lexically_normal(); !p.empty() && !fs::exists(p, error); p = p.parent_path()) {
     made_.push_back(p.string());
+    track_made_file(made_.back());
     if (p == p.parent_path()) break;
   }
   fs::create_directories(fs::path(path), error);
   if (error || !fs::is_directory(fs::path(path), error)) {
+    for (const std::string& folder : made_) untrack_made_file(folder);
     made_.clear();
     throw InputError(flag, path, "cannot create the folder" + (error ? ": " + error.message() : std::string()));
   }
@@ -113,6 +125,7 @@ OutputFolder::~OutputFolder() {
   std::error_code error;
   for (const std::string& folder : made_)
     if (!std::filesystem::remove(std::filesystem::path(folder), error)) break;  // only an empty one goes
+  for (const std::string& folder : made_) untrack_made_file(folder);
 }
 
 void check_not_folders(const std::string& flag, const std::string& folder, const std::vector<std::string>& names) {

@@ -2,11 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <iterator>
 #include <sstream>
+
+#include <sys/wait.h>
 
 #include "app/cli/cli_util.h"
 #include "app/cli/options.h"
@@ -15,6 +18,7 @@
 #include "core/blur_method.h"
 #include "core/error.h"
 #include "core/exr_io.h"
+#include "core/made_files.h"
 #include "core/metrics.h"
 #include "core/reference_cache.h"
 #include "core/render_output.h"
@@ -363,6 +367,10 @@ int run_compare(const std::vector<std::string>& args) {
     } else {
       // Any failure here is the plots' alone: a warning, and the other files are written.
       const fs::path plots = temporary_path_for((dir / "plots").string());
+      // What a signal removes: the folder, once the files the script is known to write are gone.
+      std::vector<std::string> plot_files = {plots.string(), (plots / "errors.csv").string()};
+      for (const char* name : kPlotNames) plot_files.push_back((plots / name).string());
+      for (const std::string& f : plot_files) track_made_file(f);
       std::error_code error;
       bool drawn = false;
       std::string cmd;
@@ -370,7 +378,12 @@ int run_compare(const std::vector<std::string>& args) {
         try {
           write_text_file((plots / "errors.csv").string(), csv);
           cmd = "sh " + shell_quote(script) + " " + shell_quote(plots.string()) + (o.quiet ? " >/dev/null 2>&1" : "");
-          drawn = std::system(cmd.c_str()) == 0;
+          const int status = std::system(cmd.c_str());
+          // system() ignores SIGINT and SIGQUIT while the script runs: a Ctrl-C there ended the
+          // script alone. It is the command's too.
+          if (status != -1 && WIFSIGNALED(status) && (WTERMSIG(status) == SIGINT || WTERMSIG(status) == SIGQUIT))
+            std::raise(WTERMSIG(status));
+          drawn = status == 0;
           for (const char* name : kPlotNames) drawn = drawn && fs::is_regular_file(plots / name, error);
         } catch (const std::exception& e) {
           warn(std::string("the plots' errors.csv could not be written: ") + e.what());
@@ -389,6 +402,7 @@ int run_compare(const std::vector<std::string>& args) {
         plot_note = "not drawn: " + what;
       }
       fs::remove_all(plots, error);
+      for (const std::string& f : plot_files) untrack_made_file(f);
     }
   } else {
     plot_note = "not drawn (--no-plots); run `scripts/plot_errors.sh " + dir.string() + "`";
