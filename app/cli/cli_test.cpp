@@ -480,6 +480,17 @@ TEST_F(CommandLine, ValidateSaysNotApplicableWhereNothingIsMeasured) {
   const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(json.find("\"bandwidth_median_ratio\": null"), std::string::npos) << json;
   EXPECT_NE(json.find("\"lens_variance_spearman\""), std::string::npos) << json;
+  // Its list of files is the folder's.
+  std::vector<std::string> listed;
+  for (const auto& e : fs::directory_iterator(dir / "v")) listed.push_back(e.path().filename().string());
+  std::sort(listed.begin(), listed.end());
+  std::string expected = "\"files\": [";
+  for (const std::string& name : {"reference.exr", "reference2.exr", "reference.png", "bandwidth.png", "lens_variance.png",
+                                  "occlusion.png", "maps.exr", "validation.json"})
+    expected += std::string(expected.back() == '[' ? "" : ",") + "\n    \"" + name + "\"";
+  EXPECT_NE(json.find(expected), std::string::npos) << json;
+  EXPECT_EQ(listed, std::vector<std::string>({"bandwidth.png", "lens_variance.png", "maps.exr", "occlusion.png", "reference.exr",
+                                              "reference.png", "reference2.exr", "validation.json"}));
 }
 
 // A budget smaller than the first pass is overrun (the first pass always runs), and the render

@@ -58,6 +58,12 @@ void OutputFiles::write(const std::string& path, const std::function<void(const 
   }
 }
 
+std::vector<std::string> OutputFiles::paths() const {
+  std::vector<std::string> paths;
+  for (const auto& staged : staged_) paths.push_back(staged.second);
+  return paths;
+}
+
 void OutputFiles::commit() {
   namespace fs = std::filesystem;
   std::error_code error;

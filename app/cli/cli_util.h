@@ -41,6 +41,8 @@ class OutputFiles {
   // Writes `path` by write(temporary); an error names `path`, not the temporary.
   void write(const std::string& path, const std::function<void(const std::string& temporary)>& write);
   void commit();
+  // The paths written so far, in order (until commit).
+  std::vector<std::string> paths() const;
 
  private:
   std::vector<std::pair<std::string, std::string>> staged_;  // temporary, path

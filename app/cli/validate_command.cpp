@@ -205,7 +205,6 @@ int run_validate(const std::vector<std::string>& args) {
                     {"reference.exr", "reference2.exr", "reference.png", "bandwidth.png", "lens_variance.png", "occlusion.png",
                      "maps.exr", "validation.json"});
   OutputFiles outputs;
-  std::vector<std::string> files;
 
   nlohmann::ordered_json seconds;
   nlohmann::ordered_json samples;
@@ -231,7 +230,6 @@ int run_validate(const std::vector<std::string>& args) {
       const RenderMetadata meta = make_render_metadata(o.scene, "stratified", cam, rp);
       const std::string name = k == 0 ? "reference.exr" : "reference2.exr";
       outputs.write(out(name), [&](const std::string& to) { write_exr(to, make_render_exr(r, meta)); });
-      files.push_back(name);
       reference_rays += r.stats.rays;
     }
     samples["reference_spp"] = o.reference_spp;
@@ -319,7 +317,6 @@ int run_validate(const std::vector<std::string>& args) {
   exr.add_image(reference_lum2, {"reference2_luminance.Y"});
   exr.attributes["scene"] = o.scene;
   outputs.write(out("maps.exr"), [&](const std::string& to) { write_exr(to, exr); });
-  for (const char* f : {"reference.png", "bandwidth.png", "lens_variance.png", "occlusion.png", "maps.exr"}) files.push_back(f);
   seconds["output"] = seconds_since(t0);
   seconds["total"] = seconds_since(t_start);
 
@@ -432,6 +429,9 @@ int run_validate(const std::vector<std::string>& args) {
   nlohmann::ordered_json stages;
   for (const StageTime& s : maps.stages) stages[s.name] = s.seconds;
   j["analysis_stages"] = stages;
+  // The files written, by name in the folder, and this one.
+  std::vector<std::string> files;
+  for (const std::string& path : outputs.paths()) files.push_back(fs::path(path).filename().string());
   files.push_back("validation.json");
   j["files"] = files;
   outputs.write(out("validation.json"), [&](const std::string& to) { write_text_file(to, j.dump(2) + "\n"); });
