@@ -38,6 +38,7 @@ ExrFile make_render_exr(const RenderResult& result, const RenderMetadata& meta, 
   file.attributes["bounces"] = meta.bounces;
   file.attributes["scene"] = meta.scene;
   if (meta.target_error > 0) file.attributes["targetError"] = meta.target_error;
+  for (const auto& [name, value] : meta.method_settings) file.attributes[name] = value;
   // Seconds per stage, e.g. analysisSeconds, traceSeconds, reconstructionSeconds.
   for (const StageTime& stage : s.stages) file.attributes[stage.name + "Seconds"] = float(stage.seconds);
   return file;

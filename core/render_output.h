@@ -2,6 +2,7 @@
 // method adds), its tone-mapped PNG preview and the --stats JSON. The viewer's export writes
 // the same file through the same function.
 #pragma once
+#include <map>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,10 @@ struct RenderMetadata {
   uint64_t seed = 0;
   int bounces = 1;
   float target_error = 0;  // fourier: the final pass's target error (0 = not written)
+  // The method's own settings that made the image, written as attributes of these names (e.g.
+  // fourier's grid, maxImageSpp, maxLensSpp, a budget), so that the header says how to
+  // render it again.
+  std::map<std::string, ExrAttribute> method_settings;
 };
 
 // The metadata of a render of `scene_path` through a resolved camera with these parameters.

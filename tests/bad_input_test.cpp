@@ -717,7 +717,15 @@ TEST(BadInputCli, UnknownFlagsAndBadValuesAreRefused) {
   EXPECT_EQ(no_command.exit_code, 2) << no_command.output;
   const CliRun bad_command = run_fdof("rendr " + quoted(scene.string()));
   EXPECT_EQ(bad_command.exit_code, 2) << bad_command.output;
-  EXPECT_TRUE(contains(bad_command.output, "rendr")) << bad_command.output;
+  EXPECT_TRUE(contains(bad_command.output, "fdof: error: rendr: unknown command")) << bad_command.output;
+  // A folder that is a file; one the permissions allow but where no file can be made (root in
+  // /sys): both named with the flag before any rendering (before, /sys failed after it, without
+  // naming --outfile).
+  std::ofstream(c.dir / "plain") << "a file";
+  const CliRun file_folder = run_fdof("render " + quoted(scene.string()) + kSmall + " -o " + quoted((c.dir / "plain/o.exr").string()));
+  expect_refused(file_folder, c.dir, {"--outfile", "plain is not a folder"});
+  const CliRun unwritable = run_fdof("render " + quoted(scene.string()) + kSmall + " -o /sys/fdof_test.exr");
+  expect_refused(unwritable, c.dir, {"--outfile: /sys/fdof_test.exr", "cannot write into its folder /sys"});
   const CliRun info_bad = run_fdof("info " + quoted((c.dir / "nothing.gltf").string()));
   EXPECT_EQ(info_bad.exit_code, 2) << info_bad.output;
   EXPECT_TRUE(contains(info_bad.output, "nothing.gltf")) << info_bad.output;

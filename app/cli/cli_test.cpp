@@ -13,6 +13,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <tuple>
 
 #include "app/cli/cli_util.h"
 #include "core/error.h"
@@ -586,6 +587,26 @@ TEST_F(CommandLine, FourierRenderWritesTheMapsTheSamplesAndTheStageTimes) {
   EXPECT_EQ(std::get<std::string>(exr.attributes.at("method")), "fourier");
   for (const char* a : {"imageSamples", "primaryRays", "analysisSeconds", "traceSeconds", "reconstructionSeconds", "targetError"})
     EXPECT_EQ(exr.attributes.count(a), 1u) << a;
+  // The settings that made it, defaults included, to render it again from the header.
+  EXPECT_EQ(std::get<int>(exr.attributes.at("grid")), 4);
+  EXPECT_EQ(std::get<float>(exr.attributes.at("maxImageSpp")), 4.0f);
+  EXPECT_EQ(std::get<int>(exr.attributes.at("maxLensSpp")), 256);
+  EXPECT_EQ(exr.attributes.count("timeBudgetSeconds") + exr.attributes.count("rayBudget"), 0u) << "no budget given";
+  for (const auto& [method, flags, attributes] : std::vector<std::tuple<std::string, std::string, std::vector<std::string>>>{
+           {"fourier", "--grid 8 --max-lens-spp 64 --max-image-spp 2 --ray-budget 50000", {"grid", "maxLensSpp", "maxImageSpp", "rayBudget"}},
+           {"adaptive-lens", "--pilot-spp 4 --max-spp 16 --time-budget 30", {"pilotSpp", "maxSpp", "timeBudgetSeconds"}},
+           {"blur", "--spp 2 --max-blur-radius 9", {"maxBlurRadius"}}}) {
+    const CliRun m = run_fdof("render " + scene + " --width 16 --height 12 --quiet --method " + method + " " + flags + " -o " + out("m.exr"));
+    ASSERT_EQ(m.exit_code, 0) << m.output;
+    const fdof::ExrFile h = fdof::read_exr(out("m.exr"));
+    for (const std::string& a : attributes) EXPECT_EQ(h.attributes.count(a), 1u) << method << " " << a;
+    if (method == "fourier") {
+      EXPECT_EQ(std::get<int>(h.attributes.at("grid")), 8);
+      EXPECT_EQ(std::get<double>(h.attributes.at("rayBudget")), 50000.0);
+    }
+    if (method == "adaptive-lens") EXPECT_EQ(std::get<int>(h.attributes.at("pilotSpp")), 4);
+    if (method == "blur") EXPECT_EQ(std::get<int>(h.attributes.at("maxBlurRadius")), 9);
+  }
   // samples.Y counts the image samples of the header.
   double counted = 0.0;
   for (float v : exr.find("samples.Y")->values) counted += v;

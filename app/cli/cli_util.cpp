@@ -1,5 +1,6 @@
 #include "app/cli/cli_util.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -155,11 +156,27 @@ void check_output_folder(const std::string& flag, const std::string& path) {
   const fs::path folder = fs::path(path).parent_path().empty() ? fs::path(".") : fs::path(path).parent_path();
   std::error_code error;
   if (fs::is_directory(fs::path(path), error)) throw InputError(flag, path, "is a folder, not a file");
-  if (!fs::is_directory(folder, error)) throw InputError(flag, path, "its folder " + folder.string() + " does not exist");
+  if (!fs::is_directory(folder, error)) {
+    const bool exists = fs::exists(folder, error);
+    throw InputError(flag, path, "its folder " + folder.string() + (exists ? " is not a folder" : " does not exist"));
+  }
   if (::access(folder.c_str(), W_OK | X_OK) != 0) {
     const int error_number = errno;
     throw InputError(flag, path, "cannot write into its folder " + folder.string() + ": " + std::strerror(error_number));
   }
+  // access() answers for the permissions alone: root may "write" into /sys or a read-only
+  // mount, and learnt otherwise only after the render. A file made there and removed tells.
+  const std::string probe = temporary_path_for(path) + ".probe";
+  track_made_file(probe);
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+  if (fd < 0) {
+    const int error_number = errno;
+    untrack_made_file(probe);
+    throw InputError(flag, path, "cannot write into its folder " + folder.string() + ": " + std::strerror(error_number));
+  }
+  ::close(fd);
+  ::unlink(probe.c_str());
+  untrack_made_file(probe);
 }
 
 }  // namespace fdof::cli

@@ -207,6 +207,18 @@ int run_render(const std::vector<std::string>& args) {
   }
   RenderMetadata meta = make_render_metadata(o.scene, o.method, cam, params);
   if (o.method == "fourier" || o.method == "adaptive-lens") meta.target_error = o.analysis.target_error;
+  if (o.method == "fourier") {
+    meta.method_settings["grid"] = o.analysis.grid;
+    meta.method_settings["maxImageSpp"] = o.analysis.max_image_spp;
+    meta.method_settings["maxLensSpp"] = o.analysis.max_lens_spp;
+  }
+  if (o.method == "adaptive-lens") {
+    meta.method_settings["pilotSpp"] = o.pilot_spp;
+    meta.method_settings["maxSpp"] = o.max_spp;
+  }
+  if (o.method == "blur") meta.method_settings["maxBlurRadius"] = o.max_blur_radius;
+  if (o.time_budget > 0.0) meta.method_settings["timeBudgetSeconds"] = o.time_budget;
+  if (o.ray_budget > 0) meta.method_settings["rayBudget"] = double(o.ray_budget);
   OutputFiles outputs;
   outputs.write(o.output, [&](const std::string& to) { write_exr(to, make_render_exr(result, meta, layers)); });
   if (o.png) outputs.write(png_path_for(o.output), [&](const std::string& to) { write_png_tonemapped(to, beauty_rgb(result.beauty)); });
@@ -406,7 +418,7 @@ int run_command_line(const std::vector<std::string>& argv) {
     if (command == "analyze") return run_analyze(args);
     if (command == "validate") return run_validate(args);
     if (command == "compare") return run_compare(args);
-    throw InputError("fdof", command, "unknown command (see fdof --help)");
+    throw InputError(command, "", "unknown command (see fdof --help)");
   } catch (const InputError& e) {
     std::fprintf(stderr, "fdof: error: %s\n", e.what());
     return 2;

@@ -433,8 +433,9 @@ int run_compare(const std::vector<std::string>& args) {
   std::snprintf(line, sizeof line,
                 "Scene `%s`, %dx%d, focus %.4g m, %s, %d bounces, seed %llu, time budget %.3g s per method. Each "
                 "method stops after the last of its passes that its prediction says fits the budget; its passes "
-                "grow (stratified's and blur's double, adaptive-lens's halve E, fourier's take 2.5 to 3 times the "
-                "rays of the one before), so a method can stop well before the budget.\n\n",
+                "grow (stratified's and blur's double, adaptive-lens's halve E, fourier's lower E by sqrt(2), "
+                "which takes up to 2.5 to 3 times the rays of the one before once the samples' floors are passed), so "
+                "a method can stop well before the budget.\n\n",
                 o.scene.c_str(), camera.width, camera.height, double(cam.lens.focus_distance),
                 describe_aperture(cam.lens.aperture_diameter, cam.fstop).c_str(), o.bounces, (unsigned long long)o.seed,
                 budget);

@@ -385,7 +385,7 @@ const std::vector<FlagSpec>& compare_flags() {
         {"--pilot-spp", "N", "adaptive-lens: pilot samples per pixel (default 8)"},
         {"--max-blur-radius", "R", "blur: circles of confusion clamped to R pixels of radius (default 64)"},
         {"--outfile", "DIR", "output directory (also -o); required"},
-        {"--no-plots", nullptr, "do not run gnuplot (scripts/plot_errors.gp)"},
+        {"--no-plots", nullptr, "do not draw the plots (scripts/plot_errors.sh, or $FDOF_PLOT_SCRIPT, with gnuplot)"},
         {"--quiet", nullptr, "print only where the reference came from, the summary's path, warnings and errors"},
     };
     for (const FlagSpec& f : analysis_flags())

@@ -94,14 +94,14 @@ void note_input(GLFWwindow*) { g_last_input = glfwGetTime(); }
 // The last file dropped on the window, and the keys pressed, taken by the frame loop (GLFW calls
 // back on the UI thread).
 std::string g_dropped;
-std::vector<int> g_key_presses;
+std::vector<std::pair<int, bool>> g_key_presses;  // (key, Ctrl held)
 // Installed before ImGui's backend, which chains to them.
 void install_input_callbacks(GLFWwindow* w) {
   glfwSetCursorPosCallback(w, [](GLFWwindow* x, double, double) { note_input(x); });
   glfwSetMouseButtonCallback(w, [](GLFWwindow* x, int, int, int) { note_input(x); });
   glfwSetScrollCallback(w, [](GLFWwindow* x, double, double) { note_input(x); });
-  glfwSetKeyCallback(w, [](GLFWwindow* x, int key, int, int action, int) {
-    if (action == GLFW_PRESS) g_key_presses.push_back(key);
+  glfwSetKeyCallback(w, [](GLFWwindow* x, int key, int, int action, int mods) {
+    if (action == GLFW_PRESS) g_key_presses.push_back({key, (mods & GLFW_MOD_CONTROL) != 0});
     note_input(x);
   });
   glfwSetCharCallback(w, [](GLFWwindow* x, unsigned) { note_input(x); });
@@ -225,7 +225,7 @@ int run(int argc, char** argv) {
         if (const std::string error = app.open_scene(g_dropped); !error.empty()) std::fprintf(stderr, "fdof-view: %s\n", error.c_str());
         g_dropped.clear();
       }
-      for (const int key : g_key_presses) app.key_pressed(key);
+      for (const auto& [key, ctrl] : g_key_presses) app.key_pressed(key, ctrl);
       g_key_presses.clear();
       app.update(seconds_between(start, frame_start), ww, wh);
       if (app.scene_path() != titled_scene) {  // a scene opened since

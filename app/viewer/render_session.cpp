@@ -34,7 +34,8 @@ void lower_thread_priority() {
   setpriority(PRIO_PROCESS, id_t(syscall(SYS_gettid)), 10);
 }
 
-RenderSession::RenderSession(const SceneContext& context) : context_(context), worker_([this] { run(); }) {}
+RenderSession::RenderSession(const SceneContext& context, double first_image_grace_seconds)
+    : context_(context), first_image_grace_seconds_(first_image_grace_seconds), worker_([this] { run(); }) {}
 
 RenderSession::~RenderSession() {
   {
@@ -53,7 +54,10 @@ uint64_t RenderSession::restart(const RenderRequest& request) {
     pending_ = request;
     max_spp_ = request.params.spp;
     g = ++generation_;
-    cancel_ = true;
+    superseded_ = true;
+    const double running =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+    if (!busy_ || first_published_ || running > first_image_grace_seconds_) cancel_ = true;
     error_.clear();
   }
   wake_.notify_all();
@@ -95,11 +99,16 @@ void RenderSession::run() {
     const RenderRequest request = std::move(*pending_);
     pending_.reset();
     const uint64_t generation = generation_.load();
-    // Cleared under the mutex: a restart() after this point sets it again and is seen.
+    // Cleared under the mutex: a restart() after this point sets them again and is seen.
     cancel_ = false;
+    superseded_ = false;
+    busy_ = true;
+    first_published_ = false;
+    started_ = std::chrono::steady_clock::now();
     lock.unlock();
     render_generation(request, generation);
     lock.lock();
+    busy_ = false;
   }
 }
 
@@ -174,7 +183,7 @@ void RenderSession::render_fourier_generation(const RenderRequest& request, uint
     s.sample_lens_counts = std::make_shared<const std::vector<uint32_t>>(render.sample_lens_counts());
     s.finished = render.finished();
     publish(std::move(s));
-    if (cancel_) return;
+    if (cancel_ || superseded_) return;
   }
   // Done: run() idles until a restart or a stop.
 }
@@ -212,7 +221,7 @@ void RenderSession::render_generation(const RenderRequest& request, uint64_t gen
       s.depth_max = zmax;
       s.image_samples = s.result.stats.image_samples;
       publish(std::move(s));
-      if (cancel_) return;
+      if (cancel_ || superseded_) return;
     }
   } catch (const std::exception& e) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -222,7 +231,11 @@ void RenderSession::render_generation(const RenderRequest& request, uint64_t gen
 
 void RenderSession::publish(Snapshot&& snapshot) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (snapshot.generation != generation_.load()) return;  // a restart came in meanwhile
+  first_published_ = true;
+  // A restart came in meanwhile: only the first image of the worker's generation still goes
+  // out (the grace above), never in place of a newer one.
+  if (snapshot.generation != generation_.load() && (snapshot.passes != 1 || (slot_ && slot_->generation > snapshot.generation)))
+    return;
   slot_ = std::move(snapshot);
 }
 

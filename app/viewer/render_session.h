@@ -6,6 +6,7 @@
 // request. The UI never waits for the worker: restart() only swaps a request under a mutex.
 #pragma once
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
@@ -83,8 +84,11 @@ void lower_thread_priority();
 
 class RenderSession {
  public:
-  // The context must outlive the session.
-  explicit RenderSession(const SceneContext& context);
+  // The context must outlive the session. A restart lets a generation that has not yet
+  // published its first image, and began less than `first_image_grace_seconds` ago, finish that
+  // first pass (then it stops): while a slider is dragged, restarts come faster than a first
+  // pass, and cancelling each one left the old image on screen until the drag paused.
+  explicit RenderSession(const SceneContext& context, double first_image_grace_seconds = 0.5);
   // Cancels the pass in flight and joins the worker (at most one tile of work per thread).
   ~RenderSession();
   RenderSession(const RenderSession&) = delete;
@@ -98,7 +102,8 @@ class RenderSession {
   // The generation of the latest restart() (0 before the first).
   uint64_t generation() const { return generation_.load(); }
   // Moves out the newest published snapshot, if any since the last call. It may belong to an
-  // older generation: the caller compares with generation() and drops stale ones.
+  // older generation (a first image finished after a restart): the caller compares with
+  // generation() and with what it shows.
   std::optional<Snapshot> take_snapshot();
   // True if a snapshot waits to be taken (cheap: for deciding whether to draw a frame).
   bool has_snapshot() const;
@@ -119,7 +124,13 @@ class RenderSession {
   std::string error_;
   bool stop_ = false;
   std::atomic<uint64_t> generation_{0};
-  std::atomic<bool> cancel_{false};
+  std::atomic<bool> cancel_{false};      // stop now, mid-pass
+  std::atomic<bool> superseded_{false};  // a newer request waits: stop after the pass
+  // The worker's generation: under mutex_.
+  bool busy_ = false;
+  bool first_published_ = false;
+  std::chrono::steady_clock::time_point started_;
+  const double first_image_grace_seconds_;
   std::atomic<int> max_spp_{1};
   // The analysis' texture pyramids and scratch memory, kept for the scene's life so that a
   // focus or aperture change does not rebuild them. Only the worker touches it.

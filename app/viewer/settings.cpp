@@ -67,7 +67,9 @@ void parse_settings(const std::string& text, ViewerControls& c) {
     } else if (key == "method") {
       if (const auto m = method_from_name(value); m && viewer_supports(*m)) c.method = *m;
     } else if (key == "view") {
-      if (const int i = find_view(value); i >= 0) c.view = i;
+      // Not a view of the difference to a reference: the reference is not saved, and the
+      // viewer would start on a view with no data.
+      if (const int i = find_view(value); i >= 0 && value != "difference" && value != "relerror") c.view = i;
     } else if (!numeric) {
       continue;
     } else if (key == "target-error" && number > 0.0 && number <= 1.0) {

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include "app/viewer/views.h"
 
@@ -175,7 +176,10 @@ void map_legend(const ViewInfo& view, const PanelStatus& s) {
   // A constant map has no scale to read: its one value, in its unit.
   if (s.range_note.rfind("every pixel", 0) == 0) {
     ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
-    ImGui::TextWrapped("%s %s%s", s.range_note.c_str(), view.unit, view.log_scale ? " (log scale: grey = 0 or none)" : "");
+    // "every pixel 1 sample", not "1 samples".
+    const bool one_sample = s.range_note == "every pixel 1" && std::string_view(view.unit) == "samples";
+    ImGui::TextWrapped("%s %s%s", s.range_note.c_str(), one_sample ? "sample" : view.unit,
+                       view.log_scale ? " (log scale: grey = 0 or none)" : "");
     ImGui::PopStyleColor();
     return;
   }
@@ -192,7 +196,8 @@ void map_legend(const ViewInfo& view, const PanelStatus& s) {
 }
 
 void inspector(const PanelStatus& s) {
-  // Always four lines, so the widgets below do not jump when the cursor leaves the image.
+  // Four lines until a pixel is read; then the last pixel's, so that the widgets below do not
+  // jump when the cursor leaves the image.
   if (!s.hover) {
     for (const char* label : {"pixel", "RGB  ", "alpha", "depth"}) {
       ImGui::TextDisabled("%s  -", label);
@@ -201,8 +206,10 @@ void inspector(const PanelStatus& s) {
     return;
   }
   const HoverInfo& h = *s.hover;
+  if (!s.hover_live) ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyleColorVec4(ImGuiCol_TextDisabled));
   ImGui::Text("pixel  %d, %d", h.x, h.y);
-  tip("Image pixel under the cursor, (0,0) = top-left.");
+  tip(s.hover_live ? "Image pixel under the cursor, (0,0) = top-left."
+                   : "The last image pixel under the cursor, (0,0) = top-left: move the cursor over the image to read another.");
   ImGui::Text("RGB    %.4g  %.4g  %.4g", double(h.rgba[0]), double(h.rgba[1]), double(h.rgba[2]));
   tip("Linear radiance of the beauty image (before exposure).");
   ImGui::Text("alpha  %.3f", double(h.rgba[3]));
@@ -217,6 +224,7 @@ void inspector(const PanelStatus& s) {
     ImGui::Text("%-9s %.4g %s", name.c_str(), double(value), i >= 0 ? kViews[i].unit : "");
     if (i >= 0) tip(kViews[i].tooltip);
   }
+  if (!s.hover_live) ImGui::PopStyleColor();
 }
 
 void status_lines(const PanelStatus& s) {
@@ -314,8 +322,8 @@ const std::vector<Shortcut>& shortcuts() {
       {GLFW_KEY_V, "V", ShortcutAction::next_view, "next view"},
       {GLFW_KEY_B, "B", ShortcutAction::previous_view, "previous view"},
       {GLFW_KEY_O, "O", ShortcutAction::overlay, "sample overlay on or off"},
-      {GLFW_KEY_E, "E", ShortcutAction::export_exr, "export the EXR (path in the files section)"},
-      {GLFW_KEY_P, "P", ShortcutAction::save_png, "save the view as PNG"},
+      {GLFW_KEY_E, "Ctrl+E", ShortcutAction::export_exr, "export the EXR (files section)", true},
+      {GLFW_KEY_P, "Ctrl+P", ShortcutAction::save_png, "save the view as PNG", true},
       {GLFW_KEY_EQUAL, "=", ShortcutAction::exposure_up, "exposure +0.5 EV"},
       {GLFW_KEY_MINUS, "-", ShortcutAction::exposure_down, "exposure -0.5 EV"},
   };
@@ -347,11 +355,21 @@ PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s
   if (ImGui::CollapsingHeader("lens", ImGuiTreeNodeFlags_DefaultOpen)) lens_controls(c, s);
   if (ImGui::CollapsingHeader("sampling", ImGuiTreeNodeFlags_DefaultOpen)) sampling_controls(c);
   if (ImGui::CollapsingHeader("view", ImGuiTreeNodeFlags_DefaultOpen)) {
+    // Their own ID scope: "lens" is also the lens section's header, whose ID took the
+    // button's clicks. Laid out as a flow, so that no label is cut at the panel's edge.
+    ImGui::PushID("views");
+    const ImGuiStyle& style = ImGui::GetStyle();
+    const float right = ImGui::GetWindowContentRegionMax().x;
     for (int i = 0; i < kViewCount; ++i) {
-      if (i % 4) ImGui::SameLine();
+      const float width = ImGui::GetFrameHeight() + style.ItemInnerSpacing.x + ImGui::CalcTextSize(kViews[i].name).x;
+      if (i > 0) {
+        ImGui::SameLine();
+        if (ImGui::GetCursorPosX() + width > right) ImGui::NewLine();
+      }
       ImGui::RadioButton(kViews[i].name, &c.view, i);
       tip(kViews[i].tooltip);
     }
+    ImGui::PopID();
     const ViewInfo& view = kViews[std::clamp(c.view, 0, kViewCount - 1)];
     if (view.kind == ViewKind::colour) {
       ImGui::SliderFloat("exposure", &c.exposure_ev, -kMaxExposureEv, kMaxExposureEv, "%+.1f EV", ImGuiSliderFlags_AlwaysClamp);
@@ -380,7 +398,7 @@ PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s
   if (ImGui::CollapsingHeader("pixel", ImGuiTreeNodeFlags_DefaultOpen)) inspector(s);
   if (ImGui::CollapsingHeader("files", ImGuiTreeNodeFlags_DefaultOpen)) file_actions(c, text, a);
   if (ImGui::CollapsingHeader("help")) help_lines();
-  if (!s.warnings.empty() && ImGui::CollapsingHeader("warnings")) {
+  if (!s.warnings.empty() && ImGui::CollapsingHeader(("warnings (" + std::to_string(s.warnings.size()) + ")###warnings").c_str())) {
     for (const std::string& w : s.warnings) ImGui::TextWrapped("%s", w.c_str());
   }
   ImGui::PopItemWidth();

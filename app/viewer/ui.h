@@ -73,7 +73,8 @@ struct PanelStatus {
   bool loading = true;
   const Snapshot* shown = nullptr;   // the image on screen (may be an older generation)
   uint64_t generation = 0;           // the generation being rendered
-  std::optional<HoverInfo> hover;
+  std::optional<HoverInfo> hover;  // the last pixel under the cursor
+  bool hover_live = false;         // the cursor is on it now (else its values show dimmed)
   float zoom = 1.0f;
   unsigned colormap_texture = 0;
   std::string message;               // the last action's outcome
@@ -109,6 +110,8 @@ struct Shortcut {
   const char* label;    // as shown in the help
   ShortcutAction action;
   const char* what;
+  bool ctrl = false;    // with Ctrl held: the ones that write files, so that text typed while no
+                        // field has the keyboard writes nothing
 };
 const std::vector<Shortcut>& shortcuts();
 

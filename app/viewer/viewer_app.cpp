@@ -57,6 +57,10 @@ std::string ViewerApp::open_scene(const std::string& path) {
 void ViewerApp::start_loading(const std::string& path) {
   loading_path_ = path;
   load_error_.clear();
+  {
+    std::lock_guard<std::mutex> lock(g_warnings_mutex);
+    warnings_before_load_ = g_warnings.size();
+  }
   load_done_ = false;
   loader_ = std::thread([this, path] {
     // Before any TBB work, so Embree's and the renderer's worker threads inherit it.
@@ -159,6 +163,7 @@ void ViewerApp::poll_loading(int window_width, int window_height) {
   // The old scene's worker is joined before the scene it renders goes.
   session_.reset();
   shown_.reset();
+  hover_.reset();  // a pixel of the scene before
   uploaded_.clear();
   overlay_serial_ = 0;
   started_.reset();
@@ -185,13 +190,26 @@ void ViewerApp::poll_loading(int window_width, int window_height) {
   session_ = std::make_unique<RenderSession>(*scene_->context);
   apply_controls();
   image_.reserve("beauty", cam.camera.width, cam.camera.height, 4);  // nothing if warm_up's size
-  if (message_.rfind("loading ", 0) == 0) report("opened " + options_.scene, false);  // in place of "loading ..."
+  if (message_.rfind("loading ", 0) == 0) {  // in place of "loading ..."
+    // A scene that opened with warnings says so where the eye is (they were only in a closed
+    // section at the panel's foot: a file whose faces pointed nowhere read as "opened").
+    std::lock_guard<std::mutex> lock(g_warnings_mutex);
+    const size_t n = g_warnings.size() - std::min(warnings_before_load_, g_warnings.size());
+    if (n == 0)
+      report("opened " + options_.scene, false);
+    else
+      report("opened " + options_.scene + " with " + std::to_string(n) + (n == 1 ? " warning: " : " warnings (under \"warnings\"), the first: ") +
+                 g_warnings[warnings_before_load_],
+             true);
+  }
 }
 
 void ViewerApp::poll_snapshot() {
   if (!session_) return;
   std::optional<Snapshot> s = session_->take_snapshot();
-  if (!s || s->generation != session_->generation()) return;  // stale: a restart came after it
+  // A snapshot of an older generation (a first image let finish during a drag) is shown if it
+  // is newer than what is on screen; the status then says the render is restarting.
+  if (!s || (s->generation != session_->generation() && shown_ && s->generation <= shown_->generation)) return;
   shown_ = std::make_shared<const Snapshot>(std::move(*s));
   ++shown_serial_;
   if (reference_) {
@@ -286,8 +304,13 @@ int ViewerApp::finish() {
 }
 
 void ViewerApp::handle_mouse(int window_width, int window_height) {
-  hover_.reset();
-  if (!scene_) return;
+  // The last pixel read stays in the panel, dimmed, when the cursor leaves the image: its lines
+  // going away moved every control below them under the cursor.
+  hover_live_ = false;
+  if (!scene_) {
+    hover_.reset();
+    return;
+  }
   const ImGuiIO& io = ImGui::GetIO();
   const glm::vec2 mouse(io.MousePos.x, io.MousePos.y);
   const bool in_window = mouse.x >= 0 && mouse.y >= 0 && mouse.x < float(window_width) && mouse.y < float(window_height);
@@ -319,6 +342,7 @@ void ViewerApp::handle_mouse(int window_width, int window_height) {
       h.maps.push_back({"relerror", reference_errors_.relative.image.at(x, y, 0)});
     }
     hover_ = h;
+    hover_live_ = true;
   }
   // On the depth view, dragging with the left button moves the focus: up = farther, 1% per
   // window pixel, within the depth range of the scene, from the focus it had.
@@ -350,12 +374,12 @@ void ViewerApp::handle_mouse(int window_width, int window_height) {
 void ViewerApp::handle_keys(PanelActions& a) {
   // Shortcuts act on the image, not while a text field or slider has the keyboard. ImGui 1.86
   // indexes keys by the GLFW backend's key codes.
-  std::vector<int> pressed;
+  std::vector<std::pair<int, bool>> pressed;
   pressed.swap(pressed_keys_);
   if (ImGui::GetIO().WantCaptureKeyboard) return;
-  for (const int key : pressed)
+  for (const auto& [key, ctrl] : pressed)
     for (const Shortcut& s : shortcuts()) {
-      if (s.key != key) continue;
+      if (s.key != key || (s.ctrl && !ctrl)) continue;
       switch (s.action) {
         case ShortcutAction::fit: a.fit = true; break;
         case ShortcutAction::one_to_one: a.one_to_one = true; break;
@@ -607,6 +631,7 @@ PanelStatus ViewerApp::panel_status() const {
   s.shown = shown_.get();
   s.generation = session_ ? session_->generation() : 0;
   s.hover = hover_;
+  s.hover_live = hover_live_;
   s.zoom = viewport_.zoom;
   s.colormap_texture = image_.colormap_texture();
   constexpr double kMessageSeconds = 10.0, kErrorSeconds = 30.0;

@@ -48,7 +48,8 @@ class ViewerApp final : public ScriptHost {
   // A key pressed (a GLFW key code), from the window's key callback, for the next update's
   // shortcuts: ImGui 1.86 reads keys as their state at the frame, and lost a press and release
   // that fell within one frame (a quick tap).
-  void key_pressed(int key) { pressed_keys_.push_back(key); }
+  // A key pressed (GLFW key code) with the Ctrl key held or not.
+  void key_pressed(int key, bool ctrl = false) { pressed_keys_.push_back({key, ctrl}); }
   // The frame's work between ImGui::NewFrame() and drawing: window size in window pixels.
   void update(double now_seconds, int window_width, int window_height);
   // Compiles the image shader's variants before the first frame (see GlImage::warm_up), and
@@ -146,7 +147,9 @@ class ViewerApp final : public ScriptHost {
     std::future<std::string> error;  // "" = written
   };
   std::vector<Write> writes_;
-  std::optional<HoverInfo> hover_;
+  std::optional<HoverInfo> hover_;  // the last pixel under the cursor
+  bool hover_live_ = false;        // the cursor is on it now
+  size_t warnings_before_load_ = 0;  // the warnings collected before the scene being opened
   ImageViewport viewport_;
   // Whether the image still fits the window as Fit (or the scene's load) left it: a resize then
   // fits it again; after a zoom or pan, a resize keeps the image's centre where it was.
@@ -158,7 +161,7 @@ class ViewerApp final : public ScriptHost {
   std::optional<int> exit_code_;
   // The last action's outcome, shown for a while (an error longer): a message that outlived its
   // action (a focus since changed another way, an old error) misled.
-  std::vector<int> pressed_keys_;  // since the last update
+  std::vector<std::pair<int, bool>> pressed_keys_;  // (key, ctrl) since the last update
   std::string message_;
   bool message_is_error_ = false;
   std::chrono::steady_clock::time_point message_time_;

@@ -341,6 +341,39 @@ TEST(RenderSession, FourierPassesPublishTheMapsAndMatchTheOneShotRender) {
   EXPECT_EQ(ref.beauty.pixels, snap->result.beauty.pixels);
 }
 
+// A drag restarts the render faster than its first pass: each generation that has shown no
+// image yet finishes its first pass (then stops), so images keep coming while the drag goes
+// on. Before, every restart cancelled the pass in flight and nothing new showed until the
+// drag paused. The grace is long here so that the test does not depend on the machine's speed.
+TEST(RenderSession, RestartsFasterThanAFirstPassStillShowImages) {
+  CornellFixture f;
+  RenderSession session(*f.context, 60.0);
+  RenderRequest r = f.request(1, 1.0f);
+  r.method = fdof::Method::fourier;
+  r.params.bounces = 0;
+  uint64_t g = 0;
+  int shown_during_drag = 0;
+  uint64_t newest_shown = 0;
+  for (int i = 0; i < 200; ++i) {  // a restart every millisecond, 0.2 s or more
+    r.camera = f.request(1, 0.5f + 0.005f * float(i)).camera;
+    r.metadata.focus_distance = 0.5f + 0.005f * float(i);
+    g = session.restart(r);
+    if (auto snap = session.take_snapshot()) {
+      EXPECT_GT(snap->generation, newest_shown) << "never an older image after a newer one";
+      EXPECT_EQ(snap->passes, 1) << "a superseded generation stops after its first image";
+      newest_shown = snap->generation;
+      ++shown_during_drag;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  EXPECT_GE(shown_during_drag, 1);
+  // The drag ends: the last request renders on to its end.
+  auto last = wait_for(session, [&](const Snapshot& s) { return s.generation == g && s.finished; }, 60);
+  ASSERT_TRUE(last);
+  EXPECT_FLOAT_EQ(last->metadata.focus_distance, 0.5f + 0.005f * 199);
+  EXPECT_EQ(session.error(), "");
+}
+
 TEST(RenderSession, SwitchingMethodsRestartsCleanly) {
   CornellFixture f;
   RenderSession session(*f.context);
@@ -404,6 +437,14 @@ TEST(Settings, RoundTripAndBadValuesAreSkipped) {
   EXPECT_EQ(e.bounces, defaults.bounces);
   EXPECT_EQ(e.max_spp, defaults.max_spp);
   EXPECT_FLOAT_EQ(e.exposure_ev, defaults.exposure_ev);
+  // A view of the difference to a reference is not restored: the reference is not saved.
+  for (const char* view : {"difference", "relerror"}) {
+    ViewerControls r;
+    r.view = find_view(view);
+    ViewerControls restored;
+    parse_settings(format_settings(r), restored);
+    EXPECT_EQ(restored.view, defaults.view) << view;
+  }
 }
 
 TEST(Settings, SavedUnderXdgConfigHomeAndLoadedBack) {
