@@ -86,12 +86,16 @@ std::string render_stats_json(const RenderStats& stats) {
   return j.dump(2) + "\n";
 }
 
-std::string describe_aperture(float aperture_diameter_m, float fstop) {
-  char text[96];
-  if (has_f_number(aperture_diameter_m, fstop))
-    std::snprintf(text, sizeof text, "aperture %.4g m (f/%.3g)", double(aperture_diameter_m), double(fstop));
-  else
+std::string describe_aperture(float aperture_diameter_m, float fstop, int blades, float blade_rotation_deg) {
+  char text[160];
+  if (!has_f_number(aperture_diameter_m, fstop)) {
     std::snprintf(text, sizeof text, "pinhole (aperture 0 m)");
+  } else if (blades >= 3) {
+    std::snprintf(text, sizeof text, "aperture %.4g m (f/%.3g, %d blades at %.3g deg)", double(aperture_diameter_m), double(fstop),
+                  blades, double(blade_rotation_deg));
+  } else {
+    std::snprintf(text, sizeof text, "aperture %.4g m (f/%.3g)", double(aperture_diameter_m), double(fstop));
+  }
   return text;
 }
 

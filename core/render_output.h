@@ -47,7 +47,8 @@ std::string render_stats_json(const RenderStats& stats);
 // infinitely wide lens). EXR headers leave `fstop` out for a pinhole, JSON writes null.
 inline bool has_f_number(float aperture_diameter_m, float fstop) { return aperture_diameter_m > 0.0f && fstop > 0.0f; }
 // "aperture 0.0123 m (f/2.8)", or "pinhole (aperture 0 m)".
-std::string describe_aperture(float aperture_diameter_m, float fstop);
+// A bladed aperture adds its blades and their rotation: "aperture 0.0123 m (f/2.8, 6 blades at 0 deg)".
+std::string describe_aperture(float aperture_diameter_m, float fstop, int blades = 0, float blade_rotation_deg = 0.0f);
 // Writes text to path atomically.
 void write_text_file(const std::string& path, const std::string& text);
 

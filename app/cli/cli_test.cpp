@@ -429,6 +429,10 @@ TEST_F(CommandLine, InfoPrintsCountsAndTheDepthRange) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("triangles  2"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("depth"), std::string::npos) << r.output;
+  // A bladed aperture is named with its blades (it read as a disk's f-number alone).
+  const CliRun bladed = run_fdof("info " + scene + " --fstop 2 --blades 6 --blade-rotation 15");
+  ASSERT_EQ(bladed.exit_code, 0) << bladed.output;
+  EXPECT_NE(bladed.output.find("(f/2, 6 blades at 15 deg)"), std::string::npos) << bladed.output;
 }
 
 // info resolves the camera as render does: at 640x480 by default (it used 320x240, so that

@@ -229,7 +229,7 @@ int run_render(const std::vector<std::string>& args) {
   if (!o.quiet) {
     std::fprintf(stderr, "fdof: %s %dx%d, %llu image samples, focus %.4g m, %s: %.2f s, %llu primary rays\n",
                  o.method.c_str(), params.width, params.height, (unsigned long long)result.stats.image_samples,
-                 double(cam.lens.focus_distance), describe_aperture(cam.lens.aperture_diameter, cam.fstop).c_str(),
+                 double(cam.lens.focus_distance), describe_aperture(cam.lens.aperture_diameter, cam.fstop, cam.lens.blades, cam.lens.blade_rotation).c_str(),
                  result.stats.total_seconds, (unsigned long long)result.stats.rays.camera);
   }
   if (!reference.pixels.empty()) {
@@ -306,10 +306,10 @@ int run_analyze(const std::vector<std::string>& args) {
   outputs.commit();
   if (!o.quiet) {
     std::printf("analysis of %s at %dx%d, focus %.4g m, %s, grid %d:\n", o.scene.c_str(), maps.width, maps.height,
-                double(cam.lens.focus_distance), describe_aperture(cam.lens.aperture_diameter, cam.fstop).c_str(), o.params.grid);
+                double(cam.lens.focus_distance), describe_aperture(cam.lens.aperture_diameter, cam.fstop, cam.lens.blades, cam.lens.blade_rotation).c_str(), o.params.grid);
     const double pixels = double(maps.width) * double(maps.height);
-    std::printf("  image samples a fourier render at E %.3g places: %.0f (%.3f per pixel); the density map (rho, Eq. 5) "
-                "sums to %.0f\n",
+    std::printf("  image samples a fourier render at E %.3g places: %.0f (%.3f per pixel): the density map (rho, Eq. 5), "
+                "which sums to %.0f, times 0.05 / E, raised where the reconstruction's K neighbours would reach too far\n",
                 double(o.params.target_error), planned.image_samples, planned.image_samples / pixels, maps.image_samples);
     std::printf("  primary rays it plans from the analysis: %.0f (%.2f per pixel, the analysis's %llu camera rays "
                 "included); it adds lens samples where the light-sampling noise it measures asks for them\n",
@@ -390,7 +390,7 @@ int run_info(const std::vector<std::string>& args) {
   else if (cam.autofocused)
     focused_how = " (autofocus on the image centre)";
   std::printf("camera     '%s', focus %.4g m%s, %s\n", cam.scene_camera.name.c_str(), double(cam.lens.focus_distance),
-              focused_how.c_str(), describe_aperture(cam.lens.aperture_diameter, cam.fstop).c_str());
+              focused_how.c_str(), describe_aperture(cam.lens.aperture_diameter, cam.fstop, cam.lens.blades, cam.lens.blade_rotation).c_str());
   if (hits) {
     std::printf("depth      %.4g to %.4g m seen from the camera (%.1f%% of pixels hit geometry)\n", double(zmin),
                 double(zmax), 100.0 * double(hits) / double(depth.pixel_count()));

@@ -437,7 +437,7 @@ int run_compare(const std::vector<std::string>& args) {
                 "which takes up to 2.5 to 3 times the rays of the one before once the samples' floors are passed), so "
                 "a method can stop well before the budget.\n\n",
                 o.scene.c_str(), camera.width, camera.height, double(cam.lens.focus_distance),
-                describe_aperture(cam.lens.aperture_diameter, cam.fstop).c_str(), o.bounces, (unsigned long long)o.seed,
+                describe_aperture(cam.lens.aperture_diameter, cam.fstop, cam.lens.blades, cam.lens.blade_rotation).c_str(), o.bounces, (unsigned long long)o.seed,
                 budget);
   md << line;
   md << "Reference: " << reference_note << ".\n\n";

@@ -200,7 +200,8 @@ const std::vector<FlagSpec>& analysis_flags() {
   static const std::vector<FlagSpec> flags = {
       {"--grid", "G", "one analysis ray per GxG pixels, 1..64 (default 4; the paper used 2..10)"},
       {"--max-image-spp", "Ns", "N_s: the density map's image samples per pixel at most (default 4); a fourier render at E places "
-                                "0.05 / E times the map (density.Y), so more than N_s below E 0.05 (samples.Y: what it placed)"},
+                                "0.05 / E times the map (density.Y), raised where the reconstruction's K neighbours would "
+                                "reach too far, so more than N_s below E 0.05 (samples.Y: what it placed)"},
       {"--max-lens-spp", "Nl", "lens samples per image sample at most, N_l (default 256)"},
       {"--target-error", "E", "target relative standard error per pixel, 1e-06 to 1e+09; k = E^(-4/3) (default 0.05)"},
   };

@@ -442,7 +442,7 @@ int run_validate(const std::vector<std::string>& args) {
     // the JSON's null.
     const auto figure = [](double v, const char* format, double scale = 1.0) { return format_figure(format, v * scale, "n/a"); };
     std::printf("validation of %s, %dx%d, focus %.4g m, %s, written to %s\n", o.scene.c_str(), w, h,
-                double(cam.lens.focus_distance), describe_aperture(cam.lens.aperture_diameter, cam.fstop).c_str(),
+                double(cam.lens.focus_distance), describe_aperture(cam.lens.aperture_diameter, cam.fstop, cam.lens.blades, cam.lens.blade_rotation).c_str(),
                 o.output_dir.c_str());
     std::printf("  bandwidth:     prediction >= measurement at %s of %zu interior pixels (stride %d); median "
                 "predicted/measured %s over %zu\n",

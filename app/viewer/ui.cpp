@@ -326,8 +326,20 @@ const std::vector<Shortcut>& shortcuts() {
       {GLFW_KEY_P, "Ctrl+P", ShortcutAction::save_png, "save the view as PNG", true},
       {GLFW_KEY_EQUAL, "=", ShortcutAction::exposure_up, "exposure +0.5 EV"},
       {GLFW_KEY_MINUS, "-", ShortcutAction::exposure_down, "exposure -0.5 EV"},
+      {GLFW_KEY_H, "H", ShortcutAction::panel, "hide or show this panel (small windows)"},
   };
   return list;
+}
+
+void draw_hidden_panel_hint(const PanelStatus& s) {
+  ImGui::SetNextWindowPos(ImVec2(4.0f, 4.0f));
+  ImGui::SetNextWindowBgAlpha(0.6f);
+  ImGui::Begin("##hidden-panel", nullptr,
+               ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoInputs |
+                   ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoNav | ImGuiWindowFlags_NoSavedSettings);
+  ImGui::Text("H shows the panel");
+  if (!s.message.empty()) ImGui::Text("%s", s.message.c_str());
+  ImGui::End();
 }
 
 PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s, int window_height) {

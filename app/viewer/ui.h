@@ -104,7 +104,7 @@ struct PanelActions {
 };
 
 // Keyboard shortcuts, listed in the panel's help section.
-enum class ShortcutAction { fit, one_to_one, next_view, previous_view, overlay, export_exr, save_png, exposure_up, exposure_down };
+enum class ShortcutAction { fit, one_to_one, next_view, previous_view, overlay, export_exr, save_png, exposure_up, exposure_down, panel };
 struct Shortcut {
   int key;              // GLFW key code (ImGui 1.86 indexes its key state by the backend's codes)
   const char* label;    // as shown in the help
@@ -116,5 +116,8 @@ struct Shortcut {
 const std::vector<Shortcut>& shortcuts();
 
 PanelActions draw_panel(ViewerControls& controls, PanelText& text, const PanelStatus& status, int window_height);
+// With the panel hidden: a line in the window's corner saying how to bring it back, and the
+// footer's message.
+void draw_hidden_panel_hint(const PanelStatus& status);
 
 }  // namespace fdof::view

@@ -108,10 +108,14 @@ void ViewerApp::update(double now_seconds, int window_width, int window_height) 
     if (exit_code_) return;
   }
   handle_mouse(window_width, window_height);
-  PanelActions a = draw_panel(controls_, text_, panel_status(), window_height);
+  PanelActions a;
+  if (panel_hidden_)
+    draw_hidden_panel_hint(panel_status());
+  else
+    a = draw_panel(controls_, text_, panel_status(), window_height);
   handle_keys(a);
   if (scene_) {
-    const glm::vec2 area_min(kPanelWidth, 0.0f), area_size(float(window_width) - kPanelWidth, float(window_height));
+    const glm::vec2 area_min(panel_width(), 0.0f), area_size(float(window_width) - panel_width(), float(window_height));
     const glm::vec2 size(float(scene_->camera.camera.width), float(scene_->camera.camera.height));
     if (area_size != last_area_size_ && last_area_size_ != glm::vec2(0.0f)) {
       if (viewport_fitted_) viewport_.fit(area_min, area_size, size);
@@ -184,7 +188,7 @@ void ViewerApp::poll_loading(int window_width, int window_height) {
   controls_.focus_m = cam.lens.focus_distance;
   controls_.fstop = cam.fstop > 0.0f ? cam.fstop : kDefaultFstop;
   controls_.pinhole = cam.lens.aperture_diameter <= 0.0f;
-  viewport_.fit(glm::vec2(kPanelWidth, 0.0f), glm::vec2(float(window_width) - kPanelWidth, float(window_height)),
+  viewport_.fit(glm::vec2(panel_width(), 0.0f), glm::vec2(float(window_width) - panel_width(), float(window_height)),
                 glm::vec2(float(cam.camera.width), float(cam.camera.height)));
   viewport_fitted_ = true;
   session_ = std::make_unique<RenderSession>(*scene_->context);
@@ -390,6 +394,7 @@ void ViewerApp::handle_keys(PanelActions& a) {
         case ShortcutAction::save_png: a.save_png = true; break;
         case ShortcutAction::exposure_up: controls_.exposure_ev = std::min(controls_.exposure_ev + 0.5f, kMaxExposureEv); break;
         case ShortcutAction::exposure_down: controls_.exposure_ev = std::max(controls_.exposure_ev - 0.5f, -kMaxExposureEv); break;
+        case ShortcutAction::panel: panel_hidden_ = !panel_hidden_; break;
       }
     }
 }

@@ -154,6 +154,8 @@ class ViewerApp final : public ScriptHost {
   // Whether the image still fits the window as Fit (or the scene's load) left it: a resize then
   // fits it again; after a zoom or pan, a resize keeps the image's centre where it was.
   bool viewport_fitted_ = true;
+  bool panel_hidden_ = false;  // H: the image has the whole window
+  float panel_width() const { return panel_hidden_ ? 0.0f : kPanelWidth; }
   glm::vec2 last_area_size_{0.0f};
   std::optional<ScriptRunner> script_;
   std::string pending_screenshot_;
