@@ -47,7 +47,8 @@ void write_png_bytes(const std::string& path, int width, int height, int channel
                      const unsigned char* bytes);
 
 // Writes a file atomically: `write(temp_path)` then rename to path. Removes the temporary
-// file on any exception and rethrows, and on a signal (core/made_files.h).
+// file on any exception and rethrows, and on a signal in a program that installed
+// remove_made_files_on_signals (fdof does; fdof-view stops on SIGINT after its writes end).
 template <class WriteFn>
 void write_atomically(const std::string& path, WriteFn&& write);
 std::string temporary_path_for(const std::string& path);

@@ -14,30 +14,49 @@ namespace fdof {
 namespace {
 
 // A signal handler may run on any thread at any moment, so it reads only these: fixed buffers,
-// each published by its state (free, or holding a path) with release and read with acquire. A
-// slot is written only while free, under the mutex, which the handler never takes.
+// each published by its state with release and read with acquire. A slot is written only while
+// free, under the mutex, which the handler never takes; the handler claims a held slot (a
+// compare-and-swap) before it reads the path, so that an untrack and a new track on another
+// thread cannot rewrite it under the handler.
+enum SlotState : int { kFree = 0, kHeld = 1, kClaimed = 2 };
 struct Slot {
-  std::atomic<bool> held{false};
+  std::atomic<int> state{kFree};
   char path[PATH_MAX];
 };
 Slot g_slots[kMaxMadeFiles];
 std::mutex g_mutex;
+// While a set of files is being renamed into place: a signal is recorded, not acted on, until
+// the renames (or their undoing) are over (MadeFilesCommit).
+std::atomic<int> g_deferring{0};
+volatile std::sig_atomic_t g_deferred_signal = 0;
 
-void remove_tracked_and_reraise(int signal_number) {
+void remove_tracked() {
   // A folder empties as the files in it go: pass again while a pass removes something (a folder
-  // nested d deep goes by pass d + 1). unlink and rmdir are async-signal-safe; errno is restored.
-  const int saved_errno = errno;
+  // nested d deep goes by pass d + 1). unlink and rmdir are async-signal-safe.
   bool removed = true;
   for (int pass = 0; removed && pass <= kMaxMadeFiles; ++pass) {
     removed = false;
     for (Slot& slot : g_slots) {
-      if (!slot.held.load(std::memory_order_acquire)) continue;
-      if (::unlink(slot.path) == 0 || ::rmdir(slot.path) == 0) {
-        slot.held.store(false, std::memory_order_release);
-        removed = true;
+      int held = kHeld;
+      if (slot.state.load(std::memory_order_acquire) == kClaimed ||
+          slot.state.compare_exchange_strong(held, kClaimed, std::memory_order_acq_rel)) {
+        if (::unlink(slot.path) == 0 || ::rmdir(slot.path) == 0) {
+          slot.state.store(kFree, std::memory_order_release);
+          removed = true;
+        }
       }
     }
   }
+}
+
+void remove_tracked_and_reraise(int signal_number) {
+  const int saved_errno = errno;
+  if (g_deferring.load() > 0) {
+    g_deferred_signal = signal_number;  // acted on when the commit ends
+    errno = saved_errno;
+    return;
+  }
+  remove_tracked();
   errno = saved_errno;
   // SA_RESETHAND put the default action back; the signal, blocked while this runs, ends the
   // process once the handler returns.
@@ -63,9 +82,9 @@ void track_made_file(const std::string& path) {
   if (path.empty() || path.size() >= PATH_MAX) return;
   std::lock_guard<std::mutex> lock(g_mutex);
   for (Slot& slot : g_slots) {
-    if (slot.held.load(std::memory_order_relaxed)) continue;
+    if (slot.state.load(std::memory_order_acquire) != kFree) continue;
     std::memcpy(slot.path, path.c_str(), path.size() + 1);
-    slot.held.store(true, std::memory_order_release);
+    slot.state.store(kHeld, std::memory_order_release);
     return;
   }
 }
@@ -73,18 +92,30 @@ void track_made_file(const std::string& path) {
 void untrack_made_file(const std::string& path) {
   if (path.empty() || path.size() >= PATH_MAX) return;
   std::lock_guard<std::mutex> lock(g_mutex);
-  for (Slot& slot : g_slots)
-    if (slot.held.load(std::memory_order_relaxed) && std::strcmp(slot.path, path.c_str()) == 0) {
-      slot.held.store(false, std::memory_order_release);
+  for (Slot& slot : g_slots) {
+    int held = kHeld;
+    if (slot.state.load(std::memory_order_acquire) == kHeld && std::strcmp(slot.path, path.c_str()) == 0 &&
+        slot.state.compare_exchange_strong(held, kFree, std::memory_order_acq_rel))
       return;
-    }
+  }
 }
 
 size_t made_files_tracked() {
   std::lock_guard<std::mutex> lock(g_mutex);
   size_t n = 0;
-  for (const Slot& slot : g_slots) n += slot.held.load(std::memory_order_relaxed) ? 1 : 0;
+  for (const Slot& slot : g_slots) n += slot.state.load(std::memory_order_acquire) == kHeld ? 1 : 0;
   return n;
+}
+
+MadeFilesCommit::MadeFilesCommit() { g_deferring.fetch_add(1); }
+
+MadeFilesCommit::~MadeFilesCommit() {
+  if (g_deferring.fetch_sub(1) != 1) return;
+  if (const int signal_number = g_deferred_signal; signal_number != 0) {
+    // The handler ran and returned (SA_RESETHAND left the default action): do what it would have.
+    remove_tracked();
+    ::raise(signal_number);
+  }
 }
 
 }  // namespace fdof

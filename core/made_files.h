@@ -5,6 +5,7 @@
 // one that fails does, so that a Ctrl-C leaves nothing half-written behind. A folder goes only
 // if it is empty once the files tracked are gone.
 
+#include <cstddef>
 #include <string>
 
 namespace fdof {
@@ -19,6 +20,17 @@ void track_made_file(const std::string& path);
 void untrack_made_file(const std::string& path);
 // What a handler would remove now (for tests).
 size_t made_files_tracked();
+
+// While one lives, a signal waits: a set of files being renamed into place (whose replaced
+// files live on only as their backups until the renames are done or undone) is not cut short.
+// The last one to go acts on a signal that came meanwhile.
+class MadeFilesCommit {
+ public:
+  MadeFilesCommit();
+  ~MadeFilesCommit();
+  MadeFilesCommit(const MadeFilesCommit&) = delete;
+  MadeFilesCommit& operator=(const MadeFilesCommit&) = delete;
+};
 
 constexpr int kMaxMadeFiles = 256;
 

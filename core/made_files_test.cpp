@@ -23,11 +23,17 @@ fs::path fresh_folder(const std::string& name) {
 
 void make_file(const fs::path& path) { std::ofstream(path) << "partial"; }
 
-// Runs `body` in a child process and returns how it ended (waitpid's status).
+// Runs `body` in a child process and returns how it ended (waitpid's status). The child starts
+// with the signals' default actions and none blocked: a test run in the background of a shell
+// without job control inherits SIGINT ignored, which the handler rightly leaves so.
 template <class Body>
 int in_child(Body&& body) {
   const pid_t pid = ::fork();
   if (pid == 0) {
+    for (const int signal_number : {SIGINT, SIGTERM, SIGHUP}) std::signal(signal_number, SIG_DFL);
+    sigset_t none;
+    sigemptyset(&none);
+    ::sigprocmask(SIG_SETMASK, &none, nullptr);
     body();
     ::_exit(0);
   }
@@ -83,6 +89,30 @@ TEST(MadeFiles, AFolderThatHoldsOtherFilesStays) {
   EXPECT_EQ(WTERMSIG(status), SIGTERM);
   EXPECT_FALSE(fs::exists(made / ".a.tmp"));
   EXPECT_TRUE(fs::exists(made / "users.txt"));
+  fs::remove_all(dir);
+}
+
+// A signal while files are renamed into place waits for the renames to end: a replaced file's
+// only copy is then its backup, which the handler would remove.
+TEST(MadeFiles, ASignalDuringACommitWaitsForItsEnd) {
+  const fs::path dir = fresh_folder("commit");
+  const fs::path backup = dir / ".out.exr.tmp-1.old", during = dir / "during";
+  const int status = in_child([&] {
+    remove_made_files_on_signals();
+    track_made_file(backup.string());
+    make_file(backup);
+    {
+      const MadeFilesCommit commit;
+      ::raise(SIGINT);
+      // Still running, the backup still there.
+      if (fs::exists(backup)) make_file(during);
+    }
+    ::_exit(3);  // not reached: the commit's end acts on the signal
+  });
+  ASSERT_TRUE(WIFSIGNALED(status)) << "status " << status;
+  EXPECT_EQ(WTERMSIG(status), SIGINT);
+  EXPECT_TRUE(fs::exists(during)) << "the signal waited for the commit";
+  EXPECT_FALSE(fs::exists(backup)) << "and then removed what was tracked";
   fs::remove_all(dir);
 }
 

@@ -316,6 +316,12 @@ TEST_F(CommandLine, AnInterruptedCommandLeavesNothingBehind) {
   const fs::path folder = dir / "v" / "deeper";
   const pid_t pid = ::fork();
   if (pid == 0) {
+    // As a shell starts it in the foreground: SIGINT's default action (a test run in the
+    // background without job control would pass it on ignored) and no signal blocked.
+    std::signal(SIGINT, SIG_DFL);
+    sigset_t none;
+    sigemptyset(&none);
+    ::sigprocmask(SIG_SETMASK, &none, nullptr);
     ::freopen("/dev/null", "w", stdout);
     ::freopen("/dev/null", "w", stderr);
     ::execl(FDOF_CLI_PATH, FDOF_CLI_PATH, "validate", scene.c_str(), "--width", "48", "--height", "36", "--reference-spp",

@@ -70,6 +70,9 @@ void OutputFiles::commit() {
   std::error_code error;
   for (const auto& [temporary, path] : staged_)
     if (fs::is_directory(fs::path(path), error)) throw InputError(path, "", "is a folder, not a file");
+  // A Ctrl-C now waits for the renames, or their undoing, to end: the handler would remove the
+  // backups while they are the only copies of the files replaced.
+  const MadeFilesCommit deferring_signals;
   // The files already there, kept under a second name (a hard link) until every rename has
   // succeeded; where one cannot be linked, the set is committed without its safety net.
   std::vector<std::string> kept(staged_.size());

@@ -2,14 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
-#include <csignal>
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <iterator>
 #include <sstream>
 
+#include <spawn.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include "app/cli/cli_util.h"
 #include "app/cli/options.h"
@@ -231,6 +233,21 @@ MethodRun run_method_within_budget(const std::string& method, const CompareOptio
 namespace {
 
 constexpr int kCropCount = 3;  // crops where the methods differ most
+// Runs `command` with /bin/sh and returns its wait status (-1 if it could not start). Not
+// system(), which ignores SIGINT and SIGQUIT in the caller while the command runs: a Ctrl-C
+// then ended the plot script alone (gnuplot exits 1 on it) and compare went on without its
+// plots, and a SIGINT sent to fdof alone was lost. Here fdof's own handler stays in place
+// (core/made_files.h), and the script gets the signals' default actions at its exec.
+int run_shell(const std::string& command) {
+  const char* argv[] = {"sh", "-c", command.c_str(), nullptr};
+  pid_t pid = 0;
+  if (::posix_spawn(&pid, "/bin/sh", nullptr, nullptr, const_cast<char* const*>(argv), environ) != 0) return -1;
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) return -1;
+  return status;
+}
+
 constexpr const char* kPlotNames[] = {"error_vs_time.png", "error_vs_rays.png"};  // scripts/plot_errors.sh's
 
 std::string fmt(const char* format, double v) { return format_figure(format, v, "—"); }
@@ -378,12 +395,7 @@ int run_compare(const std::vector<std::string>& args) {
         try {
           write_text_file((plots / "errors.csv").string(), csv);
           cmd = "sh " + shell_quote(script) + " " + shell_quote(plots.string()) + (o.quiet ? " >/dev/null 2>&1" : "");
-          const int status = std::system(cmd.c_str());
-          // system() ignores SIGINT and SIGQUIT while the script runs: a Ctrl-C there ended the
-          // script alone. It is the command's too.
-          if (status != -1 && WIFSIGNALED(status) && (WTERMSIG(status) == SIGINT || WTERMSIG(status) == SIGQUIT))
-            std::raise(WTERMSIG(status));
-          drawn = status == 0;
+          drawn = run_shell(cmd) == 0;
           for (const char* name : kPlotNames) drawn = drawn && fs::is_regular_file(plots / name, error);
         } catch (const std::exception& e) {
           warn(std::string("the plots' errors.csv could not be written: ") + e.what());

@@ -57,7 +57,8 @@ uint64_t RenderSession::restart(const RenderRequest& request) {
     superseded_ = true;
     const double running =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
-    if (!busy_ || first_published_ || running > first_image_grace_seconds_) cancel_ = true;
+    // A method switch throws the pass in flight away whatever it is.
+    if (!busy_ || first_published_ || running > first_image_grace_seconds_ || request.method != running_method_) cancel_ = true;
     error_.clear();
   }
   wake_.notify_all();
@@ -75,6 +76,11 @@ void RenderSession::set_max_spp(int max_spp) {
 
 std::optional<Snapshot> RenderSession::take_snapshot() {
   std::lock_guard<std::mutex> lock(mutex_);
+  // The grace ends here too: with no further restart, a spared first pass that runs past it is
+  // cancelled (the UI takes snapshots every frame), and the newest request starts.
+  if (busy_ && superseded_ && !first_published_ &&
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count() > first_image_grace_seconds_)
+    cancel_ = true;
   std::optional<Snapshot> out = std::move(slot_);
   slot_.reset();
   return out;
@@ -105,6 +111,7 @@ void RenderSession::run() {
     busy_ = true;
     first_published_ = false;
     started_ = std::chrono::steady_clock::now();
+    running_method_ = request.method;
     lock.unlock();
     render_generation(request, generation);
     lock.lock();
@@ -225,7 +232,7 @@ void RenderSession::render_generation(const RenderRequest& request, uint64_t gen
     }
   } catch (const std::exception& e) {
     std::lock_guard<std::mutex> lock(mutex_);
-    error_ = e.what();
+    if (generation == generation_.load()) error_ = e.what();  // not a superseded one's
   }
 }
 

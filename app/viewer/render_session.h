@@ -84,10 +84,11 @@ void lower_thread_priority();
 
 class RenderSession {
  public:
-  // The context must outlive the session. A restart lets a generation that has not yet
-  // published its first image, and began less than `first_image_grace_seconds` ago, finish that
-  // first pass (then it stops): while a slider is dragged, restarts come faster than a first
-  // pass, and cancelling each one left the old image on screen until the drag paused.
+  // The context must outlive the session. A restart lets a generation of the same method that
+  // has not yet published its first image, and began less than `first_image_grace_seconds`
+  // ago, finish that first pass (then it stops; take_snapshot cancels it once the grace is
+  // over): while a slider is dragged, restarts come faster than a first pass, and cancelling
+  // each one left the old image on screen until the drag paused.
   explicit RenderSession(const SceneContext& context, double first_image_grace_seconds = 0.5);
   // Cancels the pass in flight and joins the worker (at most one tile of work per thread).
   ~RenderSession();
@@ -130,6 +131,7 @@ class RenderSession {
   bool busy_ = false;
   bool first_published_ = false;
   std::chrono::steady_clock::time_point started_;
+  Method running_method_ = Method::stratified;
   const double first_image_grace_seconds_;
   std::atomic<int> max_spp_{1};
   // The analysis' texture pyramids and scratch memory, kept for the scene's life so that a

@@ -383,7 +383,7 @@ void ViewerApp::handle_keys(PanelActions& a) {
   if (ImGui::GetIO().WantCaptureKeyboard) return;
   for (const auto& [key, ctrl] : pressed)
     for (const Shortcut& s : shortcuts()) {
-      if (s.key != key || (s.ctrl && !ctrl)) continue;
+      if (s.key != key || s.ctrl != ctrl) continue;  // Ctrl+V, a paste, is not V
       switch (s.action) {
         case ShortcutAction::fit: a.fit = true; break;
         case ShortcutAction::one_to_one: a.one_to_one = true; break;
