@@ -44,6 +44,22 @@ ExrFile make_render_exr(const RenderResult& result, const RenderMetadata& meta, 
   return file;
 }
 
+void add_method_settings(RenderMetadata& meta, const std::string& method, const AnalysisParams& analysis, int pilot_spp,
+                         int max_spp, int max_blur_radius, double time_budget_seconds, uint64_t ray_budget) {
+  if (method == "fourier") {
+    meta.method_settings["grid"] = analysis.grid;
+    meta.method_settings["maxImageSpp"] = analysis.max_image_spp;
+    meta.method_settings["maxLensSpp"] = analysis.max_lens_spp;
+  }
+  if (method == "adaptive-lens") {
+    meta.method_settings["pilotSpp"] = pilot_spp;
+    meta.method_settings["maxSpp"] = max_spp;
+  }
+  if (method == "blur") meta.method_settings["maxBlurRadius"] = max_blur_radius;
+  if (time_budget_seconds > 0.0) meta.method_settings["timeBudgetSeconds"] = time_budget_seconds;
+  if (ray_budget > 0) meta.method_settings["rayBudget"] = double(ray_budget);
+}
+
 RenderMetadata make_render_metadata(const std::string& scene_path, const std::string& method, const ResolvedCamera& camera,
                                     const RenderParams& params) {
   RenderMetadata meta;

@@ -308,6 +308,10 @@ TEST_F(CommandLine, CompareWritesItsFilesWhenThePlotsFail) {
   std::string listing;
   for (const std::string& n : names) listing += n + " ";
   EXPECT_EQ(listing, "blur.exr blur.png crop_1.png errors.csv reference.png summary.md ") << "no plot, no hidden folder";
+  // Its EXRs carry the method's settings and the budget, as render's do.
+  const fdof::ExrFile blur = fdof::read_exr(out("c/blur.exr"));
+  EXPECT_EQ(std::get<int>(blur.attributes.at("maxBlurRadius")), 64);
+  EXPECT_EQ(std::get<double>(blur.attributes.at("timeBudgetSeconds")), 0.05);
 }
 
 TEST_F(CommandLine, AnInterruptedCommandLeavesNothingBehind) {

@@ -207,18 +207,7 @@ int run_render(const std::vector<std::string>& args) {
   }
   RenderMetadata meta = make_render_metadata(o.scene, o.method, cam, params);
   if (o.method == "fourier" || o.method == "adaptive-lens") meta.target_error = o.analysis.target_error;
-  if (o.method == "fourier") {
-    meta.method_settings["grid"] = o.analysis.grid;
-    meta.method_settings["maxImageSpp"] = o.analysis.max_image_spp;
-    meta.method_settings["maxLensSpp"] = o.analysis.max_lens_spp;
-  }
-  if (o.method == "adaptive-lens") {
-    meta.method_settings["pilotSpp"] = o.pilot_spp;
-    meta.method_settings["maxSpp"] = o.max_spp;
-  }
-  if (o.method == "blur") meta.method_settings["maxBlurRadius"] = o.max_blur_radius;
-  if (o.time_budget > 0.0) meta.method_settings["timeBudgetSeconds"] = o.time_budget;
-  if (o.ray_budget > 0) meta.method_settings["rayBudget"] = double(o.ray_budget);
+  add_method_settings(meta, o.method, o.analysis, o.pilot_spp, o.max_spp, o.max_blur_radius, o.time_budget, o.ray_budget);
   OutputFiles outputs;
   outputs.write(o.output, [&](const std::string& to) { write_exr(to, make_render_exr(result, meta, layers)); });
   if (o.png) outputs.write(png_path_for(o.output), [&](const std::string& to) { write_png_tonemapped(to, beauty_rgb(result.beauty)); });

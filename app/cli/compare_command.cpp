@@ -359,7 +359,8 @@ int run_compare(const std::vector<std::string>& args) {
     params.height = camera.height;
     params.bounces = o.bounces;
     params.seed = o.seed;
-    const RenderMetadata meta = make_render_metadata(o.scene, method, cam, params);
+    RenderMetadata meta = make_render_metadata(o.scene, method, cam, params);
+    add_method_settings(meta, method, o.analysis, o.pilot_spp, AdaptiveLensParams{}.max_spp, o.max_blur_radius, o.time_budget, 0);
     outputs.write((dir / (method + ".exr")).string(),
                   [&](const std::string& to) { write_exr(to, make_render_exr(run.final, meta, run.layers)); });
     outputs.write((dir / (method + ".png")).string(),

@@ -444,6 +444,7 @@ RenderRequest ViewerApp::make_request() const {
   m.blade_rotation = k.rotation;
   m.seed = r.params.seed;
   m.bounces = k.bounces;
+  add_method_settings(m, m.method, r.fourier.analysis, 0, 0, 0, 0.0, 0);
   return r;
 }
 
