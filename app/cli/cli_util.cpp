@@ -163,12 +163,9 @@ void check_output_folder(const std::string& flag, const std::string& path) {
     const bool exists = fs::exists(folder, error);
     throw InputError(flag, path, "its folder " + folder.string() + (exists ? " is not a folder" : " does not exist"));
   }
-  if (::access(folder.c_str(), W_OK | X_OK) != 0) {
-    const int error_number = errno;
-    throw InputError(flag, path, "cannot write into its folder " + folder.string() + ": " + std::strerror(error_number));
-  }
-  // access() answers for the permissions alone: root may "write" into /sys or a read-only
-  // mount, and learnt otherwise only after the render. A file made there and removed tells.
+  // A file made there and removed tells whether one can be written, for every user: access()
+  // answered for the permissions alone, and root learnt only after the render that /sys or a
+  // read-only mount takes no file.
   const std::string probe = temporary_path_for(path) + ".probe";
   track_made_file(probe);
   const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
