@@ -107,7 +107,7 @@ uint32_t FourierRender::lens_count(const ImageSample& s, float target_error, con
   // measured variance: the analysis bounds the lens variance from the spectra and can be far
   // above it (dark, glossy, finely textured surfaces), and each of its excess rays is wasted.
   float predicted = maps_.lens_variance.at(px, py, 0);
-  const glm::vec2 measured = measured_at(s.film);  // (variance, degrees of freedom)
+  const glm::vec3 measured = measured_at(s.film);  // (variance, degrees of freedom, nets' variance)
   if (measured.y >= kTrustedDegreesOfFreedom) predicted = std::min(predicted, kMeasuredVarianceMargin * measured.x);
   const float per_sample_variance = predicted / std::max(1.0f, density.at(px, py, 0));
   const float n_lens = lens_samples_for(per_sample_variance, target_error, params_.analysis.max_lens_spp,
@@ -115,7 +115,9 @@ uint32_t FourierRender::lens_count(const ImageSample& s, float target_error, con
   // The reconstruction averages the noise of about K/3 samples (a Gaussian over K), or of the
   // rho samples in the pixel where there are more.
   const float averaged = std::max(density.at(px, py, 0), float(params_.reconstruction.neighbours) / 3.0f);
-  const float n_noise = noise_samples_for(measured.x / std::max(1.0f, averaged), target_error,
+  // The noise term from the nets' variance: the error of the sample's stratified estimate, which
+  // is below the variance of one path's where the lens samples' strata resolve the variation.
+  const float n_noise = noise_samples_for(measured.z / std::max(1.0f, averaged), target_error,
                                           params_.analysis.max_lens_spp);
   const float n = std::max(n_lens, n_noise);
   // Rounded up with probability equal to the fraction: the expected count is n, and a smaller
@@ -346,6 +348,7 @@ bool FourierRender::run_pass(const std::atomic<bool>* cancel, const ProgressFn& 
             const float y = luminance(radiance[k].radiance);
             s.luminance_sum += y;
             s.luminance_sq_sum += y * y;
+            s.nets.add(l, y);
           }
           s.lens_done = wanted[i];
         }
@@ -386,11 +389,52 @@ void NoiseTally::add(uint32_t n, double luminance_sum, double luminance_sq_sum) 
   count += double(n);
 }
 
+void LensNets::add(uint32_t index, float y) {
+  if (index == 0) {
+    a += y;
+  } else if (index == 1) {
+    b += y;
+  } else {
+    c += y;
+    const uint32_t n = index + 1;
+    if ((n & (n - 1)) == 0) {  // n = 4P: [0, 2P) and [2P, 4P) are the next power's nets
+      a += b;
+      b = c;
+      c = 0.0f;
+    }
+  }
+}
+
+uint32_t LensNets::net_size(uint32_t n) {
+  if (n < 2) return 0;
+  uint32_t p = 1;
+  while (p <= n / 4) p *= 2;
+  return p;
+}
+
+void NoiseTally::add_nets(uint32_t n, const LensNets& s) {
+  const uint32_t p = LensNets::net_size(n);
+  if (p == 0) return;
+  const double d = (double(s.a) - double(s.b)) / double(p);
+  if (!std::isfinite(d)) return;
+  net_squares += 0.5 * double(p) * d * d;
+  nets += 1.0;
+}
+
 void NoiseTally::add(const NoiseTally& other) {
   squares += other.squares;
+  net_squares += other.net_squares;
+  nets += other.nets;
   dof += other.dof;
   sum += other.sum;
   count += other.count;
+}
+
+double NoiseTally::relative_net_variance() const {
+  if (!(nets > 0.0) || !(count > 0.0)) return 0.0;
+  const double mean = sum / count;
+  const double r = net_squares / nets / (mean * mean + 0.01);
+  return std::isfinite(r) ? r : 0.0;
 }
 
 double NoiseTally::relative_variance() const {
@@ -405,9 +449,11 @@ void FourierRender::update_measured_variance() {
   std::vector<NoiseTally> tally(size_t(cx_n) * cy_n);
   for (const ImageSample& s : samples_) {
     const int cx = std::clamp(int(s.film.x) / kNoiseCell, 0, cx_n - 1), cy = std::clamp(int(s.film.y) / kNoiseCell, 0, cy_n - 1);
-    tally[size_t(cy) * cx_n + cx].add(s.lens_done, s.luminance_sum, s.luminance_sq_sum);
+    NoiseTally& cell = tally[size_t(cy) * cx_n + cx];
+    cell.add(s.lens_done, s.luminance_sum, s.luminance_sq_sum);
+    cell.add_nets(s.lens_done, s.nets);
   }
-  measured_variance_ = Image(cx_n, cy_n, 2, 0.0f);
+  measured_variance_ = Image(cx_n, cy_n, 3, 0.0f);
   for (int cy = 0; cy < cy_n; ++cy)
     for (int cx = 0; cx < cx_n; ++cx) {
       NoiseTally around;
@@ -415,14 +461,19 @@ void FourierRender::update_measured_variance() {
         for (int x = std::max(0, cx - 1); x <= std::min(cx_n - 1, cx + 1); ++x) around.add(tally[size_t(y) * cx_n + x]);
       measured_variance_.at(cx, cy, 0) = float(std::min(around.relative_variance(), 1e9));
       measured_variance_.at(cx, cy, 1) = float(std::min(around.dof, 1e9));
+      // Each image sample gives its nets one degree of freedom: below kTrustedDegreesOfFreedom of
+      // them, the variance of one path stands in.
+      measured_variance_.at(cx, cy, 2) = around.nets >= kTrustedDegreesOfFreedom
+                                             ? float(std::min(around.relative_net_variance(), 1e9))
+                                             : measured_variance_.at(cx, cy, 0);
     }
 }
 
-glm::vec2 FourierRender::measured_at(glm::vec2 film) const {
-  if (measured_variance_.width == 0) return glm::vec2(0.0f);
+glm::vec3 FourierRender::measured_at(glm::vec2 film) const {
+  if (measured_variance_.width == 0) return glm::vec3(0.0f);
   const int cx = std::clamp(int(film.x) / kNoiseCell, 0, measured_variance_.width - 1);
   const int cy = std::clamp(int(film.y) / kNoiseCell, 0, measured_variance_.height - 1);
-  return glm::vec2(measured_variance_.at(cx, cy, 0), measured_variance_.at(cx, cy, 1));
+  return glm::vec3(measured_variance_.at(cx, cy, 0), measured_variance_.at(cx, cy, 1), measured_variance_.at(cx, cy, 2));
 }
 
 void FourierRender::ensure_image() const {

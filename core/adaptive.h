@@ -50,6 +50,21 @@ struct PassPlan {
   uint64_t primary_rays = 0;  // lens samples it adds, over old and new image samples
 };
 
+// An image sample's lens samples are points 0, 1, 2, ... of one (0,2)-sequence, and any block
+// [P, 2P) of it (P a power of two) is a net of P points, as is the prefix [0, P) (both shifted on
+// the torus by the sample's offset, which keeps them stratified). Their two means
+// are two stratified estimates of the lens integral, so their difference measures the error of
+// the sample's own stratified estimate, not the variance of a single path. `a` holds the
+// luminance of lens samples [0, P), `b` of [P, 2P) and `c` of [2P, n), P being the largest power
+// of two with 2P <= n (none below n = 2).
+struct LensNets {
+  float a = 0.0f, b = 0.0f, c = 0.0f;
+  // Lens sample `index` (the n-th is index n - 1, added in order) of luminance y.
+  void add(uint32_t index, float y);
+  // P for n lens samples; 0 below 2.
+  static uint32_t net_size(uint32_t n);
+};
+
 class FourierRender {
  public:
   // Runs the analysis (its time counts in the render's).
@@ -92,12 +107,14 @@ class FourierRender {
     glm::vec3 albedo_sum{0.0f};
     float luminance_sum = 0.0f;     // of the lens samples' radiance, for the measured variance
     float luminance_sq_sum = 0.0f;
+    LensNets nets;                  // the same luminance by blocks of its lens sequence
   };
   // The measured relative variance of one path's radiance, pooled over the image samples of
   // 3x3 cells of kNoiseCell pixels: light-sampling noise that the analysis does not model.
   void update_measured_variance();
-  // (pooled variance, pooled degrees of freedom) at a film point; zeros before the first pass.
-  glm::vec2 measured_at(glm::vec2 film) const;
+  // (pooled variance of one path, its pooled degrees of freedom, the nets' variance per path) at
+  // a film point; zeros before the first pass.
+  glm::vec3 measured_at(glm::vec2 film) const;
   float error_of_pass(int pass) const;
   float density_scale(float target_error) const;
   uint32_t lens_count(const ImageSample& s, float target_error, const Image& density) const;
@@ -140,7 +157,7 @@ class FourierRender {
   mutable int fitted_pass_ = -1;  // the fitted last pass's index; -1 none yet, -2 tried, none fits
   mutable float fitted_error_ = 0.0f;
   Image sampled_density_;  // the density the samples so far were placed at (empty: none yet)
-  Image measured_variance_;  // per noise cell: variance, degrees of freedom; empty before the first pass
+  Image measured_variance_;  // per noise cell: measured_at's three; empty before the first pass
   int passes_in_schedule_ = 1;  // passes down to the target error
 };
 
@@ -172,15 +189,26 @@ struct NoiseTally {
   double dof = 0.0;      // sum of (n - 1)
   double sum = 0.0;      // sum of every lens sample's luminance
   double count = 0.0;    // lens samples
+  // Over the image samples of 2 or more lens samples: P (mean_a - mean_b)^2 / 2 from their two
+  // nets of P points (LensNets), and how many there are. For noise that is independent from path
+  // to path it estimates the variance of one path, as `squares / dof` does; where the lens
+  // samples are stratified against the variation (a blurred texture, an edge across the
+  // aperture) it is lower: P times the variance of a P-point estimate, bounded above, since two
+  // complementary nets' errors tend to cancel, so that their difference overstates each.
+  double net_squares = 0.0;
+  double nets = 0.0;
   // An image sample's n lens samples by the sum and the sum of squares of their luminance.
   void add(uint32_t n, double luminance_sum, double luminance_sq_sum);
+  void add_nets(uint32_t n, const LensNets& nets);
   void add(const NoiseTally& other);
   // The pooled variance over (mean^2 + 0.01), the relMSE normalisation; 0 without dof.
   double relative_variance() const;
+  // The same from the nets: the variance per path that the stratified estimates show; 0 without nets.
+  double relative_net_variance() const;
 };
 
-// Lens samples per image sample for a measured relative variance of one path's radiance:
-// paths are not stratified against light-sampling noise, so n = sigma^2 / (rho E^2).
+// Lens samples per image sample for a measured relative variance per path: n = sigma^2 / (rho E^2),
+// the error of n independent paths (the nets' variance makes it the error of n stratified ones).
 float noise_samples_for(float variance, float target_error, int max_lens_spp);
 
 // Lens samples per image sample for relative lens variance `variance` at target error E:

@@ -60,5 +60,93 @@ TEST(NoiseTally, ConstantRadianceHasNoNoiseAndMergingAddsUp) {
   EXPECT_DOUBLE_EQ(c.dof, 31.0);
 }
 
+TEST(LensNets, BlocksHoldThePrefixAndTheNetAfterIt) {
+  // Luminances 1, 2, 3, ...: every sum is an integer, exact in float.
+  LensNets nets;
+  for (uint32_t n = 1; n <= 600; ++n) {
+    nets.add(n - 1, float(n));
+    const uint32_t p = LensNets::net_size(n);
+    const auto sum = [](uint32_t from, uint32_t to) { return double(to) * (to + 1) / 2 - double(from) * (from + 1) / 2; };
+    if (n < 2) {
+      EXPECT_EQ(p, 0u);
+      continue;
+    }
+    ASSERT_LE(2 * p, n);
+    ASSERT_GT(4 * p, n);
+    EXPECT_EQ(p & (p - 1), 0u) << n;
+    EXPECT_EQ(double(nets.a), sum(0, p)) << n;
+    EXPECT_EQ(double(nets.b), sum(p, 2 * p)) << n;
+    EXPECT_EQ(double(nets.c), sum(2 * p, n)) << n;
+  }
+}
+
+// Image samples of n lens samples each on the renderer's lens sequence (one Owen scramble, a
+// random toroidal shift per sample), all integrating `f` over the lens square, tallied as the
+// renderer tallies them. Returns the tally and, through `mean_variance`, the variance of the
+// samples' means: the true error of an n-point estimate, measured by brute force.
+template <class F>
+NoiseTally tally_lens_estimates(const F& f, uint32_t n, int samples, double& mean_variance) {
+  const uint32_t seed_x = sobol_dimension_seed(2, 99), seed_y = sobol_dimension_seed(3, 99);
+  Rng rng(11, 12);
+  NoiseTally tally;
+  double s1 = 0.0, s2 = 0.0;
+  for (int i = 0; i < samples; ++i) {
+    const float ox = rng.next_float(), oy = rng.next_float();
+    LensNets nets;
+    double sum = 0.0, sq = 0.0;
+    for (uint32_t l = 0; l < n; ++l) {
+      const float ux = sobol_owen_seeded(l, 2, seed_x) + ox, uy = sobol_owen_seeded(l, 3, seed_y) + oy;
+      const float y = f(ux - std::floor(ux), uy - std::floor(uy));
+      sum += y;
+      sq += double(y) * y;
+      nets.add(l, y);
+    }
+    tally.add(n, sum, sq);
+    tally.add_nets(n, nets);
+    s1 += sum / n;
+    s2 += (sum / n) * (sum / n);
+  }
+  mean_variance = s2 / samples - (s1 / samples) * (s1 / samples);
+  return tally;
+}
+
+TEST(NoiseTally, NetsReadIndependentNoiseAsTheVarianceOfOnePath) {
+  // Light-sampling noise: independent of the lens point, so no stratum resolves it.
+  Rng noise(3, 4);
+  for (uint32_t n : {2u, 5u, 16u, 40u}) {
+    double mean_variance = 0.0;
+    const NoiseTally t = tally_lens_estimates([&](float, float) { return noise.next_float() < 0.2f ? 5.0f : 0.0f; }, n,
+                                              20000, mean_variance);
+    EXPECT_NEAR(t.relative_net_variance(), t.relative_variance(), 0.08 * t.relative_variance()) << n;
+    EXPECT_DOUBLE_EQ(t.nets, 20000.0);
+  }
+}
+
+TEST(NoiseTally, NetsSeeTheStratificationOfALensIntegrandAndStayAboveItsError) {
+  // A defocused edge (a step across the aperture) and a blurred texture (smooth): the lens
+  // samples' strata resolve both, so the error of an n-point estimate is far below the variance
+  // of one path over n. The nets must see that, and still not read the error below its true
+  // value, which would give a sample fewer lens samples than its error needs.
+  const auto edge = [](float x, float y) { return x + 0.3f * y < 0.55f ? 2.0f : 0.2f; };
+  const auto smooth = [](float x, float y) {
+    return 0.2f + 2.0f * std::exp(-((x - 0.4f) * (x - 0.4f) + (y - 0.62f) * (y - 0.62f)) / 0.06f);
+  };
+  for (uint32_t n : {8u, 12u, 32u, 50u}) {
+    for (int which = 0; which < 2; ++which) {
+      double mean_variance = 0.0;
+      const NoiseTally t = which ? tally_lens_estimates(smooth, n, 4000, mean_variance)
+                                 : tally_lens_estimates(edge, n, 4000, mean_variance);
+      const double mean = t.sum / t.count, norm = mean * mean + 0.01;
+      const double path = t.relative_variance(), net = t.relative_net_variance();
+      const double error = mean_variance / norm;  // of an n-point estimate, relative
+      // Measured: nets 0.54-0.77 of the path's variance at 8 and 12 lens samples (nets of 4), 0.21
+      // at 32 and 50 (nets of 16); the true error times n 0.01-0.34 of it.
+      EXPECT_LT(net, (n >= 32 ? 0.3 : 0.85) * path) << n << " " << which;
+      EXPECT_GE(net / n, error) << n << " " << which << ": nets " << net / n << ", true error " << error;
+      EXPECT_LT(error, 0.5 * path / n) << n << " " << which;  // the stratification is real
+    }
+  }
+}
+
 }  // namespace
 }  // namespace fdof

@@ -12,6 +12,7 @@
 #include <OpenEXR/ImfStringAttribute.h>
 #include <Imath/ImathBox.h>
 #include <stb/stb_image_write.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -347,6 +348,23 @@ std::string temporary_path_for(const std::string& path) {
   const std::string base = slash == std::string::npos ? path : path.substr(slash + 1);
   return directory + "." + base + ".tmp-" + std::to_string(long(::getpid())) + "-" +
          std::to_string(counter.fetch_add(1));
+}
+
+std::string write_target(const std::string& path) {
+  std::string target = path;
+  // 40 as Linux's own limit on the links one path lookup follows.
+  for (int hops = 0; hops < 40; ++hops) {
+    struct stat info;
+    if (::lstat(target.c_str(), &info) != 0 || !S_ISLNK(info.st_mode)) return target;
+    std::vector<char> link(size_t(info.st_size > 0 ? info.st_size : 255) + 1);
+    const ssize_t length = ::readlink(target.c_str(), link.data(), link.size());
+    if (length < 0 || size_t(length) >= link.size()) return target;  // changed under us: write the path itself
+    const std::string to(link.data(), size_t(length));
+    if (to.empty()) return target;
+    const size_t slash = target.find_last_of('/');
+    target = (to.front() == '/' || slash == std::string::npos) ? to : target.substr(0, slash + 1) + to;
+  }
+  throw InputError(path, "", "is a loop of symbolic links");
 }
 
 std::string replace_temporary_names(std::string message, const std::string& temporary, const std::string& path) {

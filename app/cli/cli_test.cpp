@@ -415,6 +415,26 @@ TEST_F(CommandLine, BadScenesAreRefusedNamingTheFile) {
   r = run_fdof("render " + scene + " --width 8 --height 6 --spp 1 --quiet -o " + out("nowhere/x.exr"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("nowhere"), std::string::npos) << r.output;
+  // A link into a folder that does not exist: named, with where it leads (the link was replaced).
+  fs::create_symlink("gone/x.exr", out("link.exr"));
+  r = run_fdof("render " + scene + " --width 8 --height 6 --spp 1 --quiet -o " + out("link.exr"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("link.exr (a link to"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::is_symlink(out("link.exr")));
+}
+
+TEST_F(CommandLine, OutputsGoThroughSymbolicLinks) {
+  // -o latest.exr, a link to shots/1.exr: the render replaces shots/1.exr and keeps the link, its
+  // PNG preview beside the link's name (latest.png), as a shell's redirection would.
+  fs::create_directories(out("shots"));
+  std::ofstream(out("shots/1.exr")) << "old";
+  fs::create_symlink("shots/1.exr", out("latest.exr"));
+  const CliRun r = run_fdof("render " + scene + " --width 8 --height 6 --spp 1 --quiet --png -o " + out("latest.exr"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(fs::is_symlink(out("latest.exr")));
+  EXPECT_EQ(fdof::read_exr(out("shots/1.exr")).width, 8);
+  EXPECT_TRUE(fs::exists(out("latest.png")));
+  EXPECT_EQ(std::distance(fs::directory_iterator(out("shots")), fs::directory_iterator()), 1);
 }
 
 TEST_F(CommandLine, HelpDocumentsEveryFlagWithItsUnit) {
@@ -428,6 +448,11 @@ TEST_F(CommandLine, HelpDocumentsEveryFlagWithItsUnit) {
   EXPECT_NE(r.output.find("degrees"), std::string::npos);
   EXPECT_EQ(run_fdof("").exit_code, 2);
   EXPECT_EQ(run_fdof("frobnicate").exit_code, 2);
+  const CliRun version = run_fdof("--version");
+  EXPECT_EQ(version.exit_code, 0);
+  EXPECT_EQ(version.output.rfind("fdof 0.", 0), 0u) << version.output;
+  for (const char* library : {"Embree 3.", "OpenEXR 3.", "oneTBB 20"})
+    EXPECT_NE(version.output.find(library), std::string::npos) << version.output;
   // `fdof help render` is `fdof render --help` (it printed the top-level usage).
   const CliRun help = run_fdof("help render");
   EXPECT_EQ(help.exit_code, 0);

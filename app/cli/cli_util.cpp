@@ -41,13 +41,14 @@ void ProgressBar::finish() {
 
 
 OutputFiles::~OutputFiles() {
-  for (const auto& [temporary, path] : staged_) discard_temporary(temporary);
+  for (const Staged& staged : staged_) discard_temporary(staged.temporary);
 }
 
 void OutputFiles::write(const std::string& path, const std::function<void(const std::string& temporary)>& write) {
-  const std::string temporary = temporary_path_for(path);
+  const std::string target = write_target(path);
+  const std::string temporary = temporary_path_for(target);
   track_made_file(temporary);
-  staged_.emplace_back(temporary, path);
+  staged_.push_back({temporary, path, target});
   try {
     write(temporary);
   } catch (const InputError& e) {
@@ -61,15 +62,15 @@ void OutputFiles::write(const std::string& path, const std::function<void(const 
 
 std::vector<std::string> OutputFiles::paths() const {
   std::vector<std::string> paths;
-  for (const auto& staged : staged_) paths.push_back(staged.second);
+  for (const Staged& staged : staged_) paths.push_back(staged.path);
   return paths;
 }
 
 void OutputFiles::commit() {
   namespace fs = std::filesystem;
   std::error_code error;
-  for (const auto& [temporary, path] : staged_)
-    if (fs::is_directory(fs::path(path), error)) throw InputError(path, "", "is a folder, not a file");
+  for (const Staged& staged : staged_)
+    if (fs::is_directory(fs::path(staged.target), error)) throw InputError(staged.path, "", "is a folder, not a file");
   // A Ctrl-C now waits for the renames, or their undoing, to end: the handler would remove the
   // backups while they are the only copies of the files replaced.
   const MadeFilesCommit deferring_signals;
@@ -78,7 +79,7 @@ void OutputFiles::commit() {
   std::vector<std::string> kept(staged_.size());
   std::vector<bool> existed(staged_.size(), false);
   for (size_t i = 0; i < staged_.size(); ++i) {
-    const std::string& path = staged_[i].second;
+    const std::string& path = staged_[i].target;
     existed[i] = fs::exists(fs::symlink_status(fs::path(path), error));
     if (!existed[i] || !fs::is_regular_file(fs::path(path), error)) continue;
     const std::string backup = temporary_path_for(path) + ".old";
@@ -90,12 +91,12 @@ void OutputFiles::commit() {
   }
   size_t done = 0;
   try {
-    for (; done < staged_.size(); ++done) commit_temporary(staged_[done].first, staged_[done].second);
+    for (; done < staged_.size(); ++done) commit_temporary(staged_[done].temporary, staged_[done].target);
   } catch (...) {
     // Undone: each file replaced goes back, each made anew goes; a file that was there and
     // could not be kept stays replaced (its new version is better than none).
     for (size_t i = 0; i < done; ++i) {
-      const std::string& path = staged_[i].second;
+      const std::string& path = staged_[i].target;
       if (!kept[i].empty())
         std::rename(kept[i].c_str(), path.c_str());
       else if (!existed[i])
@@ -154,14 +155,17 @@ std::string format_figure(const char* format, double v, const char* missing) {
   return text;
 }
 
-void check_output_folder(const std::string& flag, const std::string& path) {
+void check_output_folder(const std::string& flag, const std::string& given) {
   namespace fs = std::filesystem;
+  // A symbolic link is written through: the folder that matters is its target's.
+  const std::string path = write_target(given);
+  const std::string named = path == given ? given : given + " (a link to " + path + ")";
   const fs::path folder = fs::path(path).parent_path().empty() ? fs::path(".") : fs::path(path).parent_path();
   std::error_code error;
-  if (fs::is_directory(fs::path(path), error)) throw InputError(flag, path, "is a folder, not a file");
+  if (fs::is_directory(fs::path(path), error)) throw InputError(flag, named, "is a folder, not a file");
   if (!fs::is_directory(folder, error)) {
     const bool exists = fs::exists(folder, error);
-    throw InputError(flag, path, "its folder " + folder.string() + (exists ? " is not a folder" : " does not exist"));
+    throw InputError(flag, named, "its folder " + folder.string() + (exists ? " is not a folder" : " does not exist"));
   }
   // A file made there and removed tells whether one can be written, for every user: access()
   // answered for the permissions alone, and root learnt only after the render that /sys or a
@@ -172,7 +176,7 @@ void check_output_folder(const std::string& flag, const std::string& path) {
   if (fd < 0) {
     const int error_number = errno;
     untrack_made_file(probe);
-    throw InputError(flag, path, "cannot write into its folder " + folder.string() + ": " + std::strerror(error_number));
+    throw InputError(flag, named, "cannot write into its folder " + folder.string() + ": " + std::strerror(error_number));
   }
   ::close(fd);
   ::unlink(probe.c_str());

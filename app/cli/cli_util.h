@@ -28,7 +28,8 @@ class ProgressBar {
   bool shown_ = false;
 };
 
-// The files one command writes, all or none: each is written to a temporary beside its path, and
+// The files one command writes, all or none: each is written to a temporary beside its path (or
+// beside the file a symbolic link there points at, which it replaces), and
 // commit() renames them all into place. A command that fails before commit() (a file that
 // cannot be written, after others were) leaves none of them; commit() checks every path before
 // it replaces any, and a rename that fails puts back the files it had replaced.
@@ -45,7 +46,12 @@ class OutputFiles {
   std::vector<std::string> paths() const;
 
  private:
-  std::vector<std::pair<std::string, std::string>> staged_;  // temporary, path
+  struct Staged {
+    std::string temporary;
+    std::string path;    // as the command was given it
+    std::string target;  // where its bytes go: write_target(path)
+  };
+  std::vector<Staged> staged_;
 };
 
 // The folder a command writes into, made if it is not there (InputError(flag, ...) if it cannot

@@ -396,6 +396,10 @@ int run_command_line(const std::vector<std::string>& argv) {
       std::fprintf(stderr, "%s", usage().c_str());
       return 2;
     }
+    if (argv[1] == "--version") {
+      std::printf("%s", version_text().c_str());
+      return 0;
+    }
     if (argv[1] == "--help" || argv[1] == "-h" || argv[1] == "help") {
       std::printf("%s", usage().c_str());
       return 0;

@@ -1,5 +1,9 @@
 #include "app/cli/options.h"
 
+#include <OpenEXR/OpenEXRConfig.h>
+#include <embree3/rtcore_config.h>
+#include <oneapi/tbb/version.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -454,6 +458,12 @@ std::string command_help(const std::string& command, const std::string& synopsis
   return out.str();
 }
 
+std::string version_text() {
+  const std::string arch = std::string(FDOF_ARCH).empty() ? "-march=x86-64" : FDOF_ARCH;
+  return std::string("fdof ") + FDOF_VERSION + " (" + arch + ")\nEmbree " + RTC_VERSION_STRING + ", OpenEXR " +
+         OPENEXR_VERSION_STRING + ", oneTBB " + std::to_string(TBB_VERSION_MAJOR) + "." + std::to_string(TBB_VERSION_MINOR) + "\n";
+}
+
 std::string usage() {
   return "fdof: adaptive depth-of-field rendering driven by a frequency analysis of light\n"
          "(Soler et al., Fourier Depth of Field, ACM TOG 2009).\n\n"
@@ -474,7 +484,7 @@ std::string usage() {
            }
            return out;
          }() +
-         "\nfdof COMMAND --help lists a command's flags. Exit codes: 0 success, 2 bad input, 1 internal error.\n";
+         "\nfdof COMMAND --help lists a command's flags; fdof --version the release and its libraries. Exit codes: 0 success, 2 bad input, 1 internal error.\n";
 }
 
 }  // namespace fdof::cli

@@ -106,6 +106,7 @@ CameraSettings parse_camera_settings(const ParsedArgs& a);
 RenderOptions parse_render_options(const ParsedArgs& a);
 
 std::string usage();  // the top-level help
+std::string version_text();  // fdof --version: the release, its instruction set and the libraries' versions
 std::string command_help(const std::string& command, const std::string& synopsis, const std::vector<FlagSpec>& flags);
 
 }  // namespace fdof::cli
