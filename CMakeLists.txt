@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(fdof VERSION 0.18.0 LANGUAGES C CXX)
+project(fdof LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -49,8 +49,6 @@ file(GLOB FDOF_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/cli/*.cpp)
 list(FILTER FDOF_CLI_SOURCES EXCLUDE REGEX "(_test|main)\\.cpp$")
 add_library(fdof_cli STATIC ${FDOF_CLI_SOURCES})
 target_link_libraries(fdof_cli PUBLIC fdof_core)
-# `fdof --version`: the release and the instruction set the build targets.
-target_compile_definitions(fdof_cli PRIVATE FDOF_VERSION="${PROJECT_VERSION}" FDOF_ARCH="${FDOF_ARCH_FLAGS}")
 add_executable(fdof ${CMAKE_SOURCE_DIR}/app/cli/main.cpp)
 target_link_libraries(fdof PRIVATE fdof_cli fdof_processor_check)
 

@@ -437,6 +437,12 @@ double NoiseTally::relative_net_variance() const {
   return std::isfinite(r) ? r : 0.0;
 }
 
+double NoiseTally::relative_stratified_variance() const {
+  const double path = relative_variance();
+  if (nets < kTrustedNets) return path;
+  return std::max(relative_net_variance(), kNetsFloor * path);
+}
+
 double NoiseTally::relative_variance() const {
   if (!(dof > 0.0) || !(count > 0.0)) return 0.0;
   const double mean = sum / count;
@@ -461,11 +467,7 @@ void FourierRender::update_measured_variance() {
         for (int x = std::max(0, cx - 1); x <= std::min(cx_n - 1, cx + 1); ++x) around.add(tally[size_t(y) * cx_n + x]);
       measured_variance_.at(cx, cy, 0) = float(std::min(around.relative_variance(), 1e9));
       measured_variance_.at(cx, cy, 1) = float(std::min(around.dof, 1e9));
-      // Each image sample gives its nets one degree of freedom: below kTrustedDegreesOfFreedom of
-      // them, the variance of one path stands in.
-      measured_variance_.at(cx, cy, 2) = around.nets >= kTrustedDegreesOfFreedom
-                                             ? float(std::min(around.relative_net_variance(), 1e9))
-                                             : measured_variance_.at(cx, cy, 0);
+      measured_variance_.at(cx, cy, 2) = float(std::min(around.relative_stratified_variance(), 1e9));
     }
 }
 

@@ -112,7 +112,7 @@ class FourierRender {
   // The measured relative variance of one path's radiance, pooled over the image samples of
   // 3x3 cells of kNoiseCell pixels: light-sampling noise that the analysis does not model.
   void update_measured_variance();
-  // (pooled variance of one path, its pooled degrees of freedom, the nets' variance per path) at
+  // (pooled variance of one path, its pooled degrees of freedom, relative_stratified_variance) at
   // a film point; zeros before the first pass.
   glm::vec3 measured_at(glm::vec2 film) const;
   float error_of_pass(int pass) const;
@@ -193,8 +193,9 @@ struct NoiseTally {
   // nets of P points (LensNets), and how many there are. For noise that is independent from path
   // to path it estimates the variance of one path, as `squares / dof` does; where the lens
   // samples are stratified against the variation (a blurred texture, an edge across the
-  // aperture) it is lower: P times the variance of a P-point estimate, bounded above, since two
-  // complementary nets' errors tend to cancel, so that their difference overstates each.
+  // aperture) it is lower: about P times the variance of a P-point estimate, mostly above it,
+  // since two complementary nets' errors tend to cancel, so that their difference overstates
+  // each (not always: see relative_stratified_variance).
   double net_squares = 0.0;
   double nets = 0.0;
   // An image sample's n lens samples by the sum and the sum of squares of their luminance.
@@ -205,6 +206,18 @@ struct NoiseTally {
   double relative_variance() const;
   // The same from the nets: the variance per path that the stratified estimates show; 0 without nets.
   double relative_net_variance() const;
+  // What the noise term uses: the nets' variance, but not below kNetsFloor of the path's, and the
+  // path's alone below kTrustedNets image samples with nets. Each sample gives its nets one
+  // degree of freedom (the path's variance has n - 1 of them), and with 16 a reading below half
+  // the truth came 2-3 times as often as the path's (a review measured 5-14% of pools against
+  // 0-5.5%). The floor: with one scramble for the whole render, an integrand whose variation
+  // lines up with the two nets can make them read below the error (down to 0.29 of it in 93 of
+  // 1,600 cases over scramble seeds, in a review). A quarter of the path's variance bounds that
+  // loss; it gives up some of the gain with nets of 16 or more (which read 0.17-0.28 of it in the
+  // tests), but stays above the true error there.
+  static constexpr double kTrustedNets = 64.0;
+  static constexpr double kNetsFloor = 0.25;
+  double relative_stratified_variance() const;
 };
 
 // Lens samples per image sample for a measured relative variance per path: n = sigma^2 / (rho E^2),

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "core/sampling.h"
 
@@ -85,8 +87,8 @@ TEST(LensNets, BlocksHoldThePrefixAndTheNetAfterIt) {
 // renderer tallies them. Returns the tally and, through `mean_variance`, the variance of the
 // samples' means: the true error of an n-point estimate, measured by brute force.
 template <class F>
-NoiseTally tally_lens_estimates(const F& f, uint32_t n, int samples, double& mean_variance) {
-  const uint32_t seed_x = sobol_dimension_seed(2, 99), seed_y = sobol_dimension_seed(3, 99);
+NoiseTally tally_lens_estimates(const F& f, uint32_t n, int samples, double& mean_variance, uint64_t scramble = 99) {
+  const uint32_t seed_x = sobol_dimension_seed(2, scramble), seed_y = sobol_dimension_seed(3, scramble);
   Rng rng(11, 12);
   NoiseTally tally;
   double s1 = 0.0, s2 = 0.0;
@@ -122,30 +124,71 @@ TEST(NoiseTally, NetsReadIndependentNoiseAsTheVarianceOfOnePath) {
   }
 }
 
-TEST(NoiseTally, NetsSeeTheStratificationOfALensIntegrandAndStayAboveItsError) {
-  // A defocused edge (a step across the aperture) and a blurred texture (smooth): the lens
+TEST(NoiseTally, NetsSeeTheStratificationOfALensIntegrandAndRarelyReadBelowItsError) {
+  // A defocused edge (a step across the aperture) and a blurred texture (a smooth bump): the lens
   // samples' strata resolve both, so the error of an n-point estimate is far below the variance
-  // of one path over n. The nets must see that, and still not read the error below its true
-  // value, which would give a sample fewer lens samples than its error needs.
+  // of one path over n. The nets must see that, without reading the error low, which would give
+  // a sample fewer lens samples than its error needs. With one scramble for the render, that
+  // holds only on the whole: over 40 scramble seeds, the reading's median is above the error, a
+  // few seeds read it lower, and the floor keeps every one within four times of it.
   const auto edge = [](float x, float y) { return x + 0.3f * y < 0.55f ? 2.0f : 0.2f; };
-  const auto smooth = [](float x, float y) {
+  const auto bump = [](float x, float y) {
     return 0.2f + 2.0f * std::exp(-((x - 0.4f) * (x - 0.4f) + (y - 0.62f) * (y - 0.62f)) / 0.06f);
   };
-  for (uint32_t n : {8u, 12u, 32u, 50u}) {
+  for (uint32_t n : {8u, 32u}) {
     for (int which = 0; which < 2; ++which) {
-      double mean_variance = 0.0;
-      const NoiseTally t = which ? tally_lens_estimates(smooth, n, 4000, mean_variance)
-                                 : tally_lens_estimates(edge, n, 4000, mean_variance);
-      const double mean = t.sum / t.count, norm = mean * mean + 0.01;
-      const double path = t.relative_variance(), net = t.relative_net_variance();
-      const double error = mean_variance / norm;  // of an n-point estimate, relative
-      // Measured: nets 0.54-0.77 of the path's variance at 8 and 12 lens samples (nets of 4), 0.21
-      // at 32 and 50 (nets of 16); the true error times n 0.01-0.34 of it.
-      EXPECT_LT(net, (n >= 32 ? 0.3 : 0.85) * path) << n << " " << which;
-      EXPECT_GE(net / n, error) << n << " " << which << ": nets " << net / n << ", true error " << error;
-      EXPECT_LT(error, 0.5 * path / n) << n << " " << which;  // the stratification is real
+      std::vector<double> ratio;  // the nets' reading over the true error, per scramble
+      double net_sum = 0.0, path_sum = 0.0, error_sum = 0.0;
+      for (uint64_t scramble = 1; scramble <= 40; ++scramble) {
+        double mean_variance = 0.0;
+        const NoiseTally t = which ? tally_lens_estimates(bump, n, 1500, mean_variance, scramble)
+                                   : tally_lens_estimates(edge, n, 1500, mean_variance, scramble);
+        const double mean = t.sum / t.count, norm = mean * mean + 0.01;
+        const double error = mean_variance / norm * n;  // of an n-point estimate, times n, relative
+        error_sum += error;
+        ratio.push_back(t.relative_net_variance() / error);
+        EXPECT_GE(t.relative_stratified_variance(), 0.25 * error) << n << " " << which << " scramble " << scramble;
+        net_sum += t.relative_net_variance();
+        path_sum += t.relative_variance();
+      }
+      std::sort(ratio.begin(), ratio.end());
+      // Measured over the 40 scrambles: the reading's median 1.96-4.4 times the error, its least
+      // 0.37-1.25 times; the nets 0.54-0.61 of the path's variance at n = 8 (nets of 4), 0.17-0.28
+      // at n = 32 (nets of 16); the true error times n 0.035-0.27 of the path's variance.
+      EXPECT_GT(ratio[ratio.size() / 2], 1.5) << n << " " << which;
+      EXPECT_LT(net_sum, (n >= 32 ? 0.35 : 0.75) * path_sum) << n << " " << which;
+      EXPECT_LT(error_sum, 0.4 * path_sum) << n << " " << which;  // the stratification is real
     }
   }
+}
+
+TEST(NoiseTally, NetsMergeAndNeedEnoughSamplesBeforeTheyAreTrusted) {
+  // Independent noise of variance 1 about a mean of 1 (relative: 1 / 1.01): samples of 4 lens
+  // samples, values 1 +- 1 in an order whose nets differ.
+  NoiseTally few, more;
+  const auto add = [](NoiseTally& t, int samples) {
+    for (int i = 0; i < samples; ++i) {
+      LensNets nets;
+      const float y[4] = {0.0f, 2.0f, 2.0f, 0.0f};  // nets [0, 2) and [2, 4): means 1 and 1
+      double sum = 0.0, sq = 0.0;
+      for (uint32_t l = 0; l < 4; ++l) {
+        nets.add(l, y[l]);
+        sum += y[l];
+        sq += y[l] * y[l];
+      }
+      t.add(4, sum, sq);
+      t.add_nets(4, nets);
+    }
+  };
+  add(few, int(NoiseTally::kTrustedNets) - 1);
+  // Too few: the path's variance (4 / 3 per path, over 1.01).
+  EXPECT_NEAR(few.relative_stratified_variance(), (4.0 / 3.0) / 1.01, 1e-9);
+  EXPECT_DOUBLE_EQ(few.relative_net_variance(), 0.0);  // the nets agree exactly
+  add(more, 1);
+  more.add(few);
+  EXPECT_DOUBLE_EQ(more.nets, NoiseTally::kTrustedNets);
+  // Enough, and the nets read 0: the floor, a quarter of the path's.
+  EXPECT_NEAR(more.relative_stratified_variance(), 0.25 * (4.0 / 3.0) / 1.01, 1e-9);
 }
 
 }  // namespace

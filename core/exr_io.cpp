@@ -350,23 +350,6 @@ std::string temporary_path_for(const std::string& path) {
          std::to_string(counter.fetch_add(1));
 }
 
-std::string write_target(const std::string& path) {
-  std::string target = path;
-  // 40 as Linux's own limit on the links one path lookup follows.
-  for (int hops = 0; hops < 40; ++hops) {
-    struct stat info;
-    if (::lstat(target.c_str(), &info) != 0 || !S_ISLNK(info.st_mode)) return target;
-    std::vector<char> link(size_t(info.st_size > 0 ? info.st_size : 255) + 1);
-    const ssize_t length = ::readlink(target.c_str(), link.data(), link.size());
-    if (length < 0 || size_t(length) >= link.size()) return target;  // changed under us: write the path itself
-    const std::string to(link.data(), size_t(length));
-    if (to.empty()) return target;
-    const size_t slash = target.find_last_of('/');
-    target = (to.front() == '/' || slash == std::string::npos) ? to : target.substr(0, slash + 1) + to;
-  }
-  throw InputError(path, "", "is a loop of symbolic links");
-}
-
 std::string replace_temporary_names(std::string message, const std::string& temporary, const std::string& path) {
   // A temporary's own temporaries are named "." + its name + ".tmp-...": the longest first.
   const size_t slash = temporary.find_last_of('/');
@@ -384,7 +367,21 @@ std::string replace_temporary_names(std::string message, const std::string& temp
   return message;
 }
 
+std::string output_refusal(const std::string& path) {
+  struct stat info;
+  if (::lstat(path.c_str(), &info) != 0) return "";
+  if (S_ISREG(info.st_mode) || S_ISLNK(info.st_mode)) return "";
+  const char* kind = S_ISDIR(info.st_mode)    ? "a folder"
+                     : S_ISCHR(info.st_mode)  ? "a character device"
+                     : S_ISBLK(info.st_mode)  ? "a block device"
+                     : S_ISFIFO(info.st_mode) ? "a FIFO"
+                     : S_ISSOCK(info.st_mode) ? "a socket"
+                                              : "not a regular file";
+  return std::string("is ") + kind + ", not a file (outputs are renamed into place, which would replace it)";
+}
+
 void commit_temporary(const std::string& temp_path, const std::string& path) {
+  if (const std::string why = output_refusal(path); !why.empty()) throw InputError(path, "", why);
   if (std::rename(temp_path.c_str(), path.c_str()) != 0) {
     const int error_number = errno;
     throw InputError(path, "", "cannot be put in place (renamed from its temporary): " + errno_text(error_number));

@@ -52,11 +52,12 @@ void write_png_bytes(const std::string& path, int width, int height, int channel
 template <class WriteFn>
 void write_atomically(const std::string& path, WriteFn&& write);
 std::string temporary_path_for(const std::string& path);
-// Where a write to `path` puts its bytes: `path`, or, where it is a symbolic link, the file it
-// leads to (followed link by link, a relative link from its own folder; the file may not exist
-// yet), so that a write replaces what the link points at and keeps the link, as a shell's
-// redirection does. InputError(path) for a loop of links.
-std::string write_target(const std::string& path);
+// Why an output cannot go to `path`, or "" where it can: a file is put in place by a rename,
+// which would replace a folder's entry, a device (/dev/null, for root), a FIFO or a socket with a
+// plain file, so only an absent path, a regular file or a symbolic link (replaced, not followed:
+// following it would replace files that the kernel's protected_symlinks keeps links from
+// reaching) can be written.
+std::string output_refusal(const std::string& path);
 // `message` with every temporary made for `path` by temporary_path_for (and those made for
 // them in turn, whose names begin with it) named as `path`: what a user is told of a write.
 std::string replace_temporary_names(std::string message, const std::string& temporary, const std::string& path);
@@ -66,12 +67,11 @@ void discard_temporary(const std::string& temp_path);
 
 template <class WriteFn>
 void write_atomically(const std::string& path, WriteFn&& write) {
-  const std::string target = write_target(path);
-  const std::string temp = temporary_path_for(target);
+  const std::string temp = temporary_path_for(path);
   track_made_file(temp);
   try {
     write(temp);
-    commit_temporary(temp, target);
+    commit_temporary(temp, path);
   } catch (const InputError& e) {
     discard_temporary(temp);
     throw InputError(replace_temporary_names(e.what(), temp, path));

@@ -10,6 +10,7 @@
 #include <OpenEXR/ImfVecAttribute.h>
 #include <Imath/half.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <stb/stb_image.h>
 #include <unistd.h>
 
@@ -399,40 +400,35 @@ TEST_F(ExrIoTest, ExistingTargetIsReplacedOnlyOnSuccess) {
   EXPECT_EQ(listing(), std::vector<std::string>{"image.exr"});
 }
 
-TEST_F(ExrIoTest, WritesThroughSymbolicLinksAndKeepsThem) {
+TEST_F(ExrIoTest, OutputsThatAreNotFilesAreRefusedAndKept) {
   ExrFile a;
   a.width = 2;
   a.height = 1;
   a.channels.push_back({"Y", {1.0f, 2.0f}});
-  fs::create_directories(dir_ / "renders");
-  write_exr(path("renders/shot.exr"), a);
-  // latest.exr -> renders/shot.exr (relative, from the link's folder), and a link to that link.
-  fs::create_symlink("renders/shot.exr", dir_ / "latest.exr");
-  fs::create_symlink(dir_ / "latest.exr", dir_ / "again.exr");
+  // A FIFO stands for every special file: a device (/dev/null, run as root) was replaced by
+  // the rename with a plain file.
+  ASSERT_EQ(::mkfifo(path("pipe.exr").c_str(), 0600), 0);
+  try {
+    write_exr(path("pipe.exr"), a);
+    ADD_FAILURE() << "a FIFO was written over";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("pipe.exr: is a FIFO, not a file"), std::string::npos) << e.what();
+  }
+  EXPECT_TRUE(fs::is_fifo(dir_ / "pipe.exr"));
+  EXPECT_EQ(listing(), std::vector<std::string>{"pipe.exr"});
+  EXPECT_NE(output_refusal("/dev/null").find("character device"), std::string::npos);
+  EXPECT_NE(output_refusal(dir_.string()).find("is a folder"), std::string::npos);
+  EXPECT_EQ(output_refusal(path("absent.exr")), "");
+  // A symbolic link is replaced, not followed (the file it led to is left alone).
+  write_exr(path("target.exr"), a);
+  fs::create_symlink("target.exr", dir_ / "link.exr");
+  EXPECT_EQ(output_refusal(path("link.exr")), "");
   ExrFile b = a;
   b.channels[0].values = {3.0f, 4.0f};
-  write_exr(path("again.exr"), b);
-  EXPECT_TRUE(fs::is_symlink(dir_ / "again.exr"));
-  EXPECT_TRUE(fs::is_symlink(dir_ / "latest.exr"));
-  EXPECT_EQ(read_exr(path("renders/shot.exr")).channels[0].values, b.channels[0].values);
-  EXPECT_EQ(write_target(path("again.exr")), path("renders/shot.exr"));
-  // A link to a file not there yet makes it, as a shell's redirection does.
-  fs::create_symlink("renders/next.exr", dir_ / "next.exr");
-  write_exr(path("next.exr"), a);
-  EXPECT_TRUE(fs::is_symlink(dir_ / "next.exr"));
-  EXPECT_EQ(read_exr(path("renders/next.exr")).channels[0].values, a.channels[0].values);
-  // Nothing is left beside either end.
-  EXPECT_EQ(listing(), (std::vector<std::string>{"again.exr", "latest.exr", "next.exr", "renders"}));
-  // A loop of links is refused, naming the path given.
-  fs::create_symlink("loop_b.exr", dir_ / "loop_a.exr");
-  fs::create_symlink("loop_a.exr", dir_ / "loop_b.exr");
-  try {
-    write_exr(path("loop_a.exr"), a);
-    ADD_FAILURE() << "a loop of links was written";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("loop_a.exr"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("loop of symbolic links"), std::string::npos) << e.what();
-  }
+  write_exr(path("link.exr"), b);
+  EXPECT_FALSE(fs::is_symlink(dir_ / "link.exr"));
+  EXPECT_EQ(read_exr(path("target.exr")).channels[0].values, a.channels[0].values);
+  EXPECT_EQ(read_exr(path("link.exr")).channels[0].values, b.channels[0].values);
 }
 
 TEST_F(ExrIoTest, TemporaryPathsAndCommitErrors) {

@@ -1,5 +1,6 @@
 // The `fdof` command line as a user meets it: exit codes, messages, files written or not.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include "tests/cli_run.h"
 #include <sys/wait.h>
@@ -415,26 +416,19 @@ TEST_F(CommandLine, BadScenesAreRefusedNamingTheFile) {
   r = run_fdof("render " + scene + " --width 8 --height 6 --spp 1 --quiet -o " + out("nowhere/x.exr"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("nowhere"), std::string::npos) << r.output;
-  // A link into a folder that does not exist: named, with where it leads (the link was replaced).
-  fs::create_symlink("gone/x.exr", out("link.exr"));
-  r = run_fdof("render " + scene + " --width 8 --height 6 --spp 1 --quiet -o " + out("link.exr"));
+  // An output that is a FIFO (or a device: -o /dev/null run as root replaced the device with a
+  // file): refused before the work, and left as it was. validate's folder, the same.
+  ASSERT_EQ(::mkfifo(out("pipe.exr").c_str(), 0600), 0);
+  r = run_fdof("render " + scene + " --width 8 --height 6 --spp 1 --quiet -o " + out("pipe.exr"));
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.output.find("link.exr (a link to"), std::string::npos) << r.output;
-  EXPECT_TRUE(fs::is_symlink(out("link.exr")));
-}
-
-TEST_F(CommandLine, OutputsGoThroughSymbolicLinks) {
-  // -o latest.exr, a link to shots/1.exr: the render replaces shots/1.exr and keeps the link, its
-  // PNG preview beside the link's name (latest.png), as a shell's redirection would.
-  fs::create_directories(out("shots"));
-  std::ofstream(out("shots/1.exr")) << "old";
-  fs::create_symlink("shots/1.exr", out("latest.exr"));
-  const CliRun r = run_fdof("render " + scene + " --width 8 --height 6 --spp 1 --quiet --png -o " + out("latest.exr"));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_TRUE(fs::is_symlink(out("latest.exr")));
-  EXPECT_EQ(fdof::read_exr(out("shots/1.exr")).width, 8);
-  EXPECT_TRUE(fs::exists(out("latest.png")));
-  EXPECT_EQ(std::distance(fs::directory_iterator(out("shots")), fs::directory_iterator()), 1);
+  EXPECT_NE(r.output.find("pipe.exr: is a FIFO, not a file"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::is_fifo(out("pipe.exr")));
+  fs::create_directories(out("v"));
+  ASSERT_EQ(::mkfifo(out("v/validation.json").c_str(), 0600), 0);
+  r = run_fdof("validate " + scene + " --width 8 --height 6 --quiet -o " + out("v"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("validation.json: is a FIFO"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::is_fifo(out("v/validation.json")));
 }
 
 TEST_F(CommandLine, HelpDocumentsEveryFlagWithItsUnit) {

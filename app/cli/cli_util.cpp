@@ -41,14 +41,13 @@ void ProgressBar::finish() {
 
 
 OutputFiles::~OutputFiles() {
-  for (const Staged& staged : staged_) discard_temporary(staged.temporary);
+  for (const auto& [temporary, path] : staged_) discard_temporary(temporary);
 }
 
 void OutputFiles::write(const std::string& path, const std::function<void(const std::string& temporary)>& write) {
-  const std::string target = write_target(path);
-  const std::string temporary = temporary_path_for(target);
+  const std::string temporary = temporary_path_for(path);
   track_made_file(temporary);
-  staged_.push_back({temporary, path, target});
+  staged_.emplace_back(temporary, path);
   try {
     write(temporary);
   } catch (const InputError& e) {
@@ -62,15 +61,15 @@ void OutputFiles::write(const std::string& path, const std::function<void(const 
 
 std::vector<std::string> OutputFiles::paths() const {
   std::vector<std::string> paths;
-  for (const Staged& staged : staged_) paths.push_back(staged.path);
+  for (const auto& staged : staged_) paths.push_back(staged.second);
   return paths;
 }
 
 void OutputFiles::commit() {
   namespace fs = std::filesystem;
   std::error_code error;
-  for (const Staged& staged : staged_)
-    if (fs::is_directory(fs::path(staged.target), error)) throw InputError(staged.path, "", "is a folder, not a file");
+  for (const auto& [temporary, path] : staged_)
+    if (const std::string why = output_refusal(path); !why.empty()) throw InputError(path, "", why);
   // A Ctrl-C now waits for the renames, or their undoing, to end: the handler would remove the
   // backups while they are the only copies of the files replaced.
   const MadeFilesCommit deferring_signals;
@@ -79,7 +78,7 @@ void OutputFiles::commit() {
   std::vector<std::string> kept(staged_.size());
   std::vector<bool> existed(staged_.size(), false);
   for (size_t i = 0; i < staged_.size(); ++i) {
-    const std::string& path = staged_[i].target;
+    const std::string& path = staged_[i].second;
     existed[i] = fs::exists(fs::symlink_status(fs::path(path), error));
     if (!existed[i] || !fs::is_regular_file(fs::path(path), error)) continue;
     const std::string backup = temporary_path_for(path) + ".old";
@@ -91,12 +90,12 @@ void OutputFiles::commit() {
   }
   size_t done = 0;
   try {
-    for (; done < staged_.size(); ++done) commit_temporary(staged_[done].temporary, staged_[done].target);
+    for (; done < staged_.size(); ++done) commit_temporary(staged_[done].first, staged_[done].second);
   } catch (...) {
     // Undone: each file replaced goes back, each made anew goes; a file that was there and
     // could not be kept stays replaced (its new version is better than none).
     for (size_t i = 0; i < done; ++i) {
-      const std::string& path = staged_[i].target;
+      const std::string& path = staged_[i].second;
       if (!kept[i].empty())
         std::rename(kept[i].c_str(), path.c_str());
       else if (!existed[i])
@@ -144,7 +143,7 @@ void check_not_folders(const std::string& flag, const std::string& folder, const
   std::error_code error;
   for (const std::string& name : names) {
     const fs::path path = fs::path(folder) / name;
-    if (fs::is_directory(path, error)) throw InputError(flag, path.string(), "is a folder, where the command writes a file");
+    if (const std::string why = output_refusal(path.string()); !why.empty()) throw InputError(flag, path.string(), why);
   }
 }
 
@@ -155,17 +154,14 @@ std::string format_figure(const char* format, double v, const char* missing) {
   return text;
 }
 
-void check_output_folder(const std::string& flag, const std::string& given) {
+void check_output_folder(const std::string& flag, const std::string& path) {
   namespace fs = std::filesystem;
-  // A symbolic link is written through: the folder that matters is its target's.
-  const std::string path = write_target(given);
-  const std::string named = path == given ? given : given + " (a link to " + path + ")";
   const fs::path folder = fs::path(path).parent_path().empty() ? fs::path(".") : fs::path(path).parent_path();
   std::error_code error;
-  if (fs::is_directory(fs::path(path), error)) throw InputError(flag, named, "is a folder, not a file");
+  if (const std::string why = output_refusal(path); !why.empty()) throw InputError(flag, path, why);
   if (!fs::is_directory(folder, error)) {
     const bool exists = fs::exists(folder, error);
-    throw InputError(flag, named, "its folder " + folder.string() + (exists ? " is not a folder" : " does not exist"));
+    throw InputError(flag, path, "its folder " + folder.string() + (exists ? " is not a folder" : " does not exist"));
   }
   // A file made there and removed tells whether one can be written, for every user: access()
   // answered for the permissions alone, and root learnt only after the render that /sys or a
@@ -176,7 +172,7 @@ void check_output_folder(const std::string& flag, const std::string& given) {
   if (fd < 0) {
     const int error_number = errno;
     untrack_made_file(probe);
-    throw InputError(flag, named, "cannot write into its folder " + folder.string() + ": " + std::strerror(error_number));
+    throw InputError(flag, path, "cannot write into its folder " + folder.string() + ": " + std::strerror(error_number));
   }
   ::close(fd);
   ::unlink(probe.c_str());

@@ -28,8 +28,7 @@ class ProgressBar {
   bool shown_ = false;
 };
 
-// The files one command writes, all or none: each is written to a temporary beside its path (or
-// beside the file a symbolic link there points at, which it replaces), and
+// The files one command writes, all or none: each is written to a temporary beside its path, and
 // commit() renames them all into place. A command that fails before commit() (a file that
 // cannot be written, after others were) leaves none of them; commit() checks every path before
 // it replaces any, and a rename that fails puts back the files it had replaced.
@@ -46,12 +45,7 @@ class OutputFiles {
   std::vector<std::string> paths() const;
 
  private:
-  struct Staged {
-    std::string temporary;
-    std::string path;    // as the command was given it
-    std::string target;  // where its bytes go: write_target(path)
-  };
-  std::vector<Staged> staged_;
+  std::vector<std::pair<std::string, std::string>> staged_;  // temporary, path
 };
 
 // The folder a command writes into, made if it is not there (InputError(flag, ...) if it cannot
@@ -68,8 +62,9 @@ class OutputFolder {
   std::vector<std::string> made_;  // the folders this made, the deepest first
 };
 
-// Throws InputError(flag, ...) where folder/name, for any of the names, is a folder: the
-// outputs of a command that writes into a folder, checked before its work.
+// Throws InputError(flag, ...) where folder/name, for any of the names, is a folder, a device, a
+// FIFO or a socket (output_refusal): the outputs of a command that writes into a folder,
+// checked before its work.
 void check_not_folders(const std::string& flag, const std::string& folder, const std::vector<std::string>& names);
 
 // `v` printed with `format` (one double), or `missing` where it is not finite (a figure with

@@ -458,9 +458,22 @@ std::string command_help(const std::string& command, const std::string& synopsis
   return out.str();
 }
 
+// The release, here rather than in the build files, so that every build of these sources (the
+// fuzz targets' too) says the same.
+constexpr const char* kVersion = "0.18.0";
+
 std::string version_text() {
-  const std::string arch = std::string(FDOF_ARCH).empty() ? "-march=x86-64" : FDOF_ARCH;
-  return std::string("fdof ") + FDOF_VERSION + " (" + arch + ")\nEmbree " + RTC_VERSION_STRING + ", OpenEXR " +
+  // What the compiler was told to target (FDOF_ARCH_FLAGS in CMakeLists.txt).
+#if defined(__x86_64__) && defined(__SSE4_2__) && defined(__POPCNT__)
+  const char* arch = "x86-64-v2";
+#elif defined(__x86_64__)
+  const char* arch = "x86-64";
+#elif defined(__aarch64__)
+  const char* arch = "aarch64";
+#else
+  const char* arch = "other processor";
+#endif
+  return std::string("fdof ") + kVersion + " (" + arch + ")\nEmbree " + RTC_VERSION_STRING + ", OpenEXR " +
          OPENEXR_VERSION_STRING + ", oneTBB " + std::to_string(TBB_VERSION_MAJOR) + "." + std::to_string(TBB_VERSION_MINOR) + "\n";
 }
 
