@@ -206,25 +206,26 @@ void inspector(const PanelStatus& s) {
     return;
   }
   const HoverInfo& h = *s.hover;
-  if (!s.hover_live) ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyleColorVec4(ImGuiCol_TextDisabled));
-  ImGui::Text("pixel  %d, %d", h.x, h.y);
+  // The last pixel's values are dimmed, each line on its own: a colour pushed around the lines
+  // dimmed their tooltips too.
+  const ImVec4 ink = ImGui::GetStyleColorVec4(s.hover_live ? ImGuiCol_Text : ImGuiCol_TextDisabled);
+  ImGui::TextColored(ink, "pixel  %d, %d", h.x, h.y);
   tip(s.hover_live ? "Image pixel under the cursor, (0,0) = top-left."
                    : "The last image pixel under the cursor, (0,0) = top-left: move the cursor over the image to read another.");
-  ImGui::Text("RGB    %.4g  %.4g  %.4g", double(h.rgba[0]), double(h.rgba[1]), double(h.rgba[2]));
+  ImGui::TextColored(ink, "RGB    %.4g  %.4g  %.4g", double(h.rgba[0]), double(h.rgba[1]), double(h.rgba[2]));
   tip("Linear radiance of the beauty image (before exposure).");
-  ImGui::Text("alpha  %.3f", double(h.rgba[3]));
+  ImGui::TextColored(ink, "alpha  %.3f", double(h.rgba[3]));
   tip("Fraction of the pixel's samples that hit geometry.");
   if (h.depth < 0.5f * kMissDepth)
-    ImGui::Text("depth  %.4g m", double(h.depth));
+    ImGui::TextColored(ink, "depth  %.4g m", double(h.depth));
   else
-    ImGui::Text("depth  (no surface)");
+    ImGui::TextColored(ink, "depth  (no surface)");
   tip("Depth along the view axis through the lens centre at the pixel centre.");
   for (const auto& [name, value] : h.maps) {
     const int i = find_view(name);
-    ImGui::Text("%-9s %.4g %s", name.c_str(), double(value), i >= 0 ? kViews[i].unit : "");
+    ImGui::TextColored(ink, "%-9s %.4g %s", name.c_str(), double(value), i >= 0 ? kViews[i].unit : "");
     if (i >= 0) tip(kViews[i].tooltip);
   }
-  if (!s.hover_live) ImGui::PopStyleColor();
 }
 
 void status_lines(const PanelStatus& s) {
