@@ -136,10 +136,13 @@ class Recorder {
 };
 
 constexpr int kMaxSpp = 1 << 24;
+constexpr double kLastPassTimeShare = 0.9;
 
 // Stratified and blur: sample counts per pass 1, 1, 2, 4, ... (each pass doubles the count
 // so far), the last one cut to what the budget still holds, predicted from the seconds per
-// sample per pixel so far (plus, for blur, one more blur).
+// sample per pixel so far (plus, for blur, one more blur). As fourier's last pass, it may take
+// kLastPassTimeShare of the time left: the prediction is extrapolated from passes of another size,
+// and sized to all of it the last pass ran a few milliseconds past the budget.
 template <class Render>
 void run_doubling(Render& render, double budget, Recorder& rec, bool blur) {
   int pass = 1;
@@ -152,7 +155,7 @@ void run_doubling(Render& render, double budget, Recorder& rec, bool blur) {
     rec.record(r);
     const int done = render.samples_done();
     const double per_spp = r.stats.stage_seconds("trace") / double(done);
-    const double remaining = budget - r.stats.total_seconds - (blur ? blur_seconds : 0.0);
+    const double remaining = kLastPassTimeShare * (budget - r.stats.total_seconds) - (blur ? blur_seconds : 0.0);
     const double fit = per_spp > 0.0 ? std::floor(remaining / per_spp) : double(done);
     const int next = int(std::min<double>({double(done), fit, double(kMaxSpp - done)}));
     if (next < 1) break;
