@@ -430,12 +430,14 @@ void NoiseTally::add(const NoiseTally& other) {
   count += other.count;
 }
 
-double NoiseTally::relative_net_variance() const {
-  if (!(nets > 0.0) || !(count > 0.0)) return 0.0;
+double NoiseTally::relative(double pooled_squares, double degrees) const {
+  if (!(degrees > 0.0) || !(count > 0.0)) return 0.0;
   const double mean = sum / count;
-  const double r = net_squares / nets / (mean * mean + 0.01);
+  const double r = pooled_squares / degrees / (mean * mean + 0.01);
   return std::isfinite(r) ? r : 0.0;
 }
+
+double NoiseTally::relative_net_variance() const { return relative(net_squares, nets); }
 
 double NoiseTally::relative_stratified_variance() const {
   const double path = relative_variance();
@@ -443,12 +445,7 @@ double NoiseTally::relative_stratified_variance() const {
   return std::max(relative_net_variance(), kNetsFloor * path);
 }
 
-double NoiseTally::relative_variance() const {
-  if (!(dof > 0.0) || !(count > 0.0)) return 0.0;
-  const double mean = sum / count;
-  const double r = squares / dof / (mean * mean + 0.01);
-  return std::isfinite(r) ? r : 0.0;
-}
+double NoiseTally::relative_variance() const { return relative(squares, dof); }
 
 void FourierRender::update_measured_variance() {
   const int cx_n = (maps_.width + kNoiseCell - 1) / kNoiseCell, cy_n = (maps_.height + kNoiseCell - 1) / kNoiseCell;

@@ -218,6 +218,10 @@ struct NoiseTally {
   static constexpr double kTrustedNets = 64.0;
   static constexpr double kNetsFloor = 0.25;
   double relative_stratified_variance() const;
+
+ private:
+  // Squares pooled over `degrees` degrees of freedom, over (mean^2 + 0.01); 0 without them.
+  double relative(double pooled_squares, double degrees) const;
 };
 
 // Lens samples per image sample for a measured relative variance per path: n = sigma^2 / (rho E^2),
