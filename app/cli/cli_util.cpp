@@ -138,7 +138,7 @@ OutputFolder::~OutputFolder() {
   for (const std::string& folder : made_) untrack_made_file(folder);
 }
 
-void check_not_folders(const std::string& flag, const std::string& folder, const std::vector<std::string>& names) {
+void check_output_names(const std::string& flag, const std::string& folder, const std::vector<std::string>& names) {
   namespace fs = std::filesystem;
   std::error_code error;
   for (const std::string& name : names) {

@@ -65,7 +65,7 @@ class OutputFolder {
 // Throws InputError(flag, ...) where folder/name, for any of the names, is a folder, a device, a
 // FIFO or a socket (output_refusal): the outputs of a command that writes into a folder,
 // checked before its work.
-void check_not_folders(const std::string& flag, const std::string& folder, const std::vector<std::string>& names);
+void check_output_names(const std::string& flag, const std::string& folder, const std::vector<std::string>& names);
 
 // `v` printed with `format` (one double), or `missing` where it is not finite (a figure with
 // nothing to measure it on).

@@ -315,7 +315,7 @@ int run_compare(const std::vector<std::string>& args) {
   for (const std::string& method : o.methods)
     for (const char* ext : {".exr", ".png"}) names.push_back(method + ext);
   for (int i = 1; i <= kCropCount; ++i) names.push_back("crop_" + std::to_string(i) + ".png");
-  check_not_folders("--outfile", o.output_dir, names);
+  check_output_names("--outfile", o.output_dir, names);
   // Every file at the end, all or none: a failure after the renders leaves none of them.
   OutputFiles outputs;
 

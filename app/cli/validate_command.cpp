@@ -201,7 +201,7 @@ int run_validate(const std::vector<std::string>& args) {
   const fs::path dir(o.output_dir);
   const auto out = [&](const std::string& name) { return (dir / name).string(); };
   // Every file at the end, all or none: a failure after the references leaves none of them.
-  check_not_folders("--outfile", o.output_dir,
+  check_output_names("--outfile", o.output_dir,
                     {"reference.exr", "reference2.exr", "reference.png", "bandwidth.png", "lens_variance.png", "occlusion.png",
                      "maps.exr", "validation.json"});
   OutputFiles outputs;
