@@ -151,6 +151,7 @@ const FourierRender::PlanCache& FourierRender::planned() const {
   std::vector<PlacedSample> placed = with_threads(params_.analysis.threads, [&] {
     if (safe_density_.empty()) safe_density_ = SafeDensity(maps_.density, params_.reconstruction.neighbours);
     c.density = safe_density_.at_scale(c.plan.density_scale);
+    apply_refinement_floor(refinement_floor_, params_.refinement.cell_px, c.density);
     return place_image_samples(sampled_density_, c.density, params_.analysis.seed);
   });
   // An image smaller than a tile can draw no sample at a low density: the first pass then
@@ -361,8 +362,9 @@ bool FourierRender::run_pass(const std::atomic<bool>* cancel, const ProgressFn& 
   const double trace = seconds_since(t0);
 
   std::swap(samples_, pass_samples_);  // the old samples' buffer serves the next pass
-  sampled_density_ = std::move(density);
   update_measured_variance();
+  update_refinement_floor(density);
+  sampled_density_ = std::move(density);
   for (const RayCounts& r : task_rays) stats_.rays += r;
   stats_.add_stage("placement", placement);
   stats_.add_stage("trace", trace);
@@ -466,6 +468,35 @@ void FourierRender::update_measured_variance() {
       measured_variance_.at(cx, cy, 1) = float(std::min(around.dof, 1e9));
       measured_variance_.at(cx, cy, 2) = float(std::min(around.relative_stratified_variance(), 1e9));
     }
+}
+
+void FourierRender::update_refinement_floor(const Image& density) {
+  if (!params_.refinement.enabled) return;
+  // Called before the pass is recorded: passes_.size() is its index. No floor after the last
+  // pass: the schedule's, or the one fitted to a budget.
+  const int pass = int(passes_.size());
+  if (error_of_pass(pass) > params_.refinement.start_error * 1.001f) return;
+  if ((params_.stop_at_target && pass + 1 >= passes_in_schedule_) || (fitted_pass_ >= 0 && pass >= fitted_pass_)) return;
+  const auto t0 = Clock::now();
+  // Kept from pass to pass: fresh pages cost more than the work (docs/adaptive.md, "First image").
+  std::vector<RefinementSample>& summary = refinement_samples_;
+  summary.assign(samples_.size(), RefinementSample());
+  for (size_t i = 0; i < samples_.size(); ++i) {
+    const ImageSample& s = samples_[i];
+    RefinementSample& r = summary[i];
+    r.film = s.film;
+    r.lens_samples = s.lens_done;
+    if (s.lens_done == 0) continue;
+    r.mean = s.luminance_sum / float(s.lens_done);
+    // The noise cell's pooled variance of one path, made absolute at the sample's own mean.
+    const float pooled = measured_at(s.film).x * (r.mean * r.mean + 0.01f);
+    r.squared_error = refinement_squared_error(s.lens_done, s.luminance_sum, s.luminance_sq_sum, pooled);
+  }
+  raise_refinement_floor(summary, density, params_.analysis.max_lens_spp, params_.analysis.max_image_spp,
+                         params_.refinement, refinement_floor_);
+  const double seconds = seconds_since(t0);
+  stats_.add_stage("refinement", seconds);
+  stats_.total_seconds += seconds;
 }
 
 glm::vec3 FourierRender::measured_at(glm::vec2 film) const {

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/analysis.h"
+#include "core/jump_refinement.h"
 #include "core/reconstruction.h"
 #include "core/sample_placement.h"
 #include "core/render.h"
@@ -26,6 +27,7 @@ constexpr float kDensityReferenceError = 0.05f;
 struct FourierParams {
   AnalysisParams analysis;               // grid, N_s, N_l, final target error E, seed, threads
   ReconstructionParams reconstruction;   // K and the Gaussian's width
+  JumpRefinementParams refinement;       // density floors where the samples disagree with the analysis
   int bounces = 1;                       // indirect bounces of the radiance estimator
   float first_pass_error = 1.6f;         // E of the first pass: a coarse, fast preview
   bool stop_at_target = true;            // false: passes go on below E until a budget stops them
@@ -112,6 +114,9 @@ class FourierRender {
   // The measured relative variance of one path's radiance, pooled over the image samples of
   // 3x3 cells of kNoiseCell pixels: light-sampling noise that the analysis does not model.
   void update_measured_variance();
+  // Raises refinement_floor_ where this pass's samples show what the analysis missed (stage
+  // `refinement`, core/jump_refinement.h).
+  void update_refinement_floor(const Image& density);
   // (pooled variance of one path, its pooled degrees of freedom, relative_stratified_variance) at
   // a film point; zeros before the first pass.
   glm::vec3 measured_at(glm::vec2 film) const;
@@ -158,6 +163,8 @@ class FourierRender {
   mutable float fitted_error_ = 0.0f;
   Image sampled_density_;  // the density the samples so far were placed at (empty: none yet)
   Image measured_variance_;  // per noise cell: measured_at's three; empty before the first pass
+  Image refinement_floor_;   // per refinement cell: the density the next passes place at least
+  std::vector<RefinementSample> refinement_samples_;  // what it reads of samples_, a buffer kept
   int passes_in_schedule_ = 1;  // passes down to the target error
 };
 
@@ -166,8 +173,9 @@ class FourierRender {
 // kDensityReferenceError / E and made reconstruction-safe, as its last pass places them) and their
 // lens samples by the analysis' lens variance (at least the pilot's on the first pass's samples),
 // with the analysis's own camera rays. The render then adds lens samples where the
-// light-sampling noise it measures asks for more (which the analysis does not predict), and
-// takes fewer where that noise is far below the prediction.
+// light-sampling noise it measures asks for more (which the analysis does not predict), takes
+// fewer where that noise is far below the prediction, and adds image samples where its samples
+// show jumps the density does not resolve (the refinement).
 struct FourierEstimate {
   double image_samples = 0.0;
   double primary_rays = 0.0;

@@ -337,3 +337,44 @@ TEST(FourierStability, ExtremeSettingsStayFiniteAndWithinClamps) {
 
 }  // namespace
 }  // namespace fdof
+
+namespace fdof {
+namespace {
+
+// The refinement (core/jump_refinement.h) where the samples show edges the density blurs: on
+// cubes (checkers, stripes and shadow edges, moderately defocused), at a budget where the
+// passes reach its start (E <= 0.1), a lower error for the same primary rays than the
+// analysis' density alone. The median over three seeds.
+TEST(FourierRender, RefinementLowersTheErrorAtEqualRaysOnCubes) {
+  const auto s = load("cubes", 160, 120);
+  const Image reference = reference_rgb(*s, 1024);
+  std::vector<double> ratio;
+  for (uint64_t seed : {3, 4, 5}) {
+    double err[2];
+    uint64_t rays[2];
+    for (int refine = 0; refine < 2; ++refine) {
+      FourierParams fp = fourier_params(0.01f);
+      fp.stop_at_target = false;
+      fp.ray_budget = 1000000;
+      fp.analysis.seed = seed;
+      fp.refinement.enabled = refine == 1;
+      const RenderResult r = render_fourier(*s->context, s->camera, fp);
+      EXPECT_TRUE(all_finite(r.beauty));
+      err[refine] = relative_mse(beauty_rgb(r.beauty), reference);
+      rays[refine] = r.stats.rays.camera;
+      const bool ran = std::any_of(r.stats.stages.begin(), r.stats.stages.end(),
+                                   [](const StageTime& t) { return t.name == "refinement"; });
+      EXPECT_EQ(ran, refine == 1);
+      EXPECT_LE(rays[refine], fp.ray_budget);
+      EXPECT_GT(rays[refine], fp.ray_budget * 8 / 10);
+    }
+    std::printf("  seed %llu: relMSE %.5f without the refinement (%llu primary rays), %.5f with it (%llu)\n",
+                (unsigned long long)seed, err[0], (unsigned long long)rays[0], err[1], (unsigned long long)rays[1]);
+    ratio.push_back(err[1] / err[0]);
+  }
+  std::sort(ratio.begin(), ratio.end());
+  EXPECT_LT(ratio[1], 0.95);
+}
+
+}  // namespace
+}  // namespace fdof

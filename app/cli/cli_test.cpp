@@ -126,6 +126,7 @@ TEST_F(CommandLine, BadValuesAreRefusedWithExitCode2AndNoOutput) {
       {"--method blur --pilot-spp 4", "--pilot-spp"},
       {"--method stratified --max-blur-radius 4", "--max-blur-radius"},
       {"--method fourier --max-spp 64", "--max-spp"},
+      {"--method adaptive-lens --no-refinement", "--no-refinement: applies to --method fourier only"},
       // Beyond the target errors the renders take, where the header would record another E.
       {"--method fourier --target-error 1e300", "--target-error: 1e300: must be a relative error from 1e-06 to 1e+09"},
       {"--method adaptive-lens --target-error 1e-30", "--target-error"},
@@ -436,7 +437,7 @@ TEST_F(CommandLine, HelpDocumentsEveryFlagWithItsUnit) {
   EXPECT_EQ(r.exit_code, 0);
   for (const char* flag : {"--camera", "--width", "--height", "--focus", "--focus-at", "--fstop", "--aperture", "--blades",
                            "--blade-rotation", "--method", "--spp", "--bounces", "--seed", "--threads", "--png", "--quiet",
-                           "--stats", "--outfile"})
+                           "--stats", "--outfile", "--no-refinement"})
     EXPECT_NE(r.output.find(flag), std::string::npos) << flag;
   EXPECT_NE(r.output.find("metres"), std::string::npos);
   EXPECT_NE(r.output.find("degrees"), std::string::npos);
@@ -625,8 +626,10 @@ TEST_F(CommandLine, FourierRenderWritesTheMapsTheSamplesAndTheStageTimes) {
   EXPECT_EQ(std::get<float>(exr.attributes.at("maxImageSpp")), 4.0f);
   EXPECT_EQ(std::get<int>(exr.attributes.at("maxLensSpp")), 256);
   EXPECT_EQ(exr.attributes.count("timeBudgetSeconds") + exr.attributes.count("rayBudget"), 0u) << "no budget given";
+  EXPECT_EQ(std::get<int>(exr.attributes.at("refinement")), 1);
   for (const auto& [method, flags, attributes] : std::vector<std::tuple<std::string, std::string, std::vector<std::string>>>{
-           {"fourier", "--grid 8 --max-lens-spp 64 --max-image-spp 2 --ray-budget 50000", {"grid", "maxLensSpp", "maxImageSpp", "rayBudget"}},
+           {"fourier", "--grid 8 --max-lens-spp 64 --max-image-spp 2 --ray-budget 50000 --no-refinement",
+            {"grid", "maxLensSpp", "maxImageSpp", "rayBudget", "refinement"}},
            {"adaptive-lens", "--pilot-spp 4 --max-spp 16 --time-budget 30", {"pilotSpp", "maxSpp", "timeBudgetSeconds"}},
            {"blur", "--spp 2 --max-blur-radius 9", {"maxBlurRadius"}}}) {
     const CliRun m = run_fdof("render " + scene + " --width 16 --height 12 --quiet --method " + method + " " + flags + " -o " + out("m.exr"));
@@ -636,6 +639,8 @@ TEST_F(CommandLine, FourierRenderWritesTheMapsTheSamplesAndTheStageTimes) {
     if (method == "fourier") {
       EXPECT_EQ(std::get<int>(h.attributes.at("grid")), 8);
       EXPECT_EQ(std::get<double>(h.attributes.at("rayBudget")), 50000.0);
+      EXPECT_EQ(std::get<int>(h.attributes.at("refinement")), 0);
+      EXPECT_EQ(h.attributes.count("refinementSeconds"), 0u);
     }
     if (method == "adaptive-lens") EXPECT_EQ(std::get<int>(h.attributes.at("pilotSpp")), 4);
     if (method == "blur") EXPECT_EQ(std::get<int>(h.attributes.at("maxBlurRadius")), 9);

@@ -100,6 +100,7 @@ RenderResult render_fourier_command(const RenderOptions& o, const SceneContext& 
   fp.time_budget = o.time_budget;
   fp.ray_budget = o.ray_budget;
   fp.stop_at_target = stops_at_target(o);
+  fp.refinement.enabled = o.refinement;
   FourierRender render(context, camera, fp);
   run_passes(render, o, reference, report);
   for (const auto& [name, image] : analysis_layers(render.maps()))
@@ -207,7 +208,8 @@ int run_render(const std::vector<std::string>& args) {
   }
   RenderMetadata meta = make_render_metadata(o.scene, o.method, cam, params);
   if (o.method == "fourier" || o.method == "adaptive-lens") meta.target_error = o.analysis.target_error;
-  add_method_settings(meta, o.method, o.analysis, o.pilot_spp, o.max_spp, o.max_blur_radius, o.time_budget, o.ray_budget);
+  add_method_settings(meta, o.method, o.analysis, o.pilot_spp, o.max_spp, o.max_blur_radius, o.time_budget, o.ray_budget,
+                      o.refinement);
   OutputFiles outputs;
   outputs.write(o.output, [&](const std::string& to) { write_exr(to, make_render_exr(result, meta, layers)); });
   if (o.png) outputs.write(png_path_for(o.output), [&](const std::string& to) { write_png_tonemapped(to, beauty_rgb(result.beauty)); });
@@ -301,7 +303,8 @@ int run_analyze(const std::vector<std::string>& args) {
                 "which sums to %.0f, times 0.05 / E, raised where the reconstruction's K neighbours would reach too far\n",
                 double(o.params.target_error), planned.image_samples, planned.image_samples / pixels, maps.image_samples);
     std::printf("  primary rays it plans from the analysis: %.0f (%.2f per pixel, the analysis's %llu camera rays "
-                "included); it adds lens samples where the light-sampling noise it measures asks for them\n",
+                "included); it adds lens samples where the light-sampling noise it measures asks for them, and from E 0.1 "
+                "on image samples where its samples show jumps this analysis did not predict (--no-refinement: none)\n",
                 planned.primary_rays, planned.primary_rays / pixels, (unsigned long long)maps.depth_rays);
     std::printf("  stages:");
     for (const StageTime& s : maps.stages) std::printf(" %s %.2f ms,", s.name.c_str(), s.seconds * 1e3);

@@ -53,6 +53,7 @@ struct RenderOptions {
   bool target_error_given = false;
   double time_budget = 0.0;     // fourier, adaptive-lens: seconds, 0 = none
   uint64_t ray_budget = 0;      // fourier, adaptive-lens: primary rays, 0 = none
+  bool refinement = true;       // fourier: density floors where the samples disagree with the analysis
   int pilot_spp = 8;            // adaptive-lens: pilot samples per pixel
   int max_spp = 4096;           // adaptive-lens: samples per pixel at most
   int max_blur_radius = 64;     // blur: circle-of-confusion radius at most, pixels

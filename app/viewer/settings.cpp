@@ -46,6 +46,7 @@ std::string format_settings(const ViewerControls& c) {
   out << "exposure " << c.exposure_ev << "\n";
   out << "tonemap " << (c.tonemap ? 1 : 0) << "\n";
   out << "overlay " << (c.sample_overlay ? 1 : 0) << "\n";
+  out << "refinement " << (c.refinement ? 1 : 0) << "\n";
   for (const std::string& r : c.recent)
     if (r.find('\n') == std::string::npos) out << "recent " << r << "\n";
   return out.str();
@@ -88,6 +89,8 @@ void parse_settings(const std::string& text, ViewerControls& c) {
       c.tonemap = number != 0.0;
     } else if (key == "overlay") {
       c.sample_overlay = number != 0.0;
+    } else if (key == "refinement") {
+      c.refinement = number != 0.0;
     }
   }
   if (!recent.empty()) c.recent = recent;

@@ -113,6 +113,11 @@ void sampling_controls(ViewerControls& c) {
     tip("N_l: lens samples per image sample at most (the lens map's upper clamp).\n"
         "It caps the work in strongly defocused, high-variance regions.");
     c.max_lens_spp = std::clamp(c.max_lens_spp, 1, 1 << 16);
+    ImGui::Checkbox("refinement", &c.refinement);
+    tip("From the passes at E <= 0.1 on, more image samples where neighbouring samples differ far\n"
+        "more than their noise, or than the darker one where samples reached N_l: a defocused\n"
+        "highlight's disk, an edge between sparse samples, which the analysis did not predict.\n"
+        "Off: the paper's method alone.");
   } else {
     ImGui::SliderInt("max spp", &c.max_spp, 1, 65536, "%d", ImGuiSliderFlags_Logarithmic);
     tip("Sample budget per pixel. Passes add 1, 1, 2, 4, 8, ... samples until it is reached.\n"

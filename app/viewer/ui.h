@@ -25,6 +25,7 @@ struct ViewerControls {
   float target_error = 0.05f;  // fourier: the last pass's E
   float max_image_spp = 4.0f;  // fourier: N_s, image samples per pixel at most
   int max_lens_spp = 256;      // fourier: N_l, lens samples per image sample at most
+  bool refinement = true;      // fourier: density floors where the samples disagree with the analysis
   int max_spp = 1024;          // stratified
   int seed = 0;
   int view = 0;  // index into kViews

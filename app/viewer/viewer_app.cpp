@@ -411,6 +411,7 @@ ViewerApp::RenderKey ViewerApp::render_key() const {
   k.target_error = controls_.method == Method::fourier ? controls_.target_error : 0.0f;
   k.max_image_spp = controls_.method == Method::fourier ? controls_.max_image_spp : 0.0f;
   k.max_lens_spp = controls_.method == Method::fourier ? controls_.max_lens_spp : 0;
+  k.refinement = controls_.method == Method::fourier && controls_.refinement;
   return k;
 }
 
@@ -434,6 +435,7 @@ RenderRequest ViewerApp::make_request() const {
   r.fourier.analysis.target_error = controls_.target_error;
   r.fourier.analysis.max_image_spp = controls_.max_image_spp;
   r.fourier.analysis.max_lens_spp = controls_.max_lens_spp;
+  r.fourier.refinement.enabled = controls_.refinement;
   RenderMetadata& m = r.metadata;
   m.scene = options_.scene;
   m.method = k.method == Method::fourier ? "fourier" : "stratified";
@@ -444,7 +446,7 @@ RenderRequest ViewerApp::make_request() const {
   m.blade_rotation = k.rotation;
   m.seed = r.params.seed;
   m.bounces = k.bounces;
-  add_method_settings(m, m.method, r.fourier.analysis, 0, 0, 0, 0.0, 0);
+  add_method_settings(m, m.method, r.fourier.analysis, 0, 0, 0, 0.0, 0, r.fourier.refinement.enabled);
   return r;
 }
 

@@ -92,6 +92,7 @@ class ViewerApp final : public ScriptHost {
     float target_error = 0;
     float max_image_spp = 0;
     int max_lens_spp = 0;
+    bool refinement = false;
     bool operator==(const RenderKey&) const = default;
   };
   void poll_loading(int window_width, int window_height);

@@ -409,6 +409,7 @@ TEST(Settings, RoundTripAndBadValuesAreSkipped) {
   c.sample_overlay = true;
   c.max_image_spp = 8.0f;
   c.max_lens_spp = 64;
+  c.refinement = false;
   ViewerControls d;
   parse_settings(format_settings(c), d);
   EXPECT_EQ(d.method, fdof::Method::stratified);
@@ -421,6 +422,7 @@ TEST(Settings, RoundTripAndBadValuesAreSkipped) {
   EXPECT_TRUE(d.sample_overlay);
   EXPECT_FLOAT_EQ(d.max_image_spp, 8.0f);
   EXPECT_EQ(d.max_lens_spp, 64);
+  EXPECT_FALSE(d.refinement);
   // Another version's file: unknown keys, out-of-range and non-numeric values change nothing.
   ViewerControls e;
   parse_settings("method magic\nview normals\ntarget-error 0\nbounces 99\nmax-spp many\nexposure nan\nzoom 3\n", e);

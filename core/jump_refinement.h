@@ -1,0 +1,57 @@
+// Refinement where a fourier render's samples contradict its analysis: after each pass, a floor
+// on the image density for the passes after it, in the cells where
+//  - neighbouring image samples differ by far more than their noise and by several times the
+//    darker one's radiance: a defocused highlight's disk, whose edge is sharp at any blur, a
+//    glint or a shadow edge between sparse samples. The analysis sees a highlight only where a
+//    ray through the lens centre meets it, and predicts the smooth blur around it; or
+//  - the same, however noisy, where a sample's lens samples reached N_l: its error can then only
+//    fall with more image samples, and so can the jump's place.
+// A flagged cell's floor is `growth` times its densest pixel, up to `floor_cap` samples per pixel,
+// so a feature that stays unresolved keeps being refined pass after pass. See docs/adaptive.md,
+// "Refinement where the samples disagree".
+#pragma once
+#include <cstdint>
+#include <glm/glm.hpp>
+#include <vector>
+
+#include "core/image.h"
+
+namespace fdof {
+
+struct JumpRefinementParams {
+  bool enabled = true;
+  // The passes whose samples set floors: those at a target error E_p of at most this. Above
+  // it the image's error is mostly noise, which the rays a floor takes would lower more.
+  float start_error = 0.1f;
+  int cell_px = 8;            // pixels per side of the cells samples are binned and floored in
+  float jump_ratio = 3.0f;    // a jump counts where hi - lo > ratio (lo + 0.1 mean + 0.1), luminance
+  float significance = 3.0f;  // ... and hi - lo > significance x the two samples' errors combined
+  float floor_cap = 1.0f;     // samples per pixel a floor reaches at most
+  float growth = 4.0f;        // a flagged cell's floor, times its densest pixel's density
+};
+
+// What the refinement reads of one image sample.
+struct RefinementSample {
+  glm::vec2 film{0.0f};        // pixels
+  float mean = 0.0f;           // luminance of its lens samples' mean
+  float squared_error = 0.0f;  // of that mean
+  uint32_t lens_samples = 0;
+};
+
+// The squared error of an image sample's mean from its n lens samples' luminance sum and sum of
+// squares: their own variance, but not below a quarter of the region's pooled variance per path
+// (`pooled_variance`, in luminance^2), since two or three lens samples often agree by chance; the
+// pooled alone for n = 1. Divided by n.
+float refinement_squared_error(uint32_t n, float luminance_sum, float luminance_sq_sum, float pooled_variance);
+
+// Raises `floor` (cells of params.cell_px pixels, one channel; made on first use) where the
+// samples show an unresolved jump or reached `max_lens_spp`, from the density the samples were
+// placed at. Never lowers it, and never above min(floor_cap, max_image_spp). Returns the cells
+// flagged this time.
+int raise_refinement_floor(const std::vector<RefinementSample>& samples, const Image& density,
+                           int max_lens_spp, float max_image_spp, const JumpRefinementParams& params, Image& floor);
+
+// `density` raised to the floor of each pixel's cell, in place.
+void apply_refinement_floor(const Image& floor, int cell_px, Image& density);
+
+}  // namespace fdof
