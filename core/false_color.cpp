@@ -364,8 +364,19 @@ FalseColorPicture compose(const std::vector<const Image*>& maps,
   const std::string no_data_text = "no data";
   const int swatch = L.line;
   const int no_data_width = any_no_data ? swatch + 2 * S + text_width(no_data_text, S) : 0;
-  const int title_needs = 2 * M + text_width(title, S) +
-                          (any_no_data ? 3 * kGlyphAdvance * S + no_data_width : 0);
+  // The title wraps at spaces to the width the maps and the labels need; only a single word
+  // wider than that widens the picture (before, the whole line did: a 160-pixel map's PNG came
+  // out 451 pixels wide for the lens samples' legend).
+  std::vector<std::string> words;
+  for (size_t at = 0; at < title.size();) {
+    const size_t space = title.find(' ', at);
+    const size_t end = space == std::string::npos ? title.size() : space;
+    if (end > at) words.push_back(title.substr(at, end - at));
+    at = end + 1;
+  }
+  int widest_word = 0;
+  for (const std::string& w : words) widest_word = std::max(widest_word, text_width(w, S));
+  const int title_needs = 2 * M + std::max(widest_word, no_data_width);
 
   const std::vector<Tick> required = required_ticks(s);
   const std::vector<std::string> required_texts = tick_texts(required);
@@ -375,9 +386,22 @@ FalseColorPicture compose(const std::vector<const Image*>& maps,
   const int min_bar = 96 * S;
 
   const int width = std::max({content_width, title_needs, labels_need, min_bar + 2 * M + 2 * S});
+  std::vector<std::string> title_lines;
+  for (const std::string& w : words) {
+    if (!title_lines.empty() && text_width(title_lines.back() + " " + w, S) <= width - 2 * M)
+      title_lines.back() += " " + w;
+    else
+      title_lines.push_back(w);
+  }
+  // The no-data key at the right end of the last line, or on a line of its own.
+  const int key_gap = 3 * kGlyphAdvance * S;
+  const bool key_own_line = any_no_data && !title_lines.empty() &&
+                            text_width(title_lines.back(), S) + key_gap + no_data_width > width - 2 * M;
+  const int lines = std::max<int>(1, int(title_lines.size()) + (key_own_line ? 1 : 0));
+  const int line_pitch = L.line + S;
   const int legend_top = caption_height + maps_height;
   const int title_y = legend_top + M;
-  const int frame_y = title_y + L.line + 2 * S;
+  const int frame_y = title_y + lines * line_pitch + S;
   PixelRect bar{M + S, frame_y + S, width - 2 * M - 2 * S, 10 * S};
   const int tick_y = bar.y + bar.height + S;
   const int tick_length = 3 * S;
@@ -416,13 +440,13 @@ FalseColorPicture compose(const std::vector<const Image*>& maps,
     slot_x += slot_widths[i] + gap;
   }
 
-  // Title line, with the no-data swatch at its right end.
-  text(M, title_y, title);
+  // Title lines, with the no-data swatch at the right end of the last.
+  for (size_t i = 0; i < title_lines.size(); ++i) text(M, title_y + int(i) * line_pitch, title_lines[i]);
   if (any_no_data) {
-    const int x = width - M - no_data_width;
-    canvas.fill(x, title_y, swatch, swatch, kLegendInk);
-    canvas.fill(x + S, title_y + S, swatch - 2 * S, swatch - 2 * S, kNoDataColor);
-    text(x + swatch + 2 * S, title_y, no_data_text);
+    const int x = width - M - no_data_width, y = title_y + (lines - 1) * line_pitch;
+    canvas.fill(x, y, swatch, swatch, kLegendInk);
+    canvas.fill(x + S, y + S, swatch - 2 * S, swatch - 2 * S, kNoDataColor);
+    text(x + swatch + 2 * S, y, no_data_text);
   }
 
   // Colour bar in a frame, so its light end stays visible against the background.

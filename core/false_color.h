@@ -102,8 +102,9 @@ struct FalseColorPicture {
 // The map (one channel) in false colour above a legend: title and unit, colour bar, at least
 // three tick labels (lo, middle, hi; log scales: lo, decades between, hi or the geometric
 // middle), printed with %.3g (more digits if neighbours would print alike), and a "no data"
-// swatch if the map has such pixels. The picture is wider than the map when the legend needs
-// it (tiny maps); the map keeps one picture pixel per map pixel. Text is 1x below 640 pixels
+// swatch if the map has such pixels. The title wraps at spaces to the width of the map; the
+// picture is wider than the map only where the colour bar's labels or a single word need it
+// (tiny maps); the map keeps one picture pixel per map pixel. Text is 1x below 640 pixels
 // of width, 2x below 1920, 3x above. Throws InputError for an unusable scale (lo >= hi,
 // non-finite, log with lo <= 0) and std::invalid_argument for an empty or multi-channel map.
 FalseColorPicture render_false_color(const Image& map, const FalseColorScale& scale);

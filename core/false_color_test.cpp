@@ -92,6 +92,17 @@ void expect_text_drawn(const FalseColorPicture& pic) {
   }
 }
 
+// The title's lines above the colour bar, in reading order, joined by spaces.
+std::string title_text(const FalseColorPicture& pic) {
+  std::string joined;
+  for (size_t i = 0; i < pic.strings.size(); ++i) {
+    if (pic.text[i].y >= pic.bar.y || pic.text[i].y < pic.maps.back().y + pic.maps.back().height) continue;
+    if (pic.strings[i] == "no data") continue;
+    joined += (joined.empty() ? "" : " ") + pic.strings[i];
+  }
+  return joined;
+}
+
 void expect_map_drawn(const FalseColorPicture& pic, const PixelRect& r, const Image& map,
                       const FalseColorScale& s) {
   ASSERT_EQ(r.width, map.width);
@@ -198,6 +209,46 @@ TEST(FalseColor, PictureShowsMapAndLegend) {
   EXPECT_EQ(pixel(pic, pic.bar.x + pic.bar.width / 2, pic.bar.y + pic.bar.height / 2),
             colormap_entry(int(std::floor(double(pic.bar.width / 2) / (pic.bar.width - 1) * 256))));
   for (const PixelRect& r : pic.text) EXPECT_FALSE(overlap(r, pic.bar));
+}
+
+TEST(FalseColor, ALongTitleWrapsToTheMapsWidth) {
+  // analyze's lens-sample legend under a 160-pixel map: one line of it is 453 pixels wide.
+  Image map = gradient(160, 120, 1.0f, 256.0f);
+  map.at(5, 5, 0) = kNaN;
+  FalseColorScale s = logarithmic(1.0f, 46.2f);
+  s.title = "lens samples per image sample";
+  s.unit = "samples";
+  s.note = "data 1 to 256, clipped";
+  const FalseColorPicture pic = render_false_color(map, s);
+  EXPECT_EQ(pic.width, 160);
+  expect_map_drawn(pic, pic.maps[0], map, s);
+  expect_text_drawn(pic);
+  // The title's lines, in reading order, are its words; the no-data key is on the last.
+  std::string joined;
+  int lines = 0, last_y = -1;
+  for (size_t i = 0; i < pic.strings.size(); ++i) {
+    if (pic.text[i].y >= pic.bar.y || pic.strings[i] == "no data") continue;
+    EXPECT_GT(pic.text[i].y, last_y);
+    last_y = pic.text[i].y;
+    joined += (joined.empty() ? "" : " ") + pic.strings[i];
+    ++lines;
+  }
+  EXPECT_EQ(joined, "lens samples per image sample (samples), log scale, data 1 to 256, clipped");
+  EXPECT_GE(lines, 3);
+  const auto key = std::find(pic.strings.begin(), pic.strings.end(), "no data");
+  ASSERT_NE(key, pic.strings.end());
+  EXPECT_EQ(pic.text[size_t(key - pic.strings.begin())].y, last_y);
+  for (const PixelRect& r : pic.text) EXPECT_FALSE(overlap(r, pic.bar));
+  EXPECT_EQ(title_text(pic), joined);
+  // A word wider than the legend widens the picture to it and its margins, and no more.
+  FalseColorScale short_title = linear(0.0f, 1.0f), wide = linear(0.0f, 1.0f);
+  short_title.title = "x";
+  wide.title = "an_overlong_single_word_title_of_a_map";
+  const int base = render_false_color(gradient(96, 8, 0, 1), short_title).width;
+  const FalseColorPicture w = render_false_color(gradient(96, 8, 0, 1), wide);
+  ASSERT_GT(text_width(wide.title, 1) + 2 * 4, base);
+  EXPECT_EQ(w.width, text_width(wide.title, 1) + 2 * 4);
+  expect_text_drawn(w);
 }
 
 TEST(FalseColor, NoDataKeyOnlyWhenNeeded) {
@@ -367,10 +418,7 @@ TEST(FalseColor, AutoScaleConstantAndEmptyMaps) {
   // A log map of zeros (a pinhole's lens variance) says so rather than showing 1 to 10.
   const FalseColorScale zl = auto_scale(Image(3, 3, 1, 0.0f), true, "rel.", "lens variance");
   EXPECT_EQ(zl.note, "every pixel 0");
-  bool noted = false;
-  for (const std::string& t : render_false_color(Image(3, 3, 1, 0.0f), zl).strings)
-    noted = noted || t == "lens variance (rel.), log scale, every pixel 0";
-  EXPECT_TRUE(noted);
+  EXPECT_EQ(title_text(render_false_color(Image(3, 3, 1, 0.0f), zl)), "lens variance (rel.), log scale, every pixel 0");
   // Every auto scale is drawable.
   for (const FalseColorScale* s : {&c, &z, &g, &e, &el}) {
     EXPECT_NO_THROW(render_false_color(Image(2, 2, 1, 5.0f), *s));
