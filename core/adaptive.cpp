@@ -475,7 +475,8 @@ void FourierRender::update_refinement_floor(const Image& density) {
   // Called before the pass is recorded: passes_.size() is its index. No floor after the last
   // pass: the schedule's, or the one fitted to a budget.
   const int pass = int(passes_.size());
-  if (error_of_pass(pass) > params_.refinement.start_error * 1.001f) return;
+  const float half_step = std::exp2(0.5f / kPassesPerHalving);
+  if (error_of_pass(pass) > params_.refinement.start_error * half_step) return;
   if ((params_.stop_at_target && pass + 1 >= passes_in_schedule_) || (fitted_pass_ >= 0 && pass >= fitted_pass_)) return;
   const auto t0 = Clock::now();
   // Kept from pass to pass: fresh pages cost more than the work (docs/adaptive.md, "First image").

@@ -20,8 +20,10 @@ namespace fdof {
 
 struct JumpRefinementParams {
   bool enabled = true;
-  // The passes whose samples set floors: those at a target error E_p of at most this. Above
-  // it the image's error is mostly noise, which the rays a floor takes would lower more.
+  // The passes whose samples set floors: those at a target error E_p of at most this, within
+  // half a pass's step (2^(1/4)), so that a schedule that steps over it (0.113, 0.08 for a
+  // target of 0.01) starts at the pass next to it. Above it, at the low budgets those passes
+  // end, the image's error is mostly noise, which the rays a floor takes would lower more.
   float start_error = 0.1f;
   int cell_px = 8;            // pixels per side of the cells samples are binned and floored in
   float jump_ratio = 3.0f;    // a jump counts where hi - lo > ratio (lo + 0.1 mean + 0.1), luminance

@@ -61,6 +61,16 @@ TEST(JumpRefinement, AJumpThatTheSamplesNoiseExplainsIsNotFlagged) {
   next = 0;
   const auto sure = lattice(w, h, 3.2f, 1e-4f, 2, value);
   EXPECT_EQ(raise_refinement_floor(sure, density, 256, 4.0f, JumpRefinementParams(), sure_floor), 64);
+  // A dim region with one black sample: 0.4 above 0 is a jump of 0.4 over 0.1 of the normalisation
+  // and 0.1 of the region's mean (0.39), below the ratio of 3 to them however sure it is.
+  Image dim_floor;
+  auto dim = lattice(w, h, 3.2f, 1e-6f, 16, [](float, float) { return 0.4f; });
+  dim[210].mean = 0.0f;
+  EXPECT_EQ(raise_refinement_floor(dim, density, 256, 4.0f, JumpRefinementParams(), dim_floor), 0);
+  dim[210].mean = 0.0f;
+  for (RefinementSample& s : dim)
+    if (s.mean > 0.0f) s.mean = 0.5f;
+  EXPECT_EQ(raise_refinement_floor(dim, density, 256, 4.0f, JumpRefinementParams(), dim_floor), 9);
   // A jump below jump_ratio times the darker side is not flagged however sure it is.
   Image mild_floor;
   const auto mild = lattice(w, h, 3.2f, 1e-6f, 16, [](float x, float) { return x < 32.0f ? 1.0f : 3.0f; });

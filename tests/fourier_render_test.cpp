@@ -341,6 +341,42 @@ TEST(FourierStability, ExtremeSettingsStayFiniteAndWithinClamps) {
 namespace fdof {
 namespace {
 
+bool ran_stage(const RenderStats& stats, const std::string& name) {
+  return std::any_of(stats.stages.begin(), stats.stages.end(), [&](const StageTime& t) { return t.name == name; });
+}
+
+// The refinement sets floors from the passes at E_p <= 0.1 (within half a step) and never after
+// the last pass; where it acts, the image is the same on one thread and on two.
+TEST(FourierRender, RefinementStartsAtATenthAndIsIndependentOfTheThreadCount) {
+  const auto s = load("cubes", 64, 48);
+  // A target of 0.1: the 0.1 pass is the last, so no floor is set.
+  EXPECT_FALSE(ran_stage(render_fourier(*s->context, s->camera, fourier_params(0.1f)).stats, "refinement"));
+  // A target of 0.07: its last two passes are 0.099 (within the start) and 0.07.
+  EXPECT_TRUE(ran_stage(render_fourier(*s->context, s->camera, fourier_params(0.07f)).stats, "refinement"));
+  // A target of 0.01 steps over 0.1 (0.113, then 0.08): it starts at 0.113.
+  FourierParams stepped = fourier_params(0.01f);
+  stepped.stop_at_target = false;
+  stepped.ray_budget = 40000;
+  FourierRender render(*s->context, s->camera, stepped);
+  render.run();
+  ASSERT_GE(render.passes().size(), 2u);
+  const float last = render.passes().back().target_error, before = render.passes()[render.passes().size() - 2].target_error;
+  std::printf("  target 0.01 at 40k rays: last passes E %.4f, %.4f\n", double(before), double(last));
+  EXPECT_EQ(ran_stage(render.stats(), "refinement"), before < 0.12f);
+  FourierParams one = fourier_params(0.025f), two = fourier_params(0.025f);
+  one.analysis.threads = 1;
+  two.analysis.threads = 2;
+  const RenderResult a = render_fourier(*s->context, s->camera, one);
+  const RenderResult b = render_fourier(*s->context, s->camera, two);
+  EXPECT_TRUE(ran_stage(a.stats, "refinement"));
+  EXPECT_EQ(a.stats.rays.camera, b.stats.rays.camera);
+  EXPECT_EQ(a.stats.image_samples, b.stats.image_samples);
+  EXPECT_EQ(a.beauty.pixels, b.beauty.pixels);
+  FourierParams off = fourier_params(0.025f);
+  off.refinement.enabled = false;
+  EXPECT_LT(render_fourier(*s->context, s->camera, off).stats.image_samples, a.stats.image_samples);
+}
+
 // The refinement (core/jump_refinement.h) where the samples show edges the density blurs: on
 // cubes (checkers, stripes and shadow edges, moderately defocused), at a budget where the
 // passes reach its start (E <= 0.1), a lower error for the same primary rays than the
@@ -362,9 +398,7 @@ TEST(FourierRender, RefinementLowersTheErrorAtEqualRaysOnCubes) {
       EXPECT_TRUE(all_finite(r.beauty));
       err[refine] = relative_mse(beauty_rgb(r.beauty), reference);
       rays[refine] = r.stats.rays.camera;
-      const bool ran = std::any_of(r.stats.stages.begin(), r.stats.stages.end(),
-                                   [](const StageTime& t) { return t.name == "refinement"; });
-      EXPECT_EQ(ran, refine == 1);
+      EXPECT_EQ(ran_stage(r.stats, "refinement"), refine == 1);
       EXPECT_LE(rays[refine], fp.ray_budget);
       EXPECT_GT(rays[refine], fp.ray_budget * 8 / 10);
     }

@@ -45,6 +45,7 @@ wait seconds 0.3
 screenshot $work/overlay.png
 set max-image-spp 0.5
 set max-lens-spp 3
+set refinement 0
 wait passes 2
 export $work/capped.exr
 # A map of another method shows nothing, as a view never shown does (it showed the texture it had).
@@ -96,6 +97,10 @@ awk -v d="$density_max" -v l="$lens_max" 'BEGIN { exit !(d <= 0.5 * 1.0001 && d 
 # `open` loaded another scene: its export names it.
 cubes_header=$(exrheader "$work/cubes.exr")
 grep -q 'scene (type string): ".*cubes.gltf"' <<<"$cubes_header" || { echo "open did not load cubes.gltf"; exit 1; }
+# `set refinement 0` reaches the render and its header; the default is on.
+grep -q 'refinement (type int): 1' <<<"$cubes_header" || { echo "the viewer's export does not say the refinement was on"; exit 1; }
+grep -q 'refinement (type int): 0' <<<"$(exrheader "$work/capped.exr")" ||
+  { echo "set refinement 0 did not reach the exported render"; exit 1; }
 # While the workers render, no UI frame stalls: the budget is 50 ms; the test holds 10x that
 # (500 ms) so that a busy machine cannot break it. The benchmark figure is the log's maximum.
 max_frame=$(sort -g "$work/frames.txt" | tail -1)

@@ -13,7 +13,7 @@ awk -v seed=20261213 'BEGIN {
   srand(seed)
   split("beauty depth coc bandwidth density lens occlusion samples", views, " ")
   for (i = 0; i < 1000; ++i) {
-    r = int(rand() * 12)
+    r = int(rand() * 13)
     if (r == 0) printf "set focus %.6g\n", 0.01 * exp(rand() * log(1e5))
     else if (r == 1) printf "set fstop %.4g\n", 0.5 * exp(rand() * log(128))
     else if (r == 2) printf "set aperture %.4g\n", (rand() < 0.2 ? 0 : 0.0001 * exp(rand() * log(2e4)))
@@ -25,6 +25,7 @@ awk -v seed=20261213 'BEGIN {
     else if (r == 8) printf "view %s\n", views[1 + int(rand() * 8)]
     else if (r == 9) printf "set overlay %d\n", int(rand() * 2)
     else if (r == 10) printf "method %s\n", (rand() < 0.5 ? "fourier" : "stratified")
+    else if (r == 11) printf "set refinement %d\n", int(rand() * 2)
     else printf "click %d %d\n", int(rand() * 80), int(rand() * 60)
   }
 }' > "$work/script.txt"

@@ -58,6 +58,7 @@ constexpr SetRule kSetRules[] = {
     {"max-image-spp", false, 1.0 / 256.0, 64, "N_s, image samples per pixel at most: 1/256 to 64 (method fourier)"},
     {"max-lens-spp", true, 1, 1 << 16, "N_l, lens samples per image sample at most: 1 to 65536 (method fourier)"},
     {"overlay", true, 0, 1, "0 or 1 (the sample overlay off or on)"},
+    {"refinement", true, 0, 1, "0 or 1 (method fourier's refinement off or on)"},
 };
 
 ParsedLine bad(std::string why) { return ParsedLine{std::nullopt, std::move(why)}; }

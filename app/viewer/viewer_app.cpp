@@ -507,6 +507,8 @@ std::string ViewerApp::set_parameter(const std::string& key, double value) {
     controls_.max_lens_spp = int(value);
   } else if (key == "overlay") {
     controls_.sample_overlay = value != 0.0;
+  } else if (key == "refinement") {
+    controls_.refinement = value != 0.0;
   } else {
     return "unknown parameter '" + key + "'";
   }
