@@ -59,6 +59,7 @@ int raise_refinement_floor(const std::vector<RefinementSample>& samples, const I
       c.densest = std::max(c.densest, density.at(x, y, 0));
     }
   const float cap = std::min(params.floor_cap, max_image_spp);
+  const float lens_limit_cap = std::min(params.lens_limit_floor_cap, max_image_spp);
   int flagged = 0;
   for (int cy = 0; cy < cells_y; ++cy)
     for (int cx = 0; cx < cells_x; ++cx) {
@@ -85,7 +86,8 @@ int raise_refinement_floor(const std::vector<RefinementSample>& samples, const I
       // highlight, each sample seeing it through a sliver of the lens).
       if (!around.lens_capped && !(jump > params.significance * noise)) continue;
       float& f = floor.at(cx, cy, 0);
-      const float raised = std::min(cap, params.growth * cells[size_t(cy) * cells_x + cx].densest);
+      const float raised = std::min(around.lens_capped ? lens_limit_cap : cap,
+                                    params.growth * cells[size_t(cy) * cells_x + cx].densest);
       if (std::isfinite(raised)) f = std::max(f, raised);
       ++flagged;
     }

@@ -6,7 +6,7 @@
 //    ray through the lens centre meets it, and predicts the smooth blur around it; or
 //  - the same, however noisy, where a sample's lens samples reached N_l: its error can then only
 //    fall with more image samples, and so can the jump's place.
-// A flagged cell's floor is `growth` times its densest pixel, up to `floor_cap` samples per pixel,
+// A flagged cell's floor is `growth` times its densest pixel, up to a cap in samples per pixel,
 // so a feature that stays unresolved keeps being refined pass after pass. See docs/adaptive.md,
 // "Refinement where the samples disagree".
 #pragma once
@@ -28,7 +28,11 @@ struct JumpRefinementParams {
   int cell_px = 8;            // pixels per side of the cells samples are binned and floored in
   float jump_ratio = 3.0f;    // a jump counts where hi - lo > ratio (lo + 0.1 mean + 0.1), luminance
   float significance = 3.0f;  // ... and hi - lo > significance x the two samples' errors combined
-  float floor_cap = 1.0f;     // samples per pixel a floor reaches at most
+  // Samples per pixel a floor reaches at most: 1 where a sample of the 3x3 cells reached N_l
+  // (a highlight's disk, whose edge is sharp to the pixel), half that elsewhere (an edge the
+  // density blurs, where 1 cost the noise more than it took off the bias at low budgets).
+  float floor_cap = 0.5f;
+  float lens_limit_floor_cap = 1.0f;
   float growth = 4.0f;        // a flagged cell's floor, times its densest pixel's density
 };
 
@@ -47,9 +51,9 @@ struct RefinementSample {
 float refinement_squared_error(uint32_t n, float luminance_sum, float luminance_sq_sum, float pooled_variance);
 
 // Raises `floor` (cells of params.cell_px pixels, one channel; made on first use) where the
-// samples show an unresolved jump or reached `max_lens_spp`, from the density the samples were
-// placed at. Never lowers it, and never above min(floor_cap, max_image_spp). Returns the cells
-// flagged this time.
+// samples show an unresolved jump, or a jump beside a sample at `max_lens_spp`, from the density
+// the samples were placed at. Never lowers it, and never above the cap (and max_image_spp).
+// Returns the cells flagged this time.
 int raise_refinement_floor(const std::vector<RefinementSample>& samples, const Image& density,
                            int max_lens_spp, float max_image_spp, const JumpRefinementParams& params, Image& floor);
 

@@ -110,7 +110,7 @@ TEST(JumpRefinement, TheFloorGrowsPassAfterPassUpToItsCapAndNeverFalls) {
   const auto step = lattice(w, h, 4.0f, 1e-4f, 16, [](float x, float) { return x < 16.0f ? 0.0f : 5.0f; });
   const auto flat = lattice(w, h, 4.0f, 1e-4f, 16, [](float, float) { return 1.0f; });
   Image floor, density(w, h, 1, 0.01f);
-  const float expected[] = {0.04f, 0.16f, 0.64f, 1.0f, 1.0f};
+  const float expected[] = {0.04f, 0.16f, 0.5f, 0.5f};  // floor_cap 0.5
   for (float e : expected) {
     raise_refinement_floor(step, density, 256, 4.0f, JumpRefinementParams(), floor);
     EXPECT_FLOAT_EQ(floor.at(1, 0, 0), e);
@@ -119,12 +119,21 @@ TEST(JumpRefinement, TheFloorGrowsPassAfterPassUpToItsCapAndNeverFalls) {
   }
   // What was raised stays raised when the samples agree.
   EXPECT_EQ(raise_refinement_floor(flat, density, 256, 4.0f, JumpRefinementParams(), floor), 0);
-  EXPECT_FLOAT_EQ(floor.at(1, 0, 0), 1.0f);
+  EXPECT_FLOAT_EQ(floor.at(1, 0, 0), 0.5f);
+  // Beside samples at N_l the cap is lens_limit_floor_cap, 1.
+  Image limited, sparse_density(w, h, 1, 0.01f);
+  auto at_limit = step;
+  for (RefinementSample& s : at_limit) s.lens_samples = 256;
+  for (float e : {0.04f, 0.16f, 0.64f, 1.0f, 1.0f}) {
+    raise_refinement_floor(at_limit, sparse_density, 256, 4.0f, JumpRefinementParams(), limited);
+    EXPECT_FLOAT_EQ(limited.at(1, 0, 0), e);
+    apply_refinement_floor(limited, 8, sparse_density);
+  }
   // N_s below the cap bounds the floor.
   Image bounded;
   Image sparse(w, h, 1, 0.3f);
-  raise_refinement_floor(step, sparse, 256, 0.5f, JumpRefinementParams(), bounded);
-  EXPECT_FLOAT_EQ(bounded.at(1, 0, 0), 0.5f);
+  raise_refinement_floor(step, sparse, 256, 0.25f, JumpRefinementParams(), bounded);
+  EXPECT_FLOAT_EQ(bounded.at(1, 0, 0), 0.25f);
   // Disabled: nothing flagged, the floor all zero.
   JumpRefinementParams off;
   off.enabled = false;
@@ -160,7 +169,7 @@ TEST(JumpRefinement, NonFiniteSamplesAreIgnoredAndTheFloorStaysFinite) {
   samples[11].lens_samples = 0;
   Image floor;
   raise_refinement_floor(samples, Image(w, h, 1, INFINITY), 256, 4.0f, JumpRefinementParams(), floor);
-  for (float f : floor.pixels) EXPECT_TRUE(std::isfinite(f) && f >= 0.0f && f <= 1.0f);
+  for (float f : floor.pixels) EXPECT_TRUE(std::isfinite(f) && f >= 0.0f && f <= 0.5f);
   Image empty_floor;
   EXPECT_EQ(raise_refinement_floor({}, Image(), 256, 4.0f, JumpRefinementParams(), empty_floor), 0);
 }
