@@ -705,6 +705,7 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
     // Per neighbour: the factor its radiance enters the fit with; empty where none is limited.
     std::vector<float> scale;
     std::vector<float> luminance;
+    std::vector<float> typical;  // the neighbours' luminances, for their median
     std::vector<uint8_t> inside;  // per neighbour: its position lies in the pixel
     const auto evaluate = [&](int x, int y, float* value) {
       reconstruction_filter(index, x, y, params, filter, scratch);
@@ -731,8 +732,21 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
           }
         }
         if (own >= 1) {
-          const float limit = params.bright_limit * brightest + params.bright_floor;
-          for (size_t i = 0; i < n; ++i)
+          // The own samples are a few paths each, and a path that found its light blocked
+          // reads 0: the limit starts at the median neighbour's luminance, so that an unlucky
+          // own sample amid bright ones does not leave a black pixel (a pinhole's kitchen at
+          // 13 paths a pixel had hundreds), while an edge or a lone bright sample, which is
+          // brighter than most of the neighbours, is still held back.
+          float limit = params.bright_limit * brightest + params.bright_floor;
+          bool over = false;
+          for (size_t i = 0; i < n && !over; ++i) over = luminance[i] > limit && !inside[i];
+          if (over) {
+            typical.assign(luminance.begin(), luminance.begin() + ptrdiff_t(n));
+            const auto middle = typical.begin() + ptrdiff_t(n / 2);
+            std::nth_element(typical.begin(), middle, typical.end());
+            limit = params.bright_limit * std::max(brightest, *middle) + params.bright_floor;
+          }
+          for (size_t i = 0; i < n && over; ++i)
             if (luminance[i] > limit && !inside[i]) {
               scale.resize(n, 1.0f);
               scale[i] = limit / luminance[i];

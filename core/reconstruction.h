@@ -23,9 +23,10 @@ struct ReconstructionParams {
   float width_in_spacings = 0.5f;  // Gaussian standard deviation, in units of the local spacing
   // The first `radiance_channels` channels are RGB radiance (0 or 3): where samples are denser
   // than one per pixel, a neighbour outside a pixel that holds samples of its own enters the fit
-  // no brighter than `bright_limit` times the brightest of them (in luminance, plus
-  // `bright_floor`), so that a bright edge (an emitter, a glint) does not bleed into the dark
-  // pixels beside it.
+  // no brighter than `bright_limit` times the brightest of them or the median of the neighbours,
+  // whichever is brighter (in luminance, plus `bright_floor`), so that a bright edge (an
+  // emitter, a glint) does not bleed into the dark pixels beside it, and a pixel whose own
+  // samples read dark by chance is not made black.
   int radiance_channels = 0;
   float bright_limit = 4.0f;
   float bright_floor = 0.01f;

@@ -594,5 +594,62 @@ TEST(Reconstruction, BrightNeighboursDoNotBleedIntoDarkPixels) {
   }
 }
 
+
+// A surface of radiance 1 whose samples are one path each: one in five found its light blocked
+// and reads 0, and one reads 1000 (a firefly). 2 samples per pixel. A pixel whose own samples
+// all read 0 is not evidence of a dark pixel: its neighbours, no brighter than most of them,
+// enter the fit as they are (the limit from its own samples alone, 0.01, made it black). The
+// firefly is still held back in the pixels beside it.
+TEST(Reconstruction, APixelWhoseOwnSamplesReadDarkByChanceIsNotMadeBlack) {
+  const int w = 32, h = 16;
+  const std::vector<glm::vec2> pts = blue_noise(w, h, 2.0f, 5);
+  std::vector<float> values;
+  size_t firefly = pts.size();
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const glm::vec2 p = pts[i];
+    const bool centre = firefly == pts.size() && p.x > 16.0f && p.y > 8.0f;
+    if (centre) firefly = i;
+    uint64_t z = (i + 1) * 0x9e3779b97f4a7c15ULL;  // a blocked light at random, not in the points' order
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z ^= z >> 31;
+    const float v = centre ? 1000.0f : z % 5 == 0 ? 0.0f : 1.0f;
+    for (int c = 0; c < 3; ++c) values.push_back(v);
+  }
+  ASSERT_LT(firefly, pts.size());
+  const int fx = int(pts[firefly].x), fy = int(pts[firefly].y);
+  const SampleIndex index(pts, w, h);
+  ReconstructionParams plain;
+  ReconstructionParams limited;
+  limited.radiance_channels = 3;
+  const Image a = reconstruct_image(index, values, 3, plain);
+  const Image b = reconstruct_image(index, values, 3, limited);
+  int dark_pixels = 0;
+  float firefly_plain = 0.0f, firefly_limited = 0.0f;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const bool near_firefly = std::abs(x - fx) <= 3 && std::abs(y - fy) <= 3;
+      bool own = false, all_dark = true;
+      for (size_t i = 0; i < pts.size(); ++i)
+        if (int(pts[i].x) == x && int(pts[i].y) == y) {
+          own = true;
+          all_dark = all_dark && values[i * 3] == 0.0f;
+        }
+      if (near_firefly && (x != fx || y != fy) && own) {
+        firefly_plain = std::max(firefly_plain, a.at(x, y, 0));
+        firefly_limited = std::max(firefly_limited, b.at(x, y, 0));
+      }
+      const bool interior = x >= 2 && x < w - 2 && y >= 2 && y < h - 2;  // the fit extrapolates at the border
+      if (!own || !all_dark || near_firefly || !interior) continue;
+      ++dark_pixels;
+      EXPECT_FLOAT_EQ(b.at(x, y, 0), a.at(x, y, 0)) << x << "," << y;
+      EXPECT_GT(b.at(x, y, 0), 0.1f) << x << "," << y;  // the limit from its own samples alone: 0.01
+    }
+  std::printf("%d pixels whose own samples read 0; beside the firefly: %.3g without the limit, %.3g with it\n",
+              dark_pixels, firefly_plain, firefly_limited);
+  EXPECT_GE(dark_pixels, 5);
+  EXPECT_GT(firefly_plain, 10.0f);
+  EXPECT_LE(firefly_limited, 4.0f * 1.0f + 0.01f + 1e-4f);
+}
+
 }  // namespace
 }  // namespace fdof

@@ -410,5 +410,47 @@ TEST(FourierRender, RefinementLowersTheErrorAtEqualRaysOnCubes) {
   EXPECT_LT(ratio[1], 0.95);
 }
 
+
+// Through a pinhole every image sample is a few paths at one point, and a path that found its
+// light blocked reads 0. The kitchen's cabinets came out speckled with black pixels (600 of
+// 16,700 lit pixels below a tenth of the reference at 250k rays, against stratified's 40 at
+// as many rays): the reconstruction's bright-neighbour limit trusted a pixel's own dark samples
+// and held every neighbour to 0.01. Those left (140) are the plant's leaves, sub-pixel, where
+// the limit holds a lit leaf's samples back from the shadow pixels beside them.
+TEST(FourierRender, APinholeRenderHasNoBlackSpecklesWhereItIsLit) {
+  const auto s = load("kitchen", 160, 120);
+  Camera pinhole = s->camera;
+  pinhole.aperture_radius = 0.0f;
+  RenderParams rp;
+  rp.width = s->camera.width;
+  rp.height = s->camera.height;
+  rp.spp = 256;
+  rp.bounces = 0;
+  rp.seed = 1234;
+  const Image reference = beauty_rgb(render_stratified(*s->context, pinhole, rp).beauty);
+  const auto luminance = [](const Image& image, size_t p) {
+    return 0.2126f * image.pixels[p * 3] + 0.7152f * image.pixels[p * 3 + 1] + 0.0722f * image.pixels[p * 3 + 2];
+  };
+  for (uint64_t seed : {3, 4}) {
+    FourierParams fp = fourier_params(0.01f);
+    fp.stop_at_target = false;
+    fp.ray_budget = 250000;
+    fp.analysis.seed = seed;
+    const RenderResult r = render_fourier(*s->context, pinhole, fp);
+    const Image beauty = beauty_rgb(r.beauty);
+    int lit = 0, black = 0;
+    for (size_t p = 0; p < size_t(rp.width) * size_t(rp.height); ++p) {
+      const float truth = luminance(reference, p);
+      if (!(truth > 0.05f)) continue;
+      ++lit;
+      if (luminance(beauty, p) < 0.1f * truth) ++black;
+    }
+    std::printf("  seed %llu: %d of %d lit pixels below a tenth of the reference (%llu primary rays)\n",
+                (unsigned long long)seed, black, lit, (unsigned long long)r.stats.rays.camera);
+    EXPECT_GT(lit, 10000);
+    EXPECT_LT(black, 300) << "seed " << seed;
+  }
+}
+
 }  // namespace
 }  // namespace fdof
