@@ -132,6 +132,8 @@ FourierRender::ImageSample FourierRender::make_sample(const PlacedSample& p) con
   s.id = p.id;
   Rng rng(hash_keys(params_.analysis.seed, p.id, 0x0d0dULL), 0);
   s.round_u = rng.next_float();
+  s.film_offset.x = rng.next_float();
+  s.film_offset.y = rng.next_float();
   // The lens offset: a (0,2)-sequence over the tile's ranks, so that the image samples of a
   // region, each with few lens samples, cover the lens evenly between them.
   const uint64_t tile_seed = hash_keys(params_.analysis.seed, p.tile, 0x1e25ULL);
@@ -309,6 +311,16 @@ bool FourierRender::run_pass(const std::atomic<bool>* cancel, const ProgressFn& 
   std::vector<RayCounts> task_rays(task_start.size());
   const uint32_t lens_seed_x = sobol_dimension_seed(2, hash_keys(params_.analysis.seed, 0x1e25eedULL));
   const uint32_t lens_seed_y = sobol_dimension_seed(3, hash_keys(params_.analysis.seed, 0x1e25eedULL));
+  // Through a pinhole a sample's paths would all see its one point, so that the measured noise's
+  // paths integrate the light but not the pixel's area, which was left to the image samples
+  // alone (cubes through a pinhole needed 5 times stratified's rays). Where samples are denser
+  // than a pixel, they spread over the sample's share of it, on the first two dimensions of the
+  // sequence the lens uses with a lens. Sparser, the reconstruction's Gaussian is wider than a
+  // pixel already, and a pixel-wide square only blurred (tried with a lens too: cubes 3-7% and
+  // the kitchen 7-14% worse; docs/adaptive.md, "Through a pinhole").
+  const bool spread = params_.pinhole_paths_spread && !(camera_.aperture_radius > 0.0f);
+  const uint32_t film_seed_x = sobol_dimension_seed(0, hash_keys(params_.analysis.seed, 0xf11eedULL));
+  const uint32_t film_seed_y = sobol_dimension_seed(1, hash_keys(params_.analysis.seed, 0xf11eedULL));
   tbb::task_arena arena(arena_concurrency(params_.analysis.threads));
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, task_start.size() - 1, 1), [&](const tbb::blocked_range<size_t>& r) {
@@ -327,6 +339,14 @@ bool FourierRender::run_pass(const std::atomic<bool>* cancel, const ProgressFn& 
           for (uint32_t l = s.lens_done; l < wanted[i]; ++l) {
             KeyedCameraSample ks;
             ks.sample.film = s.film;
+            if (spread) {
+              const int px = std::clamp(int(s.film.x), 0, density.width - 1), py = std::clamp(int(s.film.y), 0, density.height - 1);
+              const float rho = density.at(px, py, 0);  // image samples per pixel, this pass
+              if (rho >= 1.0f) {
+                const glm::vec2 j = glm::vec2(sobol_owen_seeded(l, 0, film_seed_x), sobol_owen_seeded(l, 1, film_seed_y)) + s.film_offset;
+                ks.sample.film += (j - glm::floor(j) - 0.5f) / std::sqrt(rho);
+              }
+            }
             // The sample's own stratified lens sequence (one scramble for all samples), shifted
             // on the torus by the sample's offset.
             const glm::vec2 u = glm::vec2(sobol_owen_seeded(l, 2, lens_seed_x), sobol_owen_seeded(l, 3, lens_seed_y)) + s.lens_offset;

@@ -33,6 +33,11 @@ struct FourierParams {
   bool stop_at_target = true;            // false: passes go on below E until a budget stops them
   double time_budget = 0.0;              // seconds, 0 = none: stop after the last pass that fits
   uint64_t ray_budget = 0;               // primary rays, 0 = none: stop after the last pass that fits
+  // Through a pinhole, where samples are denser than one per pixel: a sample's paths spread over
+  // its share of the pixel (a square of the spacing, 1 / sqrt(rho) pixels, about its point), so
+  // that its estimate is of the pixel's area as stratified's samples are, not of one point.
+  // false: every path at the sample's point (with a lens, always).
+  bool pinhole_paths_spread = true;
 };
 
 // One finished pass; times and counts are totals since the render started (analysis included).
@@ -103,6 +108,7 @@ class FourierRender {
     uint32_t lens_done = 0;
     float round_u = 0.0f;  // fixes the rounding of its fractional lens count, pass after pass
     glm::vec2 lens_offset{0.0f};  // toroidal shift of its lens sequence
+    glm::vec2 film_offset{0.0f};  // toroidal shift of its paths' film points (pinhole_paths_spread)
     glm::vec3 radiance_sum{0.0f};
     float coverage_sum = 0.0f;
     glm::vec3 normal_sum{0.0f};

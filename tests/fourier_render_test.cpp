@@ -452,5 +452,57 @@ TEST(FourierRender, APinholeRenderHasNoBlackSpecklesWhereItIsLit) {
   }
 }
 
+
+// Through a pinhole the paths of a sample denser than one per pixel spread over its share of the
+// pixel: each sample then estimates an area of the pixel, as stratified's do, and the error at
+// equal rays falls (cubes, the median over three seeds). With a lens the setting changes
+// nothing; through a pinhole the result does not depend on the thread count.
+TEST(FourierRender, PinholePathsSpreadOverTheSamplesShareOfThePixel) {
+  const auto s = load("cubes", 160, 120);
+  Camera pinhole = s->camera;
+  pinhole.aperture_radius = 0.0f;
+  RenderParams rp;
+  rp.width = s->camera.width;
+  rp.height = s->camera.height;
+  rp.spp = 1024;
+  rp.bounces = 0;
+  rp.seed = 1234;
+  const Image reference = beauty_rgb(render_stratified(*s->context, pinhole, rp).beauty);
+  std::vector<double> ratio;
+  for (uint64_t seed : {3, 4, 5}) {
+    double err[2];
+    for (int spread = 0; spread < 2; ++spread) {
+      FourierParams fp = fourier_params(0.01f);
+      fp.stop_at_target = false;
+      fp.ray_budget = 800000;
+      fp.analysis.seed = seed;
+      fp.pinhole_paths_spread = spread == 1;
+      const RenderResult r = render_fourier(*s->context, pinhole, fp);
+      EXPECT_TRUE(all_finite(r.beauty));
+      err[spread] = relative_mse(beauty_rgb(r.beauty), reference);
+    }
+    std::printf("  seed %llu: relMSE %.5f with every path at its sample's point, %.5f spread\n", (unsigned long long)seed,
+                err[0], err[1]);
+    ratio.push_back(err[1] / err[0]);
+  }
+  std::sort(ratio.begin(), ratio.end());
+  EXPECT_LT(ratio[1], 0.95);
+
+  const auto small = load("cubes", 64, 48);
+  Camera small_pinhole = small->camera;
+  small_pinhole.aperture_radius = 0.0f;
+  FourierParams fp = fourier_params(0.05f);
+  std::vector<float> images[3];
+  for (int i = 0; i < 3; ++i) {
+    fp.pinhole_paths_spread = i != 1;
+    fp.analysis.threads = i == 2 ? 1 : 2;
+    images[i] = render_fourier(*small->context, i == 2 ? small_pinhole : small->camera, fp).beauty.pixels;
+  }
+  EXPECT_EQ(images[0], images[1]);  // with a lens: the same bits either way
+  fp.pinhole_paths_spread = true;
+  fp.analysis.threads = 2;
+  EXPECT_EQ(render_fourier(*small->context, small_pinhole, fp).beauty.pixels, images[2]);
+}
+
 }  // namespace
 }  // namespace fdof
