@@ -314,10 +314,10 @@ bool FourierRender::run_pass(const std::atomic<bool>* cancel, const ProgressFn& 
   // Through a pinhole a sample's paths would all see its one point, so that the measured noise's
   // paths integrate the light but not the pixel's area, which was left to the image samples
   // alone (cubes through a pinhole needed 5 times stratified's rays). Where samples are denser
-  // than a pixel, they spread over the sample's share of it, on the first two dimensions of the
-  // sequence the lens uses with a lens. Sparser, the reconstruction's Gaussian is wider than a
-  // pixel already, and a pixel-wide square only blurred (tried with a lens too: cubes 3-7% and
-  // the kitchen 7-14% worse; docs/adaptive.md, "Through a pinhole").
+  // than a pixel, they spread over the sample's share of it, on the sequence's first two
+  // dimensions (a lens takes the next two). Sparser, the reconstruction's Gaussian is wider
+  // than a pixel already, and a pixel-wide square only blurred. Spread with a lens too, cubes
+  // read 3-7% and the kitchen 7-14% worse (docs/adaptive.md, "Lens samples").
   const bool spread = params_.pinhole_paths_spread && !(camera_.aperture_radius > 0.0f);
   const uint32_t film_seed_x = sobol_dimension_seed(0, hash_keys(params_.analysis.seed, 0xf11eedULL));
   const uint32_t film_seed_y = sobol_dimension_seed(1, hash_keys(params_.analysis.seed, 0xf11eedULL));
@@ -345,6 +345,10 @@ bool FourierRender::run_pass(const std::atomic<bool>* cancel, const ProgressFn& 
               if (rho >= 1.0f) {
                 const glm::vec2 j = glm::vec2(sobol_owen_seeded(l, 0, film_seed_x), sobol_owen_seeded(l, 1, film_seed_y)) + s.film_offset;
                 ks.sample.film += (j - glm::floor(j) - 0.5f) / std::sqrt(rho);
+                // Reflected at the image's edges, so that no path sees past the frame.
+                const glm::vec2 size(float(density.width), float(density.height));
+                ks.sample.film = glm::abs(ks.sample.film);
+                ks.sample.film = glm::min(ks.sample.film, glm::max(2.0f * size - ks.sample.film, 0.0f));
               }
             }
             // The sample's own stratified lens sequence (one scramble for all samples), shifted
@@ -478,7 +482,7 @@ void FourierRender::update_measured_variance() {
     cell.add(s.lens_done, s.luminance_sum, s.luminance_sq_sum);
     cell.add_nets(s.lens_done, s.nets);
   }
-  measured_variance_ = Image(cx_n, cy_n, 3, 0.0f);
+  measured_variance_ = Image(cx_n, cy_n, 4, 0.0f);
   for (int cy = 0; cy < cy_n; ++cy)
     for (int cx = 0; cx < cx_n; ++cx) {
       NoiseTally around;
@@ -487,6 +491,7 @@ void FourierRender::update_measured_variance() {
       measured_variance_.at(cx, cy, 0) = float(std::min(around.relative_variance(), 1e9));
       measured_variance_.at(cx, cy, 1) = float(std::min(around.dof, 1e9));
       measured_variance_.at(cx, cy, 2) = float(std::min(around.relative_stratified_variance(), 1e9));
+      measured_variance_.at(cx, cy, 3) = around.dof > 0.0 ? float(std::min(around.squares / around.dof, 1e30)) : 0.0f;
     }
 }
 
@@ -518,6 +523,13 @@ void FourierRender::update_refinement_floor(const Image& density) {
   const double seconds = seconds_since(t0);
   stats_.add_stage("refinement", seconds);
   stats_.total_seconds += seconds;
+}
+
+float FourierRender::measured_path_variance(glm::vec2 film) const {
+  if (measured_variance_.width == 0) return 0.0f;
+  const int cx = std::clamp(int(film.x) / kNoiseCell, 0, measured_variance_.width - 1);
+  const int cy = std::clamp(int(film.y) / kNoiseCell, 0, measured_variance_.height - 1);
+  return measured_variance_.at(cx, cy, 3);
 }
 
 glm::vec3 FourierRender::measured_at(glm::vec2 film) const {
@@ -563,6 +575,11 @@ RenderResult FourierRender::reconstruct() const {
   std::vector<float> values(samples_.size() * kChannels);
   // Each sample's mean has variance sigma^2 / n_l: its inverse-variance weight is n_l.
   std::vector<float> confidence(samples_.size());
+  // Per sample, for the bright-neighbour limit: its mean luminance plus three standard errors of
+  // it, from the noise cell's pooled variance of one path. Its own mean alone was the limit's
+  // witness, and a sample whose one path found its light blocked made its pixel black (a
+  // pinhole's kitchen was speckled with them).
+  std::vector<float> witness(samples_.size());
   out.beauty = Image(w, h, 4);
   out.normal = Image(w, h, 3);
   out.albedo = Image(w, h, 3);
@@ -602,13 +619,15 @@ RenderResult FourierRender::reconstruct() const {
         const float v[kChannels] = {l.x, l.y, l.z, s.coverage_sum * inv, n.x, n.y, n.z, a.x, a.y, a.z};
         std::copy(v, v + kChannels, values.begin() + ptrdiff_t(i * kChannels));
         confidence[i] = float(std::max(1u, s.lens_done));
+        const float path_variance = measured_variance_.width > 0 ? measured_path_variance(s.film) : 0.0f;
+        witness[i] = luminance(l) + 3.0f * std::sqrt(path_variance / confidence[i]);
       }
     });
     const SampleIndex index(positions, w, h, confidence);
     ReconstructionParams rp = params_.reconstruction;
     rp.radiance_channels = 3;  // the bright-neighbour limit: an emitter's edge does not bleed
     Image* const layers[3] = {&out.beauty, &out.normal, &out.albedo};
-    reconstruct_into(index, values, kChannels, rp, layers);
+    reconstruct_into(index, values, kChannels, rp, layers, witness);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, size_t(w) * size_t(h), kChunk), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t p = r.begin(); p != r.end(); ++p) {
         float* const normal = &out.normal.pixels[p * 3];

@@ -126,6 +126,8 @@ class FourierRender {
   // (pooled variance of one path, its pooled degrees of freedom, relative_stratified_variance) at
   // a film point; zeros before the first pass.
   glm::vec3 measured_at(glm::vec2 film) const;
+  // The noise cell's pooled variance of one path's luminance (absolute); 0 before the first pass.
+  float measured_path_variance(glm::vec2 film) const;
   float error_of_pass(int pass) const;
   float density_scale(float target_error) const;
   uint32_t lens_count(const ImageSample& s, float target_error, const Image& density) const;
@@ -168,7 +170,7 @@ class FourierRender {
   mutable int fitted_pass_ = -1;  // the fitted last pass's index; -1 none yet, -2 tried, none fits
   mutable float fitted_error_ = 0.0f;
   Image sampled_density_;  // the density the samples so far were placed at (empty: none yet)
-  Image measured_variance_;  // per noise cell: measured_at's three; empty before the first pass
+  Image measured_variance_;  // per noise cell: measured_at's three, measured_path_variance; empty before the first pass
   Image refinement_floor_;   // per refinement cell: the density the next passes place at least
   std::vector<RefinementSample> refinement_samples_;  // what it reads of samples_, a buffer kept
   int passes_in_schedule_ = 1;  // passes down to the target error

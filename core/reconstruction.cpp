@@ -640,7 +640,7 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
 }
 
 void reconstruct_into(const SampleIndex& index, std::span<const float> values, int channels,
-                      const ReconstructionParams& params, std::span<Image* const> images) {
+                      const ReconstructionParams& params, std::span<Image* const> images, std::span<const float> witness) {
   const int w = index.width(), h = index.height();
   int total = 0;
   for (Image* image : images) {
@@ -651,6 +651,8 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
   }
   if (total != channels || images.size() > size_t(kMaxOutputImages))
     throw std::invalid_argument("reconstruct_into: the outputs' channels must add up to the values' (in at most 4 images)");
+  if (!witness.empty() && witness.size() != index.size())
+    throw std::invalid_argument("reconstruct_into: the witness needs one value per sample");
   if (index.size() == 0 || channels <= 0 || values.size() < index.size() * size_t(channels)) {
     for (Image* image : images) std::fill(image->pixels.begin(), image->pixels.end(), 0.0f);
     return;
@@ -719,7 +721,7 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
       if (params.radiance_channels == 3 && channels >= 3 && query_spacing(scratch, 1e30f) < 1.0f) {
         luminance.resize(n);
         inside.resize(n);
-        float brightest = -1.0f;
+        float brightest = -1.0f, plausible = -1.0f;
         int own = 0;
         for (size_t i = 0; i < n; ++i) {
           const float* v = &values[size_t(ids[i]) * size_t(channels)];
@@ -728,23 +730,25 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
           inside[i] = int(p.x) == x && int(p.y) == y;
           if (inside[i]) {
             brightest = std::max(brightest, luminance[i]);
+            plausible = std::max(plausible, witness.empty() ? luminance[i] : witness[ids[i]]);
             ++own;
           }
         }
         if (own >= 1) {
-          // The own samples are a few paths each, and a path that found its light blocked
-          // reads 0: the limit starts at the median neighbour's luminance, so that an unlucky
-          // own sample amid bright ones does not leave a black pixel (a pinhole's kitchen at
-          // 13 paths a pixel had hundreds), while an edge or a lone bright sample, which is
-          // brighter than most of the neighbours, is still held back.
+          // A sample of a path or two that found its light blocked reads 0, and held every
+          // neighbour to 0.01: its pixel came out black (a pinhole's kitchen was speckled with
+          // them). Where some neighbour is over the limit, the limit rises toward the median
+          // neighbour, as far as the own samples' noise allows (their witness): a noisy dark
+          // sample amid bright ones is no evidence, while a dark line with clean samples, an
+          // emitter's edge and a lone firefly (above the median) are still held back.
           float limit = params.bright_limit * brightest + params.bright_floor;
           bool over = false;
           for (size_t i = 0; i < n && !over; ++i) over = luminance[i] > limit && !inside[i];
-          if (over) {
+          if (over && plausible > brightest) {
             typical.assign(luminance.begin(), luminance.begin() + ptrdiff_t(n));
             const auto middle = typical.begin() + ptrdiff_t(n / 2);
             std::nth_element(typical.begin(), middle, typical.end());
-            limit = params.bright_limit * std::max(brightest, *middle) + params.bright_floor;
+            limit = params.bright_limit * std::max(brightest, std::min(*middle, plausible)) + params.bright_floor;
           }
           for (size_t i = 0; i < n && over; ++i)
             if (luminance[i] > limit && !inside[i]) {

@@ -23,10 +23,10 @@ struct ReconstructionParams {
   float width_in_spacings = 0.5f;  // Gaussian standard deviation, in units of the local spacing
   // The first `radiance_channels` channels are RGB radiance (0 or 3): where samples are denser
   // than one per pixel, a neighbour outside a pixel that holds samples of its own enters the fit
-  // no brighter than `bright_limit` times the brightest of them or the median of the neighbours,
-  // whichever is brighter (in luminance, plus `bright_floor`), so that a bright edge (an
-  // emitter, a glint) does not bleed into the dark pixels beside it, and a pixel whose own
-  // samples read dark by chance is not made black.
+  // no brighter than `bright_limit` times the brightest of them (in luminance, plus
+  // `bright_floor`), so that a bright edge (an emitter, a glint) does not bleed into the dark
+  // pixels beside it; the limit rises toward the median neighbour as far as the own samples'
+  // witness allows (reconstruct_into).
   int radiance_channels = 0;
   float bright_limit = 4.0f;
   float bright_floor = 0.01f;
@@ -95,7 +95,12 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
 // of the values' channels: a renderer's layers filled in place, with no image of every channel
 // to unpack (whose fresh pages cost the first image about 30 ms on these VMs). Every pixel is
 // written. Throws std::invalid_argument if the images do not fit.
+// witness: optional, per sample, the brightest luminance its estimate allows (its mean plus a
+// few standard errors): the bright-neighbour limit rises toward the median neighbour up to the
+// own samples' witness, since a sample of one path that found its light blocked reads 0 and is
+// no evidence that its pixel is dark. Empty: the mean (the limit from the own samples alone). Throws std::invalid_argument if it is neither empty nor one per sample.
 void reconstruct_into(const SampleIndex& index, std::span<const float> values, int channels,
-                      const ReconstructionParams& params, std::span<Image* const> images);
+                      const ReconstructionParams& params, std::span<Image* const> images,
+                      std::span<const float> witness = {});
 
 }  // namespace fdof

@@ -260,6 +260,8 @@ TEST(Reconstruction, IntoLayersEqualsTheOneImageSplitByChannel) {
       EXPECT_THROW(reconstruct_into(index, values, channels, params, wrong_size), std::invalid_argument);
       Image* const too_few[2] = {targets[0], targets[1]};
       EXPECT_THROW(reconstruct_into(index, values, channels, params, too_few), std::invalid_argument);
+      const std::vector<float> short_witness(index.size() - 1, 1.0f);
+      EXPECT_THROW(reconstruct_into(index, values, channels, params, targets, short_witness), std::invalid_argument);
     }
   }
 }
@@ -594,12 +596,12 @@ TEST(Reconstruction, BrightNeighboursDoNotBleedIntoDarkPixels) {
   }
 }
 
-
 // A surface of radiance 1 whose samples are one path each: one in five found its light blocked
-// and reads 0, and one reads 1000 (a firefly). 2 samples per pixel. A pixel whose own samples
-// all read 0 is not evidence of a dark pixel: its neighbours, no brighter than most of them,
-// enter the fit as they are (the limit from its own samples alone, 0.01, made it black). The
-// firefly is still held back in the pixels beside it.
+// and reads 0, and one reads 1000 (a firefly). 2 samples per pixel; each sample's witness is
+// its value plus 3 standard errors of one path (0.4). A pixel whose own samples all read 0 is
+// not evidence of a dark pixel: its neighbours, no brighter than most of them, enter the fit as
+// they are (the limit from its own samples alone, 0.01, made it black; so it does without the
+// witness). The firefly is still held back in the pixels beside it.
 TEST(Reconstruction, APixelWhoseOwnSamplesReadDarkByChanceIsNotMadeBlack) {
   const int w = 32, h = 16;
   const std::vector<glm::vec2> pts = blue_noise(w, h, 2.0f, 5);
@@ -618,12 +620,18 @@ TEST(Reconstruction, APixelWhoseOwnSamplesReadDarkByChanceIsNotMadeBlack) {
   ASSERT_LT(firefly, pts.size());
   const int fx = int(pts[firefly].x), fy = int(pts[firefly].y);
   const SampleIndex index(pts, w, h);
+  std::vector<float> witness(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) witness[i] = values[i * 3] + 3.0f * 0.4f;
   ReconstructionParams plain;
   ReconstructionParams limited;
   limited.radiance_channels = 3;
   const Image a = reconstruct_image(index, values, 3, plain);
-  const Image b = reconstruct_image(index, values, 3, limited);
-  int dark_pixels = 0;
+  Image b(w, h, 3), no_witness(w, h, 3);
+  Image* const b_layers[1] = {&b};
+  Image* const no_witness_layers[1] = {&no_witness};
+  reconstruct_into(index, values, 3, limited, b_layers, witness);
+  reconstruct_into(index, values, 3, limited, no_witness_layers);
+  int dark_pixels = 0, black_without_witness = 0;
   float firefly_plain = 0.0f, firefly_limited = 0.0f;
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
@@ -643,12 +651,47 @@ TEST(Reconstruction, APixelWhoseOwnSamplesReadDarkByChanceIsNotMadeBlack) {
       ++dark_pixels;
       EXPECT_FLOAT_EQ(b.at(x, y, 0), a.at(x, y, 0)) << x << "," << y;
       EXPECT_GT(b.at(x, y, 0), 0.1f) << x << "," << y;  // the limit from its own samples alone: 0.01
+      black_without_witness += no_witness.at(x, y, 0) < 0.1f ? 1 : 0;
     }
   std::printf("%d pixels whose own samples read 0; beside the firefly: %.3g without the limit, %.3g with it\n",
               dark_pixels, firefly_plain, firefly_limited);
   EXPECT_GE(dark_pixels, 5);
+  EXPECT_EQ(black_without_witness, dark_pixels);
   EXPECT_GT(firefly_plain, 10.0f);
   EXPECT_LE(firefly_limited, 4.0f * 1.0f + 0.01f + 1e-4f);
+}
+
+// The other side of the witness: a dark line one pixel wide (0.001) between regions 10^6 times
+// brighter, 2 samples per pixel, clean samples (the witness is the value). Half or more of a
+// line pixel's neighbours are bright, so a limit raised to the median neighbour alone let them
+// in (the line read 400-560, a review measured); the witness keeps it dark.
+TEST(Reconstruction, ADarkLineWithCleanSamplesStaysDark) {
+  const int w = 32, h = 16;
+  for (uint64_t seed : {11, 12, 13}) {
+    const std::vector<glm::vec2> pts = blue_noise(w, h, 2.0f, seed);
+    std::vector<float> values;
+    for (const glm::vec2& p : pts)
+      for (int c = 0; c < 3; ++c) values.push_back(int(p.x) == 16 ? 0.001f : 1000.0f);
+    std::vector<float> witness(pts.size());
+    for (size_t i = 0; i < pts.size(); ++i) witness[i] = values[i * 3];
+    const SampleIndex index(pts, w, h);
+    ReconstructionParams limited;
+    limited.radiance_channels = 3;
+    Image b(w, h, 3);
+    Image* const layers[1] = {&b};
+    reconstruct_into(index, values, 3, limited, layers, witness);
+    const Image plain = reconstruct_image(index, values, 3, ReconstructionParams());
+    float line = 0.0f, line_plain = 0.0f;
+    for (int y = 2; y < h - 2; ++y) {
+      if (index.count_in_pixel(16, y) == 0) continue;
+      line = std::max(line, b.at(16, y, 0));
+      line_plain = std::max(line_plain, plain.at(16, y, 0));
+    }
+    std::printf("seed %llu: the line reads %.4g at most (%.4g without the limit; truth 0.001)\n", (unsigned long long)seed, line,
+                line_plain);
+    EXPECT_GT(line_plain, 10.0f);
+    EXPECT_LE(line, 4.0f * 0.001f + 0.01f + 1e-6f) << "seed " << seed;
+  }
 }
 
 }  // namespace

@@ -410,13 +410,12 @@ TEST(FourierRender, RefinementLowersTheErrorAtEqualRaysOnCubes) {
   EXPECT_LT(ratio[1], 0.95);
 }
 
-
-// Through a pinhole every image sample is a few paths at one point, and a path that found its
-// light blocked reads 0. The kitchen's cabinets came out speckled with black pixels (600 of
-// 16,700 lit pixels below a tenth of the reference at 250k rays, against stratified's 40 at
-// as many rays): the reconstruction's bright-neighbour limit trusted a pixel's own dark samples
-// and held every neighbour to 0.01. Those left (140) are the plant's leaves, sub-pixel, where
-// the limit holds a lit leaf's samples back from the shadow pixels beside them.
+// Through a pinhole every image sample is a few paths, and a path that found its light blocked
+// reads 0. The kitchen's cabinets came out speckled with black pixels (640-670 of 16,700 lit
+// pixels below a tenth of the reference at 250k rays, against stratified's 40 at as many
+// rays): the reconstruction's bright-neighbour limit trusted a pixel's own dark samples and
+// held every neighbour to 0.01. With the limit's witness and the pinhole's spread paths, 44
+// and 52 are left, mostly the plant's sub-pixel leaves.
 TEST(FourierRender, APinholeRenderHasNoBlackSpecklesWhereItIsLit) {
   const auto s = load("kitchen", 160, 120);
   Camera pinhole = s->camera;
@@ -451,7 +450,6 @@ TEST(FourierRender, APinholeRenderHasNoBlackSpecklesWhereItIsLit) {
     EXPECT_LT(black, 300) << "seed " << seed;
   }
 }
-
 
 // Through a pinhole the paths of a sample denser than one per pixel spread over its share of the
 // pixel: each sample then estimates an area of the pixel, as stratified's do, and the error at
