@@ -23,20 +23,37 @@ std::unique_ptr<LoadedScene> load(const std::string& name, int width, int height
   return std::make_unique<LoadedScene>(testing::builtin_scene_view(name, width, height));
 }
 
-Image reference_rgb(const LoadedScene& s, int spp) {
+Image reference_rgb(const LoadedScene& s, int spp, const Camera& camera) {
   RenderParams p;
-  p.width = s.camera.width;
-  p.height = s.camera.height;
+  p.width = camera.width;
+  p.height = camera.height;
   p.spp = spp;
   p.bounces = 0;
   p.seed = 1234;  // independent of the renders compared against it
-  return beauty_rgb(render_stratified(*s.context, s.camera, p).beauty);
+  return beauty_rgb(render_stratified(*s.context, camera, p).beauty);
+}
+
+Image reference_rgb(const LoadedScene& s, int spp) { return reference_rgb(s, spp, s.camera); }
+
+Camera pinhole_of(const Camera& camera) {
+  Camera pinhole = camera;
+  pinhole.aperture_radius = 0.0f;
+  return pinhole;
 }
 
 FourierParams fourier_params(float target_error) {
   FourierParams fp;
   fp.analysis.target_error = target_error;
   fp.bounces = 0;
+  return fp;
+}
+
+// Passes on below E until `rays` primary rays: a render by ray budget, as `--ray-budget` runs.
+FourierParams budget_params(uint64_t rays, uint64_t seed) {
+  FourierParams fp = fourier_params(0.01f);
+  fp.stop_at_target = false;
+  fp.ray_budget = rays;
+  fp.analysis.seed = seed;
   return fp;
 }
 
@@ -389,10 +406,7 @@ TEST(FourierRender, RefinementLowersTheErrorAtEqualRaysOnCubes) {
     double err[2];
     uint64_t rays[2];
     for (int refine = 0; refine < 2; ++refine) {
-      FourierParams fp = fourier_params(0.01f);
-      fp.stop_at_target = false;
-      fp.ray_budget = 1000000;
-      fp.analysis.seed = seed;
+      FourierParams fp = budget_params(1000000, seed);
       fp.refinement.enabled = refine == 1;
       const RenderResult r = render_fourier(*s->context, s->camera, fp);
       EXPECT_TRUE(all_finite(r.beauty));
@@ -418,27 +432,17 @@ TEST(FourierRender, RefinementLowersTheErrorAtEqualRaysOnCubes) {
 // and 52 are left, mostly the plant's sub-pixel leaves.
 TEST(FourierRender, APinholeRenderHasNoBlackSpecklesWhereItIsLit) {
   const auto s = load("kitchen", 160, 120);
-  Camera pinhole = s->camera;
-  pinhole.aperture_radius = 0.0f;
-  RenderParams rp;
-  rp.width = s->camera.width;
-  rp.height = s->camera.height;
-  rp.spp = 256;
-  rp.bounces = 0;
-  rp.seed = 1234;
-  const Image reference = beauty_rgb(render_stratified(*s->context, pinhole, rp).beauty);
+  const Camera pinhole = pinhole_of(s->camera);
+  const Image reference = reference_rgb(*s, 256, pinhole);
   const auto luminance = [](const Image& image, size_t p) {
     return 0.2126f * image.pixels[p * 3] + 0.7152f * image.pixels[p * 3 + 1] + 0.0722f * image.pixels[p * 3 + 2];
   };
   for (uint64_t seed : {3, 4}) {
-    FourierParams fp = fourier_params(0.01f);
-    fp.stop_at_target = false;
-    fp.ray_budget = 250000;
-    fp.analysis.seed = seed;
+    FourierParams fp = budget_params(250000, seed);
     const RenderResult r = render_fourier(*s->context, pinhole, fp);
     const Image beauty = beauty_rgb(r.beauty);
     int lit = 0, black = 0;
-    for (size_t p = 0; p < size_t(rp.width) * size_t(rp.height); ++p) {
+    for (size_t p = 0; p < size_t(pinhole.width) * size_t(pinhole.height); ++p) {
       const float truth = luminance(reference, p);
       if (!(truth > 0.05f)) continue;
       ++lit;
@@ -457,23 +461,13 @@ TEST(FourierRender, APinholeRenderHasNoBlackSpecklesWhereItIsLit) {
 // nothing; through a pinhole the result does not depend on the thread count.
 TEST(FourierRender, PinholePathsSpreadOverTheSamplesShareOfThePixel) {
   const auto s = load("cubes", 160, 120);
-  Camera pinhole = s->camera;
-  pinhole.aperture_radius = 0.0f;
-  RenderParams rp;
-  rp.width = s->camera.width;
-  rp.height = s->camera.height;
-  rp.spp = 1024;
-  rp.bounces = 0;
-  rp.seed = 1234;
-  const Image reference = beauty_rgb(render_stratified(*s->context, pinhole, rp).beauty);
+  const Camera pinhole = pinhole_of(s->camera);
+  const Image reference = reference_rgb(*s, 1024, pinhole);
   std::vector<double> ratio;
   for (uint64_t seed : {3, 4, 5}) {
     double err[2];
     for (int spread = 0; spread < 2; ++spread) {
-      FourierParams fp = fourier_params(0.01f);
-      fp.stop_at_target = false;
-      fp.ray_budget = 800000;
-      fp.analysis.seed = seed;
+      FourierParams fp = budget_params(800000, seed);
       fp.pinhole_paths_spread = spread == 1;
       const RenderResult r = render_fourier(*s->context, pinhole, fp);
       EXPECT_TRUE(all_finite(r.beauty));
@@ -487,8 +481,7 @@ TEST(FourierRender, PinholePathsSpreadOverTheSamplesShareOfThePixel) {
   EXPECT_LT(ratio[1], 0.95);
 
   const auto small = load("cubes", 64, 48);
-  Camera small_pinhole = small->camera;
-  small_pinhole.aperture_radius = 0.0f;
+  const Camera small_pinhole = pinhole_of(small->camera);
   FourierParams fp = fourier_params(0.05f);
   std::vector<float> images[3];
   for (int i = 0; i < 3; ++i) {
