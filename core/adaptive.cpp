@@ -619,8 +619,7 @@ RenderResult FourierRender::reconstruct() const {
         const float v[kChannels] = {l.x, l.y, l.z, s.coverage_sum * inv, n.x, n.y, n.z, a.x, a.y, a.z};
         std::copy(v, v + kChannels, values.begin() + ptrdiff_t(i * kChannels));
         confidence[i] = float(std::max(1u, s.lens_done));
-        const float path_variance = measured_variance_.width > 0 ? measured_path_variance(s.film) : 0.0f;
-        witness[i] = luminance(l) + 3.0f * std::sqrt(path_variance / confidence[i]);
+        witness[i] = luminance(l) + 3.0f * std::sqrt(measured_path_variance(s.film) / confidence[i]);
       }
     });
     const SampleIndex index(positions, w, h, confidence);

@@ -98,7 +98,8 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
 // witness: optional, per sample, the brightest luminance its estimate allows (its mean plus a
 // few standard errors): the bright-neighbour limit rises toward the median neighbour up to the
 // own samples' witness, since a sample of one path that found its light blocked reads 0 and is
-// no evidence that its pixel is dark. Empty: the mean (the limit from the own samples alone). Throws std::invalid_argument if it is neither empty nor one per sample.
+// no evidence that its pixel is dark. Empty: the mean (the limit from the own samples alone).
+// Throws std::invalid_argument if it is neither empty nor one per sample.
 void reconstruct_into(const SampleIndex& index, std::span<const float> values, int channels,
                       const ReconstructionParams& params, std::span<Image* const> images,
                       std::span<const float> witness = {});
