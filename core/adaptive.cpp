@@ -321,6 +321,7 @@ bool FourierRender::run_pass(const std::atomic<bool>* cancel, const ProgressFn& 
   const bool spread = params_.pinhole_paths_spread && !(camera_.aperture_radius > 0.0f);
   const uint32_t film_seed_x = sobol_dimension_seed(0, hash_keys(params_.analysis.seed, 0xf11eedULL));
   const uint32_t film_seed_y = sobol_dimension_seed(1, hash_keys(params_.analysis.seed, 0xf11eedULL));
+  const glm::vec2 image_size(float(density.width), float(density.height));
   tbb::task_arena arena(arena_concurrency(params_.analysis.threads));
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, task_start.size() - 1, 1), [&](const tbb::blocked_range<size_t>& r) {
@@ -336,20 +337,23 @@ bool FourierRender::run_pass(const std::atomic<bool>* cancel, const ProgressFn& 
         for (size_t i = task_start[t]; i < task_start[t + 1]; ++i) {
           const ImageSample& s = samples[i];
           const uint64_t key = hash_keys(params_.analysis.seed, s.id, 0xf0c1ULL);
+          // Samples per pixel along each axis around it, this pass: its paths spread over a
+          // square of 1 / that; 0 where they do not spread.
+          float per_axis = 0.0f;
+          if (spread) {
+            const int px = std::clamp(int(s.film.x), 0, density.width - 1), py = std::clamp(int(s.film.y), 0, density.height - 1);
+            const float rho = density.at(px, py, 0);  // image samples per pixel
+            if (rho >= 1.0f) per_axis = std::sqrt(rho);
+          }
           for (uint32_t l = s.lens_done; l < wanted[i]; ++l) {
             KeyedCameraSample ks;
             ks.sample.film = s.film;
-            if (spread) {
-              const int px = std::clamp(int(s.film.x), 0, density.width - 1), py = std::clamp(int(s.film.y), 0, density.height - 1);
-              const float rho = density.at(px, py, 0);  // image samples per pixel, this pass
-              if (rho >= 1.0f) {
-                const glm::vec2 j = glm::vec2(sobol_owen_seeded(l, 0, film_seed_x), sobol_owen_seeded(l, 1, film_seed_y)) + s.film_offset;
-                ks.sample.film += (j - glm::floor(j) - 0.5f) / std::sqrt(rho);
-                // Reflected at the image's edges, so that no path sees past the frame.
-                const glm::vec2 size(float(density.width), float(density.height));
-                ks.sample.film = glm::abs(ks.sample.film);
-                ks.sample.film = glm::min(ks.sample.film, glm::max(2.0f * size - ks.sample.film, 0.0f));
-              }
+            if (per_axis > 0.0f) {
+              const glm::vec2 j = glm::vec2(sobol_owen_seeded(l, 0, film_seed_x), sobol_owen_seeded(l, 1, film_seed_y)) + s.film_offset;
+              ks.sample.film += (j - glm::floor(j) - 0.5f) / per_axis;
+              // Reflected at the image's edges, so that no path sees past the frame.
+              ks.sample.film = glm::abs(ks.sample.film);
+              ks.sample.film = glm::min(ks.sample.film, glm::max(2.0f * image_size - ks.sample.film, 0.0f));
             }
             // The sample's own stratified lens sequence (one scramble for all samples), shifted
             // on the torus by the sample's offset.
@@ -525,18 +529,21 @@ void FourierRender::update_refinement_floor(const Image& density) {
   stats_.total_seconds += seconds;
 }
 
-float FourierRender::measured_path_variance(glm::vec2 film) const {
-  if (measured_variance_.width == 0) return 0.0f;
+const float* FourierRender::measured_cell(glm::vec2 film) const {
+  if (measured_variance_.width == 0) return nullptr;
   const int cx = std::clamp(int(film.x) / kNoiseCell, 0, measured_variance_.width - 1);
   const int cy = std::clamp(int(film.y) / kNoiseCell, 0, measured_variance_.height - 1);
-  return measured_variance_.at(cx, cy, 3);
+  return &measured_variance_.pixels[(size_t(cy) * size_t(measured_variance_.width) + size_t(cx)) * size_t(measured_variance_.channels)];
+}
+
+float FourierRender::measured_path_variance(glm::vec2 film) const {
+  const float* cell = measured_cell(film);
+  return cell ? cell[3] : 0.0f;
 }
 
 glm::vec3 FourierRender::measured_at(glm::vec2 film) const {
-  if (measured_variance_.width == 0) return glm::vec3(0.0f);
-  const int cx = std::clamp(int(film.x) / kNoiseCell, 0, measured_variance_.width - 1);
-  const int cy = std::clamp(int(film.y) / kNoiseCell, 0, measured_variance_.height - 1);
-  return glm::vec3(measured_variance_.at(cx, cy, 0), measured_variance_.at(cx, cy, 1), measured_variance_.at(cx, cy, 2));
+  const float* cell = measured_cell(film);
+  return cell ? glm::vec3(cell[0], cell[1], cell[2]) : glm::vec3(0.0f);
 }
 
 void FourierRender::ensure_image() const {

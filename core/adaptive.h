@@ -128,6 +128,8 @@ class FourierRender {
   glm::vec3 measured_at(glm::vec2 film) const;
   // The noise cell's pooled variance of one path's luminance (absolute); 0 before the first pass.
   float measured_path_variance(glm::vec2 film) const;
+  // The noise cell's channels of measured_variance_ at a film point; nullptr before the first pass.
+  const float* measured_cell(glm::vec2 film) const;
   float error_of_pass(int pass) const;
   float density_scale(float target_error) const;
   uint32_t lens_count(const ImageSample& s, float target_error, const Image& density) const;
