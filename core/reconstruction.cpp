@@ -127,6 +127,18 @@ int SampleIndex::count_in_pixel(int x, int y) const {
   return cell_count(levels_[0], x, y);
 }
 
+float SampleIndex::densest_spacing(int x0, int y0, int x1, int y1) const {
+  constexpr int kLevel = 2;  // cells of 4 pixels
+  if (levels_.size() <= size_t(kLevel)) return std::numeric_limits<float>::infinity();
+  const Level& level = levels_[kLevel];
+  uint32_t most = 0;
+  for (int cy = std::max(0, y0 >> kLevel); cy <= std::min(level.cells_y - 1, (y1 - 1) >> kLevel); ++cy)
+    for (int cx = std::max(0, x0 >> kLevel); cx <= std::min(level.cells_x - 1, (x1 - 1) >> kLevel); ++cx)
+      most = std::max(most, level.block[size_t(cy) * level.cells_x + cx]);
+  const float block = float(3 * level.cell);
+  return most > 0 ? block / std::sqrt(float(most)) : std::numeric_limits<float>::infinity();
+}
+
 namespace {
 
 // The k best so far, ascending, +inf where none yet, ids as positions in the level's arrays:
@@ -665,6 +677,7 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
   // regions). The stride from the local spacing at the tile's centre, as the filter measures it
   // (sqrt(pi r_K^2 / K)), never more than the spacing.
   std::vector<uint8_t> strides(size_t(tile_count), 1);
+  constexpr float kDenseBlockMargin = 1.41421356f;
   tbb::parallel_for(tbb::blocked_range<int>(0, tile_count), [&](const tbb::blocked_range<int>& tiles) {
     std::vector<uint32_t> ids;
     std::vector<float> dist2;
@@ -673,7 +686,12 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
       const int x0 = (t % tiles_x) * kTile, y0 = (t / tiles_x) * kTile;
       const glm::vec2 centre(0.5f * float(x0 + std::min(w, x0 + kTile)), 0.5f * float(y0 + std::min(h, y0 + kTile)));
       index.nearest(centre, k, ids, dist2);
-      const float spacing = query_spacing(dist2, 0.0f);
+      // Samples denser somewhere in the tile than at its centre (a refined highlight or edge)
+      // set the stride there: a lattice over them spread a highlight's sample over pixels it
+      // does not cover (the default scene at 160x120: one 4-pixel block read 50-107 against
+      // 0.004-0.3).
+      const float spacing = std::min(query_spacing(dist2, 0.0f),
+                                     kDenseBlockMargin * index.densest_spacing(x0, y0, std::min(w, x0 + kTile), std::min(h, y0 + kTile)));
       strides[size_t(t)] = uint8_t(spacing >= 8.0f ? 8 : spacing >= 4.0f ? 4 : spacing >= 2.0f ? 2 : 1);
     }
   });

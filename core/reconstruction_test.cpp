@@ -216,6 +216,49 @@ TEST(Reconstruction, LinearRampIsExactAcrossTilesOfDifferentStrides) {
   }
 }
 
+// A refined highlight: a patch of 4 samples per pixel inside a 16-pixel tile whose centre is
+// sparse (0.15 per pixel, the K nearest there 2 or more pixels apart, so the centre alone would
+// have the tile's fit evaluated every 2 pixels and interpolated). One sample of the patch reads
+// 1000 and every other 1. In the patch every pixel must be the fit itself: interpolated, the
+// pixels between lattice nodes took half a node's glint (the default scene at 160x120 read
+// 50-107 against a reference of 0.004-0.3 beside a glint).
+TEST(Reconstruction, ADenseClusterInASparseTileIsFitAtEveryPixel) {
+  const int w = 64, h = 32;
+  const int px0 = 17, py0 = 1, px1 = 22, py1 = 6;  // the patch, in tile (16..31, 0..15)
+  Image density(w, h, 1, 0.15f);
+  for (int y = py0; y < py1; ++y)
+    for (int x = px0; x < px1; ++x) density.at(x, y, 0) = 4.0f;
+  const std::vector<glm::vec2> pos = samples_of(density, 5);
+  const SampleIndex index(pos, w, h);
+  const ReconstructionParams params;
+  // The premise: at the tile's centre the samples are 2 or more pixels apart.
+  std::vector<uint32_t> ids;
+  std::vector<float> dist2;
+  index.nearest(glm::vec2(24.0f, 8.0f), params.neighbours, ids, dist2);
+  ASSERT_GE(std::sqrt(3.14159265f * dist2.back() / float(dist2.size())), 2.0f);
+  // The glint: the patch's sample nearest its middle.
+  const glm::vec2 middle(0.5f * float(px0 + px1), 0.5f * float(py0 + py1));
+  size_t glint = 0;
+  for (size_t i = 0; i < pos.size(); ++i)
+    if (glm::length(pos[i] - middle) < glm::length(pos[glint] - middle)) glint = i;
+  std::vector<float> values(pos.size(), 1.0f);
+  values[glint] = 1000.0f;
+  const Image out = reconstruct_image(index, values, 1, params);
+  PixelFilter filter;
+  std::vector<float> scratch;
+  float worst = 0.0f;
+  for (int y = py0; y < py1; ++y)
+    for (int x = px0; x < px1; ++x) {
+      reconstruction_filter(index, x, y, params, filter, scratch);
+      double fit = 0.0;
+      for (size_t i = 0; i < filter.samples.size(); ++i) fit += double(filter.weights[i]) * values[filter.samples[i]];
+      fit = std::clamp(fit, 1.0, 1000.0);
+      worst = std::max(worst, std::abs(out.at(x, y, 0) - float(fit)));
+      EXPECT_NEAR(out.at(x, y, 0), fit, 1e-3 * fit) << x << "," << y;
+    }
+  std::printf("largest difference from the fit in the patch: %.3g\n", worst);
+}
+
 TEST(Reconstruction, IntoLayersEqualsTheOneImageSplitByChannel) {
   // Values into layers of 2, 1 and 2 channels, and of 4, 3 and 3 (the fourier render's beauty,
   // normal and albedo), at densities with sparse and dense tiles on either side (the
