@@ -495,5 +495,41 @@ TEST(FourierRender, PinholePathsSpreadOverTheSamplesShareOfThePixel) {
   EXPECT_EQ(render_fourier(*small->context, small_pinhole, fp).beauty.pixels, images[2]);
 }
 
+// Through a pinhole with one path per sample, a sample's path sits at its point plus a jitter
+// of its share of the pixel. The jitter is the sequence's point 0, one scramble for all
+// samples, moved by each sample's own film offset: without that, every sample's path would be
+// shifted by the same vector, and the whole image with it. An emissive half-plane (radiance 1)
+// whose edge is the image's centre column, against black: every row holds w / 2 pixels of
+// light, so the image's sum less w h / 2, over h, is how far the edge moved (pixels). With the
+// paths at the samples' points the reconstruction moves it by -0.03 to -0.045 px (seeds 3-6);
+// spread, by -0.034 to 0.006, and without the film offset by up to 0.22.
+TEST(FourierRender, APinholeSamplesJitterDoesNotShiftTheImage) {
+  Scene scene;
+  scene.materials.push_back(testing::make_emitter(glm::vec3(1.0f)));
+  scene.meshes.push_back(testing::make_facing_rect(-50.0f, 0.0f, -50.0f, 50.0f, 2.0f, 0));
+  finalize_scene(scene);
+  const auto context = make_scene_context(scene);
+  const int w = 96, h = 48;
+  const Camera pinhole = make_camera(testing::make_origin_camera(2.0f * std::atan(0.1f)), w, h, LensSettings{2.0f, 0.0f, 0, 0.0f});
+  const auto edge_shift = [&](uint64_t seed, bool spread) {
+    FourierParams fp = fourier_params(0.02f);
+    fp.analysis.max_lens_spp = 1;
+    fp.analysis.seed = seed;
+    fp.pinhole_paths_spread = spread;
+    const RenderResult r = render_fourier(*context, pinhole, fp);
+    double sum = 0.0;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) sum += r.beauty.at(x, y, 1);
+    return (sum - 0.5 * w * h) / h;
+  };
+  for (uint64_t seed : {3, 4, 5, 6}) {
+    const double at_points = edge_shift(seed, false), spread = edge_shift(seed, true);
+    std::printf("  seed %llu: the edge moved %.4f px with the paths at the samples' points, %.4f spread\n",
+                (unsigned long long)seed, at_points, spread);
+    EXPECT_LT(std::abs(spread), 0.06) << "seed " << seed;
+    EXPECT_LT(std::abs(spread - at_points), 0.06) << "seed " << seed;
+  }
+}
+
 }  // namespace
 }  // namespace fdof
