@@ -5,6 +5,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <chrono>
 #include <cmath>
 
@@ -587,6 +588,9 @@ RenderResult FourierRender::reconstruct() const {
   // witness, and a sample whose one path found its light blocked made its pixel black (a
   // pinhole's kitchen was speckled with them).
   std::vector<float> witness(samples_.size());
+  // And its mean less three standard errors, from the larger of its own paths' variance and the
+  // cell's: a firefly's sample, one path of which carries it, reads near 0 here.
+  std::vector<float> low_witness(samples_.size());
   out.beauty = Image(w, h, 4);
   out.normal = Image(w, h, 3);
   out.albedo = Image(w, h, 3);
@@ -626,14 +630,19 @@ RenderResult FourierRender::reconstruct() const {
         const float v[kChannels] = {l.x, l.y, l.z, s.coverage_sum * inv, n.x, n.y, n.z, a.x, a.y, a.z};
         std::copy(v, v + kChannels, values.begin() + ptrdiff_t(i * kChannels));
         confidence[i] = float(std::max(1u, s.lens_done));
-        witness[i] = luminance(l) + 3.0f * std::sqrt(measured_path_variance(s.film) / confidence[i]);
+        const float pooled = measured_path_variance(s.film);
+        witness[i] = luminance(l) + 3.0f * std::sqrt(pooled / confidence[i]);
+        const float own = s.lens_done > 1 ? std::max(0.0f, (s.luminance_sq_sum - s.luminance_sum * s.luminance_sum * inv) /
+                                                               float(s.lens_done - 1))
+                                          : 0.0f;
+        low_witness[i] = std::max(0.0f, luminance(l) - 3.0f * std::sqrt(std::max(own, pooled) / confidence[i]));
       }
     });
     const SampleIndex index(positions, w, h, confidence);
     ReconstructionParams rp = params_.reconstruction;
     rp.radiance_channels = 3;  // the bright-neighbour limit: an emitter's edge does not bleed
     Image* const layers[3] = {&out.beauty, &out.normal, &out.albedo};
-    reconstruct_into(index, values, kChannels, rp, layers, witness);
+    reconstruct_into(index, values, kChannels, rp, layers, witness, params_.firefly_limit ? std::span<const float>(low_witness) : std::span<const float>());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, size_t(w) * size_t(h), kChunk), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t p = r.begin(); p != r.end(); ++p) {
         float* const normal = &out.normal.pixels[p * 3];

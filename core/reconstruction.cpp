@@ -652,7 +652,8 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
 }
 
 void reconstruct_into(const SampleIndex& index, std::span<const float> values, int channels,
-                      const ReconstructionParams& params, std::span<Image* const> images, std::span<const float> witness) {
+                      const ReconstructionParams& params, std::span<Image* const> images, std::span<const float> witness,
+                      std::span<const float> low_witness) {
   const int w = index.width(), h = index.height();
   int total = 0;
   for (Image* image : images) {
@@ -665,11 +666,54 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
     throw std::invalid_argument("reconstruct_into: the outputs' channels must add up to the values' (in at most 4 images)");
   if (!witness.empty() && witness.size() != index.size())
     throw std::invalid_argument("reconstruct_into: the witness needs one value per sample");
+  if (!low_witness.empty() && low_witness.size() != index.size())
+    throw std::invalid_argument("reconstruct_into: the low witness needs one value per sample");
   if (index.size() == 0 || channels <= 0 || values.size() < index.size() * size_t(channels)) {
     for (Image* image : images) std::fill(image->pixels.begin(), image->pixels.end(), 0.0f);
     return;
   }
   const Outputs out(images);
+  // The samples that may be fireflies, which the fits of other pixels limit to their median
+  // neighbour: one path may carry them (their low witness is under half their luminance), and
+  // they are above the limit from the mean of the samples around them (a 24-pixel block), as
+  // they would be from the median. Found once, so that a fit looks for a median only where one
+  // of them is among its neighbours (for every fit, the reconstruction took 25% longer).
+  const bool fireflies = !low_witness.empty() && params.radiance_channels == 3 && channels >= 3;
+  std::vector<uint8_t> doubtful;
+  if (fireflies) {
+    constexpr int kCell = 8;
+    const int cx_n = (w + kCell - 1) / kCell, cy_n = (h + kCell - 1) / kCell;
+    const auto cell_of = [&](glm::vec2 p) {
+      return size_t(std::min(cy_n - 1, int(p.y) / kCell)) * size_t(cx_n) + size_t(std::min(cx_n - 1, int(p.x) / kCell));
+    };
+    std::vector<float> luminance(index.size());
+    std::vector<double> sum(size_t(cx_n) * cy_n, 0.0);
+    std::vector<uint32_t> count(size_t(cx_n) * cy_n, 0);
+    for (size_t i = 0; i < index.size(); ++i) {
+      const float* v = &values[i * size_t(channels)];
+      luminance[i] = 0.2126f * v[0] + 0.7152f * v[1] + 0.0722f * v[2];
+      const size_t c = cell_of(index.position(uint32_t(i)));
+      sum[c] += double(luminance[i]);
+      ++count[c];
+    }
+    std::vector<float> block_limit(sum.size());
+    for (int cy = 0; cy < cy_n; ++cy)
+      for (int cx = 0; cx < cx_n; ++cx) {
+        double s = 0.0;
+        uint32_t n = 0;
+        for (int y = std::max(0, cy - 1); y <= std::min(cy_n - 1, cy + 1); ++y)
+          for (int x = std::max(0, cx - 1); x <= std::min(cx_n - 1, cx + 1); ++x) {
+            s += sum[size_t(y) * cx_n + x];
+            n += count[size_t(y) * cx_n + x];
+          }
+        block_limit[size_t(cy) * cx_n + cx] = params.bright_limit * float(n > 0 ? s / n : 0.0) + params.bright_floor;
+      }
+    doubtful.resize(index.size());
+    for (size_t i = 0; i < index.size(); ++i) {
+      const float y = luminance[i];
+      doubtful[i] = y > block_limit[cell_of(index.position(uint32_t(i)))] && !(low_witness[i] >= 0.5f * y);
+    }
+  }
   constexpr int kTile = 16;  // pixels: one level-4 cell of the index
   const int tiles_x = (w + kTile - 1) / kTile, tiles_y = (h + kTile - 1) / kTile, tile_count = tiles_x * tiles_y;
   // Where samples are 2 or more pixels apart the fit varies over several pixels: evaluate it on
@@ -773,6 +817,32 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
               scale.resize(n, 1.0f);
               scale[i] = limit / luminance[i];
             }
+        }
+      }
+      if (fireflies) {
+        bool any = false;
+        for (size_t i = 0; i < n && !any; ++i)
+          if (doubtful[ids[i]]) {
+            const glm::vec2 p = index.position(ids[i]);
+            any = !(int(p.x) == x && int(p.y) == y);
+          }
+        if (any) {
+          typical.resize(n);
+          for (size_t i = 0; i < n; ++i) {
+            const float* v = &values[size_t(ids[i]) * size_t(channels)];
+            typical[i] = 0.2126f * v[0] + 0.7152f * v[1] + 0.0722f * v[2];
+          }
+          luminance.assign(typical.begin(), typical.end());
+          const auto middle = typical.begin() + ptrdiff_t(n / 2);
+          std::nth_element(typical.begin(), middle, typical.end());
+          const float limit = params.bright_limit * *middle + params.bright_floor;
+          for (size_t i = 0; i < n; ++i) {
+            if (!doubtful[ids[i]] || !(luminance[i] > limit)) continue;
+            const glm::vec2 p = index.position(ids[i]);
+            if (int(p.x) == x && int(p.y) == y) continue;
+            scale.resize(n, 1.0f);
+            scale[i] = std::min(scale[i], std::max(limit, low_witness[ids[i]]) / luminance[i]);
+          }
         }
       }
       // Every channel in one pass over the neighbours, four at a time; float sums (at most 256

@@ -703,6 +703,60 @@ TEST(Reconstruction, APixelWhoseOwnSamplesReadDarkByChanceIsNotMadeBlack) {
   EXPECT_GT(firefly_plain, 10.0f);
   EXPECT_LE(firefly_limited, 4.0f * 1.0f + 0.01f + 1e-4f);
 }
+// Samples 1.8 pixels apart (0.3 per pixel: the bright-neighbour limit from a pixel's own samples
+// does not apply) read 0.1, certain of it (their low witness is their value), and two 3 pixels
+// apart read 100 with a low witness of 0: one of their paths carries them, fireflies. In the fits
+// of the pixels they do not lie in they enter no brighter than 4 times the median neighbour +
+// 0.01; in its own pixel each enters as it is, though the other is limited there. The same
+// samples, certain (low witness 100: a small bright feature every path sees), spread as without
+// the low witness.
+TEST(Reconstruction, AFireflyIsADotInItsPixelNotABlotchOverItsNeighbours) {
+  const int w = 48, h = 32;
+  const std::vector<glm::vec2> pts = blue_noise(w, h, 0.3f, 7);
+  size_t firefly = 0;
+  const glm::vec2 middle(0.5f * float(w), 0.5f * float(h));
+  for (size_t i = 0; i < pts.size(); ++i)
+    if (glm::length(pts[i] - middle) < glm::length(pts[firefly] - middle)) firefly = i;
+  size_t second = firefly == 0 ? 1 : 0;
+  const glm::vec2 beside = pts[firefly] + glm::vec2(3.0f, 0.0f);
+  for (size_t i = 0; i < pts.size(); ++i)
+    if (i != firefly && glm::length(pts[i] - beside) < glm::length(pts[second] - beside)) second = i;
+  std::vector<float> values(pts.size() * 3, 0.1f), low(pts.size(), 0.1f);
+  for (int c = 0; c < 3; ++c) values[firefly * 3 + c] = values[second * 3 + c] = 100.0f;
+  const int fx = int(pts[firefly].x), fy = int(pts[firefly].y);
+  const int sx = int(pts[second].x), sy = int(pts[second].y);
+  ASSERT_TRUE(sx != fx || sy != fy);
+  const SampleIndex index(pts, w, h);
+  ReconstructionParams params;
+  params.radiance_channels = 3;
+  const auto render = [&](float firefly_low, bool with_low) {
+    low[firefly] = low[second] = firefly_low;
+    Image out(w, h, 3);
+    Image* const layers[1] = {&out};
+    reconstruct_into(index, values, 3, params, layers, {}, with_low ? std::span<const float>(low) : std::span<const float>());
+    return out;
+  };
+  const Image spread = render(0.0f, false), limited = render(0.0f, true), certain = render(100.0f, true);
+  float beside_spread = 0.0f, beside_limited = 0.0f;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      if ((x == fx && y == fy) || (x == sx && y == sy)) continue;
+      beside_spread = std::max(beside_spread, spread.at(x, y, 0));
+      beside_limited = std::max(beside_limited, limited.at(x, y, 0));
+      ASSERT_LE(limited.at(x, y, 0), 4.0f * 0.1f + 0.01f + 1e-5f) << x << "," << y;
+    }
+  std::printf("beside the fireflies: %.3g spread, %.3g limited; in their pixels %.3g and %.3g, spread %.3g and %.3g\n",
+              beside_spread, beside_limited, limited.at(fx, fy, 0), limited.at(sx, sy, 0), spread.at(fx, fy, 0), spread.at(sx, sy, 0));
+  EXPECT_GT(beside_spread, 10.0f);  // the blotch the limit is for
+  EXPECT_GT(limited.at(fx, fy, 0), 10.0f);
+  EXPECT_GT(limited.at(sx, sy, 0), 10.0f);
+  EXPECT_EQ(certain.pixels, spread.pixels);
+  const std::vector<float> short_low(index.size() - 1, 0.0f);
+  Image out(w, h, 3);
+  Image* const layers[1] = {&out};
+  EXPECT_THROW(reconstruct_into(index, values, 3, params, layers, {}, short_low), std::invalid_argument);
+}
+
 
 // The other side of the witness: a dark line one pixel wide (0.001) between regions 10^6 times
 // brighter, 2 samples per pixel, clean samples (the witness is the value). Half or more of a
