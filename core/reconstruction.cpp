@@ -128,15 +128,24 @@ int SampleIndex::count_in_pixel(int x, int y) const {
 }
 
 float SampleIndex::densest_spacing(int x0, int y0, int x1, int y1) const {
-  constexpr int kLevel = 2;  // cells of 4 pixels
-  if (levels_.size() <= size_t(kLevel)) return std::numeric_limits<float>::infinity();
-  const Level& level = levels_[kLevel];
-  uint32_t most = 0;
-  for (int cy = std::max(0, y0 >> kLevel); cy <= std::min(level.cells_y - 1, (y1 - 1) >> kLevel); ++cy)
-    for (int cx = std::max(0, x0 >> kLevel); cx <= std::min(level.cells_x - 1, (x1 - 1) >> kLevel); ++cx)
-      most = std::max(most, level.block[size_t(cy) * level.cells_x + cx]);
-  const float block = float(3 * level.cell);
-  return most > 0 ? block / std::sqrt(float(most)) : std::numeric_limits<float>::infinity();
+  // Blocks of 3 x 3 cells of 2 and 4 pixels: a glint refined over two pixels is lost in a
+  // 12-pixel block's background. 3-pixel blocks found clusters of chance in samples about 2
+  // pixels apart, whose interpolation smooths the noise (snooker 3-4% worse at 2M rays). A block
+  // cut by the image's edge counts its own area.
+  float least_area_per_sample = std::numeric_limits<float>::infinity();
+  for (int l = 1; l <= 2 && size_t(l) < levels_.size(); ++l) {
+    const Level& level = levels_[size_t(l)];
+    for (int cy = std::max(0, y0 >> l); cy <= std::min(level.cells_y - 1, (y1 - 1) >> l); ++cy) {
+      const int rows = std::min(level.cells_y - 1, cy + 1) - std::max(0, cy - 1) + 1;
+      for (int cx = std::max(0, x0 >> l); cx <= std::min(level.cells_x - 1, (x1 - 1) >> l); ++cx) {
+        const uint32_t n = level.block[size_t(cy) * level.cells_x + cx];
+        if (n == 0) continue;
+        const int columns = std::min(level.cells_x - 1, cx + 1) - std::max(0, cx - 1) + 1;
+        least_area_per_sample = std::min(least_area_per_sample, float(rows * columns * level.cell * level.cell) / float(n));
+      }
+    }
+  }
+  return std::sqrt(least_area_per_sample);
 }
 
 namespace {
@@ -760,110 +769,113 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
     return n;
   };
   std::vector<uint8_t> is_node(size_t(w) * size_t(h), 0);
-  tbb::parallel_for(tbb::blocked_range<int>(0, tile_count), [&](const tbb::blocked_range<int>& tiles) {
+  // A fit's scratch, one per task: the filter, and per neighbour the factor its radiance enters
+  // the fit with (empty where none is limited), its luminance, a copy for the median, and whether
+  // its position lies in the pixel.
+  struct FitScratch {
     PixelFilter filter;
-    std::vector<float> scratch;
-    std::vector<float> pixel(static_cast<size_t>(channels));
-    // The fit at pixel (x, y), clamped to the neighbours' range (the linear term may overshoot
-    // at an edge), into `value`.
-    // Per neighbour: the factor its radiance enters the fit with; empty where none is limited.
-    std::vector<float> scale;
-    std::vector<float> luminance;
-    std::vector<float> typical;  // the neighbours' luminances, for their median
-    std::vector<uint8_t> inside;  // per neighbour: its position lies in the pixel
-    const auto evaluate = [&](int x, int y, float* value) {
-      reconstruction_filter(index, x, y, params, filter, scratch);
-      const size_t n = filter.samples.size();
-      const uint32_t* ids = filter.samples.data();
-      scale.clear();
-      // Only where the samples are denser than one per pixel (spacing below a pixel) are a
-      // pixel's own samples a witness of it; sparser, a dark sample may sit in a pixel that a
-      // bright feature half covers (magnified single texels then lost 9% of their mean,
-      // `tests/stability_test.cpp`; with this condition 4.5%).
-      if (params.radiance_channels == 3 && channels >= 3 && query_spacing(scratch, 1e30f) < 1.0f) {
-        luminance.resize(n);
-        inside.resize(n);
-        float brightest = -1.0f, plausible = -1.0f;
-        int own = 0;
+    std::vector<float> scratch, scale, luminance, typical;
+    std::vector<uint8_t> inside;
+  };
+  // The fit at pixel (x, y), clamped to the neighbours' range (the linear term may overshoot at
+  // an edge), into `value`. A lattice node (as_node) stands for the pixels about it, so a firefly
+  // is limited there even in its own pixel, which is fitted again afterwards.
+  const auto evaluate = [&](FitScratch& f, int x, int y, bool as_node, float* value) {
+    reconstruction_filter(index, x, y, params, f.filter, f.scratch);
+    const size_t n = f.filter.samples.size();
+    const uint32_t* ids = f.filter.samples.data();
+    f.scale.clear();
+    // Only where the samples are denser than one per pixel (spacing below a pixel) are a
+    // pixel's own samples a witness of it; sparser, a dark sample may sit in a pixel that a
+    // bright feature half covers (magnified single texels then lost 9% of their mean,
+    // `tests/stability_test.cpp`; with this condition 4.5%).
+    if (params.radiance_channels == 3 && channels >= 3 && query_spacing(f.scratch, 1e30f) < 1.0f) {
+      f.luminance.resize(n);
+      f.inside.resize(n);
+      float brightest = -1.0f, plausible = -1.0f;
+      int own = 0;
+      for (size_t i = 0; i < n; ++i) {
+        const float* v = &values[size_t(ids[i]) * size_t(channels)];
+        f.luminance[i] = 0.2126f * v[0] + 0.7152f * v[1] + 0.0722f * v[2];
+        const glm::vec2 p = index.position(ids[i]);
+        f.inside[i] = int(p.x) == x && int(p.y) == y;
+        if (f.inside[i]) {
+          brightest = std::max(brightest, f.luminance[i]);
+          plausible = std::max(plausible, witness.empty() ? f.luminance[i] : witness[ids[i]]);
+          ++own;
+        }
+      }
+      if (own >= 1) {
+        // A sample of a path or two that found its light blocked reads 0, and held every
+        // neighbour to 0.01: its pixel came out black (a pinhole's kitchen was speckled with
+        // them). Where some neighbour is over the limit, the limit rises toward the median
+        // neighbour, as far as the own samples' noise allows (their witness): a noisy dark
+        // sample amid bright ones is no evidence, while a dark line with clean samples, an
+        // emitter's edge and a lone firefly (above the median) are still held back.
+        float limit = params.bright_limit * brightest + params.bright_floor;
+        bool over = false;
+        for (size_t i = 0; i < n && !over; ++i) over = f.luminance[i] > limit && !f.inside[i];
+        if (over && plausible > brightest) {
+          f.typical.assign(f.luminance.begin(), f.luminance.begin() + ptrdiff_t(n));
+          const auto middle = f.typical.begin() + ptrdiff_t(n / 2);
+          std::nth_element(f.typical.begin(), middle, f.typical.end());
+          limit = params.bright_limit * std::max(brightest, std::min(*middle, plausible)) + params.bright_floor;
+        }
+        for (size_t i = 0; i < n && over; ++i)
+          if (f.luminance[i] > limit && !f.inside[i]) {
+            f.scale.resize(n, 1.0f);
+            f.scale[i] = limit / f.luminance[i];
+          }
+      }
+    }
+    if (fireflies) {
+      bool any = false;
+      for (size_t i = 0; i < n && !any; ++i)
+        if (doubtful[ids[i]]) {
+          const glm::vec2 p = index.position(ids[i]);
+          any = as_node || !(int(p.x) == x && int(p.y) == y);
+        }
+      if (any) {
+        f.typical.resize(n);
         for (size_t i = 0; i < n; ++i) {
           const float* v = &values[size_t(ids[i]) * size_t(channels)];
-          luminance[i] = 0.2126f * v[0] + 0.7152f * v[1] + 0.0722f * v[2];
+          f.typical[i] = 0.2126f * v[0] + 0.7152f * v[1] + 0.0722f * v[2];
+        }
+        f.luminance.assign(f.typical.begin(), f.typical.end());
+        const auto middle = f.typical.begin() + ptrdiff_t(n / 2);
+        std::nth_element(f.typical.begin(), middle, f.typical.end());
+        const float limit = params.bright_limit * *middle + params.bright_floor;
+        for (size_t i = 0; i < n; ++i) {
+          if (!doubtful[ids[i]] || !(f.luminance[i] > limit)) continue;
           const glm::vec2 p = index.position(ids[i]);
-          inside[i] = int(p.x) == x && int(p.y) == y;
-          if (inside[i]) {
-            brightest = std::max(brightest, luminance[i]);
-            plausible = std::max(plausible, witness.empty() ? luminance[i] : witness[ids[i]]);
-            ++own;
-          }
-        }
-        if (own >= 1) {
-          // A sample of a path or two that found its light blocked reads 0, and held every
-          // neighbour to 0.01: its pixel came out black (a pinhole's kitchen was speckled with
-          // them). Where some neighbour is over the limit, the limit rises toward the median
-          // neighbour, as far as the own samples' noise allows (their witness): a noisy dark
-          // sample amid bright ones is no evidence, while a dark line with clean samples, an
-          // emitter's edge and a lone firefly (above the median) are still held back.
-          float limit = params.bright_limit * brightest + params.bright_floor;
-          bool over = false;
-          for (size_t i = 0; i < n && !over; ++i) over = luminance[i] > limit && !inside[i];
-          if (over && plausible > brightest) {
-            typical.assign(luminance.begin(), luminance.begin() + ptrdiff_t(n));
-            const auto middle = typical.begin() + ptrdiff_t(n / 2);
-            std::nth_element(typical.begin(), middle, typical.end());
-            limit = params.bright_limit * std::max(brightest, std::min(*middle, plausible)) + params.bright_floor;
-          }
-          for (size_t i = 0; i < n && over; ++i)
-            if (luminance[i] > limit && !inside[i]) {
-              scale.resize(n, 1.0f);
-              scale[i] = limit / luminance[i];
-            }
+          if (!as_node && int(p.x) == x && int(p.y) == y) continue;
+          f.scale.resize(n, 1.0f);
+          f.scale[i] = std::min(f.scale[i], std::max(limit, low_witness[ids[i]]) / f.luminance[i]);
         }
       }
-      if (fireflies) {
-        bool any = false;
-        for (size_t i = 0; i < n && !any; ++i)
-          if (doubtful[ids[i]]) {
-            const glm::vec2 p = index.position(ids[i]);
-            any = !(int(p.x) == x && int(p.y) == y);
-          }
-        if (any) {
-          typical.resize(n);
-          for (size_t i = 0; i < n; ++i) {
-            const float* v = &values[size_t(ids[i]) * size_t(channels)];
-            typical[i] = 0.2126f * v[0] + 0.7152f * v[1] + 0.0722f * v[2];
-          }
-          luminance.assign(typical.begin(), typical.end());
-          const auto middle = typical.begin() + ptrdiff_t(n / 2);
-          std::nth_element(typical.begin(), middle, typical.end());
-          const float limit = params.bright_limit * *middle + params.bright_floor;
-          for (size_t i = 0; i < n; ++i) {
-            if (!doubtful[ids[i]] || !(luminance[i] > limit)) continue;
-            const glm::vec2 p = index.position(ids[i]);
-            if (int(p.x) == x && int(p.y) == y) continue;
-            scale.resize(n, 1.0f);
-            scale[i] = std::min(scale[i], std::max(limit, low_witness[ids[i]]) / luminance[i]);
-          }
-        }
-      }
-      // Every channel in one pass over the neighbours, four at a time; float sums (at most 256
-      // terms whose weights sum to one).
-      const int limited = scale.empty() ? 0 : std::min(params.radiance_channels, channels);
-      accumulate_channels(values.data(), values.size(), channels, ids, filter.weights.data(), n,
-                          limited > 0 ? scale.data() : nullptr, limited, value);
-    };
+    }
+    // Every channel in one pass over the neighbours, four at a time; float sums (at most 256
+    // terms whose weights sum to one).
+    const int limited = f.scale.empty() ? 0 : std::min(params.radiance_channels, channels);
+    accumulate_channels(values.data(), values.size(), channels, ids, f.filter.weights.data(), n,
+                        limited > 0 ? f.scale.data() : nullptr, limited, value);
+  };
+  tbb::parallel_for(tbb::blocked_range<int>(0, tile_count), [&](const tbb::blocked_range<int>& tiles) {
+    FitScratch scratch;
+    std::vector<float> pixel(static_cast<size_t>(channels));
     for (int t = tiles.begin(); t != tiles.end(); ++t) {
       const TileNodes nodes = tile_nodes(t);
-      const auto fit = [&](int x, int y) {
-        evaluate(x, y, pixel.data());
+      const auto fit = [&](int x, int y, bool as_node) {
+        evaluate(scratch, x, y, as_node, pixel.data());
         out.store(size_t(y) * size_t(w) + size_t(x), pixel.data());
       };
       if (nodes.stride == 1) {
         for (int y = nodes.y0; y < nodes.y1; ++y)
-          for (int x = nodes.x0; x < nodes.x1; ++x) fit(x, y);
+          for (int x = nodes.x0; x < nodes.x1; ++x) fit(x, y, false);
         continue;
       }
       const auto node = [&](int x, int y) {
-        fit(x, y);
+        fit(x, y, true);
         is_node[size_t(y) * size_t(w) + size_t(x)] = 1;
       };
       for (int y = nodes.y0; y < nodes.y1; y += nodes.stride)
@@ -923,6 +935,28 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
         });
     }
   });
+  // A firefly's own pixel in a sparse tile: its nodes limited it as they limit it for the pixels
+  // about them, so its pixel is fitted again, where it enters as it is (a dot, not lost).
+  if (fireflies) {
+    std::vector<uint32_t> refit;
+    for (size_t i = 0; i < index.size(); ++i) {
+      if (!doubtful[i]) continue;
+      const glm::vec2 p = index.position(uint32_t(i));
+      const int x = std::min(w - 1, int(p.x)), y = std::min(h - 1, int(p.y));
+      if (strides[size_t((y / kTile) * tiles_x + x / kTile)] > 1) refit.push_back(uint32_t(y) * uint32_t(w) + uint32_t(x));
+    }
+    std::sort(refit.begin(), refit.end());
+    refit.erase(std::unique(refit.begin(), refit.end()), refit.end());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, refit.size(), 64), [&](const tbb::blocked_range<size_t>& r) {
+      FitScratch scratch;
+      std::vector<float> pixel(static_cast<size_t>(channels));
+      for (size_t k = r.begin(); k != r.end(); ++k) {
+        const int x = int(refit[k] % uint32_t(w)), y = int(refit[k] / uint32_t(w));
+        evaluate(scratch, x, y, false, pixel.data());
+        out.store(refit[k], pixel.data());
+      }
+    });
+  }
 }
 
 }  // namespace fdof

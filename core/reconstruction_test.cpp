@@ -216,47 +216,52 @@ TEST(Reconstruction, LinearRampIsExactAcrossTilesOfDifferentStrides) {
   }
 }
 
-// A refined highlight: a patch of 4 samples per pixel inside a 16-pixel tile whose centre is
-// sparse (0.15 per pixel, the K nearest there 2 or more pixels apart, so the centre alone would
-// have the tile's fit evaluated every 2 pixels and interpolated). One sample of the patch reads
-// 1000 and every other 1. In the patch every pixel must be the fit itself: interpolated, the
-// pixels between lattice nodes took half a node's glint (the default scene at 160x120 read
-// 50-107 against a reference of 0.004-0.3 beside a glint).
+// A refined highlight: a patch of 4 samples per pixel, 2, 3 or 5 pixels wide, inside a
+// 16-pixel tile whose centre is sparse (0.15 per pixel, the K nearest there 2 or more pixels
+// apart, so the centre alone would have the tile's fit evaluated every 2 pixels and
+// interpolated). One sample of the patch reads 1000 and every other 1. In the patch every pixel
+// must be the fit itself: interpolated, the pixels between lattice nodes took half a node's
+// glint (the default scene at 160x120 read 50-107 against a reference of 0.004-0.3 beside a
+// glint). From 12-pixel blocks alone, the 2- and 3-pixel patches were still interpolated (a
+// review: 17 and 99 times the fit).
 TEST(Reconstruction, ADenseClusterInASparseTileIsFitAtEveryPixel) {
   const int w = 64, h = 32;
-  const int px0 = 17, py0 = 1, px1 = 22, py1 = 6;  // the patch, in tile (16..31, 0..15)
-  Image density(w, h, 1, 0.15f);
-  for (int y = py0; y < py1; ++y)
-    for (int x = px0; x < px1; ++x) density.at(x, y, 0) = 4.0f;
-  const std::vector<glm::vec2> pos = samples_of(density, 5);
-  const SampleIndex index(pos, w, h);
-  const ReconstructionParams params;
-  // The premise: at the tile's centre the samples are 2 or more pixels apart.
-  std::vector<uint32_t> ids;
-  std::vector<float> dist2;
-  index.nearest(glm::vec2(24.0f, 8.0f), params.neighbours, ids, dist2);
-  ASSERT_GE(std::sqrt(3.14159265f * dist2.back() / float(dist2.size())), 2.0f);
-  // The glint: the patch's sample nearest its middle.
-  const glm::vec2 middle(0.5f * float(px0 + px1), 0.5f * float(py0 + py1));
-  size_t glint = 0;
-  for (size_t i = 0; i < pos.size(); ++i)
-    if (glm::length(pos[i] - middle) < glm::length(pos[glint] - middle)) glint = i;
-  std::vector<float> values(pos.size(), 1.0f);
-  values[glint] = 1000.0f;
-  const Image out = reconstruct_image(index, values, 1, params);
-  PixelFilter filter;
-  std::vector<float> scratch;
-  float worst = 0.0f;
-  for (int y = py0; y < py1; ++y)
-    for (int x = px0; x < px1; ++x) {
-      reconstruction_filter(index, x, y, params, filter, scratch);
-      double fit = 0.0;
-      for (size_t i = 0; i < filter.samples.size(); ++i) fit += double(filter.weights[i]) * values[filter.samples[i]];
-      fit = std::clamp(fit, 1.0, 1000.0);
-      worst = std::max(worst, std::abs(out.at(x, y, 0) - float(fit)));
-      EXPECT_NEAR(out.at(x, y, 0), fit, 1e-3 * fit) << x << "," << y;
-    }
-  std::printf("largest difference from the fit in the patch: %.3g\n", worst);
+  for (const int side : {5, 3, 2}) {
+    SCOPED_TRACE(side);
+    const int px0 = 17, py0 = 1, px1 = px0 + side, py1 = py0 + side;  // the patch, in tile (16..31, 0..15)
+    Image density(w, h, 1, 0.15f);
+    for (int y = py0; y < py1; ++y)
+      for (int x = px0; x < px1; ++x) density.at(x, y, 0) = 4.0f;
+    const std::vector<glm::vec2> pos = samples_of(density, 5);
+    const SampleIndex index(pos, w, h);
+    const ReconstructionParams params;
+    // The premise: at the tile's centre the samples are 2 or more pixels apart.
+    std::vector<uint32_t> ids;
+    std::vector<float> dist2;
+    index.nearest(glm::vec2(24.0f, 8.0f), params.neighbours, ids, dist2);
+    ASSERT_GE(std::sqrt(3.14159265f * dist2.back() / float(dist2.size())), 2.0f);
+    // The glint: the patch's sample nearest its middle.
+    const glm::vec2 middle(0.5f * float(px0 + px1), 0.5f * float(py0 + py1));
+    size_t glint = 0;
+    for (size_t i = 0; i < pos.size(); ++i)
+      if (glm::length(pos[i] - middle) < glm::length(pos[glint] - middle)) glint = i;
+    std::vector<float> values(pos.size(), 1.0f);
+    values[glint] = 1000.0f;
+    const Image out = reconstruct_image(index, values, 1, params);
+    PixelFilter filter;
+    std::vector<float> scratch;
+    float worst = 0.0f;
+    for (int y = py0; y < py1; ++y)
+      for (int x = px0; x < px1; ++x) {
+        reconstruction_filter(index, x, y, params, filter, scratch);
+        double fit = 0.0;
+        for (size_t i = 0; i < filter.samples.size(); ++i) fit += double(filter.weights[i]) * values[filter.samples[i]];
+        fit = std::clamp(fit, 1.0, 1000.0);
+        worst = std::max(worst, std::abs(out.at(x, y, 0) - float(fit)));
+        EXPECT_NEAR(out.at(x, y, 0), fit, 1e-3 * fit) << x << "," << y;
+      }
+    std::printf("a patch %d pixels wide: largest difference from the fit %.3g\n", side, worst);
+  }
 }
 
 TEST(Reconstruction, IntoLayersEqualsTheOneImageSplitByChannel) {
@@ -704,57 +709,69 @@ TEST(Reconstruction, APixelWhoseOwnSamplesReadDarkByChanceIsNotMadeBlack) {
   EXPECT_LE(firefly_limited, 4.0f * 1.0f + 0.01f + 1e-4f);
 }
 // Samples 1.8 pixels apart (0.3 per pixel: the bright-neighbour limit from a pixel's own samples
-// does not apply) read 0.1, certain of it (their low witness is their value), and two 3 pixels
-// apart read 100 with a low witness of 0: one of their paths carries them, fireflies. In the fits
-// of the pixels they do not lie in they enter no brighter than 4 times the median neighbour +
-// 0.01; in its own pixel each enters as it is, though the other is limited there. The same
-// samples, certain (low witness 100: a small bright feature every path sees), spread as without
-// the low witness.
+// does not apply), and 2.9 apart (0.12 per pixel: the fit is evaluated on a lattice every 2
+// pixels or more and interpolated), read 0.1, certain of it (their low witness is their value),
+// and two 3 pixels apart read 100 with a low witness of 0: one of their paths carries them,
+// fireflies. In the fits of the pixels they do not lie in they enter no brighter than 4 times
+// the median neighbour + 0.01; in its own pixel each enters as it is, though the other is
+// limited there. On a lattice, the nodes limit them even in their own pixels, which are fitted
+// again. The same samples, certain (low witness 100: a small bright feature every path sees),
+// spread as without the low witness.
 TEST(Reconstruction, AFireflyIsADotInItsPixelNotABlotchOverItsNeighbours) {
-  const int w = 48, h = 32;
-  const std::vector<glm::vec2> pts = blue_noise(w, h, 0.3f, 7);
-  size_t firefly = 0;
-  const glm::vec2 middle(0.5f * float(w), 0.5f * float(h));
-  for (size_t i = 0; i < pts.size(); ++i)
-    if (glm::length(pts[i] - middle) < glm::length(pts[firefly] - middle)) firefly = i;
-  size_t second = firefly == 0 ? 1 : 0;
-  const glm::vec2 beside = pts[firefly] + glm::vec2(3.0f, 0.0f);
-  for (size_t i = 0; i < pts.size(); ++i)
-    if (i != firefly && glm::length(pts[i] - beside) < glm::length(pts[second] - beside)) second = i;
-  std::vector<float> values(pts.size() * 3, 0.1f), low(pts.size(), 0.1f);
-  for (int c = 0; c < 3; ++c) values[firefly * 3 + c] = values[second * 3 + c] = 100.0f;
-  const int fx = int(pts[firefly].x), fy = int(pts[firefly].y);
-  const int sx = int(pts[second].x), sy = int(pts[second].y);
-  ASSERT_TRUE(sx != fx || sy != fy);
-  const SampleIndex index(pts, w, h);
-  ReconstructionParams params;
-  params.radiance_channels = 3;
-  const auto render = [&](float firefly_low, bool with_low) {
-    low[firefly] = low[second] = firefly_low;
+  const int w = 48, h = 48;
+  for (const float density : {0.3f, 0.12f}) {
+    SCOPED_TRACE(density);
+    const std::vector<glm::vec2> pts = blue_noise(w, h, density, 7);
+    const SampleIndex index(pts, w, h);
+    ReconstructionParams params;
+    params.radiance_channels = 3;
+    if (density < 0.2f) {  // the premise: a lattice in the tile of the fireflies
+      std::vector<uint32_t> ids;
+      std::vector<float> dist2;
+      index.nearest(glm::vec2(24.0f, 24.0f), params.neighbours, ids, dist2);
+      ASSERT_GE(std::sqrt(3.14159265f * dist2.back() / float(dist2.size())), 2.0f);
+    }
+    size_t firefly = 0;
+    const glm::vec2 middle(24.0f, 24.0f);  // the middle of tile (16..31, 16..31)
+    for (size_t i = 0; i < pts.size(); ++i)
+      if (glm::length(pts[i] - middle) < glm::length(pts[firefly] - middle)) firefly = i;
+    size_t second = firefly == 0 ? 1 : 0;
+    const glm::vec2 beside = pts[firefly] + glm::vec2(3.0f, 0.0f);
+    for (size_t i = 0; i < pts.size(); ++i)
+      if (i != firefly && glm::length(pts[i] - beside) < glm::length(pts[second] - beside)) second = i;
+    std::vector<float> values(pts.size() * 3, 0.1f), low(pts.size(), 0.1f);
+    for (int c = 0; c < 3; ++c) values[firefly * 3 + c] = values[second * 3 + c] = 100.0f;
+    const int fx = int(pts[firefly].x), fy = int(pts[firefly].y);
+    const int sx = int(pts[second].x), sy = int(pts[second].y);
+    ASSERT_TRUE(sx != fx || sy != fy);
+    const auto render = [&](float firefly_low, bool with_low) {
+      low[firefly] = low[second] = firefly_low;
+      Image out(w, h, 3);
+      Image* const layers[1] = {&out};
+      reconstruct_into(index, values, 3, params, layers, {}, with_low ? std::span<const float>(low) : std::span<const float>());
+      return out;
+    };
+    const Image spread = render(0.0f, false), limited = render(0.0f, true), certain = render(100.0f, true);
+    float beside_spread = 0.0f, beside_limited = 0.0f;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        if ((x == fx && y == fy) || (x == sx && y == sy)) continue;
+        beside_spread = std::max(beside_spread, spread.at(x, y, 0));
+        beside_limited = std::max(beside_limited, limited.at(x, y, 0));
+        ASSERT_LE(limited.at(x, y, 0), 4.0f * 0.1f + 0.01f + 1e-5f) << x << "," << y;
+      }
+    std::printf("%.2f samples per pixel, beside the fireflies: %.3g spread, %.3g limited; in their pixels %.3g and %.3g, spread %.3g and %.3g\n",
+                double(density), beside_spread, beside_limited, limited.at(fx, fy, 0), limited.at(sx, sy, 0), spread.at(fx, fy, 0),
+                spread.at(sx, sy, 0));
+    EXPECT_GT(beside_spread, 10.0f);  // the blotch the limit is for
+    EXPECT_GT(limited.at(fx, fy, 0), 10.0f);
+    EXPECT_GT(limited.at(sx, sy, 0), 10.0f);
+    EXPECT_EQ(certain.pixels, spread.pixels);
+    const std::vector<float> short_low(index.size() - 1, 0.0f);
     Image out(w, h, 3);
     Image* const layers[1] = {&out};
-    reconstruct_into(index, values, 3, params, layers, {}, with_low ? std::span<const float>(low) : std::span<const float>());
-    return out;
-  };
-  const Image spread = render(0.0f, false), limited = render(0.0f, true), certain = render(100.0f, true);
-  float beside_spread = 0.0f, beside_limited = 0.0f;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      if ((x == fx && y == fy) || (x == sx && y == sy)) continue;
-      beside_spread = std::max(beside_spread, spread.at(x, y, 0));
-      beside_limited = std::max(beside_limited, limited.at(x, y, 0));
-      ASSERT_LE(limited.at(x, y, 0), 4.0f * 0.1f + 0.01f + 1e-5f) << x << "," << y;
-    }
-  std::printf("beside the fireflies: %.3g spread, %.3g limited; in their pixels %.3g and %.3g, spread %.3g and %.3g\n",
-              beside_spread, beside_limited, limited.at(fx, fy, 0), limited.at(sx, sy, 0), spread.at(fx, fy, 0), spread.at(sx, sy, 0));
-  EXPECT_GT(beside_spread, 10.0f);  // the blotch the limit is for
-  EXPECT_GT(limited.at(fx, fy, 0), 10.0f);
-  EXPECT_GT(limited.at(sx, sy, 0), 10.0f);
-  EXPECT_EQ(certain.pixels, spread.pixels);
-  const std::vector<float> short_low(index.size() - 1, 0.0f);
-  Image out(w, h, 3);
-  Image* const layers[1] = {&out};
-  EXPECT_THROW(reconstruct_into(index, values, 3, params, layers, {}, short_low), std::invalid_argument);
+    EXPECT_THROW(reconstruct_into(index, values, 3, params, layers, {}, short_low), std::invalid_argument);
+  }
 }
 
 
