@@ -128,12 +128,13 @@ int SampleIndex::count_in_pixel(int x, int y) const {
 }
 
 float SampleIndex::densest_spacing(int x0, int y0, int x1, int y1) const {
-  // Blocks of 3 x 3 cells of 2 and 4 pixels: a glint refined over two pixels is lost in a
-  // 12-pixel block's background. 3-pixel blocks found clusters of chance in samples about 2
-  // pixels apart, whose interpolation smooths the noise (snooker 3-4% worse at 2M rays). A block
-  // cut by the image's edge counts its own area.
+  // Blocks of 3 x 3 cells of 4 pixels. Smaller blocks also found a glint refined over two
+  // pixels, but they found clusters of chance too where samples are about 2 pixels apart, whose
+  // interpolation smooths the noise: with 6-pixel blocks snooker read 9.8% worse at 640x480 and
+  // E = 0.1, with 3-pixel blocks 3-4% worse at 160x120 and 2M rays. A block cut by the image's
+  // edge counts its own area.
   float least_area_per_sample = std::numeric_limits<float>::infinity();
-  for (int l = 1; l <= 2 && size_t(l) < levels_.size(); ++l) {
+  for (int l = 2; l <= 2 && size_t(l) < levels_.size(); ++l) {
     const Level& level = levels_[size_t(l)];
     for (int cy = std::max(0, y0 >> l); cy <= std::min(level.cells_y - 1, (y1 - 1) >> l); ++cy) {
       const int rows = std::min(level.cells_y - 1, cy + 1) - std::max(0, cy - 1) + 1;

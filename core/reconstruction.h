@@ -46,9 +46,8 @@ class SampleIndex {
   // Samples whose position lies in pixel (x, y).
   int count_in_pixel(int x, int y) const;
   // The smallest spacing (pixels, sqrt of the area per sample) of the samples in any block of
-  // 3 x 3 cells of 2 or 4 pixels about a cell that meets the rectangle [x0, x1) x [y0, y1)
-  // (6 and 12 pixels wide, less where the image's edge cuts them); +inf where they hold no
-  // sample.
+  // 3 x 3 cells of 4 pixels about a cell that meets the rectangle [x0, x1) x [y0, y1) (12 pixels
+  // wide, less where the image's edge cuts them); +inf where they hold no sample.
   float densest_spacing(int x0, int y0, int x1, int y1) const;
   int width() const { return width_; }
   int height() const { return height_; }
@@ -90,7 +89,7 @@ void reconstruction_filter(const SampleIndex& index, int x, int y, const Reconst
 // Reconstructs an image with values.size() / index.size() channels per sample (values laid
 // out sample-major). Pixels with no sample in the whole image are zero. In 16-pixel tiles
 // whose samples are 2 or more pixels apart, at the centre and (within sqrt(2)) in the densest
-// block of 6 or 12 pixels, the fit is evaluated on a lattice every 2, 4 or 8 pixels (never more
+// 12-pixel block, the fit is evaluated on a lattice every 2, 4 or 8 pixels (never more
 // than the spacing), whose nodes on a tile's edges serve both tiles, and
 // interpolated bilinearly: it varies over the spacing, so this changes little and makes the
 // sparse first passes cheap.
