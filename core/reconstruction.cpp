@@ -133,17 +133,17 @@ float SampleIndex::densest_spacing(int x0, int y0, int x1, int y1) const {
   // interpolation smooths the noise: with 6-pixel blocks snooker read 9.8% worse at 640x480 and
   // E = 0.1, with 3-pixel blocks 3-4% worse at 160x120 and 2M rays. A block cut by the image's
   // edge counts its own area.
+  constexpr int kLevel = 2;
   float least_area_per_sample = std::numeric_limits<float>::infinity();
-  for (int l = 2; l <= 2 && size_t(l) < levels_.size(); ++l) {
-    const Level& level = levels_[size_t(l)];
-    for (int cy = std::max(0, y0 >> l); cy <= std::min(level.cells_y - 1, (y1 - 1) >> l); ++cy) {
-      const int rows = std::min(level.cells_y - 1, cy + 1) - std::max(0, cy - 1) + 1;
-      for (int cx = std::max(0, x0 >> l); cx <= std::min(level.cells_x - 1, (x1 - 1) >> l); ++cx) {
-        const uint32_t n = level.block[size_t(cy) * level.cells_x + cx];
-        if (n == 0) continue;
-        const int columns = std::min(level.cells_x - 1, cx + 1) - std::max(0, cx - 1) + 1;
-        least_area_per_sample = std::min(least_area_per_sample, float(rows * columns * level.cell * level.cell) / float(n));
-      }
+  if (levels_.size() <= size_t(kLevel)) return least_area_per_sample;
+  const Level& level = levels_[kLevel];
+  for (int cy = std::max(0, y0 >> kLevel); cy <= std::min(level.cells_y - 1, (y1 - 1) >> kLevel); ++cy) {
+    const int rows = std::min(level.cells_y - 1, cy + 1) - std::max(0, cy - 1) + 1;
+    for (int cx = std::max(0, x0 >> kLevel); cx <= std::min(level.cells_x - 1, (x1 - 1) >> kLevel); ++cx) {
+      const uint32_t n = level.block[size_t(cy) * level.cells_x + cx];
+      if (n == 0) continue;
+      const int columns = std::min(level.cells_x - 1, cx + 1) - std::max(0, cx - 1) + 1;
+      least_area_per_sample = std::min(least_area_per_sample, float(rows * columns * level.cell * level.cell) / float(n));
     }
   }
   return std::sqrt(least_area_per_sample);
@@ -690,13 +690,14 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
   // of them is among its neighbours (for every fit, the reconstruction took 25% longer).
   const bool fireflies = !low_witness.empty() && params.radiance_channels == 3 && channels >= 3;
   std::vector<uint8_t> doubtful;
+  std::vector<float> luminance;  // per sample, where fireflies are looked for
   if (fireflies) {
     constexpr int kCell = 8;
     const int cx_n = (w + kCell - 1) / kCell, cy_n = (h + kCell - 1) / kCell;
     const auto cell_of = [&](glm::vec2 p) {
       return size_t(std::min(cy_n - 1, int(p.y) / kCell)) * size_t(cx_n) + size_t(std::min(cx_n - 1, int(p.x) / kCell));
     };
-    std::vector<float> luminance(index.size());
+    luminance.resize(index.size());
     std::vector<double> sum(size_t(cx_n) * cy_n, 0.0);
     std::vector<uint32_t> count(size_t(cx_n) * cy_n, 0);
     for (size_t i = 0; i < index.size(); ++i) {
@@ -838,10 +839,7 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
         }
       if (any) {
         f.typical.resize(n);
-        for (size_t i = 0; i < n; ++i) {
-          const float* v = &values[size_t(ids[i]) * size_t(channels)];
-          f.typical[i] = 0.2126f * v[0] + 0.7152f * v[1] + 0.0722f * v[2];
-        }
+        for (size_t i = 0; i < n; ++i) f.typical[i] = luminance[ids[i]];
         f.luminance.assign(f.typical.begin(), f.typical.end());
         const auto middle = f.typical.begin() + ptrdiff_t(n / 2);
         std::nth_element(f.typical.begin(), middle, f.typical.end());
