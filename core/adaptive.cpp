@@ -5,7 +5,6 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
-#include <cstdlib>
 #include <chrono>
 #include <cmath>
 
@@ -632,9 +631,7 @@ RenderResult FourierRender::reconstruct() const {
         confidence[i] = float(std::max(1u, s.lens_done));
         const float pooled = measured_path_variance(s.film);
         witness[i] = luminance(l) + 3.0f * std::sqrt(pooled / confidence[i]);
-        const float own = s.lens_done > 1 ? std::max(0.0f, (s.luminance_sq_sum - s.luminance_sum * s.luminance_sum * inv) /
-                                                               float(s.lens_done - 1))
-                                          : 0.0f;
+        const float own = path_variance(s.lens_done, s.luminance_sum, s.luminance_sq_sum);
         low_witness[i] = std::max(0.0f, luminance(l) - 3.0f * std::sqrt(std::max(own, pooled) / confidence[i]));
       }
     });

@@ -22,12 +22,17 @@ struct CellSummary {
 
 }  // namespace
 
-float refinement_squared_error(uint32_t n, float luminance_sum, float luminance_sq_sum, float pooled_variance) {
-  if (n == 0) return INFINITY;
+float path_variance(uint32_t n, float luminance_sum, float luminance_sq_sum) {
+  if (n < 2) return 0.0f;
   const float count = float(n);
   const float mean = luminance_sum / count;
-  const float own = n > 1 ? std::max(0.0f, (luminance_sq_sum - luminance_sum * mean) / (count - 1.0f)) : pooled_variance;
-  const float error = std::max(own, kPooledShare * pooled_variance) / count;
+  return std::max(0.0f, (luminance_sq_sum - luminance_sum * mean) / (count - 1.0f));
+}
+
+float refinement_squared_error(uint32_t n, float luminance_sum, float luminance_sq_sum, float pooled_variance) {
+  if (n == 0) return INFINITY;
+  const float own = n > 1 ? path_variance(n, luminance_sum, luminance_sq_sum) : pooled_variance;
+  const float error = std::max(own, kPooledShare * pooled_variance) / float(n);
   return std::isfinite(error) ? error : INFINITY;
 }
 

@@ -44,6 +44,10 @@ struct RefinementSample {
   uint32_t lens_samples = 0;
 };
 
+// The unbiased variance of one lens sample's luminance from n of them (their luminance sum and
+// sum of squares); 0 below 2.
+float path_variance(uint32_t n, float luminance_sum, float luminance_sq_sum);
+
 // The squared error of an image sample's mean from its n lens samples' luminance sum and sum of
 // squares: their own variance, but not below a quarter of the region's pooled variance per path
 // (`pooled_variance`, in luminance^2), since two or three lens samples often agree by chance; the

@@ -688,21 +688,29 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
   // they are above the limit from the mean of the samples around them (a 24-pixel block), as
   // they would be from the median. Found once, so that a fit looks for a median only where one
   // of them is among its neighbours (for every fit, the reconstruction took 25% longer).
-  const bool fireflies = !low_witness.empty() && params.radiance_channels == 3 && channels >= 3;
+  const bool radiance = params.radiance_channels == 3 && channels >= 3;
+  const bool fireflies = !low_witness.empty() && radiance;
+  // Per sample, where the first channels are radiance: the luminance the limits compare.
+  std::vector<float> luminance;
+  if (radiance) {
+    luminance.resize(index.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, index.size(), 8192), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t i = r.begin(); i != r.end(); ++i) {
+        const float* v = &values[i * size_t(channels)];
+        luminance[i] = 0.2126f * v[0] + 0.7152f * v[1] + 0.0722f * v[2];
+      }
+    });
+  }
   std::vector<uint8_t> doubtful;
-  std::vector<float> luminance;  // per sample, where fireflies are looked for
   if (fireflies) {
     constexpr int kCell = 8;
     const int cx_n = (w + kCell - 1) / kCell, cy_n = (h + kCell - 1) / kCell;
     const auto cell_of = [&](glm::vec2 p) {
       return size_t(std::min(cy_n - 1, int(p.y) / kCell)) * size_t(cx_n) + size_t(std::min(cx_n - 1, int(p.x) / kCell));
     };
-    luminance.resize(index.size());
     std::vector<double> sum(size_t(cx_n) * cy_n, 0.0);
     std::vector<uint32_t> count(size_t(cx_n) * cy_n, 0);
     for (size_t i = 0; i < index.size(); ++i) {
-      const float* v = &values[i * size_t(channels)];
-      luminance[i] = 0.2126f * v[0] + 0.7152f * v[1] + 0.0722f * v[2];
       const size_t c = cell_of(index.position(uint32_t(i)));
       sum[c] += double(luminance[i]);
       ++count[c];
@@ -772,11 +780,11 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
   };
   std::vector<uint8_t> is_node(size_t(w) * size_t(h), 0);
   // A fit's scratch, one per task: the filter, and per neighbour the factor its radiance enters
-  // the fit with (empty where none is limited), its luminance, a copy for the median, and whether
-  // its position lies in the pixel.
+  // the fit with (empty where none is limited), its luminance for the median, and whether its
+  // position lies in the pixel.
   struct FitScratch {
     PixelFilter filter;
-    std::vector<float> scratch, scale, luminance, typical;
+    std::vector<float> scratch, scale, typical;
     std::vector<uint8_t> inside;
   };
   // The fit at pixel (x, y), clamped to the neighbours' range (the linear term may overshoot at
@@ -791,19 +799,16 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
     // pixel's own samples a witness of it; sparser, a dark sample may sit in a pixel that a
     // bright feature half covers (magnified single texels then lost 9% of their mean,
     // `tests/stability_test.cpp`; with this condition 4.5%).
-    if (params.radiance_channels == 3 && channels >= 3 && query_spacing(f.scratch, 1e30f) < 1.0f) {
-      f.luminance.resize(n);
+    if (radiance && query_spacing(f.scratch, 1e30f) < 1.0f) {
       f.inside.resize(n);
       float brightest = -1.0f, plausible = -1.0f;
       int own = 0;
       for (size_t i = 0; i < n; ++i) {
-        const float* v = &values[size_t(ids[i]) * size_t(channels)];
-        f.luminance[i] = 0.2126f * v[0] + 0.7152f * v[1] + 0.0722f * v[2];
         const glm::vec2 p = index.position(ids[i]);
         f.inside[i] = int(p.x) == x && int(p.y) == y;
         if (f.inside[i]) {
-          brightest = std::max(brightest, f.luminance[i]);
-          plausible = std::max(plausible, witness.empty() ? f.luminance[i] : witness[ids[i]]);
+          brightest = std::max(brightest, luminance[ids[i]]);
+          plausible = std::max(plausible, witness.empty() ? luminance[ids[i]] : witness[ids[i]]);
           ++own;
         }
       }
@@ -816,17 +821,18 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
         // emitter's edge and a lone firefly (above the median) are still held back.
         float limit = params.bright_limit * brightest + params.bright_floor;
         bool over = false;
-        for (size_t i = 0; i < n && !over; ++i) over = f.luminance[i] > limit && !f.inside[i];
+        for (size_t i = 0; i < n && !over; ++i) over = luminance[ids[i]] > limit && !f.inside[i];
         if (over && plausible > brightest) {
-          f.typical.assign(f.luminance.begin(), f.luminance.begin() + ptrdiff_t(n));
+          f.typical.resize(n);
+          for (size_t i = 0; i < n; ++i) f.typical[i] = luminance[ids[i]];
           const auto middle = f.typical.begin() + ptrdiff_t(n / 2);
           std::nth_element(f.typical.begin(), middle, f.typical.end());
           limit = params.bright_limit * std::max(brightest, std::min(*middle, plausible)) + params.bright_floor;
         }
         for (size_t i = 0; i < n && over; ++i)
-          if (f.luminance[i] > limit && !f.inside[i]) {
+          if (luminance[ids[i]] > limit && !f.inside[i]) {
             f.scale.resize(n, 1.0f);
-            f.scale[i] = limit / f.luminance[i];
+            f.scale[i] = limit / luminance[ids[i]];
           }
       }
     }
@@ -840,16 +846,16 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
       if (any) {
         f.typical.resize(n);
         for (size_t i = 0; i < n; ++i) f.typical[i] = luminance[ids[i]];
-        f.luminance.assign(f.typical.begin(), f.typical.end());
         const auto middle = f.typical.begin() + ptrdiff_t(n / 2);
         std::nth_element(f.typical.begin(), middle, f.typical.end());
         const float limit = params.bright_limit * *middle + params.bright_floor;
         for (size_t i = 0; i < n; ++i) {
-          if (!doubtful[ids[i]] || !(f.luminance[i] > limit)) continue;
+          const float y_i = luminance[ids[i]];
+          if (!doubtful[ids[i]] || !(y_i > limit)) continue;
           const glm::vec2 p = index.position(ids[i]);
           if (!as_node && int(p.x) == x && int(p.y) == y) continue;
           f.scale.resize(n, 1.0f);
-          f.scale[i] = std::min(f.scale[i], std::max(limit, low_witness[ids[i]]) / f.luminance[i]);
+          f.scale[i] = std::min(f.scale[i], std::max(limit, low_witness[ids[i]]) / y_i);
         }
       }
     }
