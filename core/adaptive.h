@@ -38,12 +38,12 @@ struct FourierParams {
   // that its estimate is of the pixel's area as stratified's samples are, not of one point.
   // false: every path at the sample's point (with a lens, always).
   bool pinhole_paths_spread = true;
-  // A sample that one path carries (its mean less 3 standard errors under half of it, from the
-  // larger of its own paths' variance and its noise cell's) and that reads above 4 times a
-  // pixel's median neighbour enters the fits of the pixels it does not lie in no brighter than
-  // that: a firefly is a dot, not a blotch (reconstruct_into's low witness). Where a cell's
-  // samples have one path each (N_l = 1), nothing is limited there.
-  // false: no low witness.
+  // A sample that reads above 4 times the mean of its 24-pixel block, and that one path may carry
+  // (its mean less 3 standard errors under half of it, from the larger of its own paths' variance
+  // and its noise cell's) or that has few bright samples around it (a point on a glint smaller
+  // than the spacing), enters the fits of the pixels it does not lie in no brighter than 4 times
+  // their median neighbour: a firefly is a dot, not a blotch (reconstruct_into's low witness).
+  // false: no low witness, no limit.
   bool firefly_limit = true;
 };
 

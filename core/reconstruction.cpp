@@ -684,10 +684,12 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
   }
   const Outputs out(images);
   // The samples that may be fireflies, which the fits of other pixels limit to their median
-  // neighbour: one path may carry them (their low witness is under half their luminance), and
-  // they are above the limit from the mean of the samples around them (a 24-pixel block), as
-  // they would be from the median. Found once, so that a fit looks for a median only where one
-  // of them is among its neighbours (for every fit, the reconstruction took 25% longer).
+  // neighbour: they are above the limit from the mean of the samples around them (a 24-pixel
+  // block), as they would be from the median, and either one path may carry them (their low
+  // witness is under half their luminance) or nothing says the pixels around them are bright
+  // (few of their nearest samples are over the limit). Found once, so that a fit looks for a
+  // median only where one of them is among its neighbours (for every fit, the reconstruction
+  // took 25% longer).
   const bool radiance = params.radiance_channels == 3 && channels >= 3;
   const bool fireflies = !low_witness.empty() && radiance;
   // Per sample, where the first channels are radiance: the luminance the limits compare.
@@ -727,10 +729,43 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
           }
         block_limit[size_t(cy) * cx_n + cx] = params.bright_limit * float(n > 0 ? s / n : 0.0) + params.bright_floor;
       }
+    // A sample over the limit is no firefly where its paths are sure of it and it lies in a
+    // bright region: 2 or more of its 4 nearest samples are over the limit too, or one is that
+    // has 2 or more itself (a region of 3 samples or more). Sure paths alone spared a glint's
+    // sample, sure of a point smaller than its pixel, and its neighbours read 46 to 158 times
+    // the truth (the kitchen at 160x120 and 88k rays: relMSE 1.14, now 0.083); two such samples
+    // on one glint confirmed each other where one bright neighbour sufficed (0.28 at 27k rays,
+    // now 0.17); and where every sample over the limit was a firefly, a mirror's in-focus
+    // reflections lost 6.8% of their mean (tests/stability_test.cpp; 4.2% before, 4.3% now).
+    // docs/adaptive.md, "Fireflies".
+    constexpr int kNearest = 4, kRegion = 2;
+    std::vector<uint8_t> over(index.size());
+    for (size_t i = 0; i < index.size(); ++i) over[i] = luminance[i] > block_limit[cell_of(index.position(uint32_t(i)))];
+    // Per sample over the limit and sure of it: how many of its nearest are over it too, and one of them.
+    std::vector<uint8_t> bright_nearest(index.size(), 0);
+    std::vector<uint32_t> a_bright_nearest(index.size(), 0);
     doubtful.resize(index.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, index.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+      std::vector<uint32_t> ids;
+      std::vector<float> dist2;
+      for (size_t i = r.begin(); i != r.end(); ++i) {
+        if (!over[i]) continue;
+        if (!(low_witness[i] >= 0.5f * luminance[i])) {  // one path may carry it
+          doubtful[i] = 1;
+          continue;
+        }
+        index.nearest(index.position(uint32_t(i)), kNearest + 1, ids, dist2);
+        for (const uint32_t j : ids)
+          if (j != uint32_t(i) && over[j]) {
+            ++bright_nearest[i];
+            a_bright_nearest[i] = j;
+          }
+      }
+    });
     for (size_t i = 0; i < index.size(); ++i) {
-      const float y = luminance[i];
-      doubtful[i] = y > block_limit[cell_of(index.position(uint32_t(i)))] && !(low_witness[i] >= 0.5f * y);
+      if (!over[i] || doubtful[i]) continue;
+      const int n = bright_nearest[i];
+      doubtful[i] = !(n >= kRegion || (n == 1 && bright_nearest[a_bright_nearest[i]] >= kRegion));
     }
   }
   constexpr int kTile = 16;  // pixels: one level-4 cell of the index
@@ -855,7 +890,7 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
           const glm::vec2 p = index.position(ids[i]);
           if (!as_node && int(p.x) == x && int(p.y) == y) continue;
           f.scale.resize(n, 1.0f);
-          f.scale[i] = std::min(f.scale[i], std::max(limit, low_witness[ids[i]]) / y_i);
+          f.scale[i] = std::min(f.scale[i], limit / y_i);
         }
       }
     }

@@ -711,70 +711,125 @@ TEST(Reconstruction, APixelWhoseOwnSamplesReadDarkByChanceIsNotMadeBlack) {
 }
 // Samples 1.8 pixels apart (0.3 per pixel: the bright-neighbour limit from a pixel's own samples
 // does not apply), and 2.9 apart (0.12 per pixel: the fit is evaluated on a lattice every 2
-// pixels or more and interpolated), read 0.1, certain of it (their low witness is their value),
-// and two 3 pixels apart read 100 with a low witness of 0: one of their paths carries them,
-// fireflies. In the fits of the pixels they do not lie in they enter no brighter than 4 times
-// the median neighbour + 0.01; in its own pixel each enters as it is, though the other is
-// limited there. On a lattice, the nodes limit them even in their own pixels, which are fitted
-// again. The same samples, certain (low witness 100: a small bright feature every path sees),
-// spread as without the low witness.
+// pixels or more and interpolated), read 0.1, and two 3 pixels apart read 100: fireflies. In the
+// fits of the pixels they do not lie in they enter no brighter than 4 times the median neighbour
+// + 0.01; in its own pixel each enters as it is, though the other is limited there. On a
+// lattice, the nodes limit them even in their own pixels, which are fitted again. Whether one of
+// their paths carries them (a low witness of 0) or every path is sure of them (100: a point on a
+// glint smaller than the spacing, which says nothing of the pixels around it). In the middle of
+// the image, and at its right edge, where the fit's linear term extrapolates (the kitchen's glint
+// there made its neighbours 46 to 158 times the truth).
 TEST(Reconstruction, AFireflyIsADotInItsPixelNotABlotchOverItsNeighbours) {
   const int w = 48, h = 48;
-  for (const float density : {0.3f, 0.12f}) {
-    SCOPED_TRACE(density);
-    const std::vector<glm::vec2> pts = blue_noise(w, h, density, 7);
-    const SampleIndex index(pts, w, h);
-    ReconstructionParams params;
-    params.radiance_channels = 3;
-    if (density < 0.2f) {  // the premise: a lattice in the tile of the fireflies
-      std::vector<uint32_t> ids;
-      std::vector<float> dist2;
-      index.nearest(glm::vec2(24.0f, 24.0f), params.neighbours, ids, dist2);
-      ASSERT_GE(std::sqrt(3.14159265f * dist2.back() / float(dist2.size())), 2.0f);
-    }
-    size_t firefly = 0;
-    const glm::vec2 middle(24.0f, 24.0f);  // the middle of tile (16..31, 16..31)
-    for (size_t i = 0; i < pts.size(); ++i)
-      if (glm::length(pts[i] - middle) < glm::length(pts[firefly] - middle)) firefly = i;
-    size_t second = firefly == 0 ? 1 : 0;
-    const glm::vec2 beside = pts[firefly] + glm::vec2(3.0f, 0.0f);
-    for (size_t i = 0; i < pts.size(); ++i)
-      if (i != firefly && glm::length(pts[i] - beside) < glm::length(pts[second] - beside)) second = i;
-    std::vector<float> values(pts.size() * 3, 0.1f), low(pts.size(), 0.1f);
-    for (int c = 0; c < 3; ++c) values[firefly * 3 + c] = values[second * 3 + c] = 100.0f;
-    const int fx = int(pts[firefly].x), fy = int(pts[firefly].y);
-    const int sx = int(pts[second].x), sy = int(pts[second].y);
-    ASSERT_TRUE(sx != fx || sy != fy);
-    const auto render = [&](float firefly_low, bool with_low) {
-      low[firefly] = low[second] = firefly_low;
-      Image out(w, h, 3);
-      Image* const layers[1] = {&out};
-      reconstruct_into(index, values, 3, params, layers, {}, with_low ? std::span<const float>(low) : std::span<const float>());
-      return out;
-    };
-    const Image spread = render(0.0f, false), limited = render(0.0f, true), certain = render(100.0f, true);
-    float beside_spread = 0.0f, beside_limited = 0.0f;
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        if ((x == fx && y == fy) || (x == sx && y == sy)) continue;
-        beside_spread = std::max(beside_spread, spread.at(x, y, 0));
-        beside_limited = std::max(beside_limited, limited.at(x, y, 0));
-        ASSERT_LE(limited.at(x, y, 0), 4.0f * 0.1f + 0.01f + 1e-5f) << x << "," << y;
+  for (const float density : {0.3f, 0.12f})
+    for (const glm::vec2 place : {glm::vec2(24.0f, 24.0f), glm::vec2(47.5f, 24.0f)}) {
+      SCOPED_TRACE(testing::Message() << density << " samples per pixel, at " << place.x << "," << place.y);
+      const std::vector<glm::vec2> pts = blue_noise(w, h, density, 7);
+      const SampleIndex index(pts, w, h);
+      ReconstructionParams params;
+      params.radiance_channels = 3;
+      size_t firefly = 0;
+      for (size_t i = 0; i < pts.size(); ++i)
+        if (glm::length(pts[i] - place) < glm::length(pts[firefly] - place)) firefly = i;
+      size_t second = firefly == 0 ? 1 : 0;
+      const glm::vec2 beside = pts[firefly] + glm::vec2(place.x > 40.0f ? -3.0f : 3.0f, 0.0f);
+      for (size_t i = 0; i < pts.size(); ++i)
+        if (i != firefly && glm::length(pts[i] - beside) < glm::length(pts[second] - beside)) second = i;
+      if (density < 0.2f) {  // the premise: a lattice in the tile of the firefly
+        std::vector<uint32_t> ids;
+        std::vector<float> dist2;
+        const glm::vec2 tile_centre = (glm::floor(pts[firefly] / 16.0f) + 0.5f) * 16.0f;
+        index.nearest(tile_centre, params.neighbours, ids, dist2);
+        ASSERT_GE(std::sqrt(3.14159265f * dist2.back() / float(dist2.size())), 2.0f);
       }
-    std::printf("%.2f samples per pixel, beside the fireflies: %.3g spread, %.3g limited; in their pixels %.3g and %.3g, spread %.3g and %.3g\n",
-                double(density), beside_spread, beside_limited, limited.at(fx, fy, 0), limited.at(sx, sy, 0), spread.at(fx, fy, 0),
-                spread.at(sx, sy, 0));
-    EXPECT_GT(beside_spread, 10.0f);  // the blotch the limit is for
-    EXPECT_GT(limited.at(fx, fy, 0), 10.0f);
-    EXPECT_GT(limited.at(sx, sy, 0), 10.0f);
-    EXPECT_EQ(certain.pixels, spread.pixels);
-    const std::vector<float> short_low(index.size() - 1, 0.0f);
-    Image out(w, h, 3);
-    Image* const layers[1] = {&out};
-    EXPECT_THROW(reconstruct_into(index, values, 3, params, layers, {}, short_low), std::invalid_argument);
-  }
+      std::vector<float> values(pts.size() * 3, 0.1f), low(pts.size(), 0.1f);
+      for (int c = 0; c < 3; ++c) values[firefly * 3 + c] = values[second * 3 + c] = 100.0f;
+      const int fx = int(pts[firefly].x), fy = int(pts[firefly].y);
+      const int sx = int(pts[second].x), sy = int(pts[second].y);
+      ASSERT_TRUE(sx != fx || sy != fy);
+      const auto render = [&](float firefly_low, bool with_low) {
+        low[firefly] = low[second] = firefly_low;
+        Image out(w, h, 3);
+        Image* const layers[1] = {&out};
+        reconstruct_into(index, values, 3, params, layers, {}, with_low ? std::span<const float>(low) : std::span<const float>());
+        return out;
+      };
+      const Image spread = render(0.0f, false);
+      float beside_spread = 0.0f;
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+          if ((x != fx || y != fy) && (x != sx || y != sy)) beside_spread = std::max(beside_spread, spread.at(x, y, 0));
+      EXPECT_GT(beside_spread, 10.0f);  // the blotch the limit is for
+      for (const float firefly_low : {0.0f, 100.0f}) {
+        SCOPED_TRACE(testing::Message() << "low witness " << firefly_low);
+        const Image limited = render(firefly_low, true);
+        float beside_limited = 0.0f;
+        for (int y = 0; y < h; ++y)
+          for (int x = 0; x < w; ++x) {
+            if ((x == fx && y == fy) || (x == sx && y == sy)) continue;
+            beside_limited = std::max(beside_limited, limited.at(x, y, 0));
+            ASSERT_LE(limited.at(x, y, 0), 4.0f * 0.1f + 0.01f + 1e-5f) << x << "," << y;
+          }
+        std::printf("%.2f samples per pixel, at (%d, %d), low witness %g: beside the fireflies %.3g spread, %.3g limited; in "
+                    "their pixels %.3g and %.3g, spread %.3g and %.3g\n",
+                    double(density), fx, fy, double(firefly_low), beside_spread, beside_limited, limited.at(fx, fy, 0),
+                    limited.at(sx, sy, 0), spread.at(fx, fy, 0), spread.at(sx, sy, 0));
+        EXPECT_GT(limited.at(fx, fy, 0), 10.0f);
+        EXPECT_GT(limited.at(sx, sy, 0), 10.0f);
+      }
+    }
+  const std::vector<float> short_low(3, 0.0f);
+  const std::vector<glm::vec2> pts = blue_noise(w, h, 0.3f, 7);
+  const SampleIndex index(pts, w, h);
+  const std::vector<float> values(pts.size() * 3, 0.1f);
+  Image out(w, h, 3);
+  Image* const layers[1] = {&out};
+  ReconstructionParams params;
+  params.radiance_channels = 3;
+  EXPECT_THROW(reconstruct_into(index, values, 3, params, layers, {}, short_low), std::invalid_argument);
 }
 
+// The other side of the firefly limit: a bright disk 8 pixels across (100 on 0.1), its samples
+// sure of it, 0.3 and 0.12 samples per pixel. Most of its samples' nearest samples are bright
+// too, so nothing holds them back: the disk's inside reads as the plain fit's, and its pixels'
+// sum loses at most 10% (without the exception for bright regions, its own samples limited it
+// wherever the fit's median neighbour lay outside it).
+TEST(Reconstruction, ABrightRegionOfSureSamplesIsNotTakenForFireflies) {
+  const int w = 48, h = 48;
+  const glm::vec2 centre(24.0f, 24.0f);
+  const float radius = 4.0f;
+  for (const float density : {0.3f, 0.12f}) {
+    SCOPED_TRACE(density);
+    const std::vector<glm::vec2> pts = blue_noise(w, h, density, 9);
+    const SampleIndex index(pts, w, h);
+    std::vector<float> values, low;
+    for (const glm::vec2& p : pts) {
+      const float v = glm::length(p - centre) < radius ? 100.0f : 0.1f;
+      for (int c = 0; c < 3; ++c) values.push_back(v);
+      low.push_back(v);
+    }
+    ReconstructionParams params;
+    params.radiance_channels = 3;
+    Image limited(w, h, 3), spread(w, h, 3);
+    Image* const limited_layers[1] = {&limited};
+    Image* const spread_layers[1] = {&spread};
+    reconstruct_into(index, values, 3, params, limited_layers, {}, low);
+    reconstruct_into(index, values, 3, params, spread_layers);
+    double sum_limited = 0.0, sum_spread = 0.0;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const float d = glm::length(glm::vec2(float(x) + 0.5f, float(y) + 0.5f) - centre);
+        if (d < radius + 2.0f) {
+          sum_limited += limited.at(x, y, 0);
+          sum_spread += spread.at(x, y, 0);
+        }
+        if (d < 2.0f) EXPECT_FLOAT_EQ(limited.at(x, y, 0), spread.at(x, y, 0)) << x << "," << y;
+      }
+    std::printf("%.2f samples per pixel: the disk's pixels sum to %.4g with the limit, %.4g without\n", double(density),
+                sum_limited, sum_spread);
+    EXPECT_GE(sum_limited, 0.9 * sum_spread);
+  }
+}
 
 // The other side of the witness: a dark line one pixel wide (0.001) between regions 10^6 times
 // brighter, 2 samples per pixel, clean samples (the witness is the value). Half or more of a
