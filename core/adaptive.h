@@ -40,10 +40,10 @@ struct FourierParams {
   bool pinhole_paths_spread = true;
   // A sample that reads above 4 times the mean of its 24-pixel block, and that one path may carry
   // (its mean less 3 standard errors under half of it, from the larger of its own paths' variance
-  // and its noise cell's) or that has few bright samples around it (a point on a glint smaller
-  // than the spacing), enters the fits of the pixels it does not lie in no brighter than 4 times
-  // their median neighbour: a firefly is a dot, not a blotch (reconstruct_into's low witness).
-  // false: no low witness, no limit.
+  // and its noise cell's) or that lies in no bright region of sure samples (a point on a glint
+  // smaller than the spacing), enters the fits of the pixels it does not lie in no brighter than
+  // 4 times their median neighbour: a firefly is a dot, not a blotch (reconstruct_into, which
+  // the low witness turns on). false: no low witness, no limit.
   bool firefly_limit = true;
 };
 

@@ -714,6 +714,7 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
     std::vector<uint32_t> count(size_t(cx_n) * cy_n, 0);
     for (size_t i = 0; i < index.size(); ++i) {
       const size_t c = cell_of(index.position(uint32_t(i)));
+      if (!std::isfinite(luminance[i])) continue;  // one NaN would free its whole block
       sum[c] += double(luminance[i]);
       ++count[c];
     }
@@ -729,41 +730,47 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
           }
         block_limit[size_t(cy) * cx_n + cx] = params.bright_limit * float(n > 0 ? s / n : 0.0) + params.bright_floor;
       }
-    // A sample over the limit is no firefly where its paths are sure of it and it lies in a
-    // bright region: 2 or more of its 4 nearest samples are over the limit too, or one is that
-    // has 2 or more itself (a region of 3 samples or more). Sure paths alone spared a glint's
-    // sample, sure of a point smaller than its pixel, and its neighbours read 46 to 158 times
-    // the truth (the kitchen at 160x120 and 88k rays: relMSE 1.14, now 0.083); two such samples
-    // on one glint confirmed each other where one bright neighbour sufficed (0.28 at 27k rays,
-    // now 0.17); and where every sample over the limit was a firefly, a mirror's in-focus
-    // reflections lost 6.8% of their mean (tests/stability_test.cpp; 4.2% before, 4.3% now).
-    // docs/adaptive.md, "Fireflies".
+    // A sample over its block's limit is no firefly where its paths are sure of it and it lies
+    // in a bright region: of its 4 nearest samples, 2 or more that lie in other pixels are over
+    // their limit and sure too, or one is that has 2 or more itself (3 samples or more, over 2
+    // pixels or more; samples of one glint inside one pixel, or uncertain ones, vouch for
+    // nothing). Sure paths alone spared a glint's sample, sure of a point smaller than its
+    // pixel, and its neighbours read 46 to 158 times the truth (the kitchen at 160x120 and 88k
+    // rays: relMSE 1.14, now 0.077); two such samples on one glint confirmed each other where one
+    // bright neighbour sufficed (0.28 at 27k rays, now 0.17); and where every sample over the
+    // limit was a firefly, a mirror's in-focus reflections lost 6.8% of their mean
+    // (tests/stability_test.cpp; 4.2% before, 4.9% now). docs/adaptive.md, "Fireflies".
     constexpr int kNearest = 4, kRegion = 2;
-    std::vector<uint8_t> over(index.size());
-    for (size_t i = 0; i < index.size(); ++i) over[i] = luminance[i] > block_limit[cell_of(index.position(uint32_t(i)))];
-    // Per sample over the limit and sure of it: how many of its nearest are over it too, and one of them.
+    std::vector<uint8_t> sure_bright(index.size(), 0);
+    doubtful.resize(index.size());
+    for (size_t i = 0; i < index.size(); ++i) {
+      if (!(luminance[i] > block_limit[cell_of(index.position(uint32_t(i)))])) continue;
+      if (low_witness[i] >= 0.5f * luminance[i])
+        sure_bright[i] = 1;
+      else
+        doubtful[i] = 1;  // one path may carry it
+    }
+    // Per sure bright sample: how many of its nearest in other pixels are sure and bright too,
+    // and one of them.
     std::vector<uint8_t> bright_nearest(index.size(), 0);
     std::vector<uint32_t> a_bright_nearest(index.size(), 0);
-    doubtful.resize(index.size());
+    const auto pixel_of = [](glm::vec2 p) { return glm::ivec2(int(p.x), int(p.y)); };
     tbb::parallel_for(tbb::blocked_range<size_t>(0, index.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
       std::vector<uint32_t> ids;
       std::vector<float> dist2;
       for (size_t i = r.begin(); i != r.end(); ++i) {
-        if (!over[i]) continue;
-        if (!(low_witness[i] >= 0.5f * luminance[i])) {  // one path may carry it
-          doubtful[i] = 1;
-          continue;
-        }
-        index.nearest(index.position(uint32_t(i)), kNearest + 1, ids, dist2);
+        if (!sure_bright[i]) continue;
+        const glm::vec2 p = index.position(uint32_t(i));
+        index.nearest(p, kNearest + 1, ids, dist2);
         for (const uint32_t j : ids)
-          if (j != uint32_t(i) && over[j]) {
+          if (j != uint32_t(i) && sure_bright[j] && pixel_of(index.position(j)) != pixel_of(p)) {
             ++bright_nearest[i];
             a_bright_nearest[i] = j;
           }
       }
     });
     for (size_t i = 0; i < index.size(); ++i) {
-      if (!over[i] || doubtful[i]) continue;
+      if (!sure_bright[i]) continue;
       const int n = bright_nearest[i];
       doubtful[i] = !(n >= kRegion || (n == 1 && bright_nearest[a_bright_nearest[i]] >= kRegion));
     }

@@ -107,10 +107,10 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
 // low_witness: optional, per sample, the darkest luminance its estimate allows (its mean less a
 // few standard errors, >= 0); given, fireflies are limited. A firefly reads above `bright_limit`
 // times the mean of the samples in its 24-pixel block (plus `bright_floor`), and either its low
-// witness is under half its reading (one path carries it) or it lies in no bright region (2 or
-// more of its 4 nearest samples over that limit too, or one that has 2 or more itself): nothing
-// says the pixels around it are bright (a point on a glint smaller than the spacing, however
-// sure its paths). It enters the fits of the pixels it does not lie in no brighter than
+// witness is under half its reading (one path carries it) or it lies in no bright region (of its
+// 4 nearest samples, 2 or more in other pixels over their limit and sure too, or one that has 2
+// or more itself): nothing says the pixels around it are bright (a point on a glint smaller
+// than the spacing, however sure its paths). It enters the fits of the pixels it does not lie in no brighter than
 // `bright_limit` times their median neighbour (plus `bright_floor`): it is a dot in its own
 // pixel, not a blotch over its neighbours'. It spreads again once its paths are sure of it and
 // bright samples surround it. At every density.

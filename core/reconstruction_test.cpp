@@ -711,7 +711,7 @@ TEST(Reconstruction, APixelWhoseOwnSamplesReadDarkByChanceIsNotMadeBlack) {
 }
 // Samples 1.8 pixels apart (0.3 per pixel: the bright-neighbour limit from a pixel's own samples
 // does not apply), and 2.9 apart (0.12 per pixel: the fit is evaluated on a lattice every 2
-// pixels or more and interpolated), read 0.1, and two 3 pixels apart read 100: fireflies. In the
+// pixels or more and interpolated), read 0.1, and two nearest neighbours read 100: fireflies. In the
 // fits of the pixels they do not lie in they enter no brighter than 4 times the median neighbour
 // + 0.01; in its own pixel each enters as it is, though the other is limited there. On a
 // lattice, the nodes limit them even in their own pixels, which are fitted again. Whether one of
@@ -731,10 +731,17 @@ TEST(Reconstruction, AFireflyIsADotInItsPixelNotABlotchOverItsNeighbours) {
       size_t firefly = 0;
       for (size_t i = 0; i < pts.size(); ++i)
         if (glm::length(pts[i] - place) < glm::length(pts[firefly] - place)) firefly = i;
+      // The second: the firefly's nearest sample, so that each is among the other's 4 nearest
+      // (two sure samples of one glint, which alone do not make a bright region).
       size_t second = firefly == 0 ? 1 : 0;
-      const glm::vec2 beside = pts[firefly] + glm::vec2(place.x > 40.0f ? -3.0f : 3.0f, 0.0f);
       for (size_t i = 0; i < pts.size(); ++i)
-        if (i != firefly && glm::length(pts[i] - beside) < glm::length(pts[second] - beside)) second = i;
+        if (i != firefly && glm::length(pts[i] - pts[firefly]) < glm::length(pts[second] - pts[firefly])) second = i;
+      {
+        std::vector<uint32_t> ids;
+        std::vector<float> dist2;
+        index.nearest(pts[second], 5, ids, dist2);
+        ASSERT_NE(std::find(ids.begin(), ids.end(), uint32_t(firefly)), ids.end());
+      }
       if (density < 0.2f) {  // the premise: a lattice in the tile of the firefly
         std::vector<uint32_t> ids;
         std::vector<float> dist2;
@@ -765,11 +772,9 @@ TEST(Reconstruction, AFireflyIsADotInItsPixelNotABlotchOverItsNeighbours) {
         const Image limited = render(firefly_low, true);
         float beside_limited = 0.0f;
         for (int y = 0; y < h; ++y)
-          for (int x = 0; x < w; ++x) {
-            if ((x == fx && y == fy) || (x == sx && y == sy)) continue;
-            beside_limited = std::max(beside_limited, limited.at(x, y, 0));
-            ASSERT_LE(limited.at(x, y, 0), 4.0f * 0.1f + 0.01f + 1e-5f) << x << "," << y;
-          }
+          for (int x = 0; x < w; ++x)
+            if ((x != fx || y != fy) && (x != sx || y != sy)) beside_limited = std::max(beside_limited, limited.at(x, y, 0));
+        EXPECT_LE(beside_limited, 4.0f * 0.1f + 0.01f + 1e-5f);
         std::printf("%.2f samples per pixel, at (%d, %d), low witness %g: beside the fireflies %.3g spread, %.3g limited; in "
                     "their pixels %.3g and %.3g, spread %.3g and %.3g\n",
                     double(density), fx, fy, double(firefly_low), beside_spread, beside_limited, limited.at(fx, fy, 0),
@@ -792,8 +797,9 @@ TEST(Reconstruction, AFireflyIsADotInItsPixelNotABlotchOverItsNeighbours) {
 // The other side of the firefly limit: a bright disk 8 pixels across (100 on 0.1), its samples
 // sure of it, 0.3 and 0.12 samples per pixel. Most of its samples' nearest samples are bright
 // too, so nothing holds them back: the disk's inside reads as the plain fit's, and its pixels'
-// sum loses at most 10% (without the exception for bright regions, its own samples limited it
-// wherever the fit's median neighbour lay outside it).
+// sum loses at most 1% (without the exception for bright regions, its own samples limited it
+// wherever the fit's median neighbour lay outside it: 12% lost at 0.12 per pixel, or 43% and
+// 24% where every bright sample was a firefly).
 TEST(Reconstruction, ABrightRegionOfSureSamplesIsNotTakenForFireflies) {
   const int w = 48, h = 48;
   const glm::vec2 centre(24.0f, 24.0f);
@@ -827,8 +833,46 @@ TEST(Reconstruction, ABrightRegionOfSureSamplesIsNotTakenForFireflies) {
       }
     std::printf("%.2f samples per pixel: the disk's pixels sum to %.4g with the limit, %.4g without\n", double(density),
                 sum_limited, sum_spread);
-    EXPECT_GE(sum_limited, 0.9 * sum_spread);
+    EXPECT_GE(sum_limited, 0.99 * sum_spread);
   }
+}
+
+// Three sure samples of one glint 0.3 pixels across, all in one pixel, among samples of 0.1 2.9
+// pixels apart: they are bright together but cover no more than their pixel, so they vouch for
+// nothing and each is a firefly (counted as a region of three, the pixels beside them read 46).
+TEST(Reconstruction, SamplesOfAGlintInsideOnePixelAreNoBrightRegion) {
+  const int w = 48, h = 48;
+  std::vector<glm::vec2> pts;
+  for (const glm::vec2& p : blue_noise(w, h, 0.12f, 7))
+    if (glm::length(p - glm::vec2(24.5f, 24.5f)) > 1.5f) pts.push_back(p);
+  const size_t first_glint = pts.size();
+  for (const glm::vec2 offset : {glm::vec2(0.0f, 0.0f), glm::vec2(0.15f, -0.1f), glm::vec2(-0.1f, 0.15f)})
+    pts.push_back(glm::vec2(24.45f, 24.5f) + offset);
+  const SampleIndex index(pts, w, h);
+  std::vector<float> values(pts.size() * 3, 0.1f), low(pts.size(), 0.1f);
+  for (size_t i = first_glint; i < pts.size(); ++i) {
+    for (int c = 0; c < 3; ++c) values[i * 3 + c] = 100.0f;
+    low[i] = 100.0f;
+  }
+  ReconstructionParams params;
+  params.radiance_channels = 3;
+  Image limited(w, h, 3), spread(w, h, 3);
+  Image* const limited_layers[1] = {&limited};
+  Image* const spread_layers[1] = {&spread};
+  reconstruct_into(index, values, 3, params, limited_layers, {}, low);
+  reconstruct_into(index, values, 3, params, spread_layers);
+  float beside_limited = 0.0f, beside_spread = 0.0f;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      if (x == 24 && y == 24) continue;
+      beside_limited = std::max(beside_limited, limited.at(x, y, 0));
+      beside_spread = std::max(beside_spread, spread.at(x, y, 0));
+    }
+  std::printf("beside the glint's pixel: %.3g limited, %.3g spread; in it %.3g\n", beside_limited, beside_spread,
+              limited.at(24, 24, 0));
+  EXPECT_GT(beside_spread, 10.0f);
+  EXPECT_LE(beside_limited, 4.0f * 0.1f + 0.01f + 1e-5f);
+  EXPECT_GT(limited.at(24, 24, 0), 10.0f);
 }
 
 // The other side of the witness: a dark line one pixel wide (0.001) between regions 10^6 times
