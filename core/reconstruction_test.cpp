@@ -837,6 +837,48 @@ TEST(Reconstruction, ABrightRegionOfSureSamplesIsNotTakenForFireflies) {
   }
 }
 
+// A sample whose value is not finite (a NaN from a broken path) 8 pixels from a firefly: the
+// firefly is still held back (the NaN made the mean of the firefly's block NaN, and nothing in it
+// was over the limit: the pixels beside read 53), and every pixel is finite.
+TEST(Reconstruction, ANonFiniteSampleDoesNotFreeAFirefly) {
+  const int w = 48, h = 48;
+  const std::vector<glm::vec2> pts = blue_noise(w, h, 0.12f, 7);
+  const SampleIndex index(pts, w, h);
+  size_t firefly = 0, broken = 0;
+  for (size_t i = 0; i < pts.size(); ++i)
+    if (glm::length(pts[i] - glm::vec2(24.0f, 24.0f)) < glm::length(pts[firefly] - glm::vec2(24.0f, 24.0f))) firefly = i;
+  const glm::vec2 away = pts[firefly] + glm::vec2(8.5f, 0.0f);
+  for (size_t i = 0; i < pts.size(); ++i)
+    if (glm::length(pts[i] - away) < glm::length(pts[broken] - away)) broken = i;
+  // The premise: the NaN among the samples whose mean sets the firefly's limit (8-pixel cells,
+  // 3 x 3 of them), beyond the fits of the pixels beside it.
+  ASSERT_LE(std::abs(int(pts[broken].x) / 8 - int(pts[firefly].x) / 8), 1);
+  ASSERT_LE(std::abs(int(pts[broken].y) / 8 - int(pts[firefly].y) / 8), 1);
+  ASSERT_GT(glm::length(pts[broken] - pts[firefly]), 7.0f);
+  std::vector<float> values(pts.size() * 3, 0.1f), low(pts.size(), 0.1f);
+  for (int c = 0; c < 3; ++c) {
+    values[firefly * 3 + c] = 100.0f;
+    values[broken * 3 + c] = std::numeric_limits<float>::quiet_NaN();
+  }
+  low[firefly] = 0.0f;
+  ReconstructionParams params;
+  params.radiance_channels = 3;
+  Image out(w, h, 3);
+  Image* const layers[1] = {&out};
+  reconstruct_into(index, values, 3, params, layers, {}, low);
+  const int fx = int(pts[firefly].x), fy = int(pts[firefly].y);
+  float beside = 0.0f;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      ASSERT_TRUE(std::isfinite(out.at(x, y, 0))) << x << "," << y;
+      if (x != fx || y != fy) beside = std::max(beside, out.at(x, y, 0));
+    }
+  std::printf("beside the firefly %.3g, in its pixel %.3g (firefly at %.1f,%.1f, the NaN at %.1f,%.1f)\n", beside, out.at(fx, fy, 0),
+              pts[firefly].x, pts[firefly].y, pts[broken].x, pts[broken].y);
+  EXPECT_LE(beside, 4.0f * 0.1f + 0.01f + 1e-5f);
+  EXPECT_GT(out.at(fx, fy, 0), 10.0f);
+}
+
 // Three sure samples of one glint 0.3 pixels across, all in one pixel, among samples of 0.1 2.9
 // pixels apart: they are bright together but cover no more than their pixel, so they vouch for
 // nothing and each is a firefly (counted as a region of three, the pixels beside them read 46).
