@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include "core/sample_placement.h"
@@ -794,6 +795,19 @@ TEST(Reconstruction, AFireflyIsADotInItsPixelNotABlotchOverItsNeighbours) {
   EXPECT_THROW(reconstruct_into(index, values, 3, params, layers, {}, short_low), std::invalid_argument);
 }
 
+// RGB samples reconstructed with the firefly limit (their low witness given) and without it.
+std::pair<Image, Image> with_and_without_firefly_limit(const SampleIndex& index, const std::vector<float>& values,
+                                                       const std::vector<float>& low) {
+  ReconstructionParams params;
+  params.radiance_channels = 3;
+  Image limited(index.width(), index.height(), 3), spread(index.width(), index.height(), 3);
+  Image* const limited_layers[1] = {&limited};
+  Image* const spread_layers[1] = {&spread};
+  reconstruct_into(index, values, 3, params, limited_layers, {}, low);
+  reconstruct_into(index, values, 3, params, spread_layers);
+  return {std::move(limited), std::move(spread)};
+}
+
 // The other side of the firefly limit: a bright disk 8 pixels across (100 on 0.1), its samples
 // sure of it, 0.3 and 0.12 samples per pixel. Most of its samples' nearest samples are bright
 // too, so nothing holds them back: the disk's inside reads as the plain fit's, and its pixels'
@@ -814,13 +828,7 @@ TEST(Reconstruction, ABrightRegionOfSureSamplesIsNotTakenForFireflies) {
       for (int c = 0; c < 3; ++c) values.push_back(v);
       low.push_back(v);
     }
-    ReconstructionParams params;
-    params.radiance_channels = 3;
-    Image limited(w, h, 3), spread(w, h, 3);
-    Image* const limited_layers[1] = {&limited};
-    Image* const spread_layers[1] = {&spread};
-    reconstruct_into(index, values, 3, params, limited_layers, {}, low);
-    reconstruct_into(index, values, 3, params, spread_layers);
+    const auto [limited, spread] = with_and_without_firefly_limit(index, values, low);
     double sum_limited = 0.0, sum_spread = 0.0;
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {
@@ -896,13 +904,7 @@ TEST(Reconstruction, SamplesOfAGlintInsideOnePixelAreNoBrightRegion) {
     for (int c = 0; c < 3; ++c) values[i * 3 + c] = 100.0f;
     low[i] = 100.0f;
   }
-  ReconstructionParams params;
-  params.radiance_channels = 3;
-  Image limited(w, h, 3), spread(w, h, 3);
-  Image* const limited_layers[1] = {&limited};
-  Image* const spread_layers[1] = {&spread};
-  reconstruct_into(index, values, 3, params, limited_layers, {}, low);
-  reconstruct_into(index, values, 3, params, spread_layers);
+  const auto [limited, spread] = with_and_without_firefly_limit(index, values, low);
   float beside_limited = 0.0f, beside_spread = 0.0f;
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
