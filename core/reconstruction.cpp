@@ -687,7 +687,7 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
   // neighbour: they are above the limit from the mean of the samples around them (a 24-pixel
   // block), as they would be from the median, and either one path may carry them (their low
   // witness is under half their luminance) or nothing says the pixels around them are bright
-  // (few of their nearest samples are over the limit). Found once, so that a fit looks for a
+  // (no bright region of sure samples around them). Found once, so that a fit looks for a
   // median only where one of them is among its neighbours (for every fit, the reconstruction
   // took 25% longer).
   const bool radiance = params.radiance_channels == 3 && channels >= 3;

@@ -110,10 +110,10 @@ Image reconstruct_image(const SampleIndex& index, std::span<const float> values,
 // witness is under half its reading (one path carries it) or it lies in no bright region (of its
 // 4 nearest samples, 2 or more in other pixels over their limit and sure too, or one that has 2
 // or more itself): nothing says the pixels around it are bright (a point on a glint smaller
-// than the spacing, however sure its paths). It enters the fits of the pixels it does not lie in no brighter than
-// `bright_limit` times their median neighbour (plus `bright_floor`): it is a dot in its own
-// pixel, not a blotch over its neighbours'. It spreads again once its paths are sure of it and
-// bright samples surround it. At every density.
+// than the spacing, however sure its paths). It enters the fits of the pixels it does not lie
+// in no brighter than `bright_limit` times their median neighbour (plus `bright_floor`): it is
+// a dot in its own pixel, not a blotch over its neighbours'. It spreads again once its paths
+// are sure of it and sure bright samples in other pixels surround it. At every density.
 // Throws std::invalid_argument if a witness is neither empty nor one per sample.
 void reconstruct_into(const SampleIndex& index, std::span<const float> values, int channels,
                       const ReconstructionParams& params, std::span<Image* const> images,
