@@ -837,6 +837,20 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
     const size_t n = f.filter.samples.size();
     const uint32_t* ids = f.filter.samples.data();
     f.scale.clear();
+    // The neighbours' median luminance, found once per fit where a limit asks for it (both may).
+    bool have_median = false;
+    float median = 0.0f;
+    const auto median_neighbour = [&] {
+      if (!have_median) {
+        f.typical.resize(n);
+        for (size_t i = 0; i < n; ++i) f.typical[i] = luminance[ids[i]];
+        const auto middle = f.typical.begin() + ptrdiff_t(n / 2);
+        std::nth_element(f.typical.begin(), middle, f.typical.end());
+        median = *middle;
+        have_median = true;
+      }
+      return median;
+    };
     // Only where the samples are denser than one per pixel (spacing below a pixel) are a
     // pixel's own samples a witness of it; sparser, a dark sample may sit in a pixel that a
     // bright feature half covers (magnified single texels then lost 9% of their mean,
@@ -865,11 +879,7 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
         bool over = false;
         for (size_t i = 0; i < n && !over; ++i) over = luminance[ids[i]] > limit && !f.inside[i];
         if (over && plausible > brightest) {
-          f.typical.resize(n);
-          for (size_t i = 0; i < n; ++i) f.typical[i] = luminance[ids[i]];
-          const auto middle = f.typical.begin() + ptrdiff_t(n / 2);
-          std::nth_element(f.typical.begin(), middle, f.typical.end());
-          limit = params.bright_limit * std::max(brightest, std::min(*middle, plausible)) + params.bright_floor;
+          limit = params.bright_limit * std::max(brightest, std::min(median_neighbour(), plausible)) + params.bright_floor;
         }
         for (size_t i = 0; i < n && over; ++i)
           if (luminance[ids[i]] > limit && !f.inside[i]) {
@@ -886,11 +896,7 @@ void reconstruct_into(const SampleIndex& index, std::span<const float> values, i
           any = as_node || !(int(p.x) == x && int(p.y) == y);
         }
       if (any) {
-        f.typical.resize(n);
-        for (size_t i = 0; i < n; ++i) f.typical[i] = luminance[ids[i]];
-        const auto middle = f.typical.begin() + ptrdiff_t(n / 2);
-        std::nth_element(f.typical.begin(), middle, f.typical.end());
-        const float limit = params.bright_limit * *middle + params.bright_floor;
+        const float limit = params.bright_limit * median_neighbour() + params.bright_floor;
         for (size_t i = 0; i < n; ++i) {
           const float y_i = luminance[ids[i]];
           if (!doubtful[ids[i]] || !(y_i > limit)) continue;

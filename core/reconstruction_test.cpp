@@ -762,19 +762,21 @@ TEST(Reconstruction, AFireflyIsADotInItsPixelNotABlotchOverItsNeighbours) {
         reconstruct_into(index, values, 3, params, layers, {}, with_low ? std::span<const float>(low) : std::span<const float>());
         return out;
       };
+      // The brightest pixel other than the fireflies' own.
+      const auto beside = [&](const Image& image) {
+        float brightest = 0.0f;
+        for (int y = 0; y < h; ++y)
+          for (int x = 0; x < w; ++x)
+            if ((x != fx || y != fy) && (x != sx || y != sy)) brightest = std::max(brightest, image.at(x, y, 0));
+        return brightest;
+      };
       const Image spread = render(0.0f, false);
-      float beside_spread = 0.0f;
-      for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x)
-          if ((x != fx || y != fy) && (x != sx || y != sy)) beside_spread = std::max(beside_spread, spread.at(x, y, 0));
+      const float beside_spread = beside(spread);
       EXPECT_GT(beside_spread, 10.0f);  // the blotch the limit is for
       for (const float firefly_low : {0.0f, 100.0f}) {
         SCOPED_TRACE(testing::Message() << "low witness " << firefly_low);
         const Image limited = render(firefly_low, true);
-        float beside_limited = 0.0f;
-        for (int y = 0; y < h; ++y)
-          for (int x = 0; x < w; ++x)
-            if ((x != fx || y != fy) && (x != sx || y != sy)) beside_limited = std::max(beside_limited, limited.at(x, y, 0));
+        const float beside_limited = beside(limited);
         EXPECT_LE(beside_limited, 4.0f * 0.1f + 0.01f + 1e-5f);
         std::printf("%.2f samples per pixel, at (%d, %d), low witness %g: beside the fireflies %.3g spread, %.3g limited; in "
                     "their pixels %.3g and %.3g, spread %.3g and %.3g\n",
