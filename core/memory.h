@@ -11,7 +11,8 @@ namespace fdof {
 // comes back as fresh pages, each zeroed on a page fault. On the 2-core VMs this project is
 // measured on, a first touch costs about 9 us per 4 KiB page (25-50 times a typical desktop's):
 // the kitchen's first image at 640x480 faulted ~10,000 pages (90 ms of its 230 ms) without this.
-// See docs/adaptive.md ("First image"). Call once, at the start of main.
+// See docs/adaptive.md ("First image"). Call once, at the start of main, before any thread starts:
+// an arena a thread made before the call stays in use, for it and for threads started later.
 void keep_freed_memory_for_reuse();
 
 // Has the heap grow in transparent huge pages (2 MiB): one page fault where there were 512.

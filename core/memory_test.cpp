@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <string>
 #include <thread>
@@ -46,11 +47,13 @@ TEST(Memory, AFreedImageSizedBufferIsReusedWithoutPageFaults) {
 // As the viewer's render thread and TBB's workers allocate: on a thread other than main, with
 // another block alive. Without one arena for all threads, glibc serves such a thread from 64 MiB
 // heaps of its own, maps a larger block apart, and unmaps a heap once it is empty.
-TEST(Memory, AThreadsFreedBufferIsReusedWithoutPageFaults) {
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-  GTEST_SKIP() << "the sanitizers' allocators hold freed blocks back on purpose (quarantine)";
-#endif
+// The setting holds for threads started after it, as the programs call it first thing in main:
+// an arena a thread made before it stays, and a later thread may be given it. So the check runs
+// in a fresh process of its own (a death test's, re-executed), where no other test has started
+// threads; run after the suite's TBB tests in one process, it found 10,000 faults of 10,240.
+void fill_on_a_worker_and_exit() {
   keep_freed_memory_for_reuse();
+  bool reused = true;
   for (const size_t bytes : {size_t(40u << 20), size_t(80u << 20)}) {
     const long pages = long(bytes / 4096);
     long again = -1;
@@ -58,12 +61,21 @@ TEST(Memory, AThreadsFreedBufferIsReusedWithoutPageFaults) {
       const std::vector<unsigned char> alive(bytes, 2);
       faults_to_fill(bytes);
       again = faults_to_fill(bytes);
-      EXPECT_EQ(alive[bytes / 3], 2);
+      if (alive[bytes / 3] != 2) again = -1;
     });
     worker.join();
-    EXPECT_GE(again, 0);
-    EXPECT_LT(again, pages / 20) << bytes / (1u << 20) << " MiB: of " << pages << " pages";
+    std::fprintf(stderr, "%zu MiB: %ld faults of %ld pages\n", bytes >> 20, again, pages);
+    reused = reused && again >= 0 && again < pages / 20;
   }
+  std::exit(reused ? 0 : 1);
+}
+
+TEST(Memory, AThreadsFreedBufferIsReusedWithoutPageFaults) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "the sanitizers' allocators hold freed blocks back on purpose (quarantine)";
+#endif
+  GTEST_FLAG_SET(death_test_style, "threadsafe");  // the child is this program run afresh, not a fork
+  EXPECT_EXIT(fill_on_a_worker_and_exit(), ::testing::ExitedWithCode(0), "80 MiB: [0-9]+ faults");
 }
 
 TEST(Memory, TheRestartAddsTheHugePagesTunableToTheUsers) {
