@@ -663,6 +663,15 @@ Image FourierRender::samples_per_pixel() const {
   return out;
 }
 
+Image FourierRender::rays_per_pixel() const {
+  Image out(maps_.width, maps_.height, 1, 0.0f);
+  for (const ImageSample& s : samples_) {
+    const int px = std::clamp(int(s.film.x), 0, maps_.width - 1), py = std::clamp(int(s.film.y), 0, maps_.height - 1);
+    out.at(px, py, 0) += float(s.lens_done);
+  }
+  return out;
+}
+
 std::vector<glm::vec2> FourierRender::sample_positions() const {
   std::vector<glm::vec2> out;
   out.reserve(samples_.size());

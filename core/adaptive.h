@@ -104,6 +104,10 @@ class FourierRender {
   const RenderStats& stats() const { return stats_; }
   // samples.Y: image samples whose position lies in each pixel.
   Image samples_per_pixel() const;
+  // rays.Y: the primary rays (lens samples) traced so far for the image samples whose position
+  // lies in each pixel: where the render spent its rays. Sums to the camera rays less the
+  // analysis's.
+  Image rays_per_pixel() const;
   // Image-sample positions (pixels) and their lens sample counts, for overlays.
   std::vector<glm::vec2> sample_positions() const;
   std::vector<uint32_t> sample_lens_counts() const;

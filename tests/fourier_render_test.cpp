@@ -173,6 +173,16 @@ TEST(FourierRender, PassesReuseEverySampleAndFollowTheSchedule) {
   EXPECT_TRUE(render.maps().depth_drawn);
   EXPECT_EQ(render.maps().depth_rays, uint64_t(16 * 12));
   EXPECT_EQ(lens_total + render.maps().depth_rays, render.stats().rays.camera);
+  // The ray map holds every camera ray the passes traced (the tracer's count), each pixel
+  // between its samples' count and N_l rays for each.
+  const Image rays = render.rays_per_pixel(), samples = render.samples_per_pixel();
+  double rays_counted = 0.0;
+  for (size_t p = 0; p < rays.pixels.size(); ++p) {
+    rays_counted += rays.pixels[p];
+    EXPECT_GE(rays.pixels[p], samples.pixels[p]);
+    EXPECT_LE(rays.pixels[p], samples.pixels[p] * float(fp.analysis.max_lens_spp));
+  }
+  EXPECT_EQ(uint64_t(rays_counted), render.stats().rays.camera - render.maps().depth_rays);
 }
 
 // What `fdof analyze` prints as the render's plan: the image samples the render places at each E

@@ -614,7 +614,7 @@ TEST_F(CommandLine, FourierRenderWritesTheMapsTheSamplesAndTheStageTimes) {
   EXPECT_NE(r.output.find("relMSE"), std::string::npos) << r.output;
   const fdof::ExrFile exr = fdof::read_exr(out("f.exr"));
   for (const char* c : {"R", "G", "B", "A", "Z", "N.X", "albedo.R", "coc.Y", "bandwidth.Y", "density.Y", "lens_variance.Y",
-                        "lens_spp.Y", "occlusion.Y", "samples.Y"}) {
+                        "lens_spp.Y", "occlusion.Y", "samples.Y", "rays.Y"}) {
     ASSERT_NE(exr.find(c), nullptr) << c;
     for (float v : exr.find(c)->values) ASSERT_TRUE(std::isfinite(v)) << c;
   }

@@ -106,6 +106,7 @@ RenderResult render_fourier_command(const RenderOptions& o, const SceneContext& 
   for (const auto& [name, image] : analysis_layers(render.maps()))
     if (std::string(name) != "Z") layers.push_back({name, *image});
   layers.push_back({"samples.Y", render.samples_per_pixel()});
+  layers.push_back({"rays.Y", render.rays_per_pixel()});
   if (!o.quiet) {
     for (const FourierPass& p : render.passes())
       std::fprintf(stderr, "fdof: pass E %.4g: %.3f s, %llu image samples, %llu primary rays (all so far)\n", double(p.target_error),

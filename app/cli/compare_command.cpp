@@ -227,6 +227,7 @@ MethodRun run_method_within_budget(const std::string& method, const CompareOptio
       if (r.stats.total_seconds + predicted > o.time_budget) break;
     }
     run.layers.push_back({"samples.Y", render.samples_per_pixel()});
+    run.layers.push_back({"rays.Y", render.rays_per_pixel()});
   } else {
     throw InputError("--methods", method, "unknown method");
   }

@@ -136,12 +136,13 @@ MapLayer make_layer(Image image, bool log_scale) {
   return l;
 }
 
-std::map<std::string, MapLayer> make_map_layers(const AnalysisMaps& maps, const Image& samples_per_pixel) {
+std::map<std::string, MapLayer> make_map_layers(const AnalysisMaps& maps, const Image& samples_per_pixel, const Image& rays_per_pixel) {
   std::map<std::string, MapLayer> out;
   // Each on the scale of the view that shows it.
   for (const auto& [name, image] : std::initializer_list<std::pair<const char*, const Image*>>{
            {"coc", &maps.coc}, {"bandwidth", &maps.bandwidth}, {"density", &maps.density}, {"lens_spp", &maps.lens_spp},
-           {"lens_variance", &maps.lens_variance}, {"occlusion", &maps.occlusion}, {"samples", &samples_per_pixel}})
+           {"lens_variance", &maps.lens_variance}, {"occlusion", &maps.occlusion}, {"samples", &samples_per_pixel},
+           {"rays", &rays_per_pixel}})
     out[name] = make_layer(*image, layer_log_scale(name));
   return out;
 }
@@ -151,7 +152,8 @@ std::vector<ExtraLayer> Snapshot::extra_layers() const {
   if (!maps) return out;
   for (const auto& [name, exr_name] : std::vector<std::pair<std::string, std::string>>{
            {"coc", "coc.Y"}, {"bandwidth", "bandwidth.Y"}, {"density", "density.Y"}, {"lens_variance", "lens_variance.Y"},
-           {"lens_spp", "lens_spp.Y"}, {"occlusion", "occlusion.Y"}, {"samples", "samples.Y"}}) {
+           {"lens_spp", "lens_spp.Y"}, {"occlusion", "occlusion.Y"}, {"samples", "samples.Y"},
+           {"rays", "rays.Y"}}) {
     const auto it = maps->find(name);
     if (it != maps->end()) out.push_back({exr_name, it->second.image});
   }
@@ -184,7 +186,7 @@ void RenderSession::render_fourier_generation(const RenderRequest& request, uint
     s.target_error = render.passes().back().target_error;
     s.depth_min = zmin;
     s.depth_max = zmax;
-    auto layers = make_map_layers(render.maps(), render.samples_per_pixel());
+    auto layers = make_map_layers(render.maps(), render.samples_per_pixel(), render.rays_per_pixel());
     s.maps = std::make_shared<const std::map<std::string, MapLayer>>(std::move(layers));
     s.sample_positions = std::make_shared<const std::vector<glm::vec2>>(render.sample_positions());
     s.sample_lens_counts = std::make_shared<const std::vector<uint32_t>>(render.sample_lens_counts());

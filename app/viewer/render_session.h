@@ -55,8 +55,9 @@ struct Snapshot {
   Method method = Method::stratified;
   uint64_t image_samples = 0;
   float target_error = 0.0f;  // fourier: the last pass's E
-  // Fourier: the analysis maps and samples.Y by layer name ("coc", "bandwidth", "density",
-  // "lens_spp", "occlusion", "samples"), shared between snapshots of one generation.
+  // Fourier: the analysis maps, samples.Y and rays.Y by layer name ("coc", "bandwidth",
+  // "density", "lens_spp", "occlusion", "samples", "rays"), shared between snapshots of one
+  // generation.
   std::shared_ptr<const std::map<std::string, MapLayer>> maps;
   // Fourier: the image samples (pixels) and their lens counts, for the overlay.
   std::shared_ptr<const std::vector<glm::vec2>> sample_positions;
@@ -69,7 +70,7 @@ struct Snapshot {
 MapLayer make_layer(Image image, bool log_scale);
 
 // The fourier render's maps as viewer layers, with their ranges (positive values for log views).
-std::map<std::string, MapLayer> make_map_layers(const AnalysisMaps& maps, const Image& samples_per_pixel);
+std::map<std::string, MapLayer> make_map_layers(const AnalysisMaps& maps, const Image& samples_per_pixel, const Image& rays_per_pixel);
 
 // Samples the next progressive pass adds: 1, 1, 2, 4, 8, ... (each pass doubles the total),
 // capped so the total never exceeds max_spp; 0 once it is reached.

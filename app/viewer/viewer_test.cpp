@@ -28,7 +28,7 @@ TEST(Script, ParsesEveryCommand) {
   p = parse_script_line("reference r.exr"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->op, ScriptOp::reference);
   p = parse_script_line("method fourier"); ASSERT_TRUE(p.command); EXPECT_EQ(p.command->op, ScriptOp::method); EXPECT_EQ(p.command->key, "fourier");
   p = parse_script_line("set target-error 0.1"); ASSERT_TRUE(p.command); EXPECT_DOUBLE_EQ(p.command->value, 0.1);
-  for (const char* v : {"coc", "bandwidth", "density", "lens", "occlusion", "samples"}) {
+  for (const char* v : {"coc", "bandwidth", "density", "lens", "occlusion", "samples", "rays"}) {
     p = parse_script_line(std::string("view ") + v); ASSERT_TRUE(p.command) << v;
   }
 }
@@ -318,15 +318,17 @@ TEST(RenderSession, FourierPassesPublishTheMapsAndMatchTheOneShotRender) {
   for (size_t i = 1; i < passes_seen.size(); ++i) EXPECT_GT(passes_seen[i], passes_seen[i - 1]);
   // Every map the views show, and the same file as `fdof render --method fourier`.
   ASSERT_TRUE(snap->maps);
-  for (const char* layer : {"coc", "bandwidth", "density", "lens_spp", "lens_variance", "occlusion", "samples"}) {
+  for (const char* layer : {"coc", "bandwidth", "density", "lens_spp", "lens_variance", "occlusion", "samples", "rays"}) {
     ASSERT_EQ(snap->maps->count(layer), 1u) << layer;
     EXPECT_EQ(snap->maps->at(layer).image.width, 96) << layer;
     EXPECT_GE(snap->maps->at(layer).max, snap->maps->at(layer).min) << layer;
   }
-  EXPECT_EQ(snap->extra_layers().size(), 7u);
-  double counted = 0.0;
+  EXPECT_EQ(snap->extra_layers().size(), 8u);
+  double counted = 0.0, rays_counted = 0.0;
   for (float v : snap->maps->at("samples").image.pixels) counted += v;
+  for (float v : snap->maps->at("rays").image.pixels) rays_counted += v;
   EXPECT_EQ(uint64_t(counted), snap->image_samples);
+  EXPECT_EQ(uint64_t(rays_counted) + 24 * 18, snap->primary_rays);  // the analysis's rays apart
   ASSERT_TRUE(snap->sample_positions && snap->sample_lens_counts);
   EXPECT_EQ(snap->sample_positions->size(), snap->image_samples);
   uint64_t lens_total = 0;

@@ -47,6 +47,9 @@ inline constexpr ViewInfo kViews[] = {
     {"samples", "samples", ViewKind::scalar, false, "samples/px",
      "Image samples placed in each pixel so far (fourier): the progressive passes fill it in.\n"
      "Linear from 0, so that a pixel of one sample is told from an empty one."},
+    {"rays", "rays", ViewKind::scalar, true, "rays/px",
+     "Primary rays traced so far for the image samples in each pixel (fourier): where the render spent\n"
+     "its rays, the lens samples of Eq. 6 and those the measured noise added. Grey = none."},
     {"difference", "difference", ViewKind::scalar, true, "luminance",
      "With a reference loaded: |luminance of the render - luminance of the reference|."},
     {"relerror", "relerror", ViewKind::scalar, true, "",
