@@ -434,6 +434,34 @@ TEST(FourierRender, RefinementLowersTheErrorAtEqualRaysOnCubes) {
   EXPECT_LT(ratio[1], 0.95);
 }
 
+// Where the samples show a jump the density blurs (a refinement floor), the measured-noise term
+// asks for the error of one pass's step more (half the lens samples): the error there is the
+// reconstruction's, and the rays go to the next passes' image samples. Cubes at 160x120 and 1M
+// rays measured 0.88-0.90 of the error without it (seeds 3-5, against 4096 spp).
+TEST(FourierRender, ACellWithAJumpTradesLensSamplesForTheNextPasses) {
+  const auto s = load("cubes", 160, 120);
+  const Image reference = reference_rgb(*s, 1024);
+  std::vector<double> ratio;
+  for (uint64_t seed : {3, 4, 5}) {
+    double err[2];
+    for (int relaxed = 0; relaxed < 2; ++relaxed) {
+      FourierParams fp = budget_params(1000000, seed);
+      if (!relaxed) fp.refinement.noise_error_factor = 1.0f;
+      const RenderResult r = render_fourier(*s->context, s->camera, fp);
+      EXPECT_TRUE(all_finite(r.beauty));
+      EXPECT_TRUE(ran_stage(r.stats, "refinement"));
+      EXPECT_LE(r.stats.rays.camera, fp.ray_budget);
+      EXPECT_GT(r.stats.rays.camera, fp.ray_budget * 8 / 10);
+      err[relaxed] = relative_mse(beauty_rgb(r.beauty), reference);
+    }
+    std::printf("  seed %llu: relMSE %.5f with the noise term's error as elsewhere, %.5f relaxed where a jump is\n",
+                (unsigned long long)seed, err[0], err[1]);
+    ratio.push_back(err[1] / err[0]);
+  }
+  std::sort(ratio.begin(), ratio.end());
+  EXPECT_LT(ratio[1], 0.95);
+}
+
 // Through a pinhole every image sample is a few paths, and a path that found its light blocked
 // reads 0. The kitchen's cabinets came out speckled with black pixels (640-670 of 16,700 lit
 // pixels below a tenth of the reference at 250k rays, against stratified's 40 at as many
