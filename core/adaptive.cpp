@@ -120,11 +120,8 @@ uint32_t FourierRender::lens_count(const ImageSample& s, float target_error, con
   // Where the samples showed a jump the density blurs (a refinement floor), the error left is
   // the reconstruction's: the noise term asks there for the error of one pass's step more.
   float noise_error = target_error;
-  if (refinement_floor_.width > 0) {
-    const int cell = std::max(1, params_.refinement.cell_px);
-    const int cx = std::min(px / cell, refinement_floor_.width - 1), cy = std::min(py / cell, refinement_floor_.height - 1);
-    if (refinement_floor_.at(cx, cy, 0) > 0.0f) noise_error *= std::max(1.0f, params_.refinement.noise_error_factor);
-  }
+  if (refinement_floor_at(refinement_floor_, params_.refinement.cell_px, px, py) > 0.0f)
+    noise_error *= std::max(1.0f, params_.refinement.noise_error_factor);
   const float n_noise = noise_samples_for(measured.z / std::max(1.0f, averaged), noise_error,
                                           params_.analysis.max_lens_spp);
   const float n = std::max(n_lens, n_noise);

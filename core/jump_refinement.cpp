@@ -99,16 +99,19 @@ int raise_refinement_floor(const std::vector<RefinementSample>& samples, const I
   return flagged;
 }
 
+float refinement_floor_at(const Image& floor, int cell_px, int x, int y) {
+  if (floor.width == 0 || floor.height == 0) return 0.0f;
+  const int cell = std::max(1, cell_px);
+  return floor.at(std::clamp(x / cell, 0, floor.width - 1), std::clamp(y / cell, 0, floor.height - 1), 0);
+}
+
 void apply_refinement_floor(const Image& floor, int cell_px, Image& density) {
   if (floor.width == 0 || floor.height == 0) return;
-  const int cell = std::max(1, cell_px);
-  for (int y = 0; y < density.height; ++y) {
-    const int cy = std::min(y / cell, floor.height - 1);
+  for (int y = 0; y < density.height; ++y)
     for (int x = 0; x < density.width; ++x) {
       float& d = density.at(x, y, 0);
-      d = std::max(d, floor.at(std::min(x / cell, floor.width - 1), cy, 0));
+      d = std::max(d, refinement_floor_at(floor, cell_px, x, y));
     }
-  }
 }
 
 }  // namespace fdof

@@ -66,6 +66,9 @@ float refinement_squared_error(uint32_t n, float luminance_sum, float luminance_
 int raise_refinement_floor(const std::vector<RefinementSample>& samples, const Image& density,
                            int max_lens_spp, float max_image_spp, const JumpRefinementParams& params, Image& floor);
 
+// The floor of pixel (x, y)'s cell (clamped to the floor's cells), 0 where there is none.
+float refinement_floor_at(const Image& floor, int cell_px, int x, int y);
+
 // `density` raised to the floor of each pixel's cell, in place.
 void apply_refinement_floor(const Image& floor, int cell_px, Image& density);
 

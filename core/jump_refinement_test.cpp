@@ -159,6 +159,27 @@ TEST(JumpRefinement, TheFloorRaisesEachPixelOfItsCellAndKeepsDenserPixels) {
     }
 }
 
+// The lens counts read a pixel's floor (where the noise term relaxes) as the density takes it.
+TEST(JumpRefinement, APixelsFloorIsItsCellsAsTheDensityTakesIt) {
+  Image floor(3, 2, 1, 0.0f);
+  floor.at(1, 0, 0) = 0.5f;
+  floor.at(0, 1, 0) = 0.25f;
+  floor.at(2, 1, 0) = 2.0f;  // a partial cell at the image's corner
+  Image density(20, 12, 1, 0.0f);
+  apply_refinement_floor(floor, 8, density);
+  for (int y = 0; y < 12; ++y)
+    for (int x = 0; x < 20; ++x) {
+      const float want = x >= 8 && x < 16 && y < 8 ? 0.5f : x < 8 && y >= 8 ? 0.25f : x >= 16 && y >= 8 ? 2.0f : 0.0f;
+      EXPECT_FLOAT_EQ(refinement_floor_at(floor, 8, x, y), want) << x << ", " << y;
+      EXPECT_FLOAT_EQ(density.at(x, y, 0), want) << x << ", " << y;
+    }
+  // Past the cells (a film position clamped to the image's last pixel) the border cell's; no
+  // floor made yet, none.
+  EXPECT_FLOAT_EQ(refinement_floor_at(floor, 8, 40, 30), 2.0f);
+  EXPECT_FLOAT_EQ(refinement_floor_at(floor, 8, -3, 9), 0.25f);
+  EXPECT_FLOAT_EQ(refinement_floor_at(Image(), 8, 3, 3), 0.0f);
+}
+
 TEST(JumpRefinement, NonFiniteSamplesAreIgnoredAndTheFloorStaysFinite) {
   const int w = 32, h = 16;
   auto samples = lattice(w, h, 4.0f, 1e-4f, 16, [](float x, float) { return x < 16.0f ? 0.0f : 5.0f; });

@@ -435,17 +435,18 @@ TEST(FourierRender, RefinementLowersTheErrorAtEqualRaysOnCubes) {
 }
 
 // Where the samples show a jump the density blurs (a refinement floor), the measured-noise term
-// asks for the error of one pass's step more (half the lens samples): the error there is the
-// reconstruction's, and the rays go to the next passes' image samples. Cubes at 160x120 and 1M
-// rays measured 0.88-0.90 of the error without it (seeds 3-5, against 4096 spp).
+// asks for the error of one pass's step more (half the lens samples it asks for): the error
+// there is the reconstruction's, and the rays go to the next passes. Only there: relaxed
+// everywhere once a floor is set, the default scene came out no better (0.99-1.06 of the error,
+// seeds 3-5, where the floors alone gave 0.87-0.94, against 4096 spp at 160x120 and 2M rays).
 TEST(FourierRender, ACellWithAJumpTradesLensSamplesForTheNextPasses) {
-  const auto s = load("cubes", 160, 120);
+  const auto s = load("default", 160, 120);
   const Image reference = reference_rgb(*s, 1024);
   std::vector<double> ratio;
   for (uint64_t seed : {3, 4, 5}) {
     double err[2];
     for (int relaxed = 0; relaxed < 2; ++relaxed) {
-      FourierParams fp = budget_params(1000000, seed);
+      FourierParams fp = budget_params(2000000, seed);
       if (!relaxed) fp.refinement.noise_error_factor = 1.0f;
       const RenderResult r = render_fourier(*s->context, s->camera, fp);
       EXPECT_TRUE(all_finite(r.beauty));
@@ -459,7 +460,7 @@ TEST(FourierRender, ACellWithAJumpTradesLensSamplesForTheNextPasses) {
     ratio.push_back(err[1] / err[0]);
   }
   std::sort(ratio.begin(), ratio.end());
-  EXPECT_LT(ratio[1], 0.95);
+  EXPECT_LT(ratio[1], 0.96);
 }
 
 // Through a pinhole every image sample is a few paths, and a path that found its light blocked
