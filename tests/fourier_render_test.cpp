@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 
 #include "core/adaptive.h"
 #include "core/metrics.h"
@@ -404,34 +405,43 @@ TEST(FourierRender, RefinementStartsAtATenthAndIsIndependentOfTheThreadCount) {
   EXPECT_LT(render_fourier(*s->context, s->camera, off).stats.image_samples, a.stats.image_samples);
 }
 
+// The median over seeds 3-5 of the error of variant 1 over variant 0, at a ray budget (each render
+// finite, within the budget and using most of it), against a 1024-spp reference; `configure`
+// sets the variant's parameters, `check` asserts what else each render shows.
+double median_error_ratio(const LoadedScene& s, uint64_t ray_budget, const char* label,
+                          const std::function<void(FourierParams&, int)>& configure,
+                          const std::function<void(const RenderResult&, int)>& check) {
+  const Image reference = reference_rgb(s, 1024);
+  std::vector<double> ratio;
+  for (uint64_t seed : {3, 4, 5}) {
+    double err[2];
+    for (int variant = 0; variant < 2; ++variant) {
+      FourierParams fp = budget_params(ray_budget, seed);
+      configure(fp, variant);
+      const RenderResult r = render_fourier(*s.context, s.camera, fp);
+      EXPECT_TRUE(all_finite(r.beauty));
+      EXPECT_LE(r.stats.rays.camera, fp.ray_budget);
+      EXPECT_GT(r.stats.rays.camera, fp.ray_budget * 8 / 10);
+      check(r, variant);
+      err[variant] = relative_mse(beauty_rgb(r.beauty), reference);
+    }
+    std::printf("  seed %llu: relMSE %.5f, %.5f %s\n", (unsigned long long)seed, err[0], err[1], label);
+    ratio.push_back(err[1] / err[0]);
+  }
+  std::sort(ratio.begin(), ratio.end());
+  return ratio[1];
+}
+
 // The refinement (core/jump_refinement.h) where the samples show edges the density blurs: on
 // cubes (checkers, stripes and shadow edges, moderately defocused), at a budget where the
 // passes reach its start (E <= 0.1), a lower error for the same primary rays than the
 // analysis' density alone. The median over three seeds.
 TEST(FourierRender, RefinementLowersTheErrorAtEqualRaysOnCubes) {
   const auto s = load("cubes", 160, 120);
-  const Image reference = reference_rgb(*s, 1024);
-  std::vector<double> ratio;
-  for (uint64_t seed : {3, 4, 5}) {
-    double err[2];
-    uint64_t rays[2];
-    for (int refine = 0; refine < 2; ++refine) {
-      FourierParams fp = budget_params(1000000, seed);
-      fp.refinement.enabled = refine == 1;
-      const RenderResult r = render_fourier(*s->context, s->camera, fp);
-      EXPECT_TRUE(all_finite(r.beauty));
-      err[refine] = relative_mse(beauty_rgb(r.beauty), reference);
-      rays[refine] = r.stats.rays.camera;
-      EXPECT_EQ(ran_stage(r.stats, "refinement"), refine == 1);
-      EXPECT_LE(rays[refine], fp.ray_budget);
-      EXPECT_GT(rays[refine], fp.ray_budget * 8 / 10);
-    }
-    std::printf("  seed %llu: relMSE %.5f without the refinement (%llu primary rays), %.5f with it (%llu)\n",
-                (unsigned long long)seed, err[0], (unsigned long long)rays[0], err[1], (unsigned long long)rays[1]);
-    ratio.push_back(err[1] / err[0]);
-  }
-  std::sort(ratio.begin(), ratio.end());
-  EXPECT_LT(ratio[1], 0.95);
+  const double ratio = median_error_ratio(
+      *s, 1000000, "without the refinement, with it", [](FourierParams& fp, int refine) { fp.refinement.enabled = refine == 1; },
+      [](const RenderResult& r, int refine) { EXPECT_EQ(ran_stage(r.stats, "refinement"), refine == 1); });
+  EXPECT_LT(ratio, 0.95);
 }
 
 // Where the samples show a jump the density blurs (a refinement floor), the measured-noise term
@@ -441,26 +451,13 @@ TEST(FourierRender, RefinementLowersTheErrorAtEqualRaysOnCubes) {
 // seeds 3-5, where the floors alone gave 0.87-0.94, against 4096 spp at 160x120 and 2M rays).
 TEST(FourierRender, ACellWithAJumpTradesLensSamplesForTheNextPasses) {
   const auto s = load("default", 160, 120);
-  const Image reference = reference_rgb(*s, 1024);
-  std::vector<double> ratio;
-  for (uint64_t seed : {3, 4, 5}) {
-    double err[2];
-    for (int relaxed = 0; relaxed < 2; ++relaxed) {
-      FourierParams fp = budget_params(2000000, seed);
-      if (!relaxed) fp.refinement.noise_error_factor = 1.0f;
-      const RenderResult r = render_fourier(*s->context, s->camera, fp);
-      EXPECT_TRUE(all_finite(r.beauty));
-      EXPECT_TRUE(ran_stage(r.stats, "refinement"));
-      EXPECT_LE(r.stats.rays.camera, fp.ray_budget);
-      EXPECT_GT(r.stats.rays.camera, fp.ray_budget * 8 / 10);
-      err[relaxed] = relative_mse(beauty_rgb(r.beauty), reference);
-    }
-    std::printf("  seed %llu: relMSE %.5f with the noise term's error as elsewhere, %.5f relaxed where a jump is\n",
-                (unsigned long long)seed, err[0], err[1]);
-    ratio.push_back(err[1] / err[0]);
-  }
-  std::sort(ratio.begin(), ratio.end());
-  EXPECT_LT(ratio[1], 0.96);
+  const double ratio = median_error_ratio(
+      *s, 2000000, "with the noise term's error as elsewhere, relaxed where a jump is",
+      [](FourierParams& fp, int relaxed) {
+        if (!relaxed) fp.refinement.noise_error_factor = 1.0f;
+      },
+      [](const RenderResult& r, int) { EXPECT_TRUE(ran_stage(r.stats, "refinement")); });
+  EXPECT_LT(ratio, 0.96);
 }
 
 // Through a pinhole every image sample is a few paths, and a path that found its light blocked
