@@ -50,7 +50,8 @@ TEST(Memory, AFreedImageSizedBufferIsReusedWithoutPageFaults) {
 // The setting holds for threads started after it, as the programs call it first thing in main:
 // an arena a thread made before it stays, and a later thread may be given it. So the check runs
 // in a fresh process of its own (a death test's, re-executed), where no other test has started
-// threads; run after the suite's TBB tests in one process, it found 10,000 faults of 10,240.
+// threads; run after the suite's TBB tests in one process, it read a fault for every page
+// (a review measured 20,481 faults of 20,480 pages at 80 MiB).
 void fill_on_a_worker_and_exit() {
   keep_freed_memory_for_reuse();
   bool reused = true;
