@@ -99,19 +99,27 @@ int raise_refinement_floor(const std::vector<RefinementSample>& samples, const I
   return flagged;
 }
 
+namespace {
+
+// The floor's cell along one axis for pixel coordinate v, clamped to its `cells`.
+int floor_cell(int v, int cell_px, int cells) { return std::clamp(v / std::max(1, cell_px), 0, cells - 1); }
+
+}  // namespace
+
 float refinement_floor_at(const Image& floor, int cell_px, int x, int y) {
   if (floor.width == 0 || floor.height == 0) return 0.0f;
-  const int cell = std::max(1, cell_px);
-  return floor.at(std::clamp(x / cell, 0, floor.width - 1), std::clamp(y / cell, 0, floor.height - 1), 0);
+  return floor.at(floor_cell(x, cell_px, floor.width), floor_cell(y, cell_px, floor.height), 0);
 }
 
 void apply_refinement_floor(const Image& floor, int cell_px, Image& density) {
   if (floor.width == 0 || floor.height == 0) return;
-  for (int y = 0; y < density.height; ++y)
+  for (int y = 0; y < density.height; ++y) {
+    const int cy = floor_cell(y, cell_px, floor.height);  // per row; the cells refinement_floor_at reads
     for (int x = 0; x < density.width; ++x) {
       float& d = density.at(x, y, 0);
-      d = std::max(d, refinement_floor_at(floor, cell_px, x, y));
+      d = std::max(d, floor.at(floor_cell(x, cell_px, floor.width), cy, 0));
     }
+  }
 }
 
 }  // namespace fdof
