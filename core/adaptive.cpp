@@ -24,6 +24,17 @@ auto with_threads(int threads, F&& f) {
   return arena.execute(std::forward<F>(f));
 }
 
+// Per pixel, the sum of `weight(s)` over the samples whose position lies in it.
+template <class Samples, class Weight>
+Image sum_over_pixels(const Samples& samples, int width, int height, Weight weight) {
+  Image out(width, height, 1, 0.0f);
+  for (const auto& s : samples) {
+    const int px = std::clamp(int(s.film.x), 0, width - 1), py = std::clamp(int(s.film.y), 0, height - 1);
+    out.at(px, py, 0) += weight(s);
+  }
+  return out;
+}
+
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
@@ -660,21 +671,11 @@ RenderResult FourierRender::reconstruct() const {
 }
 
 Image FourierRender::samples_per_pixel() const {
-  Image out(maps_.width, maps_.height, 1, 0.0f);
-  for (const ImageSample& s : samples_) {
-    const int px = std::clamp(int(s.film.x), 0, maps_.width - 1), py = std::clamp(int(s.film.y), 0, maps_.height - 1);
-    out.at(px, py, 0) += 1.0f;
-  }
-  return out;
+  return sum_over_pixels(samples_, maps_.width, maps_.height, [](const ImageSample&) { return 1.0f; });
 }
 
 Image FourierRender::rays_per_pixel() const {
-  Image out(maps_.width, maps_.height, 1, 0.0f);
-  for (const ImageSample& s : samples_) {
-    const int px = std::clamp(int(s.film.x), 0, maps_.width - 1), py = std::clamp(int(s.film.y), 0, maps_.height - 1);
-    out.at(px, py, 0) += float(s.lens_done);
-  }
-  return out;
+  return sum_over_pixels(samples_, maps_.width, maps_.height, [](const ImageSample& s) { return float(s.lens_done); });
 }
 
 std::vector<glm::vec2> FourierRender::sample_positions() const {
