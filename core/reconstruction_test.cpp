@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 #include <stdexcept>
 #include <utility>
@@ -710,6 +711,16 @@ TEST(Reconstruction, APixelWhoseOwnSamplesReadDarkByChanceIsNotMadeBlack) {
   EXPECT_GT(firefly_plain, 10.0f);
   EXPECT_LE(firefly_limited, 4.0f * 1.0f + 0.01f + 1e-4f);
 }
+// The brightest value of channel 0 over the image's pixels but `skipped` (a firefly's own).
+float brightest_except(const Image& image, std::initializer_list<glm::ivec2> skipped) {
+  float brightest = 0.0f;
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x)
+      if (std::none_of(skipped.begin(), skipped.end(), [&](glm::ivec2 p) { return p.x == x && p.y == y; }))
+        brightest = std::max(brightest, image.at(x, y, 0));
+  return brightest;
+}
+
 // Samples 1.8 pixels apart (0.3 per pixel: the bright-neighbour limit from a pixel's own samples
 // does not apply), and 2.9 apart (0.12 per pixel: the fit is evaluated on a lattice every 2
 // pixels or more and interpolated), read 0.1, and two nearest neighbours read 100: fireflies. In the
@@ -763,13 +774,7 @@ TEST(Reconstruction, AFireflyIsADotInItsPixelNotABlotchOverItsNeighbours) {
         return out;
       };
       // The brightest pixel other than the fireflies' own.
-      const auto beside = [&](const Image& image) {
-        float brightest = 0.0f;
-        for (int y = 0; y < h; ++y)
-          for (int x = 0; x < w; ++x)
-            if ((x != fx || y != fy) && (x != sx || y != sy)) brightest = std::max(brightest, image.at(x, y, 0));
-        return brightest;
-      };
+      const auto beside = [&](const Image& image) { return brightest_except(image, {{fx, fy}, {sx, sy}}); };
       const Image spread = render(0.0f, false);
       const float beside_spread = beside(spread);
       EXPECT_GT(beside_spread, 10.0f);  // the blotch the limit is for
@@ -877,12 +882,9 @@ TEST(Reconstruction, ANonFiniteSampleDoesNotFreeAFirefly) {
   Image* const layers[1] = {&out};
   reconstruct_into(index, values, 3, params, layers, {}, low);
   const int fx = int(pts[firefly].x), fy = int(pts[firefly].y);
-  float beside = 0.0f;
   for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      ASSERT_TRUE(std::isfinite(out.at(x, y, 0))) << x << "," << y;
-      if (x != fx || y != fy) beside = std::max(beside, out.at(x, y, 0));
-    }
+    for (int x = 0; x < w; ++x) ASSERT_TRUE(std::isfinite(out.at(x, y, 0))) << x << "," << y;
+  const float beside = brightest_except(out, {{fx, fy}});
   std::printf("beside the firefly %.3g, in its pixel %.3g (firefly at %.1f,%.1f, the NaN at %.1f,%.1f)\n", beside, out.at(fx, fy, 0),
               pts[firefly].x, pts[firefly].y, pts[broken].x, pts[broken].y);
   EXPECT_LE(beside, 4.0f * 0.1f + 0.01f + 1e-5f);
@@ -907,13 +909,7 @@ TEST(Reconstruction, SamplesOfAGlintInsideOnePixelAreNoBrightRegion) {
     low[i] = 100.0f;
   }
   const auto [limited, spread] = with_and_without_firefly_limit(index, values, low);
-  float beside_limited = 0.0f, beside_spread = 0.0f;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      if (x == 24 && y == 24) continue;
-      beside_limited = std::max(beside_limited, limited.at(x, y, 0));
-      beside_spread = std::max(beside_spread, spread.at(x, y, 0));
-    }
+  const float beside_limited = brightest_except(limited, {{24, 24}}), beside_spread = brightest_except(spread, {{24, 24}});
   std::printf("beside the glint's pixel: %.3g limited, %.3g spread; in it %.3g\n", beside_limited, beside_spread,
               limited.at(24, 24, 0));
   EXPECT_GT(beside_spread, 10.0f);
