@@ -69,11 +69,32 @@ float lens_samples_for(float variance, float target_error, int max_lens_spp, boo
   return std::isfinite(n) ? std::clamp(n, 1.0f, n_max) : n_max;
 }
 
-float noise_samples_for(float variance, float target_error, int max_lens_spp) {
-  const float n_max = float(std::clamp(max_lens_spp, 1, 1 << 24));
+float noise_samples_unclamped(float variance, float target_error) {
   const float e = clamp_error(target_error);
   const float n = std::max(variance, 0.0f) / (e * e);
-  return std::isfinite(n) ? std::clamp(n, 1.0f, n_max) : n_max;
+  return std::isfinite(n) ? std::min(n, 1e30f) : 1e30f;
+}
+
+float noise_samples_for(float variance, float target_error, int max_lens_spp) {
+  return std::clamp(noise_samples_unclamped(variance, target_error), 1.0f, float(std::clamp(max_lens_spp, 1, 1 << 24)));
+}
+
+double neyman_noise_scale(std::span<const LensAsk> asks, int max_lens_spp) {
+  const double n_max = double(std::clamp(max_lens_spp, 1, 1 << 24));
+  // In order, in double: the scale, and so every count, does not depend on the thread count.
+  double equal_error = 0.0, roots = 0.0;
+  for (const LensAsk& a : asks) {
+    equal_error += std::clamp(double(a.noise_count), 1.0, n_max);
+    roots += std::sqrt(double(a.noise_count) / double(a.density));
+  }
+  return roots > 0.0 && std::isfinite(roots) ? equal_error / roots : 0.0;
+}
+
+float allocated_noise_samples(const LensAsk& ask, double neyman_scale, int max_lens_spp) {
+  const double n_max = double(std::clamp(max_lens_spp, 1, 1 << 24));
+  const double n = neyman_scale > 0.0 ? neyman_scale * std::sqrt(double(ask.noise_count) / double(ask.density))
+                                      : double(ask.noise_count);
+  return float(std::isfinite(n) ? std::clamp(n, 1.0, n_max) : n_max);
 }
 
 FourierRender::FourierRender(const SceneContext& context, const Camera& camera, const FourierParams& params,
@@ -110,7 +131,7 @@ float FourierRender::error_of_pass(int pass) const {
 
 float FourierRender::density_scale(float target_error) const { return density_scale_at(target_error); }
 
-uint32_t FourierRender::lens_count(const ImageSample& s, float target_error, const Image& density) const {
+LensAsk FourierRender::lens_ask(const ImageSample& s, float target_error, const Image& density) const {
   const int px = std::clamp(int(s.film.x), 0, maps_.width - 1), py = std::clamp(int(s.film.y), 0, maps_.height - 1);
   // E is the pixel's error: a pixel averaging rho > 1 image samples lets each carry rho times
   // the variance (Eq. 6 with sigma^2 / rho).
@@ -133,9 +154,15 @@ uint32_t FourierRender::lens_count(const ImageSample& s, float target_error, con
   float noise_error = target_error;
   if (refinement_floor_at(refinement_floor_, params_.refinement.cell_px, px, py) > 0.0f)
     noise_error *= std::max(1.0f, params_.refinement.noise_error_factor);
-  const float n_noise = noise_samples_for(measured.z / std::max(1.0f, averaged), noise_error,
-                                          params_.analysis.max_lens_spp);
-  const float n = std::max(n_lens, n_noise);
+  LensAsk ask;
+  ask.analysis_count = n_lens;
+  ask.noise_count = noise_samples_unclamped(measured.z / std::max(1.0f, averaged), noise_error);
+  ask.density = std::max(density.at(px, py, 0), 1e-6f);
+  return ask;
+}
+
+uint32_t FourierRender::lens_count(const ImageSample& s, const LensAsk& ask, double neyman_scale) const {
+  const float n = std::max(ask.analysis_count, allocated_noise_samples(ask, neyman_scale, params_.analysis.max_lens_spp));
   // Rounded up with probability equal to the fraction: the expected count is n, and a smaller
   // error never gives fewer samples.
   const uint32_t floor_count = passes_.empty() ? std::min<uint32_t>(kPilotLensSamples, uint32_t(std::max(1, params_.analysis.max_lens_spp))) : 1u;
@@ -182,16 +209,23 @@ const FourierRender::PlanCache& FourierRender::planned() const {
   // threads do not change it).
   const size_t old_count = samples_.size();
   c.wanted.assign(old_count + placed.size(), 0u);
+  std::vector<LensAsk> asks(c.wanted.size());
+  const auto sample = [&](size_t i) -> const ImageSample& { return i < old_count ? samples_[i] : c.added[i - old_count]; };
   with_threads(params_.analysis.threads, [&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, c.wanted.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t i = r.begin(); i != r.end(); ++i) {
-        if (i < old_count) {
-          c.wanted[i] = std::max(lens_count(samples_[i], c.plan.target_error, c.density), samples_[i].lens_done);
-        } else {
-          ImageSample& s = c.added[i - old_count];
-          s = make_sample(placed[i - old_count]);
-          c.wanted[i] = lens_count(s, c.plan.target_error, c.density);
-        }
+        if (i >= old_count) c.added[i - old_count] = make_sample(placed[i - old_count]);
+        asks[i] = lens_ask(sample(i), c.plan.target_error, c.density);
+      }
+    });
+    // The noise term's samples shared out over the whole pass (nothing is measured before the
+    // first pass).
+    const double neyman_scale =
+        params_.neyman_noise_samples && !passes_.empty() ? neyman_noise_scale(asks, params_.analysis.max_lens_spp) : 0.0;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, c.wanted.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t i = r.begin(); i != r.end(); ++i) {
+        c.wanted[i] = lens_count(sample(i), asks[i], neyman_scale);
+        if (i < old_count) c.wanted[i] = std::max(c.wanted[i], samples_[i].lens_done);
       }
     });
     return 0;

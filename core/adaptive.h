@@ -10,6 +10,7 @@
 #pragma once
 #include <atomic>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "core/analysis.h"
@@ -23,6 +24,13 @@ namespace fdof {
 // The target error at which the image density is the analysis' Eq. 5 density; at E the
 // density is scaled by kDensityReferenceError / E.
 constexpr float kDensityReferenceError = 0.05f;
+
+// What one image sample's lens samples are asked for in a pass, before the pass shares them out.
+struct LensAsk {
+  float analysis_count = 1.0f;  // for the analysis' lens variance (lens_samples_for)
+  float noise_count = 0.0f;     // for its measured noise at the pass's E (noise_samples_unclamped)
+  float density = 1.0f;         // image samples per pixel where it lies (> 0)
+};
 
 struct FourierParams {
   AnalysisParams analysis;               // grid, N_s, N_l, final target error E, seed, threads
@@ -45,6 +53,10 @@ struct FourierParams {
   // 4 times their median neighbour: a firefly is a dot, not a blotch (reconstruct_into, which
   // the low witness turns on). false: no low witness, no limit.
   bool firefly_limit = true;
+  // The measured-noise term's lens samples shared out over the image by Neyman's allocation
+  // (neyman_noise_scale): for the same rays, more where a sample stands for many pixels or its
+  // noise is low, fewer where it is high. false: each sample's noise at E (equal error per pixel).
+  bool neyman_noise_samples = true;
 };
 
 // One finished pass; times and counts are totals since the render started (analysis included).
@@ -143,7 +155,8 @@ class FourierRender {
   const float* measured_cell(glm::vec2 film) const;
   float error_of_pass(int pass) const;
   float density_scale(float target_error) const;
-  uint32_t lens_count(const ImageSample& s, float target_error, const Image& density) const;
+  LensAsk lens_ask(const ImageSample& s, float target_error, const Image& density) const;
+  uint32_t lens_count(const ImageSample& s, const LensAsk& ask, double neyman_scale) const;
   ImageSample make_sample(const PlacedSample& p) const;
   RenderResult reconstruct() const;
 
@@ -256,6 +269,19 @@ struct NoiseTally {
 // Lens samples per image sample for a measured relative variance per path: n = sigma^2 / (rho E^2),
 // the error of n independent paths (the nets' variance makes it the error of n stratified ones).
 float noise_samples_for(float variance, float target_error, int max_lens_spp);
+// The same before its clamp to [1, max_lens_spp]: >= 0, finite (1e30 for a non-finite variance).
+float noise_samples_unclamped(float variance, float target_error);
+
+// Neyman's allocation of the noise term's lens samples: the least summed relMSE for their rays.
+// A sample asking n for error E at density rho stands for 1 / rho pixels, and with m lens samples
+// adds about E^2 n / (rho m) to the pixels' summed error; for a given total of m, that sum is least
+// with m proportional to sqrt(n / rho) (docs/adaptive.md, "Sharing the noise term's samples").
+// The scale c, m = c sqrt(n / rho), makes the counts add up to what the equal-error counts (each
+// n clamped to [1, max_lens_spp]) add up to; 0 where no sample asks for any.
+double neyman_noise_scale(std::span<const LensAsk> asks, int max_lens_spp);
+// A sample's noise-term count: c sqrt(n / rho) for a scale c > 0, else n (equal error per
+// pixel), clamped to [1, max_lens_spp].
+float allocated_noise_samples(const LensAsk& ask, double neyman_scale, int max_lens_spp);
 
 // Lens samples per image sample for relative lens variance `variance` at target error E:
 // n_l = k (sigma^2)^(1/1.5), k = E^(-4/3), clamped to [1, max_lens_spp] (1 for a pinhole).

@@ -34,11 +34,13 @@ struct JumpRefinementParams {
   float floor_cap = 0.5f;
   float lens_limit_floor_cap = 1.0f;
   float growth = 4.0f;        // a flagged cell's floor, times its densest pixel's density
-  // In a cell with a floor, the measured-noise term's error target times this (sqrt(2), one
-  // pass's step: half its lens samples). The jump says that the error there is the
-  // reconstruction's, which the image samples lower and the lens samples do not; the rays go to
-  // the next passes. Where no jump is seen, the same relaxation made the error worse.
-  float noise_error_factor = 1.41421356f;
+  // In a cell with a floor, the measured-noise term's error target times this: half its lens
+  // samples, which Neyman's allocation makes proportional to 1 / E (FourierParams::
+  // neyman_noise_samples; each sample's noise at E, proportional to 1 / E^2, takes sqrt(2) for
+  // as much). The jump says that the error there is the reconstruction's, which the image
+  // samples lower and the lens samples do not; the rays go to the next passes. Where no jump is
+  // seen, the same relaxation made the error worse.
+  float noise_error_factor = 2.0f;
 };
 
 // What the refinement reads of one image sample.

@@ -46,12 +46,13 @@ ExrFile make_render_exr(const RenderResult& result, const RenderMetadata& meta, 
 
 void add_method_settings(RenderMetadata& meta, const std::string& method, const AnalysisParams& analysis, int pilot_spp,
                          int max_spp, int max_blur_radius, double time_budget_seconds, uint64_t ray_budget,
-                         bool refinement) {
+                         bool refinement, bool neyman_noise_samples) {
   if (method == "fourier") {
     meta.method_settings["grid"] = analysis.grid;
     meta.method_settings["maxImageSpp"] = analysis.max_image_spp;
     meta.method_settings["maxLensSpp"] = analysis.max_lens_spp;
     meta.method_settings["refinement"] = refinement ? 1 : 0;
+    meta.method_settings["neymanAllocation"] = neyman_noise_samples ? 1 : 0;
   }
   if (method == "adaptive-lens") {
     meta.method_settings["pilotSpp"] = pilot_spp;

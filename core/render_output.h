@@ -31,12 +31,13 @@ struct RenderMetadata {
 };
 
 // The method's own settings, for RenderMetadata::method_settings: fourier's analysis (grid, N_s,
-// N_l) and whether its refinement was on (core/jump_refinement.h), adaptive-lens's pilot and
+// N_l), whether its refinement was on (core/jump_refinement.h) and whether its noise term's lens
+// samples were shared out by Neyman's allocation (core/adaptive.h), adaptive-lens's pilot and
 // cap, blur's largest radius, and a budget where one was given (0: none). The arguments of the
 // other methods are ignored.
 void add_method_settings(RenderMetadata& meta, const std::string& method, const AnalysisParams& analysis, int pilot_spp,
                          int max_spp, int max_blur_radius, double time_budget_seconds, uint64_t ray_budget,
-                         bool refinement);
+                         bool refinement, bool neyman_noise_samples);
 
 // The metadata of a render of `scene_path` through a resolved camera with these parameters.
 RenderMetadata make_render_metadata(const std::string& scene_path, const std::string& method, const ResolvedCamera& camera,

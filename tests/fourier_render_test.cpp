@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <limits>
 
 #include "core/adaptive.h"
 #include "core/metrics.h"
@@ -278,6 +279,42 @@ TEST(FourierRender, LensCountsFollowEquationSix) {
   EXPECT_NEAR(lens_samples_for(0.04f, 0.05f, 4096, true) / lens_samples_for(0.04f, 0.1f, 4096, true), std::exp2(4.0f / 3.0f), 1e-3);
 }
 
+// Neyman's allocation against each sample's own noise at E, on two kinds of samples: noisy ones
+// where samples are dense (n = 40 at 2 per pixel) and quiet ones where they are sparse (n = 4 at
+// 0.1 per pixel, each standing for 10 pixels). The same lens samples in all; the summed error
+// sum n / (rho m) is the least any allocation of them gives, (sum sqrt(n / rho))^2 / total,
+// a quarter of the equal-error allocation's, which starves the sparse samples.
+TEST(FourierRender, NeymansAllocationIsTheLeastSummedErrorForItsRays) {
+  std::vector<LensAsk> asks;
+  for (int i = 0; i < 100; ++i) asks.push_back({1.0f, 40.0f, 2.0f});
+  for (int i = 0; i < 100; ++i) asks.push_back({1.0f, 4.0f, 0.1f});
+  const int n_max = 1024;
+  const double scale = neyman_noise_scale(asks, n_max);
+  double total[2] = {}, error[2] = {}, roots = 0.0;
+  for (const LensAsk& a : asks) {
+    roots += std::sqrt(double(a.noise_count) / double(a.density));
+    for (int neyman = 0; neyman < 2; ++neyman) {
+      const double m = allocated_noise_samples(a, neyman ? scale : 0.0, n_max);
+      total[neyman] += m;
+      error[neyman] += double(a.noise_count) / (double(a.density) * m);
+    }
+  }
+  EXPECT_FLOAT_EQ(allocated_noise_samples(asks[0], 0.0, n_max), 40.0f);  // scale 0: the ask itself
+  EXPECT_NEAR(total[1], total[0], 1e-4 * total[0]);
+  EXPECT_NEAR(error[1], roots * roots / total[0], 1e-4 * error[1]);
+  EXPECT_LT(error[1], 0.3 * error[0]);
+  // In proportion to sqrt(n / rho): the sparse, quiet samples get more than the dense, noisy ones.
+  EXPECT_NEAR(allocated_noise_samples(asks[100], scale, n_max) / allocated_noise_samples(asks[0], scale, n_max),
+              std::sqrt((4.0 / 0.1) / (40.0 / 2.0)), 1e-4);
+  // Nothing measured: no scale, each count its clamp's 1. A non-finite ask takes the clamp's top.
+  EXPECT_EQ(neyman_noise_scale(std::vector<LensAsk>(10, LensAsk{1.0f, 0.0f, 1.0f}), n_max), 0.0);
+  EXPECT_EQ(neyman_noise_scale({}, n_max), 0.0);
+  EXPECT_FLOAT_EQ(allocated_noise_samples({1.0f, 0.0f, 1.0f}, 0.0, n_max), 1.0f);
+  EXPECT_FLOAT_EQ(noise_samples_unclamped(std::numeric_limits<float>::infinity(), 0.1f), 1e30f);
+  EXPECT_FLOAT_EQ(allocated_noise_samples({1.0f, 1e30f, 1.0f}, scale, n_max), float(n_max));
+  EXPECT_TRUE(std::isfinite(neyman_noise_scale(std::vector<LensAsk>(3, LensAsk{1.0f, 1e30f, 1e-6f}), n_max)));
+}
+
 TEST(FourierRender, ALastPassFittedToTheRayBudgetUsesMostOfIt) {
   // The scheduled passes grow about 2.5 times each, so stopping after the last that fits left
   // up to 60% of a budget unspent; the last pass is fitted to what is left. Budgets at several
@@ -446,18 +483,31 @@ TEST(FourierRender, RefinementLowersTheErrorAtEqualRaysOnCubes) {
 
 // Where the samples show a jump the density blurs (a refinement floor), the measured-noise term
 // asks for the error of one pass's step more (half the lens samples it asks for): the error
-// there is the reconstruction's, and the rays go to the next passes. Only there: relaxed
-// everywhere once a floor is set, the default scene came out no better (0.99-1.06 of the error,
-// seeds 3-5, where the floors alone gave 0.87-0.94, against 4096 spp at 160x120 and 2M rays).
+// there is the reconstruction's, and the rays go to the next passes. On cubes, whose checkers and
+// stripes are moderately defocused: 0.85 and 0.83 of the error without it (seeds 3 and 4, 160x120
+// and 2M rays against 4096 spp). Only there: relaxed everywhere once a floor is set, the default
+// scene came out no better (session 23, before Neyman's allocation).
 TEST(FourierRender, ACellWithAJumpTradesLensSamplesForTheNextPasses) {
-  const auto s = load("default", 160, 120);
+  const auto s = load("cubes", 160, 120);
   const double ratio = median_error_ratio(
       *s, 2000000, "with the noise term's error as elsewhere, relaxed where a jump is",
       [](FourierParams& fp, int relaxed) {
         if (!relaxed) fp.refinement.noise_error_factor = 1.0f;
       },
       [](const RenderResult& r, int) { EXPECT_TRUE(ran_stage(r.stats, "refinement")); });
-  EXPECT_LT(ratio, 0.96);
+  EXPECT_LT(ratio, 0.93);
+}
+
+// Neyman's allocation (FourierParams::neyman_noise_samples) on the default scene, whose blurred
+// backdrop has few image samples, each standing for many pixels: for the same rays, less error
+// than each sample's own noise at E: 0.40, 0.79 and 0.38 of the error (seeds 3-5, against the
+// 1024-spp reference; docs/adaptive.md, "Sharing the noise term's samples").
+TEST(FourierRender, NeymansAllocationLowersTheErrorAtEqualRays) {
+  const auto s = load("default", 160, 120);
+  const double ratio = median_error_ratio(
+      *s, 500000, "each sample's noise at E, Neyman's allocation",
+      [](FourierParams& fp, int neyman) { fp.neyman_noise_samples = neyman == 1; }, [](const RenderResult&, int) {});
+  EXPECT_LT(ratio, 0.8);
 }
 
 // Through a pinhole every image sample is a few paths, and a path that found its light blocked

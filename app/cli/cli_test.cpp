@@ -127,6 +127,7 @@ TEST_F(CommandLine, BadValuesAreRefusedWithExitCode2AndNoOutput) {
       {"--method stratified --max-blur-radius 4", "--max-blur-radius"},
       {"--method fourier --max-spp 64", "--max-spp"},
       {"--method adaptive-lens --no-refinement", "--no-refinement: applies to --method fourier only"},
+      {"--method stratified --equal-noise-error", "--equal-noise-error: applies to --method fourier only"},
       // Beyond the target errors the renders take, where the header would record another E.
       {"--method fourier --target-error 1e300", "--target-error: 1e300: must be a relative error from 1e-06 to 1e+09"},
       {"--method adaptive-lens --target-error 1e-30", "--target-error"},
@@ -437,7 +438,7 @@ TEST_F(CommandLine, HelpDocumentsEveryFlagWithItsUnit) {
   EXPECT_EQ(r.exit_code, 0);
   for (const char* flag : {"--camera", "--width", "--height", "--focus", "--focus-at", "--fstop", "--aperture", "--blades",
                            "--blade-rotation", "--method", "--spp", "--bounces", "--seed", "--threads", "--png", "--quiet",
-                           "--stats", "--outfile", "--no-refinement"})
+                           "--stats", "--outfile", "--no-refinement", "--equal-noise-error"})
     EXPECT_NE(r.output.find(flag), std::string::npos) << flag;
   EXPECT_NE(r.output.find("metres"), std::string::npos);
   EXPECT_NE(r.output.find("degrees"), std::string::npos);
@@ -627,9 +628,10 @@ TEST_F(CommandLine, FourierRenderWritesTheMapsTheSamplesAndTheStageTimes) {
   EXPECT_EQ(std::get<int>(exr.attributes.at("maxLensSpp")), 256);
   EXPECT_EQ(exr.attributes.count("timeBudgetSeconds") + exr.attributes.count("rayBudget"), 0u) << "no budget given";
   EXPECT_EQ(std::get<int>(exr.attributes.at("refinement")), 1);
+  EXPECT_EQ(std::get<int>(exr.attributes.at("neymanAllocation")), 1);
   for (const auto& [method, flags, attributes] : std::vector<std::tuple<std::string, std::string, std::vector<std::string>>>{
-           {"fourier", "--grid 8 --max-lens-spp 64 --max-image-spp 2 --ray-budget 50000 --no-refinement",
-            {"grid", "maxLensSpp", "maxImageSpp", "rayBudget", "refinement"}},
+           {"fourier", "--grid 8 --max-lens-spp 64 --max-image-spp 2 --ray-budget 50000 --no-refinement --equal-noise-error",
+            {"grid", "maxLensSpp", "maxImageSpp", "rayBudget", "refinement", "neymanAllocation"}},
            {"adaptive-lens", "--pilot-spp 4 --max-spp 16 --time-budget 30", {"pilotSpp", "maxSpp", "timeBudgetSeconds"}},
            {"blur", "--spp 2 --max-blur-radius 9", {"maxBlurRadius"}}}) {
     const CliRun m = run_fdof("render " + scene + " --width 16 --height 12 --quiet --method " + method + " " + flags + " -o " + out("m.exr"));
@@ -640,7 +642,13 @@ TEST_F(CommandLine, FourierRenderWritesTheMapsTheSamplesAndTheStageTimes) {
       EXPECT_EQ(std::get<int>(h.attributes.at("grid")), 8);
       EXPECT_EQ(std::get<double>(h.attributes.at("rayBudget")), 50000.0);
       EXPECT_EQ(std::get<int>(h.attributes.at("refinement")), 0);
+      EXPECT_EQ(std::get<int>(h.attributes.at("neymanAllocation")), 0);
       EXPECT_EQ(h.attributes.count("refinementSeconds"), 0u);
+      // The flag reaches the render: the same budget spent on other lens samples.
+      const CliRun n = run_fdof("render " + scene + " --width 16 --height 12 --quiet --method fourier --grid 8 --max-lens-spp 64 "
+                                "--max-image-spp 2 --ray-budget 50000 --no-refinement -o " + out("n.exr"));
+      ASSERT_EQ(n.exit_code, 0) << n.output;
+      EXPECT_NE(fdof::read_exr(out("n.exr")).find("R")->values, h.find("R")->values);
     }
     if (method == "adaptive-lens") EXPECT_EQ(std::get<int>(h.attributes.at("pilotSpp")), 4);
     if (method == "blur") EXPECT_EQ(std::get<int>(h.attributes.at("maxBlurRadius")), 9);

@@ -101,6 +101,7 @@ RenderResult render_fourier_command(const RenderOptions& o, const SceneContext& 
   fp.ray_budget = o.ray_budget;
   fp.stop_at_target = stops_at_target(o);
   fp.refinement.enabled = o.refinement;
+  fp.neyman_noise_samples = o.neyman;
   FourierRender render(context, camera, fp);
   run_passes(render, o, reference, report);
   for (const auto& [name, image] : analysis_layers(render.maps()))
@@ -210,7 +211,7 @@ int run_render(const std::vector<std::string>& args) {
   RenderMetadata meta = make_render_metadata(o.scene, o.method, cam, params);
   if (o.method == "fourier" || o.method == "adaptive-lens") meta.target_error = o.analysis.target_error;
   add_method_settings(meta, o.method, o.analysis, o.pilot_spp, o.max_spp, o.max_blur_radius, o.time_budget, o.ray_budget,
-                      o.refinement);
+                      o.refinement, o.neyman);
   OutputFiles outputs;
   outputs.write(o.output, [&](const std::string& to) { write_exr(to, make_render_exr(result, meta, layers)); });
   if (o.png) outputs.write(png_path_for(o.output), [&](const std::string& to) { write_png_tonemapped(to, beauty_rgb(result.beauty)); });

@@ -365,7 +365,7 @@ int run_compare(const std::vector<std::string>& args) {
     params.seed = o.seed;
     RenderMetadata meta = make_render_metadata(o.scene, method, cam, params);
     add_method_settings(meta, method, o.analysis, o.pilot_spp, AdaptiveLensParams{}.max_spp, o.max_blur_radius, o.time_budget, 0,
-                        JumpRefinementParams{}.enabled);
+                        JumpRefinementParams{}.enabled, FourierParams{}.neyman_noise_samples);
     outputs.write((dir / (method + ".exr")).string(),
                   [&](const std::string& to) { write_exr(to, make_render_exr(run.final, meta, run.layers)); });
     outputs.write((dir / (method + ".png")).string(),

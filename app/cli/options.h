@@ -54,6 +54,7 @@ struct RenderOptions {
   double time_budget = 0.0;     // fourier, adaptive-lens: seconds, 0 = none
   uint64_t ray_budget = 0;      // fourier, adaptive-lens: primary rays, 0 = none
   bool refinement = true;       // fourier: density floors where the samples disagree with the analysis
+  bool neyman = true;           // fourier: the noise term's lens samples by Neyman's allocation
   int pilot_spp = 8;            // adaptive-lens: pilot samples per pixel
   int max_spp = 4096;           // adaptive-lens: samples per pixel at most
   int max_blur_radius = 64;     // blur: circle-of-confusion radius at most, pixels

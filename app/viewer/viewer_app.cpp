@@ -446,7 +446,8 @@ RenderRequest ViewerApp::make_request() const {
   m.blade_rotation = k.rotation;
   m.seed = r.params.seed;
   m.bounces = k.bounces;
-  add_method_settings(m, m.method, r.fourier.analysis, 0, 0, 0, 0.0, 0, r.fourier.refinement.enabled);
+  add_method_settings(m, m.method, r.fourier.analysis, 0, 0, 0, 0.0, 0, r.fourier.refinement.enabled,
+                      r.fourier.neyman_noise_samples);
   return r;
 }
 
