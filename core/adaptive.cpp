@@ -54,6 +54,9 @@ constexpr float kMeasuredVarianceMargin = 4.0f;
 float clamp_error(float e) { return std::isfinite(e) ? std::clamp(e, kMinTargetError, kMaxTargetError) : kMaxTargetError; }
 
 // The factor on the analysis' density at target error E.
+// N_l as a count's upper clamp.
+double lens_count_cap(int max_lens_spp) { return double(std::clamp(max_lens_spp, 1, 1 << 24)); }
+
 float density_scale_at(float target_error) {
   const float s = kDensityReferenceError / clamp_error(target_error);
   return std::isfinite(s) ? std::clamp(s, 1e-9f, 1e9f) : 1e9f;
@@ -63,7 +66,7 @@ float density_scale_at(float target_error) {
 
 float lens_samples_for(float variance, float target_error, int max_lens_spp, bool has_lens) {
   if (!has_lens) return 1.0f;
-  const float n_max = float(std::clamp(max_lens_spp, 1, 1 << 24));
+  const float n_max = float(lens_count_cap(max_lens_spp));
   const float k = std::pow(clamp_error(target_error), -4.0f / 3.0f);
   const float n = k * std::pow(std::max(variance, 0.0f), 1.0f / 1.5f);
   return std::isfinite(n) ? std::clamp(n, 1.0f, n_max) : n_max;
@@ -76,22 +79,73 @@ float noise_samples_unclamped(float variance, float target_error) {
 }
 
 float noise_samples_for(float variance, float target_error, int max_lens_spp) {
-  return std::clamp(noise_samples_unclamped(variance, target_error), 1.0f, float(std::clamp(max_lens_spp, 1, 1 << 24)));
+  return std::clamp(noise_samples_unclamped(variance, target_error), 1.0f, float(lens_count_cap(max_lens_spp)));
 }
 
 double neyman_noise_scale(std::span<const LensAsk> asks, int max_lens_spp) {
-  const double n_max = double(std::clamp(max_lens_spp, 1, 1 << 24));
-  // In order, in double: the scale, and so every count, does not depend on the thread count.
-  double equal_error = 0.0, roots = 0.0;
+  const double n_max = lens_count_cap(max_lens_spp);
+  // Per sample with noise: sqrt(n / rho), n / rho (its error's weight) and 1 / clamp(n), the
+  // equal-error count's inverse.
+  struct Term {
+    double root, weight, equal_inverse;
+  };
+  std::vector<Term> terms;
+  terms.reserve(asks.size());
+  // The scale without the clamps, from the samples the equal-error counts leave under N_l (a
+  // sample at it, a non-finite variance for one, would set it alone): a first guess.
+  double roots = 0.0, equal_error = 0.0;
   for (const LensAsk& a : asks) {
-    equal_error += std::clamp(double(a.noise_count), 1.0, n_max);
-    roots += std::sqrt(double(a.noise_count) / double(a.density));
+    const double n = double(a.noise_count), rho = double(a.density);
+    if (!(n > 0.0)) continue;
+    const Term t{std::min(std::sqrt(n / rho), 1e15), n / rho, 1.0 / std::clamp(n, 1.0, n_max)};
+    terms.push_back(t);
+    if (n < n_max) {
+      roots += t.root;
+      equal_error += t.weight * t.equal_inverse;
+    }
   }
-  return roots > 0.0 && std::isfinite(roots) ? equal_error / roots : 0.0;
+  if (terms.empty()) return 0.0;
+  const double guess = roots > 0.0 && equal_error > 0.0 ? roots / equal_error : 1.0;
+  // The summed error n / (rho m) of the counts at a scale, less the equal-error counts': summed
+  // as differences, so that a sample at N_l either way (a non-finite variance reads n = 1e30)
+  // adds exactly nothing rather than swamping the rest. Fixed chunks, summed in order: the scale,
+  // and every count, does not depend on the thread count.
+  constexpr size_t kChunk = 8192;
+  std::vector<double> partial((terms.size() + kChunk - 1) / kChunk);
+  const auto excess_error = [&](double scale) {
+    tbb::parallel_for(size_t(0), partial.size(), [&](size_t k) {
+      double excess = 0.0;
+      for (size_t i = k * kChunk, end = std::min(terms.size(), i + kChunk); i < end; ++i) {
+        const Term& t = terms[i];
+        excess += t.weight * (1.0 / std::clamp(scale * t.root, 1.0, n_max) - t.equal_inverse);
+      }
+      partial[k] = excess;
+    });
+    double excess = 0.0;
+    for (double e : partial) excess += e;
+    return excess;
+  };
+  // The excess falls as the scale grows: from the guess, steps of 4 octaves out to the first
+  // that changes its sign, then 14 halvings of that step (to 0.017%).
+  double lo = std::log2(guess), hi = lo;
+  bool raised = false;
+  for (int step = 0; step < 64 && excess_error(std::exp2(hi)) > 0.0; ++step, raised = true) {
+    lo = hi;
+    hi += 4.0;
+  }
+  for (int step = 0; !raised && step < 64 && excess_error(std::exp2(lo)) < 0.0; ++step) {
+    hi = lo;
+    lo -= 4.0;
+  }
+  for (int step = 0; step < 14; ++step) {
+    const double mid = 0.5 * (lo + hi);
+    (excess_error(std::exp2(mid)) > 0.0 ? lo : hi) = mid;
+  }
+  return std::exp2(hi);
 }
 
 float allocated_noise_samples(const LensAsk& ask, double neyman_scale, int max_lens_spp) {
-  const double n_max = double(std::clamp(max_lens_spp, 1, 1 << 24));
+  const double n_max = lens_count_cap(max_lens_spp);
   const double n = neyman_scale > 0.0 ? neyman_scale * std::sqrt(double(ask.noise_count) / double(ask.density))
                                       : double(ask.noise_count);
   return float(std::isfinite(n) ? std::clamp(n, 1.0, n_max) : n_max);
@@ -149,15 +203,18 @@ LensAsk FourierRender::lens_ask(const ImageSample& s, float target_error, const 
   const float averaged = std::max(density.at(px, py, 0), float(params_.reconstruction.neighbours) / 3.0f);
   // The noise term from the nets' variance: the error of the sample's stratified estimate, which
   // is below the variance of one path's where the lens samples' strata resolve the variation.
-  // Where the samples showed a jump the density blurs (a refinement floor), the error left is
-  // the reconstruction's: the noise term asks there for the error of one pass's step more.
-  float noise_error = target_error;
-  if (refinement_floor_at(refinement_floor_, params_.refinement.cell_px, px, py) > 0.0f)
-    noise_error *= std::max(1.0f, params_.refinement.noise_error_factor);
   LensAsk ask;
   ask.analysis_count = n_lens;
-  ask.noise_count = noise_samples_unclamped(measured.z / std::max(1.0f, averaged), noise_error);
-  ask.density = std::max(density.at(px, py, 0), 1e-6f);
+  ask.noise_count = noise_samples_unclamped(measured.z / std::max(1.0f, averaged), target_error);
+  // Where the samples showed a jump the density blurs (a refinement floor), the error left is
+  // the reconstruction's: the noise term asks there for a fraction of its samples, the rays
+  // going to the next passes. Neyman's counts go as sqrt(n): n takes the fraction squared.
+  if (refinement_floor_at(refinement_floor_, params_.refinement.cell_px, px, py) > 0.0f) {
+    const float fraction = std::clamp(params_.refinement.noise_samples_fraction, 1e-6f, 1.0f);
+    ask.noise_count *= params_.neyman_noise_samples ? fraction * fraction : fraction;
+  }
+  const float rho = density.at(px, py, 0);
+  ask.density = rho > 1e-6f ? rho : 1e-6f;  // NaN too
   return ask;
 }
 

@@ -54,8 +54,9 @@ struct FourierParams {
   // the low witness turns on). false: no low witness, no limit.
   bool firefly_limit = true;
   // The measured-noise term's lens samples shared out over the image by Neyman's allocation
-  // (neyman_noise_scale): for the same rays, more where a sample stands for many pixels or its
-  // noise is low, fewer where it is high. false: each sample's noise at E (equal error per pixel).
+  // (neyman_noise_scale): the image's error for fewer rays, more where a sample stands for many
+  // pixels or its noise is low, fewer where it is high. false: each sample's noise at E (equal
+  // error per pixel).
   bool neyman_noise_samples = true;
 };
 
@@ -272,12 +273,13 @@ float noise_samples_for(float variance, float target_error, int max_lens_spp);
 // The same before its clamp to [1, max_lens_spp]: >= 0, finite (1e30 for a non-finite variance).
 float noise_samples_unclamped(float variance, float target_error);
 
-// Neyman's allocation of the noise term's lens samples: the least summed relMSE for their rays.
-// A sample asking n for error E at density rho stands for 1 / rho pixels, and with m lens samples
-// adds about E^2 n / (rho m) to the pixels' summed error; for a given total of m, that sum is least
-// with m proportional to sqrt(n / rho) (docs/adaptive.md, "Sharing the noise term's samples").
-// The scale c, m = c sqrt(n / rho), makes the counts add up to what the equal-error counts (each
-// n clamped to [1, max_lens_spp]) add up to; 0 where no sample asks for any.
+// Neyman's allocation of the noise term's lens samples: the fewest for the image's error. A
+// sample asking n for error E at density rho adds about E^2 n / (rho m) to the pixels' summed
+// relMSE with m lens samples; for a given sum, the total of m is least with m proportional to
+// sqrt(n / rho), clamped to [1, max_lens_spp] (docs/adaptive.md, "Sharing the noise term's
+// samples"). The scale c, m = c sqrt(n / rho), gives the summed error of the equal-error counts
+// m = n (each clamped likewise): E^2 per pixel on the mean, where those give E^2 in every pixel.
+// 0 where no sample asks for any.
 double neyman_noise_scale(std::span<const LensAsk> asks, int max_lens_spp);
 // A sample's noise-term count: c sqrt(n / rho) for a scale c > 0, else n (equal error per
 // pixel), clamped to [1, max_lens_spp].

@@ -34,13 +34,11 @@ struct JumpRefinementParams {
   float floor_cap = 0.5f;
   float lens_limit_floor_cap = 1.0f;
   float growth = 4.0f;        // a flagged cell's floor, times its densest pixel's density
-  // In a cell with a floor, the measured-noise term's error target times this: half its lens
-  // samples, which Neyman's allocation makes proportional to 1 / E (FourierParams::
-  // neyman_noise_samples; each sample's noise at E, proportional to 1 / E^2, takes sqrt(2) for
-  // as much). The jump says that the error there is the reconstruction's, which the image
-  // samples lower and the lens samples do not; the rays go to the next passes. Where no jump is
-  // seen, the same relaxation made the error worse.
-  float noise_error_factor = 2.0f;
+  // In a cell with a floor, the fraction of its lens samples the measured-noise term asks for
+  // (FourierRender::lens_ask). The jump says that the error there is the reconstruction's, which
+  // the image samples lower and the lens samples do not; the rays go to the next passes. Where
+  // no jump is seen, the same relaxation made the error worse. 1: none.
+  float noise_samples_fraction = 0.5f;
 };
 
 // What the refinement reads of one image sample.

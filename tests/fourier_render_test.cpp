@@ -281,38 +281,60 @@ TEST(FourierRender, LensCountsFollowEquationSix) {
 
 // Neyman's allocation against each sample's own noise at E, on two kinds of samples: noisy ones
 // where samples are dense (n = 40 at 2 per pixel) and quiet ones where they are sparse (n = 4 at
-// 0.1 per pixel, each standing for 10 pixels). The same lens samples in all; the summed error
-// sum n / (rho m) is the least any allocation of them gives, (sum sqrt(n / rho))^2 / total,
-// a quarter of the equal-error allocation's, which starves the sparse samples.
-TEST(FourierRender, NeymansAllocationIsTheLeastSummedErrorForItsRays) {
+// 0.1 per pixel, each standing for 10 pixels). The same summed error sum n / (rho m) as the
+// equal-error counts, with the fewest lens samples any allocation needs for it,
+// (sum sqrt(n / rho))^2 / error: a quarter of the equal-error counts' 4,400.
+TEST(FourierRender, NeymansAllocationGivesTheImagesErrorWithTheFewestRays) {
   std::vector<LensAsk> asks;
   for (int i = 0; i < 100; ++i) asks.push_back({1.0f, 40.0f, 2.0f});
   for (int i = 0; i < 100; ++i) asks.push_back({1.0f, 4.0f, 0.1f});
+  // The summed error and the lens samples of the asks at a scale (0: equal error) and cap.
+  const auto tally = [](const std::vector<LensAsk>& of, double scale, int n_max) {
+    double total = 0.0, error = 0.0;
+    for (const LensAsk& a : of) {
+      const double m = allocated_noise_samples(a, scale, n_max);
+      total += m;
+      error += double(a.noise_count) / (double(a.density) * m);
+    }
+    return std::pair{total, error};
+  };
   const int n_max = 1024;
   const double scale = neyman_noise_scale(asks, n_max);
-  double total[2] = {}, error[2] = {}, roots = 0.0;
-  for (const LensAsk& a : asks) {
-    roots += std::sqrt(double(a.noise_count) / double(a.density));
-    for (int neyman = 0; neyman < 2; ++neyman) {
-      const double m = allocated_noise_samples(a, neyman ? scale : 0.0, n_max);
-      total[neyman] += m;
-      error[neyman] += double(a.noise_count) / (double(a.density) * m);
-    }
-  }
+  const auto [equal_total, equal_error] = tally(asks, 0.0, n_max);
+  const auto [total, error] = tally(asks, scale, n_max);
+  double roots = 0.0;
+  for (const LensAsk& a : asks) roots += std::sqrt(double(a.noise_count) / double(a.density));
   EXPECT_FLOAT_EQ(allocated_noise_samples(asks[0], 0.0, n_max), 40.0f);  // scale 0: the ask itself
-  EXPECT_NEAR(total[1], total[0], 1e-4 * total[0]);
-  EXPECT_NEAR(error[1], roots * roots / total[0], 1e-4 * error[1]);
-  EXPECT_LT(error[1], 0.3 * error[0]);
+  EXPECT_NEAR(equal_total, 4400.0, 1e-9);
+  EXPECT_NEAR(error, equal_error, 1e-3 * equal_error);
+  EXPECT_NEAR(total, roots * roots / equal_error, 1e-3 * total);
+  EXPECT_LT(total, 0.3 * equal_total);
   // In proportion to sqrt(n / rho): the sparse, quiet samples get more than the dense, noisy ones.
   EXPECT_NEAR(allocated_noise_samples(asks[100], scale, n_max) / allocated_noise_samples(asks[0], scale, n_max),
               std::sqrt((4.0 / 0.1) / (40.0 / 2.0)), 1e-4);
-  // Nothing measured: no scale, each count its clamp's 1. A non-finite ask takes the clamp's top.
+  // With the clamps binding (N_l = 8 holds the equal-error counts of 40 at 8, and 500 counts
+  // under 1 are raised to it), the same error still, and fewer samples.
+  std::vector<LensAsk> clamped = asks;
+  for (int i = 0; i < 500; ++i) clamped.push_back({1.0f, 0.05f, 4.0f});
+  const double clamped_scale = neyman_noise_scale(clamped, 8);
+  const auto [clamped_equal_total, clamped_equal_error] = tally(clamped, 0.0, 8);
+  const auto [clamped_total, clamped_error] = tally(clamped, clamped_scale, 8);
+  EXPECT_NEAR(clamped_error, clamped_equal_error, 1e-3 * clamped_equal_error);
+  EXPECT_LT(clamped_total, clamped_equal_total);
+  // A sample whose variance was not finite (n = 1e30, at N_l either way) leaves the others' counts
+  // as they were; summed as plain errors it swamped them and every other sample got 1.
+  std::vector<LensAsk> outlier(10000, LensAsk{1.0f, 50.0f, 1.0f});
+  const double without = neyman_noise_scale(outlier, 256);
+  outlier.push_back({1.0f, noise_samples_unclamped(std::numeric_limits<float>::infinity(), 0.1f), 1.0f});
+  EXPECT_FLOAT_EQ(outlier.back().noise_count, 1e30f);
+  const double with = neyman_noise_scale(outlier, 256);
+  EXPECT_NEAR(allocated_noise_samples(outlier[0], with, 256), allocated_noise_samples(outlier[0], without, 256), 1e-2);
+  EXPECT_NEAR(allocated_noise_samples(outlier[0], with, 256), 50.0f, 0.05f);  // one kind: equal error
+  EXPECT_FLOAT_EQ(allocated_noise_samples(outlier.back(), with, 256), 256.0f);
+  // Nothing measured: no scale, each count its clamp's 1.
   EXPECT_EQ(neyman_noise_scale(std::vector<LensAsk>(10, LensAsk{1.0f, 0.0f, 1.0f}), n_max), 0.0);
   EXPECT_EQ(neyman_noise_scale({}, n_max), 0.0);
   EXPECT_FLOAT_EQ(allocated_noise_samples({1.0f, 0.0f, 1.0f}, 0.0, n_max), 1.0f);
-  EXPECT_FLOAT_EQ(noise_samples_unclamped(std::numeric_limits<float>::infinity(), 0.1f), 1e30f);
-  EXPECT_FLOAT_EQ(allocated_noise_samples({1.0f, 1e30f, 1.0f}, scale, n_max), float(n_max));
-  EXPECT_TRUE(std::isfinite(neyman_noise_scale(std::vector<LensAsk>(3, LensAsk{1.0f, 1e30f, 1e-6f}), n_max)));
 }
 
 TEST(FourierRender, ALastPassFittedToTheRayBudgetUsesMostOfIt) {
@@ -492,7 +514,7 @@ TEST(FourierRender, ACellWithAJumpTradesLensSamplesForTheNextPasses) {
   const double ratio = median_error_ratio(
       *s, 2000000, "with the noise term's error as elsewhere, relaxed where a jump is",
       [](FourierParams& fp, int relaxed) {
-        if (!relaxed) fp.refinement.noise_error_factor = 1.0f;
+        if (!relaxed) fp.refinement.noise_samples_fraction = 1.0f;
       },
       [](const RenderResult& r, int) { EXPECT_TRUE(ran_stage(r.stats, "refinement")); });
   EXPECT_LT(ratio, 0.93);
@@ -500,12 +522,14 @@ TEST(FourierRender, ACellWithAJumpTradesLensSamplesForTheNextPasses) {
 
 // Neyman's allocation (FourierParams::neyman_noise_samples) on the default scene, whose blurred
 // backdrop has few image samples, each standing for many pixels: for the same rays, less error
-// than each sample's own noise at E: 0.40, 0.79 and 0.38 of the error (seeds 3-5, against the
-// 1024-spp reference; docs/adaptive.md, "Sharing the noise term's samples").
+// than each sample's own noise at E. At 160x120 and 700k rays, seeds 3-5: 0.41, 0.94 and 0.39 of
+// the error against this test's 1024-spp reference, 0.42, 0.54 and 0.47 against 4096 spp
+// (docs/adaptive.md, "Sharing the noise term's samples"). At 500k rays the equal-error render of
+// seed 4 left a fifth of the budget unspent.
 TEST(FourierRender, NeymansAllocationLowersTheErrorAtEqualRays) {
   const auto s = load("default", 160, 120);
   const double ratio = median_error_ratio(
-      *s, 500000, "each sample's noise at E, Neyman's allocation",
+      *s, 700000, "each sample's noise at E, Neyman's allocation",
       [](FourierParams& fp, int neyman) { fp.neyman_noise_samples = neyman == 1; }, [](const RenderResult&, int) {});
   EXPECT_LT(ratio, 0.8);
 }
