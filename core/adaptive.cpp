@@ -53,10 +53,10 @@ constexpr float kMeasuredVarianceMargin = 4.0f;
 
 float clamp_error(float e) { return std::isfinite(e) ? std::clamp(e, kMinTargetError, kMaxTargetError) : kMaxTargetError; }
 
-// The factor on the analysis' density at target error E.
 // N_l as a count's upper clamp.
 double lens_count_cap(int max_lens_spp) { return double(std::clamp(max_lens_spp, 1, 1 << 24)); }
 
+// The factor on the analysis' density at target error E.
 float density_scale_at(float target_error) {
   const float s = kDensityReferenceError / clamp_error(target_error);
   return std::isfinite(s) ? std::clamp(s, 1e-9f, 1e9f) : 1e9f;
@@ -207,8 +207,11 @@ LensAsk FourierRender::lens_ask(const ImageSample& s, float target_error, const 
   ask.analysis_count = n_lens;
   ask.noise_count = noise_samples_unclamped(measured.z / std::max(1.0f, averaged), target_error);
   // Where the samples showed a jump the density blurs (a refinement floor), the error left is
-  // the reconstruction's: the noise term asks there for a fraction of its samples, the rays
-  // going to the next passes. Neyman's counts go as sqrt(n): n takes the fraction squared.
+  // the reconstruction's: the noise term asks there for a fraction f of its samples, the rays
+  // going to the next passes. Neyman's counts go as sqrt(n), so n takes f^2; the pass's scale
+  // then holds the image's error with that noise counted at f^2 of its weight, so that where
+  // jumps are many every sample asks for fewer (docs/adaptive.md: f on the count alone, with the
+  // error held as it is, read 7-15% worse on cubes and 10-11% on the default scene at 2M rays).
   if (refinement_floor_at(refinement_floor_, params_.refinement.cell_px, px, py) > 0.0f) {
     const float fraction = std::clamp(params_.refinement.noise_samples_fraction, 1e-6f, 1.0f);
     ask.noise_count *= params_.neyman_noise_samples ? fraction * fraction : fraction;

@@ -321,6 +321,13 @@ TEST(FourierRender, NeymansAllocationGivesTheImagesErrorWithTheFewestRays) {
   const auto [clamped_total, clamped_error] = tally(clamped, clamped_scale, 8);
   EXPECT_NEAR(clamped_error, clamped_equal_error, 1e-3 * clamped_equal_error);
   EXPECT_LT(clamped_total, clamped_equal_total);
+  // The same with a sample whose variance was not finite among them (n = 1e30, at N_l either
+  // way): the others' error is held as before. Its error summed with theirs swamped them: 26%
+  // too high.
+  std::vector<LensAsk> with_outlier = clamped;
+  with_outlier.push_back({1.0f, 1e30f, 1.0f});
+  const double outlier_scale = neyman_noise_scale(with_outlier, 8);
+  EXPECT_NEAR(tally(clamped, outlier_scale, 8).second, clamped_equal_error, 1e-3 * clamped_equal_error);
   // A sample whose variance was not finite (n = 1e30, at N_l either way) leaves the others' counts
   // as they were; summed as plain errors it swamped them and every other sample got 1.
   std::vector<LensAsk> outlier(10000, LensAsk{1.0f, 50.0f, 1.0f});
