@@ -191,7 +191,7 @@ const std::vector<FlagSpec>& render_flags() {
       {"--time-budget", "S", "fourier, adaptive-lens: stop after the last progressive pass that fits in S seconds (analysis included; fourier sizes its last pass to the time left)"},
       {"--ray-budget", "N", "fourier, adaptive-lens: stop after the last progressive pass that fits in N primary rays (fourier sizes its last pass to the rays left)"},
       {"--no-refinement", nullptr, "fourier: no density floors where the samples show jumps the analysis did not predict (defocused highlights, edges between sparse samples), from the passes at E <= 0.1 on: the paper's method alone"},
-      {"--equal-noise-error", nullptr, "fourier: every image sample's lens samples for its own measured noise at E (the same error in every pixel), not shared out over the image by Neyman's allocation (the least error for the rays)"},
+      {"--equal-noise-error", nullptr, "fourier: every image sample's lens samples for its own measured noise at E (the same error in every pixel), not shared out over the image by Neyman's allocation (the same mean error for the fewest rays)"},
       {"--pilot-spp", "N", "adaptive-lens: pilot samples per pixel that estimate the lens variance (default 8)"},
       {"--max-spp", "N", "adaptive-lens: samples per pixel at most (default 4096)"},
       {"--max-blur-radius", "R", "blur: circles of confusion clamped to R pixels of radius, the gather's reach (default 64)"},
