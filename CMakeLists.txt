@@ -86,7 +86,13 @@ target_compile_definitions(fdof_tests PRIVATE
   FDOF_CLI_PATH="$<TARGET_FILE:fdof>")
 add_dependencies(fdof_tests fdof)
 include(GoogleTest)
-gtest_discover_tests(fdof_tests WORKING_DIRECTORY ${CMAKE_BINARY_DIR} DISCOVERY_TIMEOUT 60)
+# The tests' scratch files (gtest's TempDir()) go in the build tree, not the machine's /tmp:
+# what a failed or interrupted run leaves is then the build's to clear.
+set(FDOF_TEST_TMPDIR ${CMAKE_BINARY_DIR}/test_tmp)
+file(MAKE_DIRECTORY ${FDOF_TEST_TMPDIR})
+add_custom_command(TARGET fdof_tests POST_BUILD COMMAND ${CMAKE_COMMAND} -E make_directory ${FDOF_TEST_TMPDIR})
+gtest_discover_tests(fdof_tests WORKING_DIRECTORY ${CMAKE_BINARY_DIR} DISCOVERY_TIMEOUT 60
+                     PROPERTIES ENVIRONMENT "TEST_TMPDIR=${FDOF_TEST_TMPDIR}/")
 
 # Benchmarks.
 file(GLOB FDOF_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)

@@ -128,14 +128,19 @@ double neyman_noise_scale(std::span<const LensAsk> asks, int max_lens_spp) {
   // The excess falls as the scale grows: from the guess, steps of 4 octaves out to the first
   // that changes its sign, then 14 halvings of that step (to 0.017%).
   double lo = std::log2(guess), hi = lo;
-  bool raised = false;
-  for (int step = 0; step < 64 && excess_error(std::exp2(hi)) > 0.0; ++step, raised = true) {
-    lo = hi;
-    hi += 4.0;
-  }
-  for (int step = 0; !raised && step < 64 && excess_error(std::exp2(lo)) < 0.0; ++step) {
-    hi = lo;
-    lo -= 4.0;
+  const double at_guess = excess_error(std::exp2(lo));
+  if (at_guess > 0.0) {
+    for (int step = 0; step < 64; ++step) {
+      lo = hi;
+      hi += 4.0;
+      if (!(excess_error(std::exp2(hi)) > 0.0)) break;
+    }
+  } else if (at_guess < 0.0) {
+    for (int step = 0; step < 64; ++step) {
+      hi = lo;
+      lo -= 4.0;
+      if (!(excess_error(std::exp2(lo)) < 0.0)) break;
+    }
   }
   for (int step = 0; step < 14; ++step) {
     const double mid = 0.5 * (lo + hi);

@@ -51,9 +51,20 @@ void write_text(const fs::path& p, const std::string& bytes) {
   f.write(bytes.data(), std::streamsize(bytes.size()));
 }
 
+// The process's folder of cases, removed when the process ends: every run of the suite left
+// its last case's copy of the scene behind (792 folders, 1.7-36 MB each, in /tmp).
+struct CaseRoot {
+  fs::path path = fs::path(::testing::TempDir()) / ("fdof_bad_input_" + std::to_string(::getpid()));
+  ~CaseRoot() {
+    std::error_code ignored;
+    fs::remove_all(path, ignored);
+  }
+};
+
 // A fresh folder per case, with an empty out/ for the render's -o.
 fs::path case_dir(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("fdof_bad_input_" + std::to_string(::getpid())) / name;
+  static const CaseRoot root;
+  const fs::path dir = root.path / name;
   fs::remove_all(dir);
   fs::create_directories(dir / "out");
   return dir;
