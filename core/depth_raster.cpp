@@ -14,7 +14,7 @@
 namespace fdof {
 namespace {
 
-constexpr int kBandRows = 16;          // pixel rows a task draws
+constexpr int kBandRows = 32;          // pixel rows a task draws
 constexpr size_t kChunkTriangles = 4096;  // triangles a task bins
 constexpr float kBoxMargin = 1e-2f;    // pixels: the projected box's rounding, against the exact test's
 constexpr float kSpanMargin = 1e-2f;   // pixels: a row's span's rounding, likewise
@@ -93,6 +93,160 @@ bool inside_edge_2d(const glm::vec2 (&f)[3], int k, glm::vec2 q, float turn) {
   return gx > 0.0f || (gx == 0.0f && gy > 0.0f);
 }
 
+// One row's run of pixels that a triangle may cover, with what its blocks of pixels test.
+struct RowSpan {
+  // Per triangle: the edges' x coefficients (e_k = edge_x[k] x_film + row_e[k]), which edges take
+  // a pixel exactly on them, their rounding bounds, the corners' film coordinates and the turn
+  // (for the 2D test), and the plane: t = offset / (normal_x x_film + normal_row).
+  float edge_x[3];
+  bool takes_ties[3];
+  float e_rounding[3];
+  glm::vec2 corner_film[3];
+  float turn, offset, normal_x, z_near;
+  const float* film_x;  // per column, padded past the last by kFilmPadding zeros
+  int width;
+  // Per row.
+  float row_e[3];
+  int x_first, x_last;  // the columns to test, inclusive
+  float film_y, normal_row;
+  float* z_row;
+};
+
+// Columns film_x holds past the image's last: a block reads whole registers.
+constexpr int kFilmPadding = 8;
+
+// Whether the pixel at column x, whose edge values e[k] are unsure for the edges in `unsure`
+// (bit k), lies inside: those edges by the 2D test, the others by their sign.
+bool inside_unsure(const RowSpan& s, int x, const float (&e)[3]) {
+  const glm::vec2 q(s.film_x[x], s.film_y);
+  for (int k = 0; k < 3; ++k) {
+    const float ek = e[k];
+    const bool in = std::abs(ek) < s.e_rounding[k] ? inside_edge_2d(s.corner_film, k, q, -s.turn)
+                                                    : ek > 0.0f || (ek == 0.0f && s.takes_ties[k]);
+    if (!in) return false;
+  }
+  return true;
+}
+
+// The row's pixels four at a time (SSE). Each pixel's test and depth are the same arithmetic,
+// lane for lane, as draw_span_avx2's, so the two draw the same bits.
+void draw_span_sse(const RowSpan& s) {
+  const __m128 abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff)), zero = _mm_setzero_ps();
+  const __m128 near4 = _mm_set1_ps(s.z_near), offset4 = _mm_set1_ps(s.offset), nx = _mm_set1_ps(s.normal_x);
+  const __m128 normal_row = _mm_set1_ps(s.normal_row);
+  const __m128i lane = _mm_setr_epi32(0, 1, 2, 3), end = _mm_set1_epi32(s.x_last + 1);
+  __m128 ex[3], row[3], tie[3], rounding[3];
+  for (int k = 0; k < 3; ++k) {
+    ex[k] = _mm_set1_ps(s.edge_x[k]);
+    row[k] = _mm_set1_ps(s.row_e[k]);
+    tie[k] = _mm_castsi128_ps(_mm_set1_epi32(s.takes_ties[k] ? -1 : 0));
+    rounding[k] = _mm_set1_ps(s.e_rounding[k]);
+  }
+  float* const z_row = s.z_row;
+  for (int x = s.x_first; x <= s.x_last; x += 4) {
+    const bool whole = x + 4 <= s.width;
+    if (whole && _mm_movemask_ps(_mm_cmpgt_ps(_mm_loadu_ps(z_row + x), near4)) == 0) continue;
+    const __m128 fx = _mm_loadu_ps(s.film_x + x);
+    __m128 inside = _mm_castsi128_ps(_mm_cmplt_epi32(_mm_add_epi32(_mm_set1_epi32(x), lane), end));
+    const __m128 in_span = inside;
+    __m128 e[3], unsure = _mm_setzero_ps();
+    for (int k = 0; k < 3; ++k) {
+      e[k] = _mm_add_ps(_mm_mul_ps(ex[k], fx), row[k]);
+      inside = _mm_and_ps(inside, _mm_or_ps(_mm_cmpgt_ps(e[k], zero), _mm_and_ps(_mm_cmpeq_ps(e[k], zero), tie[k])));
+      unsure = _mm_or_ps(unsure, _mm_cmplt_ps(_mm_and_ps(e[k], abs_mask), rounding[k]));
+    }
+    int any = _mm_movemask_ps(inside);
+    if (const int unsure_lanes = _mm_movemask_ps(_mm_and_ps(unsure, in_span)); unsure_lanes != 0) {
+      // A few pixels in a thousand: each unsure edge by the 2D test, the others as they were.
+      alignas(16) float lane_e[3][4];
+      for (int k = 0; k < 3; ++k) _mm_store_ps(lane_e[k], e[k]);
+      for (int i = 0; i < 4; ++i) {
+        if (!(unsure_lanes >> i & 1)) continue;
+        const float ei[3] = {lane_e[0][i], lane_e[1][i], lane_e[2][i]};
+        any = inside_unsure(s, x + i, ei) ? any | 1 << i : any & ~(1 << i);
+      }
+      inside = simd::lane_mask(any);
+    }
+    if (any == 0) continue;
+    const __m128 t = _mm_div_ps(offset4, _mm_add_ps(_mm_mul_ps(nx, fx), normal_row));
+    if (whole) {
+      const __m128 current = _mm_loadu_ps(z_row + x);
+      const __m128 nearer = _mm_and_ps(_mm_and_ps(inside, _mm_cmpgt_ps(t, zero)), _mm_cmplt_ps(t, current));
+      _mm_storeu_ps(z_row + x, simd::select(current, t, nearer));
+    } else {
+      alignas(16) float tv[4];
+      _mm_store_ps(tv, t);
+      for (int i = 0; i < 4 && x + i < s.width; ++i)
+        if ((any >> i & 1) && tv[i] > 0.0f && tv[i] < z_row[x + i]) z_row[x + i] = tv[i];
+    }
+  }
+}
+
+// The same eight at a time, where the processor has AVX2 (no fused multiply-adds: the products
+// and sums round as the SSE path's).
+__attribute__((target("avx2"))) void draw_span_avx2(const RowSpan& s) {
+  const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff)), zero = _mm256_setzero_ps();
+  const __m256 near8 = _mm256_set1_ps(s.z_near), offset8 = _mm256_set1_ps(s.offset), nx = _mm256_set1_ps(s.normal_x);
+  const __m256 normal_row = _mm256_set1_ps(s.normal_row);
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7), end = _mm256_set1_epi32(s.x_last + 1);
+  __m256 ex[3], row[3], tie[3], rounding[3];
+  for (int k = 0; k < 3; ++k) {
+    ex[k] = _mm256_set1_ps(s.edge_x[k]);
+    row[k] = _mm256_set1_ps(s.row_e[k]);
+    tie[k] = _mm256_castsi256_ps(_mm256_set1_epi32(s.takes_ties[k] ? -1 : 0));
+    rounding[k] = _mm256_set1_ps(s.e_rounding[k]);
+  }
+  float* const z_row = s.z_row;
+  for (int x = s.x_first; x <= s.x_last; x += 8) {
+    const bool whole = x + 8 <= s.width;
+    if (whole && _mm256_movemask_ps(_mm256_cmp_ps(_mm256_loadu_ps(z_row + x), near8, _CMP_GT_OQ)) == 0) continue;
+    const __m256 fx = _mm256_loadu_ps(s.film_x + x);
+    __m256 inside = _mm256_castsi256_ps(_mm256_cmpgt_epi32(end, _mm256_add_epi32(_mm256_set1_epi32(x), lane)));
+    const __m256 in_span = inside;
+    __m256 e[3], unsure = _mm256_setzero_ps();
+    for (int k = 0; k < 3; ++k) {
+      e[k] = _mm256_add_ps(_mm256_mul_ps(ex[k], fx), row[k]);
+      inside = _mm256_and_ps(inside, _mm256_or_ps(_mm256_cmp_ps(e[k], zero, _CMP_GT_OQ),
+                                                  _mm256_and_ps(_mm256_cmp_ps(e[k], zero, _CMP_EQ_OQ), tie[k])));
+      unsure = _mm256_or_ps(unsure, _mm256_cmp_ps(_mm256_and_ps(e[k], abs_mask), rounding[k], _CMP_LT_OQ));
+    }
+    int any = _mm256_movemask_ps(inside);
+    if (const int unsure_lanes = _mm256_movemask_ps(_mm256_and_ps(unsure, in_span)); unsure_lanes != 0) {
+      alignas(32) float lane_e[3][8];
+      for (int k = 0; k < 3; ++k) _mm256_store_ps(lane_e[k], e[k]);
+      for (int i = 0; i < 8; ++i) {
+        if (!(unsure_lanes >> i & 1)) continue;
+        const float ei[3] = {lane_e[0][i], lane_e[1][i], lane_e[2][i]};
+        any = inside_unsure(s, x + i, ei) ? any | 1 << i : any & ~(1 << i);
+      }
+      alignas(32) int32_t bits[8];
+      for (int i = 0; i < 8; ++i) bits[i] = any >> i & 1 ? -1 : 0;
+      inside = _mm256_castsi256_ps(_mm256_load_si256(reinterpret_cast<const __m256i*>(bits)));
+    }
+    if (any == 0) continue;
+    const __m256 t = _mm256_div_ps(offset8, _mm256_add_ps(_mm256_mul_ps(nx, fx), normal_row));
+    if (whole) {
+      const __m256 current = _mm256_loadu_ps(z_row + x);
+      const __m256 nearer =
+          _mm256_and_ps(_mm256_and_ps(inside, _mm256_cmp_ps(t, zero, _CMP_GT_OQ)), _mm256_cmp_ps(t, current, _CMP_LT_OQ));
+      _mm256_storeu_ps(z_row + x, _mm256_blendv_ps(current, t, nearer));
+    } else {
+      alignas(32) float tv[8];
+      _mm256_store_ps(tv, t);
+      for (int i = 0; i < 8 && x + i < s.width; ++i)
+        if ((any >> i & 1) && tv[i] > 0.0f && tv[i] < z_row[x + i]) z_row[x + i] = tv[i];
+    }
+  }
+}
+
+bool has_avx2() {
+  static const bool avx2 = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") != 0;
+  }();
+  return avx2;
+}
+
 // Draws one triangle into rows y0..y1 of the band. e_k(d) = d . E_k is the signed volume of the
 // ray d and edge k, E_k = v_k x v_k+1; d meets the interior where all three are positive (E_k
 // turned to the triangle's side). For the two triangles on either side of an edge, E is the same
@@ -107,7 +261,7 @@ bool inside_edge_2d(const glm::vec2 (&f)[3], int k, glm::vec2 q, float turn) {
 // triangle covers is nearer than z_near: four pixels already nearer than it are not tested.
 void draw_triangle(const glm::vec3 (&v)[3], int x0, int x1, int y0, int y1, float z_near, const float* film_x,
                    const float* film_y, float column_scale, float column_offset, float max_film_x, float max_film_y,
-                   int width, float* depth) {
+                   int width, float* depth, bool eight_wide) {
   // E in double, rounded once: in float its rounding, relative to |v_k| |v_k+1| rather than to
   // |E|, tilted the edge's plane by about 1e-7 / sin(the angle the edge subtends), a tenth of a
   // pixel for a centimetre at 2.5 m. Still exactly antisymmetric: cross(b, a) = -cross(a, b).
@@ -142,22 +296,18 @@ void draw_triangle(const glm::vec3 (&v)[3], int x0, int x1, int y0, int y1, floa
   // The same for the triangle across the edge.
   const float max_d = max_film_x + max_film_y + 1.0f;  // |d|_1 bounds |d|
   const auto l1 = [](const glm::vec3& u) { return std::abs(u.x) + std::abs(u.y) + std::abs(u.z); };
-  __m128 rounding_e[3];
   float e_rounding[3];
   for (int k = 0; k < 3; ++k) {
     const glm::vec3& e = edge[k];
     e_rounding[k] = edge_in_front[k] ? 3e-7f * (std::abs(e.x) * max_film_x + std::abs(e.y) * max_film_y + std::abs(e.z)) +
                                    1e-15f * (l1(v[k]) * l1(v[(k + 1) % 3]) * max_d)
                              : 0.0f;
-    rounding_e[k] = _mm_set1_ps(e_rounding[k]);
   }
-  __m128 ex[3], tie[3];
+  bool takes_ties[3];
   for (int k = 0; k < 3; ++k) {
     const glm::vec3& e = edge[k];
     if (!std::isfinite(e.x) || !std::isfinite(e.y) || !std::isfinite(e.z)) return;
-    const bool takes_ties = e.x > 0.0f || (e.x == 0.0f && (e.y > 0.0f || (e.y == 0.0f && e.z > 0.0f)));
-    ex[k] = _mm_set1_ps(e.x);
-    tie[k] = _mm_castsi128_ps(_mm_set1_epi32(takes_ties ? -1 : 0));
+    takes_ties[k] = e.x > 0.0f || (e.x == 0.0f && (e.y > 0.0f || (e.y == 0.0f && e.z > 0.0f)));
   }
   // A row's span, the three edges in the lanes of one register (the fourth an edge no pixel is
   // outside of): edge k crosses row y where e_k = a_k x_film + r_k = 0, r_k = b_k y_film - c_k, at
@@ -180,9 +330,19 @@ void draw_triangle(const glm::vec3 (&v)[3], int x0, int x1, int y0, int y1, floa
   const __m128 column_offset4 = _mm_set1_ps(column_offset);
   const __m128 minus_inf = _mm_set1_ps(-std::numeric_limits<float>::infinity());
   const __m128 plus_inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
-  const __m128 offset4 = _mm_set1_ps(offset), nx = _mm_set1_ps(normal.x);
-  const __m128 near4 = _mm_set1_ps(z_near);
-  const __m128i lane = _mm_setr_epi32(0, 1, 2, 3);
+  RowSpan span;
+  for (int k = 0; k < 3; ++k) {
+    span.edge_x[k] = edge[k].x;
+    span.takes_ties[k] = takes_ties[k];
+    span.e_rounding[k] = e_rounding[k];
+    span.corner_film[k] = corner_film[k];
+  }
+  span.turn = turn;
+  span.offset = offset;
+  span.normal_x = normal.x;
+  span.z_near = z_near;
+  span.film_x = film_x;
+  span.width = width;
   for (int y = y0; y <= y1; ++y) {
     const __m128 r = _mm_sub_ps(_mm_mul_ps(b, _mm_set1_ps(film_y[y])), c);
     // Wholly and surely outside an edge that runs along the row.
@@ -195,62 +355,25 @@ void draw_triangle(const glm::vec3 (&v)[3], int x0, int x1, int y0, int y1, floa
     const float lo = std::max(float(x0), _mm_cvtss_f32(_mm_max_ss(lo4, _mm_shuffle_ps(lo4, lo4, 1))));
     const float hi = std::min(float(x1), _mm_cvtss_f32(_mm_min_ss(hi4, _mm_shuffle_ps(hi4, hi4, 1))));
     if (!(lo <= hi)) continue;
-    const __m128 row[3] = {_mm_shuffle_ps(r, r, 0x00), _mm_shuffle_ps(r, r, 0x55), _mm_shuffle_ps(r, r, 0xaa)};
-    const int xa = std::max(x0, int(std::floor(lo))), xb = std::min(x1, int(std::ceil(hi)));
-    const __m128 normal_row = _mm_set1_ps(normal.y * film_y[y] - normal.z);
-    float* const z_row = depth + size_t(y) * size_t(width);
-    for (int x = xa; x <= xb; x += 4) {
-      const bool whole = x + 4 <= width;
-      if (whole && _mm_movemask_ps(_mm_cmpgt_ps(_mm_loadu_ps(z_row + x), near4)) == 0) continue;
-      const __m128 fx = _mm_loadu_ps(film_x + x);  // padded past the last column
-      __m128 inside = _mm_castsi128_ps(_mm_cmplt_epi32(_mm_add_epi32(_mm_set1_epi32(x), lane), _mm_set1_epi32(xb + 1)));
-      const __m128 in_span = inside;
-      __m128 e[3], unsure = _mm_setzero_ps();
-      for (int k = 0; k < 3; ++k) {
-        e[k] = _mm_add_ps(_mm_mul_ps(ex[k], fx), row[k]);
-        inside = _mm_and_ps(inside, _mm_or_ps(_mm_cmpgt_ps(e[k], zero), _mm_and_ps(_mm_cmpeq_ps(e[k], zero), tie[k])));
-        unsure = _mm_or_ps(unsure, _mm_cmplt_ps(_mm_and_ps(e[k], abs_mask), rounding_e[k]));
-      }
-      if (const int unsure_lanes = _mm_movemask_ps(_mm_and_ps(unsure, in_span)); unsure_lanes != 0) {
-        // A few pixels in a thousand: each unsure edge by the 2D test, the others as they were.
-        alignas(16) float lane_e[3][4];
-        alignas(16) int32_t decided[4];
-        _mm_store_si128(reinterpret_cast<__m128i*>(decided), _mm_castps_si128(inside));
-        for (int k = 0; k < 3; ++k) _mm_store_ps(lane_e[k], e[k]);
-        for (int i = 0; i < 4; ++i) {
-          if (!(unsure_lanes >> i & 1)) continue;
-          const glm::vec2 q(film_x[x + i], film_y[y]);
-          bool in = true;
-          for (int k = 0; k < 3 && in; ++k) {
-            const float ek = lane_e[k][i];
-            in = std::abs(ek) < e_rounding[k] ? inside_edge_2d(corner_film, k, q, -turn)
-                                              : ek > 0.0f || (ek == 0.0f && _mm_movemask_ps(tie[k]) != 0);
-          }
-          decided[i] = in ? -1 : 0;
-        }
-        inside = _mm_castsi128_ps(_mm_load_si128(reinterpret_cast<const __m128i*>(decided)));
-      }
-      const int any = _mm_movemask_ps(inside);
-      if (any == 0) continue;
-      const __m128 t = _mm_div_ps(offset4, _mm_add_ps(_mm_mul_ps(nx, fx), normal_row));
-      if (whole) {
-        const __m128 current = _mm_loadu_ps(z_row + x);
-        const __m128 nearer = _mm_and_ps(_mm_and_ps(inside, _mm_cmpgt_ps(t, zero)), _mm_cmplt_ps(t, current));
-        _mm_storeu_ps(z_row + x, simd::select(current, t, nearer));
-      } else {
-        alignas(16) float tv[4];
-        _mm_store_ps(tv, t);
-        for (int i = 0; i < 4 && x + i < width; ++i)
-          if ((any >> i & 1) && tv[i] > 0.0f && tv[i] < z_row[x + i]) z_row[x + i] = tv[i];
-      }
-    }
+    alignas(16) float row_r[4];
+    _mm_store_ps(row_r, r);
+    for (int k = 0; k < 3; ++k) span.row_e[k] = row_r[k];
+    span.x_first = std::max(x0, int(std::floor(lo)));
+    span.x_last = std::min(x1, int(std::ceil(hi)));
+    span.film_y = film_y[y];
+    span.normal_row = normal.y * film_y[y] - normal.z;
+    span.z_row = depth + size_t(y) * size_t(width);
+    if (eight_wide)
+      draw_span_avx2(span);
+    else
+      draw_span_sse(span);
   }
 }
 
 }  // namespace
 
 DepthRasterStats rasterize_depth(const Scene& scene, const Camera& camera, int width, int height, float* depth,
-                                 tbb::task_arena& arena) {
+                                 tbb::task_arena& arena, RasterBlocks blocks) {
   DepthRasterStats stats;
   if (width <= 0 || height <= 0 || !(camera.tan_half_x > 0.0f) || !(camera.tan_half_y > 0.0f)) return stats;
   std::vector<size_t> vertex_base(scene.meshes.size() + 1, 0), triangle_base(scene.meshes.size() + 1, 0);
@@ -264,7 +387,7 @@ DepthRasterStats rasterize_depth(const Scene& scene, const Camera& camera, int w
   const Projection project{0.5f * float(width) / camera.tan_half_x, 0.5f * float(height) / camera.tan_half_y, 0.5f * float(width),
                            0.5f * float(height)};
   std::vector<Box> boxes(triangles);
-  std::vector<float> film_x(size_t(width) + 4, 0.0f), film_y(static_cast<size_t>(height));
+  std::vector<float> film_x(size_t(width) + kFilmPadding, 0.0f), film_y(static_cast<size_t>(height));
   for (int x = 0; x < width; ++x) film_x[size_t(x)] = (2.0f * (float(x) + 0.5f) / float(width) - 1.0f) * camera.tan_half_x;
   for (int y = 0; y < height; ++y) film_y[size_t(y)] = (1.0f - 2.0f * (float(y) + 0.5f) / float(height)) * camera.tan_half_y;
   // World to camera space by the rotation's inverse (its transpose where it is orthonormal, as
@@ -289,6 +412,7 @@ DepthRasterStats rasterize_depth(const Scene& scene, const Camera& camera, int w
   };
   const float column_scale = 0.5f * float(width) / camera.tan_half_x, column_offset = 0.5f * float(width) - 0.5f;
   const int bands = (height + kBandRows - 1) / kBandRows;
+  const bool eight_wide = blocks == RasterBlocks::widest && has_avx2();
   const size_t chunks = (triangles + kChunkTriangles - 1) / kChunkTriangles;
   // Per chunk of triangles and band: how many of the chunk's triangles the band meets, then where
   // they go in the band's list. Each band lists its triangles in the scene's order, so that of
@@ -363,7 +487,8 @@ DepthRasterStats rasterize_depth(const Scene& scene, const Camera& camera, int w
         glm::vec3 v[3];
         triangle(m, g - triangle_base[m], v);
         draw_triangle(v, box.x0, box.x1, std::max(box.y0, row0), std::min(box.y1, row1), box.z_near, film_x.data(),
-                      film_y.data(), column_scale, column_offset, camera.tan_half_x, camera.tan_half_y, width, depth);
+                      film_y.data(), column_scale, column_offset, camera.tan_half_x, camera.tan_half_y, width, depth,
+                      eight_wide);
       }
     });
   });

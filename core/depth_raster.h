@@ -29,7 +29,11 @@ struct DepthRasterStats {
 // out; a triangle that crosses the camera's plane is drawn where it lies in front. The camera's rotation may be any
 // invertible matrix: the depth is t along rotation (x_film, y_film, -1), as the ray tracer's.
 // The result does not depend on the thread count.
+// The block loop that tests a row's pixels: eight at a time where the processor has AVX2, else
+// four (SSE); the two draw the same bits (the tests compare them).
+enum class RasterBlocks { widest, sse };
+
 DepthRasterStats rasterize_depth(const Scene& scene, const Camera& camera, int width, int height, float* depth,
-                                 tbb::task_arena& arena);
+                                 tbb::task_arena& arena, RasterBlocks blocks = RasterBlocks::widest);
 
 }  // namespace fdof

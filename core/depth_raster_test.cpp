@@ -41,10 +41,10 @@ Image traced_depth(const Scene& scene, const Camera& camera) {
   return z;
 }
 
-Image drawn_depth(const Scene& scene, const Camera& camera, int threads) {
+Image drawn_depth(const Scene& scene, const Camera& camera, int threads, RasterBlocks blocks = RasterBlocks::widest) {
   tbb::task_arena arena(threads);
   Image z(camera.width, camera.height, 1, kMissDepth);
-  rasterize_depth(scene, camera, camera.width, camera.height, z.pixels.data(), arena);
+  rasterize_depth(scene, camera, camera.width, camera.height, z.pixels.data(), arena, blocks);
   return z;
 }
 
@@ -105,6 +105,45 @@ TEST(DepthRaster, MatchesTheTracedDepthMapOnTheBuiltInScenes) {
   }
 }
 
+// The eight-pixel blocks (AVX2) against the four-pixel ones (SSE): the same bits, on the shipped
+// scenes at a size that is no multiple of either (a row's last block is partial) and at the
+// viewer's 1280x720, and on a floor seen at a grazing angle. (The watertightness test below
+// compares them where pixel centres lie exactly on edges.)
+TEST(DepthRaster, EightPixelBlocksDrawTheSameBitsAsFour) {
+  if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "no AVX2: only the four-pixel blocks run";
+  for (const char* name : {"cubes", "kitchen", "default"})
+    for (const glm::ivec2 size : {glm::ivec2(161, 97), glm::ivec2(1280, 720)}) {
+      const std::string path = std::string(FDOF_SOURCE_DIR) + "/assets/scenes/" + name + "/" + name + ".gltf";
+      const testing::SceneView view = testing::load_scene_view(path, size.x, size.y);
+      const Image sse = drawn_depth(*view.scene, view.camera, 2, RasterBlocks::sse);
+      const Image wide = drawn_depth(*view.scene, view.camera, 2, RasterBlocks::widest);
+      int covered = 0;
+      for (float z : sse.pixels) covered += z < kMissDepth;
+      EXPECT_GT(covered, size.x * size.y / 2) << name;
+      EXPECT_EQ(wide.pixels, sse.pixels) << name << " at " << size.x << "x" << size.y;
+    }
+  // A floor 1 cm below the eye, from 5 cm to 200 m, its triangles seen edge-on toward the horizon.
+  const int w = 83, h = 61;
+  const Camera camera = origin_camera(w, h);
+  std::vector<glm::vec3> positions;
+  std::vector<glm::uvec3> triangles;
+  const int n = 40;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) positions.push_back({-50.0f + 100.0f * float(i) / n, -0.01f, -0.05f - 200.0f * float(j) / n});
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const uint32_t a = uint32_t(j * (n + 1) + i), b = a + 1, c = a + uint32_t(n + 1), d = c + 1;
+      triangles.push_back((i + j) % 2 ? glm::uvec3(a, b, d) : glm::uvec3(a, b, c));
+      triangles.push_back((i + j) % 2 ? glm::uvec3(a, d, c) : glm::uvec3(b, d, c));
+    }
+  const Scene floor = scene_of({mesh_of(positions, triangles)});
+  const Image sse = drawn_depth(floor, camera, 1, RasterBlocks::sse);
+  EXPECT_EQ(drawn_depth(floor, camera, 1, RasterBlocks::widest).pixels, sse.pixels);
+  int covered = 0;
+  for (float z : sse.pixels) covered += z < kMissDepth;
+  EXPECT_GT(covered, w * h / 5);
+}
+
 // A plane cut into a grid of triangles whose vertices sit on pixel-centre rays, so that pixel
 // centres lie on shared edges and at shared vertices (exactly, at a power-of-two depth, where
 // the vertices are the rays' directions scaled exactly); the diagonals alternate and half the
@@ -148,6 +187,8 @@ TEST(DepthRaster, WatertightWherePixelCentresLieOnSharedEdgesAndVertices) {
         }
       const Scene scene = scene_of({mesh_of(positions, triangles)});
       const Image drawn = drawn_depth(scene, camera, 2);
+      // The four-pixel blocks too, where the processor's eight-pixel ones drew the above.
+      ASSERT_EQ(drawn_depth(scene, camera, 2, RasterBlocks::sse).pixels, drawn.pixels);
       // Against the traced map where the surface bends behind the camera (the tracer has no
       // hole there either), else against the plane.
       const Image traced = last_row_behind ? traced_depth(scene, camera) : Image();
