@@ -394,7 +394,8 @@ void discard_temporary(const std::string& temp_path) {
   untrack_made_file(temp_path);
 }
 
-Image read_reference_rgb(const std::string& flag, const std::string& path, int width, int height) {
+Image read_reference_rgb(const std::string& flag, const std::string& path, int width, int height,
+                         std::map<std::string, ExrAttribute>* attributes) {
   ExrFile ref;
   try {
     ref = read_exr(path);
@@ -415,6 +416,7 @@ Image read_reference_rgb(const std::string& flag, const std::string& path, int w
     img.pixels[p * 3 + 1] = g->values[p];
     img.pixels[p * 3 + 2] = b->values[p];
   }
+  if (attributes) *attributes = std::move(ref.attributes);
   return img;
 }
 

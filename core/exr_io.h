@@ -38,7 +38,9 @@ ExrFile read_exr(const std::string& path);
 // The R, G, B channels of an EXR that must be width x height (a reference to measure against);
 // InputError naming `flag` and the file when it cannot be read, lacks a channel or is the
 // wrong size.
-Image read_reference_rgb(const std::string& flag, const std::string& path, int width, int height);
+// attributes, if given, receives the file's header attributes (the lens a render was made with).
+Image read_reference_rgb(const std::string& flag, const std::string& path, int width, int height,
+                         std::map<std::string, ExrAttribute>* attributes = nullptr);
 
 // Tone-mapped 8-bit sRGB PNG of an RGB(A) image: value * 2^exposure, clamped, sRGB-encoded.
 void write_png_tonemapped(const std::string& path, const Image& rgb, float exposure = 0.0f);

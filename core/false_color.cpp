@@ -272,6 +272,12 @@ std::vector<Tick> required_ticks(const FalseColorScale& s) {
   double mid = s.log ? std::sqrt(lo * hi) : 0.5 * (lo + hi);
   // A symmetric range's middle should print as 0, not as rounding residue.
   if (!s.log && std::abs(mid) < 1e-6 * (hi - lo)) mid = 0.0;
+  if (s.counts && !s.log) {
+    // The whole number nearest the middle, where there is one between the ends (else the
+    // middle as it is: a scale of 0 to 1 holds no count between).
+    const double whole = std::round(mid);
+    if (whole > lo && whole < hi) return {{0.0, lo}, {(whole - lo) / (hi - lo), whole}, {1.0, hi}};
+  }
   return {{0.0, lo}, {0.5, mid}, {1.0, hi}};
 }
 
@@ -313,6 +319,14 @@ Layout layout_for(int content_width_px) {
 bool has_no_data(const Image& map, const FalseColorScale& s) {
   for (float v : map.pixels)
     if (is_no_data(s, v)) return true;
+  return false;
+}
+
+// Values a log scale cannot place (0 and below), drawn grey as the viewer draws them.
+bool has_log_zero(const Image& map, const FalseColorScale& s) {
+  if (!s.log) return false;
+  for (float v : map.pixels)
+    if (!is_no_data(s, v) && !(v > 0.0f)) return true;
   return false;
 }
 
@@ -359,9 +373,13 @@ FalseColorPicture compose(const std::vector<const Image*>& maps,
   if (!s.unit.empty()) title += (title.empty() ? "(" : " (") + s.unit + ")";
   if (s.log) title += title.empty() ? "log scale" : ", log scale";
   if (!s.note.empty()) title += (title.empty() ? "" : ", ") + s.note;
-  bool any_no_data = false;
-  for (const Image* m : maps) any_no_data = any_no_data || has_no_data(*m, s);
-  const std::string no_data_text = "no data";
+  bool any_missing = false, any_zero = false;
+  for (const Image* m : maps) {
+    any_missing = any_missing || has_no_data(*m, s);
+    any_zero = any_zero || has_log_zero(*m, s);
+  }
+  const bool any_no_data = any_missing || any_zero;
+  const std::string no_data_text = !any_zero ? "no data" : any_missing ? "0 or no data" : "0";
   const int swatch = L.line;
   const int no_data_width = any_no_data ? swatch + 2 * S + text_width(no_data_text, S) : 0;
   // The title wraps at spaces to the width the maps and the labels need; only a single word
@@ -496,6 +514,19 @@ FalseColorPicture compose(const std::vector<const Image*>& maps,
         break;
       }
     }
+  } else if (s.counts) {
+    // Whole numbers only: every one between the ends, or every 2nd, 5th, 10th, ... that fits.
+    const double lo = s.lo, hi = s.hi;
+    for (double step : {1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0}) {
+      std::vector<Tick> candidate = {required[0]};
+      for (double v = std::floor(lo / step + 1.0) * step; v < hi && candidate.size() < 64; v += step)
+        if (v > lo) candidate.push_back({(v - lo) / (hi - lo), v});
+      candidate.push_back(required[2]);
+      if (candidate.size() >= 3 && try_ticks(candidate, &texts, &left_x)) {
+        ticks = candidate;
+        break;
+      }
+    }
   } else {
     const std::vector<Tick> quarters = {required[0], optional[0], required[1], optional[1],
                                         required[2]};
@@ -602,6 +633,7 @@ double scale_position(const FalseColorScale& scale, float value) {
 
 int colormap_index(const FalseColorScale& scale, float value) {
   if (is_no_data(scale, value)) return -1;
+  if (scale.log && !(value > 0.0f)) return -1;
   // The 1e-6 keeps a value on an entry boundary (the geometric middle of a log scale) from
   // falling one entry low through rounding of the logarithms.
   const double t = scale_position(scale, value);

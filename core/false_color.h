@@ -18,7 +18,8 @@ constexpr float kFalseColorNoData = 3.0e38f;
 struct FalseColorScale {
   float lo = 0.0f;     // value drawn with the colormap's first entry, in the map's unit
   float hi = 1.0f;     // value drawn with the last entry; values outside [lo, hi] are clamped
-  bool log = false;    // colour by log10(value); needs lo > 0; values <= 0 get the lo colour
+  bool log = false;    // colour by log10(value); needs lo > 0; values <= 0 are drawn grey (as no data)
+  bool counts = false; // a count (occluders): ticks between the ends only at whole numbers
   std::string unit;    // printed in brackets after the title: "m", "px", "cycles/px"
   std::string title;   // "depth", "circle of confusion", ...
   // Values below this are "no data" too (validation marks unmeasured pixels with -1).
@@ -57,7 +58,8 @@ bool is_no_data(const FalseColorScale& scale, float value);
 // Position of `value` on the scale in [0, 1] (clamped); meaningless for no-data values.
 double scale_position(const FalseColorScale& scale, float value);
 // The entry a value is drawn with: floor(position * 256), so each entry covers 1/256 of the
-// range, lo gets 0, hi gets 255 and the (geometric, for log) middle gets 128. -1 for no data.
+// range, lo gets 0, hi gets 255 and the (geometric, for log) middle gets 128. -1 for no data
+// and, on a log scale, for 0 and below (grey, as in the viewer; the legend's swatch says "0").
 int colormap_index(const FalseColorScale& scale, float value);
 Rgb8 false_color(const FalseColorScale& scale, float value);
 

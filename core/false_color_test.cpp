@@ -97,7 +97,7 @@ std::string title_text(const FalseColorPicture& pic) {
   std::string joined;
   for (size_t i = 0; i < pic.strings.size(); ++i) {
     if (pic.text[i].y >= pic.bar.y || pic.text[i].y < pic.maps.back().y + pic.maps.back().height) continue;
-    if (pic.strings[i] == "no data") continue;
+    if (pic.strings[i] == "no data" || pic.strings[i] == "0" || pic.strings[i] == "0 or no data") continue;  // the swatch's
     joined += (joined.empty() ? "" : " ") + pic.strings[i];
   }
   return joined;
@@ -151,8 +151,11 @@ TEST(FalseColor, LogEndsAndMiddle) {
   EXPECT_EQ(colormap_index(s, 1e-3f), 0);
   EXPECT_EQ(colormap_index(s, 10.0f), 255);
   EXPECT_EQ(colormap_index(s, 0.1f), 128);  // log10 halfway between -3 and 1
-  EXPECT_EQ(colormap_index(s, 0.0f), 0);    // <= 0 clamps to lo on a log scale
-  EXPECT_EQ(colormap_index(s, -5.0f), 0);
+  // 0 and below have no place on a log scale: grey, as the viewer draws them.
+  EXPECT_EQ(colormap_index(s, 0.0f), -1);
+  EXPECT_EQ(colormap_index(s, -5.0f), -1);
+  EXPECT_EQ(false_color(s, 0.0f), kNoDataColor);
+  EXPECT_EQ(colormap_index(s, 1e-6f), 0);  // positive below lo: clamped to lo
   const FalseColorScale t = logarithmic(2.0f, 8.0f);
   EXPECT_EQ(false_color(t, 4.0f), colormap_entry(128));
   EXPECT_EQ(false_color(t, 2.0f), colormap_entry(0));
@@ -305,6 +308,24 @@ TEST(FalseColor, LogTicksAtDecades) {
   expect_text_drawn(wide);
 }
 
+// A count (occluders per pixel) has no quarters: its ticks are whole numbers, every one where
+// they fit, else every 2nd, 5th, ... (they were 0, 1.25, 2.5, 3.75, 5).
+TEST(FalseColor, CountsTickAtWholeNumbers) {
+  FalseColorScale s = linear(0.0f, 5.0f);
+  s.counts = true;
+  EXPECT_EQ(render_false_color(gradient(320, 8, 0, 5), s).tick_labels,
+            (std::vector<std::string>{"0", "1", "2", "3", "4", "5"}));
+  s.hi = 60.0f;
+  const FalseColorPicture many = render_false_color(gradient(160, 8, 0, 60), s);
+  ASSERT_GE(many.tick_labels.size(), 3u);
+  for (const std::string& t : many.tick_labels) EXPECT_EQ(t.find('.'), std::string::npos) << t;
+  expect_text_drawn(many);
+  s.counts = false;
+  s.hi = 5.0f;
+  EXPECT_EQ(render_false_color(gradient(320, 8, 0, 5), s).tick_labels,
+            (std::vector<std::string>{"0", "1.25", "2.5", "3.75", "5"}));
+}
+
 TEST(FalseColor, LabelsUseThreeDigitsUnlessAmbiguous) {
   const FalseColorPicture pic =
       render_false_color(gradient(200, 8, 0, 1), linear(0.123456f, 0.987654f));
@@ -418,7 +439,15 @@ TEST(FalseColor, AutoScaleConstantAndEmptyMaps) {
   // A log map of zeros (a pinhole's lens variance) says so rather than showing 1 to 10.
   const FalseColorScale zl = auto_scale(Image(3, 3, 1, 0.0f), true, "rel.", "lens variance");
   EXPECT_EQ(zl.note, "every pixel 0");
-  EXPECT_EQ(title_text(render_false_color(Image(3, 3, 1, 0.0f), zl)), "lens variance (rel.), log scale, every pixel 0");
+  const FalseColorPicture zeros = render_false_color(Image(3, 3, 1, 0.0f), zl);
+  EXPECT_EQ(title_text(zeros), "lens variance (rel.), log scale, every pixel 0");
+  // Drawn grey, with a swatch that says so.
+  EXPECT_EQ(zeros.rgb[size_t(zeros.maps[0].y * zeros.width + zeros.maps[0].x) * 3], kNoDataColor.r);
+  EXPECT_NE(std::find(zeros.strings.begin(), zeros.strings.end(), "0"), zeros.strings.end());
+  Image mixed(3, 1, 1, 0.0f);
+  mixed.pixels = {0.0f, 2.0f, kNaN};
+  const FalseColorPicture both = render_false_color(mixed, logarithmic(1.0f, 4.0f));
+  EXPECT_NE(std::find(both.strings.begin(), both.strings.end(), "0 or no data"), both.strings.end());
   // Every auto scale is drawable.
   for (const FalseColorScale* s : {&c, &z, &g, &e, &el}) {
     EXPECT_NO_THROW(render_false_color(Image(2, 2, 1, 5.0f), *s));

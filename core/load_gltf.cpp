@@ -1205,8 +1205,13 @@ Scene load_gltf_bytes(const std::string& name, const std::uint8_t* bytes, std::s
   forward_warnings(name, warn_text);
   if (!ok) {
     // Some tinygltf failures (an empty embedded image, say) only explain themselves in the warnings.
-    const std::string why = !err.empty() ? err : !warn_text.empty() ? warn_text : "malformed glTF";
-    throw InputError(name, "", trimmed(why));
+    std::string why = trimmed(!err.empty() ? err : !warn_text.empty() ? warn_text : "malformed glTF");
+    // tinygltf's words for a buffer or image file that is not there.
+    const std::string not_found = "File not found : ";
+    if (why.rfind(not_found, 0) == 0)
+      why = "the file '" + why.substr(not_found.size()) + "' it refers to is missing (looked in " +
+            (folder.empty() ? std::string("the current folder") : "'" + folder + "'") + ")";
+    throw InputError(name, "", why);
   }
   if (!err.empty()) forward_warnings(name, err);  // non-fatal complaints tinygltf filed as errors
 

@@ -24,7 +24,8 @@ ExrFile make_render_exr(const RenderResult& result, const RenderMetadata& meta, 
   const RenderStats& s = result.stats;
   file.attributes["renderTimeSeconds"] = float(s.total_seconds);
   file.attributes["method"] = meta.method;
-  file.attributes["spp"] = s.spp;
+  // Samples per pixel, for the methods that have one count for every pixel (not fourier's).
+  if (s.spp > 0) file.attributes["spp"] = s.spp;
   file.attributes["primaryRays"] = double(s.rays.camera);
   file.attributes["imageSamples"] = double(s.image_samples);
   file.attributes["shadowRays"] = double(s.rays.shadow);

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "core/error.h"
 #include "core/loaders.h"
@@ -438,7 +439,23 @@ Scene load_scene(const std::string& path) {
   } else if (ext == ".obj") {
     scene = load_obj(path);
   } else {
-    throw InputError(path, "", "unknown scene format '" + ext + "' (expected .gltf, .glb or .obj)");
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) {
+      // The scene files in it, so that the user can pick one.
+      std::vector<std::string> scenes;
+      for (const auto& entry : std::filesystem::directory_iterator(path, ec)) {
+        const std::string name = entry.path().filename().string(), e = lower_extension(name);
+        if (e == ".gltf" || e == ".glb" || e == ".obj") scenes.push_back(name);
+      }
+      std::sort(scenes.begin(), scenes.end());
+      std::string held;
+      for (size_t i = 0; i < scenes.size() && i < 4; ++i) held += (i ? ", " : "") + scenes[i];
+      if (scenes.size() > 4) held += ", ...";
+      throw InputError(path, "", "is a folder, not a scene file (.gltf, .glb or .obj)" +
+                                     (held.empty() ? std::string("; it holds none") : "; it holds " + held));
+    }
+    throw InputError(path, "", ext.empty() ? std::string("has no file extension (expected .gltf, .glb or .obj)")
+                                           : "unknown scene format '" + ext + "' (expected .gltf, .glb or .obj)");
   }
   scene.path = path;
   finalize_scene(scene);

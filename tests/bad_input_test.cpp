@@ -243,7 +243,7 @@ TEST(BadInputGltf, MissingOrShortBufferIsRefused) {
   CubesCopy c("buffer");
   fs::path scene = c.write();
   fs::remove(c.dir / "cubes.bin");
-  expect_refused(render(scene, c.dir), c.dir, {scene.string(), "cubes.bin", "not found"});
+  expect_refused(render(scene, c.dir), c.dir, {scene.string(), "the file 'cubes.bin' it refers to is missing", c.dir.string()});
 
   c.bin.resize(100);
   scene = c.write();
@@ -251,7 +251,7 @@ TEST(BadInputGltf, MissingOrShortBufferIsRefused) {
 
   c.doc["buffers"][0]["uri"] = "/dev/zero";  // never read as a stream without end
   scene = c.write();
-  expect_refused(render(scene, c.dir), c.dir, {scene.string(), "/dev/zero", "not found"});
+  expect_refused(render(scene, c.dir), c.dir, {scene.string(), "/dev/zero", "is missing"});
 }
 
 TEST(BadInputGltf, WrongTypesAreRefused) {
@@ -576,6 +576,14 @@ TEST(BadInputObj, MalformedFilesAreRefused) {
   fs::create_directories(dir / "folder.obj");
   expect_refused(render(dir / "folder.obj", dir), dir, {(dir / "folder.obj").string(), "not a regular file"});
   expect_refused(render(dir / "s.stl", dir), dir, {(dir / "s.stl").string(), "unknown scene format '.stl'"});
+  // A scene's folder given for the scene: the files in it that could be meant.
+  fs::create_directories(dir / "scene_folder");
+  write_text(dir / "scene_folder" / "b.obj", "");
+  write_text(dir / "scene_folder" / "a.gltf", "");
+  write_text(dir / "scene_folder" / "notes.txt", "");
+  expect_refused(render(dir / "scene_folder", dir), dir,
+                 {(dir / "scene_folder").string(), "is a folder, not a scene file", "it holds a.gltf, b.obj"});
+  expect_refused(render(dir / "scene_folder" / "notes", dir), dir, {"notes", "has no file extension"});
 }
 
 TEST(BadInputObj, BadFacesAndNumbersWarnAndRenderTheRest) {

@@ -37,8 +37,8 @@ void write_analysis_pngs(const std::string& exr_path, const AnalysisMaps& maps, 
   // In kLayerNames' order.
   const Layer layers[] = {
       {&maps.depth, true, "m", "depth"},
-      {&maps.coc, false, "px", "circle of confusion"},
-      {&maps.bandwidth, false, "cycles/px", "image bandwidth"},
+      {&maps.coc, true, "px", "circle of confusion"},
+      {&maps.bandwidth, true, "cycles/px", "image bandwidth"},
       {&maps.density, true, "samples/px", "image sample density"},
       {&maps.lens_variance, true, "rel.", "lens variance"},
       {&maps.lens_spp, true, "samples", "lens samples per image sample"},
@@ -47,7 +47,8 @@ void write_analysis_pngs(const std::string& exr_path, const AnalysisMaps& maps, 
   static_assert(std::size(layers) == std::size(kLayerNames));
   for (size_t i = 0; i < std::size(layers); ++i) {
     const Layer& l = layers[i];
-    const FalseColorScale scale = auto_scale(*l.image, l.log, l.unit, l.title);
+    FalseColorScale scale = auto_scale(*l.image, l.log, l.unit, l.title);
+    scale.counts = l.image == &maps.occlusion;
     outputs.write(png_path_of(exr_path, kLayerNames[i]), [&](const std::string& to) { write_false_color_png(to, *l.image, scale); });
   }
 }

@@ -622,6 +622,7 @@ TEST_F(CommandLine, FourierRenderWritesTheMapsTheSamplesAndTheStageTimes) {
   EXPECT_EQ(std::get<std::string>(exr.attributes.at("method")), "fourier");
   for (const char* a : {"imageSamples", "primaryRays", "analysisSeconds", "traceSeconds", "reconstructionSeconds", "targetError"})
     EXPECT_EQ(exr.attributes.count(a), 1u) << a;
+  EXPECT_EQ(exr.attributes.count("spp"), 0u) << "fourier has no one count per pixel";
   // The settings that made it, defaults included, to render it again from the header.
   EXPECT_EQ(std::get<int>(exr.attributes.at("grid")), 4);
   EXPECT_EQ(std::get<float>(exr.attributes.at("maxImageSpp")), 4.0f);

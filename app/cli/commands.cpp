@@ -304,15 +304,24 @@ int run_analyze(const std::vector<std::string>& args) {
     std::printf("  image samples a fourier render at E %.3g places: %.0f (%.3f per pixel): the density map (rho, Eq. 5), "
                 "which sums to %.0f, times 0.05 / E, raised where the reconstruction's K neighbours would reach too far\n",
                 double(o.params.target_error), planned.image_samples, planned.image_samples / pixels, maps.image_samples);
-    std::printf("  primary rays it plans from the analysis: %.0f (%.2f per pixel, the analysis's %llu camera rays "
-                "included); it adds lens samples where the light-sampling noise it measures asks for them, and from E 0.1 "
-                "on image samples where its samples show jumps this analysis did not predict (--no-refinement: none)\n",
+    std::printf("  primary rays the analysis alone asks for: %.0f (%.2f per pixel, the analysis's %llu camera rays "
+                "included). The render asks for more as it goes: lens samples where the light-sampling noise it measures "
+                "needs them (most of its rays: in all 1.7 to 8 times this figure on the shipped scenes at E 0.05), and from "
+                "E 0.1 on image samples where its samples show jumps this analysis did not predict (--no-refinement: "
+                "none); `fdof render --stats` gives what it used\n",
                 planned.primary_rays, planned.primary_rays / pixels, (unsigned long long)maps.depth_rays);
     std::printf("  stages:");
     for (const StageTime& s : maps.stages) std::printf(" %s %.2f ms,", s.name.c_str(), s.seconds * 1e3);
     std::printf(" total %.2f ms\n", maps.total_seconds * 1e3);
-    std::printf("  depth map: %s; analysis rays: %llu (the depth stage's %llu)\n", maps.depth_drawn ? "rasterized" : "traced",
-                (unsigned long long)maps.analysis_rays, (unsigned long long)maps.depth_rays);
+    if (maps.depth_drawn)
+      std::printf("  depth map: rasterized; rays the analysis traced: %llu (its cells' %llu camera rays and %llu shadow rays)\n",
+                  (unsigned long long)maps.analysis_rays, (unsigned long long)maps.depth_rays,
+                  (unsigned long long)(maps.analysis_rays - maps.depth_rays));
+    else
+      std::printf("  depth map: traced; rays the analysis traced: %llu (the depth map's %llu camera rays, one a pixel, and "
+                  "%llu shadow rays)\n",
+                  (unsigned long long)maps.analysis_rays, (unsigned long long)maps.depth_rays,
+                  (unsigned long long)(maps.analysis_rays - maps.depth_rays));
   }
   return 0;
 }

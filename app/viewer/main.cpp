@@ -33,7 +33,13 @@ const char* kUsage =
     "usage: fdof-view [SCENE] [--width W] [--height H] [--script FILE] [--frame-log FILE]\n"
     "  SCENE            .gltf, .glb or .obj (default: assets/scenes/default/default.gltf)\n"
     "  --width, --height  render size in pixels (default 640 wide, height from the camera, else 480)\n"
-    "  --script FILE    replay viewer commands, one per line (see app/viewer/script.h)\n"
+    "  --script FILE    replay viewer commands, one per line ('#' starts a comment):\n"
+    "                     set focus|fstop|aperture|blades|rotation|bounces|spp|seed|exposure|target-error|\n"
+    "                         max-image-spp|max-lens-spp|overlay|refinement V\n"
+    "                     method stratified|fourier    view NAME (beauty, depth, coc, bandwidth, density, lens,\n"
+    "                         variance, occlusion, samples, rays, difference, relerror)\n"
+    "                     click X Y    open PATH    reference PATH.exr    screenshot PATH.png    export PATH.exr\n"
+    "                     wait passes N    wait seconds S    wait file PATH [S]    quit\n"
     "  --frame-log FILE on exit, write each UI frame's duration in seconds, one per line\n";
 
 struct UsageError : std::runtime_error {

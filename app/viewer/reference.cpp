@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <map>
 
 #include "app/viewer/views.h"
 #include "core/error.h"
@@ -10,12 +12,47 @@
 
 namespace fdof::view {
 
-Image read_reference(const std::string& path, int width, int height) {
-  Image rgb = read_reference_rgb("reference", path, width, height);
+Image read_reference(const std::string& path, int width, int height, ReferenceSettings* settings) {
+  std::map<std::string, ExrAttribute> header;
+  Image rgb = read_reference_rgb("reference", path, width, height, &header);
   // A NaN or infinite texel would make every error NaN: it counts as black.
   for (float& v : rgb.pixels)
     if (!std::isfinite(v)) v = 0.0f;
+  if (settings) {
+    *settings = ReferenceSettings();
+    const auto number = [&](const char* name) -> double {
+      const auto it = header.find(name);
+      if (it == header.end()) return -1.0;
+      if (const float* f = std::get_if<float>(&it->second)) return *f;
+      if (const double* d = std::get_if<double>(&it->second)) return *d;
+      if (const int* i = std::get_if<int>(&it->second)) return *i;
+      return -1.0;
+    };
+    const double focus = number("focusDistance"), aperture = number("apertureDiameter"), bounces = number("bounces");
+    if (std::isfinite(focus) && focus > 0.0) settings->focus_distance = float(focus);
+    if (std::isfinite(aperture) && aperture >= 0.0) settings->aperture_diameter = float(aperture);
+    if (bounces >= 0.0 && bounces < 1e6) settings->bounces = int(bounces);
+  }
   return rgb;
+}
+
+std::string reference_mismatch(const ReferenceSettings& reference, const RenderMetadata& render) {
+  const auto differs = [](float a, float b) { return std::abs(a - b) > 1e-3f * std::max(std::abs(a), std::abs(b)); };
+  std::string out;
+  const auto add = [&](const std::string& what) { out += (out.empty() ? "" : ", ") + what; };
+  char text[96];
+  // The focus matters only where there is a lens.
+  const bool lens = render.aperture_diameter > 0.0f || reference.aperture_diameter > 0.0f;
+  if (lens && reference.focus_distance > 0.0f && differs(reference.focus_distance, render.focus_distance)) {
+    std::snprintf(text, sizeof text, "focus %.4g m", double(reference.focus_distance));
+    add(text);
+  }
+  if (reference.aperture_diameter >= 0.0f && differs(reference.aperture_diameter, render.aperture_diameter)) {
+    std::snprintf(text, sizeof text, "aperture %.3g mm", double(reference.aperture_diameter) * 1e3);
+    add(text);
+  }
+  if (reference.bounces >= 0 && reference.bounces != render.bounces) add(std::to_string(reference.bounces) + " bounces");
+  return out.empty() ? "" : "the reference was made at " + out + ": the error measures the difference";
 }
 
 

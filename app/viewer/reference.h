@@ -8,8 +8,20 @@
 
 namespace fdof::view {
 
-// read_reference_rgb (core/exr_io.h) with non-finite values as black.
-Image read_reference(const std::string& path, int width, int height);
+// The lens and light transport a reference was rendered with, from its header (fdof's renders
+// write them); negative where the header does not say.
+struct ReferenceSettings {
+  float focus_distance = -1.0f;     // metres
+  float aperture_diameter = -1.0f;  // metres
+  int bounces = -1;
+};
+
+// read_reference_rgb (core/exr_io.h) with non-finite values as black; `settings` from its header.
+Image read_reference(const std::string& path, int width, int height, ReferenceSettings* settings = nullptr);
+
+// "" where the reference was made with the lens and bounces of `render` (to 0.1%), or where its
+// header does not say; else what differs, for the status: the error then measures the change.
+std::string reference_mismatch(const ReferenceSettings& reference, const RenderMetadata& render);
 
 struct ReferenceErrors {
   double relmse = 0.0;  // mean over pixels and channels of (x - y)^2 / (y^2 + 0.01)

@@ -261,6 +261,13 @@ void status_lines(const PanelStatus& s) {
   if (s.reference_relmse >= 0.0) {
     ImGui::Text("relMSE  %.4g against the reference", s.reference_relmse);
     tip("mean over pixels and channels of (x - y)^2 / (y^2 + 0.01), y the reference");
+    if (!s.reference_mismatch.empty()) {
+      ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1.0f, 0.75f, 0.3f, 1.0f));
+      ImGui::TextWrapped("%s", s.reference_mismatch.c_str());
+      ImGui::PopStyleColor();
+      tip("The reference's header holds the lens and bounces it was rendered with; this image's differ,\n"
+          "so the error is mostly that difference, not this render's noise or bias.");
+    }
   } else if (shot->method == Method::fourier) {
     ImGui::Text("estimated error  %.3g (the pass's target)", double(shot->target_error));
     tip("The relative error per pixel the last pass was allocated for (E); load a reference to measure it.");
@@ -367,8 +374,11 @@ PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s
   float footer = 0.0f;
   for (const std::string* text : {&failed, &s.message})
     if (!text->empty()) footer += ImGui::CalcTextSize(text->c_str(), nullptr, false, wrap).y + ImGui::GetStyle().ItemSpacing.y;
-  if (footer > 0.0f) footer += 2.0f * ImGui::GetStyle().ItemSpacing.y;  // the separator
-  ImGui::BeginChild("##controls", ImVec2(0.0f, footer > 0.0f ? -footer : 0.0f));
+  // Room for two lines whether or not a message shows: a footer that came and went resized the
+  // controls' region, whose scroll then jumped by its height under the cursor.
+  footer = std::max(footer, 2.0f * ImGui::GetTextLineHeightWithSpacing());
+  footer += 2.0f * ImGui::GetStyle().ItemSpacing.y;  // the separator
+  ImGui::BeginChild("##controls", ImVec2(0.0f, -footer));
   ImGui::PushItemWidth(-90.0f);
   if (ImGui::CollapsingHeader("lens", ImGuiTreeNodeFlags_DefaultOpen)) lens_controls(c, s);
   if (ImGui::CollapsingHeader("sampling", ImGuiTreeNodeFlags_DefaultOpen)) sampling_controls(c);
@@ -421,7 +431,7 @@ PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s
   }
   ImGui::PopItemWidth();
   ImGui::EndChild();
-  if (footer > 0.0f) {
+  {
     ImGui::Separator();
     const ImVec4 red(1, 0.4f, 0.4f, 1);
     if (!failed.empty()) {

@@ -93,6 +93,7 @@ struct PanelStatus {
   bool error_is_relmse = false;
   std::string reference;             // the loaded reference's path ("" = none)
   double reference_relmse = -1.0;    // the image on screen against it (< 0 = none)
+  std::string reference_mismatch;    // how the reference's lens differs from the image's ("" = none)
 };
 
 struct PanelActions {

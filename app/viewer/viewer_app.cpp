@@ -226,8 +226,10 @@ void ViewerApp::poll_snapshot() {
 
 std::string ViewerApp::load_reference(const std::string& path) {
   if (!scene_) return "the scene is still loading";
+  if (path.empty())
+    return "reference: no file named: type the path of an EXR of the render's size in the field beside Reference";
   try {
-    reference_ = read_reference(path, scene_->camera.camera.width, scene_->camera.camera.height);
+    reference_ = read_reference(path, scene_->camera.camera.width, scene_->camera.camera.height, &reference_settings_);
   } catch (const std::exception& e) {
     return e.what();
   }
@@ -664,6 +666,7 @@ PanelStatus ViewerApp::panel_status() const {
   s.error_is_relmse = reference_.has_value();
   s.reference = reference_path_;
   s.reference_relmse = reference_ && shown_ ? reference_errors_.relmse : -1.0;
+  s.reference_mismatch = reference_ && shown_ ? reference_mismatch(reference_settings_, shown_->metadata) : "";
   std::lock_guard<std::mutex> lock(g_warnings_mutex);
   s.warnings = g_warnings;
   return s;

@@ -140,6 +140,7 @@ class ViewerApp final : public ScriptHost {
   uint64_t overlay_serial_ = 0;                   // serial of the samples on the GPU
   std::optional<Image> reference_;                // RGB, the render's size
   std::string reference_path_;
+  ReferenceSettings reference_settings_;           // the lens its header says it was made with
   ReferenceErrors reference_errors_;              // of the image on screen
   ErrorHistory history_;
   struct Write {

@@ -472,6 +472,8 @@ TEST(Settings, SavedUnderXdgConfigHomeAndLoadedBack) {
 }
 
 #include "app/viewer/reference.h"
+#include "core/exr_io.h"
+#include "core/render_output.h"
 
 TEST(Reference, ErrorsMatchTheRelMseFormula) {
   fdof::Image ref(2, 1, 3), beauty(2, 1, 4, 1.0f);
@@ -489,6 +491,46 @@ TEST(Reference, ErrorsMatchTheRelMseFormula) {
   h.add(2, 0.05, 0.9);  // a new generation starts a new curve
   ASSERT_EQ(h.error.size(), 1u);
   EXPECT_FLOAT_EQ(h.error[0], 0.9f);
+}
+
+// A reference made with another lens measures the change of lens, not the render: the status
+// says so, from the reference's header (written by fdof render and the viewer's export).
+TEST(Reference, AReferenceOfAnotherLensIsNamedAsSuch) {
+  const std::string dir = ::testing::TempDir() + "/fdof_reference_" + std::to_string(::getpid());
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/ref.exr";
+  fdof::RenderResult made;
+  made.beauty = fdof::Image(4, 3, 4, 0.5f);
+  made.depth = fdof::Image(4, 3, 1, 1.0f);
+  made.normal = fdof::Image(4, 3, 3, 0.0f);
+  made.albedo = fdof::Image(4, 3, 3, 0.5f);
+  fdof::RenderMetadata meta;
+  meta.focus_distance = 2.473f;
+  meta.aperture_diameter = 0.035f;
+  meta.bounces = 1;
+  fdof::write_exr(path, fdof::make_render_exr(made, meta, {}));
+  ReferenceSettings settings;
+  const fdof::Image rgb = read_reference(path, 4, 3, &settings);
+  EXPECT_EQ(rgb.channels, 3);
+  EXPECT_FLOAT_EQ(settings.focus_distance, 2.473f);
+  EXPECT_FLOAT_EQ(settings.aperture_diameter, 0.035f);
+  EXPECT_EQ(settings.bounces, 1);
+  EXPECT_EQ(reference_mismatch(settings, meta), "");
+  fdof::RenderMetadata moved = meta;
+  moved.focus_distance = 0.6f;
+  EXPECT_NE(reference_mismatch(settings, moved).find("focus 2.473 m"), std::string::npos) << reference_mismatch(settings, moved);
+  moved = meta;
+  moved.aperture_diameter = 0.0f;  // a pinhole against a lens: the aperture differs, the focus does not matter
+  EXPECT_NE(reference_mismatch(settings, moved).find("aperture 35 mm"), std::string::npos);
+  moved.bounces = 0;
+  EXPECT_NE(reference_mismatch(settings, moved).find("1 bounces"), std::string::npos);
+  // Within rounding of the header's float: the same lens.
+  moved = meta;
+  moved.focus_distance = 2.473f * (1.0f + 1e-5f);
+  EXPECT_EQ(reference_mismatch(settings, moved), "");
+  // A reference whose header says nothing of its lens (another program's EXR): nothing to say.
+  EXPECT_EQ(reference_mismatch(ReferenceSettings(), moved), "");
+  std::filesystem::remove_all(dir);
 }
 
 // 1,000 random, rapid parameter changes while rendering, both methods mixed: no crash, no
