@@ -779,3 +779,30 @@ TEST_F(CommandLine, CompareDocumentsItsFlagsAndRefusesBadOnes) {
 }
 
 }  // namespace
+
+#include "app/cli/options.h"
+
+// A mistyped flag or command is answered with the one most likely meant: one or two letters
+// wrong, missing, extra or swapped; nothing where none is that close or two are.
+TEST(Options, AMistypedNameGetsTheNearestOne) {
+  using fdof::cli::closest_name;
+  const std::vector<std::string> flags = {"--fstop", "--focus", "--width", "--height", "--spp", "--seed", "--grid"};
+  EXPECT_EQ(closest_name("--fstpo", flags), "--fstop");   // a swap
+  EXPECT_EQ(closest_name("--widht", flags), "--width");
+  EXPECT_EQ(closest_name("--focs", flags), "--focus");    // a letter missing
+  EXPECT_EQ(closest_name("--heigth", flags), "--height");
+  EXPECT_EQ(closest_name("--bogus", flags), "");          // nothing near
+  EXPECT_EQ(closest_name("--sed", flags), "--seed");
+  EXPECT_EQ(closest_name("--spd", flags), "--spp");
+  EXPECT_EQ(closest_name("--bat", {"--bar", "--baz"}), "");  // two alike near: no guess
+  EXPECT_EQ(closest_name("rendr", {"render", "info", "analyze", "validate", "compare"}), "render");
+  EXPECT_EQ(closest_name("", flags), "");
+  EXPECT_EQ(closest_name(std::string(1000, 'x'), flags), "");
+  // Through the real binary.
+  const fdof::testing::CliRun r = fdof::testing::run_fdof("render scene.gltf --fstpo 2 -o x.exr");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("--fstpo: unknown flag for 'fdof render' (did you mean --fstop?"), std::string::npos) << r.output;
+  const fdof::testing::CliRun c = fdof::testing::run_fdof("rendr scene.gltf");
+  EXPECT_EQ(c.exit_code, 2);
+  EXPECT_NE(c.output.find("did you mean render?"), std::string::npos) << c.output;
+}

@@ -425,7 +425,8 @@ int run_command_line(const std::vector<std::string>& argv) {
     if (command == "analyze") return run_analyze(args);
     if (command == "validate") return run_validate(args);
     if (command == "compare") return run_compare(args);
-    throw InputError(command, "", "unknown command (see fdof --help)");
+    const std::string meant = closest_name(command, {"render", "info", "analyze", "validate", "compare"});
+    throw InputError(command, "", "unknown command (" + (meant.empty() ? "" : "did you mean " + meant + "? ") + "see fdof --help)");
   } catch (const InputError& e) {
     std::fprintf(stderr, "fdof: error: %s\n", e.what());
     return 2;

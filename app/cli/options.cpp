@@ -32,6 +32,39 @@ static bool looks_like_flag(const std::string& arg) {
   return arg.size() > 1 && arg[0] == '-' && !std::isdigit((unsigned char)arg[1]) && arg[1] != '.';
 }
 
+std::string closest_name(const std::string& word, const std::vector<std::string>& names) {
+  // Edits between two words, a swap of neighbours counting as one (optimal string alignment).
+  const auto distance = [](const std::string& a, const std::string& b) {
+    std::vector<std::vector<int>> d(a.size() + 1, std::vector<int>(b.size() + 1, 0));
+    for (size_t i = 0; i <= a.size(); ++i) d[i][0] = int(i);
+    for (size_t j = 0; j <= b.size(); ++j) d[0][j] = int(j);
+    for (size_t i = 1; i <= a.size(); ++i)
+      for (size_t j = 1; j <= b.size(); ++j) {
+        d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+        if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+      }
+    return d[a.size()][b.size()];
+  };
+  // Leading dashes are not letters of the name.
+  const auto bare = [](const std::string& s) { return s.substr(std::min(s.find_first_not_of('-'), s.size())); };
+  const std::string w = bare(word);
+  if (w.size() > 64) return "";
+  std::string best;
+  int best_distance = std::max(1, std::min(2, int(w.size()) / 3)) + 1;
+  bool tied = false;
+  for (const std::string& name : names) {
+    const int e = distance(w, bare(name));
+    if (e < best_distance) {
+      best = name;
+      best_distance = e;
+      tied = false;
+    } else if (e == best_distance && !best.empty()) {
+      tied = true;
+    }
+  }
+  return tied ? "" : best;
+}
+
 ParsedArgs parse_flags(const std::string& command, const std::vector<std::string>& args,
                        const std::vector<FlagSpec>& flags) {
   ParsedArgs out;
@@ -51,7 +84,13 @@ ParsedArgs parse_flags(const std::string& command, const std::vector<std::string
       const FlagSpec* spec = nullptr;
       for (const FlagSpec& f : flags)
         if (arg == f.name) spec = &f;
-      if (!spec) throw InputError(arg, "", "unknown flag for 'fdof " + command + "' (see fdof " + command + " --help)");
+      if (!spec) {
+        std::vector<std::string> names;
+        for (const FlagSpec& f : flags) names.push_back(f.name);
+        const std::string meant = closest_name(arg, names);
+        throw InputError(arg, "", "unknown flag for 'fdof " + command + "' (" + (meant.empty() ? "" : "did you mean " + meant + "? ") +
+                                      "see fdof " + command + " --help)");
+      }
       if (!spec->value_name) {
         if (inline_value) throw InputError(arg, "", "takes no value");
         out.switches.push_back(arg);

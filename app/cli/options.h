@@ -27,7 +27,13 @@ struct ParsedArgs {
   const std::string* value(const std::string& flag) const;
 };
 
-// Throws InputError naming the flag: unknown flags, a missing value, a repeated positional.
+// The one of `names` a mistyped `word` most likely meant (one or two letters wrong, missing,
+// extra or swapped, and fewer than a third of its letters), or "" where none is that close or
+// two are equally close.
+std::string closest_name(const std::string& word, const std::vector<std::string>& names);
+
+// Throws InputError naming the flag: unknown flags (with the flag most likely meant), a missing
+// value, a repeated positional.
 ParsedArgs parse_flags(const std::string& command, const std::vector<std::string>& args,
                        const std::vector<FlagSpec>& flags);
 
