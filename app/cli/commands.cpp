@@ -217,6 +217,7 @@ int run_render(const std::vector<std::string>& args) {
   if (o.png) outputs.write(png_path_for(o.output), [&](const std::string& to) { write_png_tonemapped(to, beauty_rgb(result.beauty)); });
   if (!o.stats_path.empty()) outputs.write(o.stats_path, [&](const std::string& to) { write_text_file(to, render_stats_json(result.stats)); });
   if (!o.report_path.empty()) outputs.write(o.report_path, [&](const std::string& to) { write_text_file(to, report); });
+  const std::vector<std::string> written = outputs.paths();
   outputs.commit();
 
   if (!o.quiet) {
@@ -224,6 +225,9 @@ int run_render(const std::vector<std::string>& args) {
                  o.method.c_str(), params.width, params.height, (unsigned long long)result.stats.image_samples,
                  double(cam.lens.focus_distance), describe_aperture(cam.lens.aperture_diameter, cam.fstop, cam.lens.blades, cam.lens.blade_rotation).c_str(),
                  result.stats.total_seconds, (unsigned long long)result.stats.rays.camera);
+    std::string list;
+    for (const std::string& p : written) list += (list.empty() ? "" : ", ") + p;
+    std::fprintf(stderr, "fdof: wrote %s\n", list.c_str());
   }
   if (!reference.pixels.empty()) {
     const ImageErrors e = measure_errors(beauty_rgb(result.beauty), reference);
@@ -322,6 +326,9 @@ int run_analyze(const std::vector<std::string>& args) {
                   "%llu shadow rays)\n",
                   (unsigned long long)maps.analysis_rays, (unsigned long long)maps.depth_rays,
                   (unsigned long long)(maps.analysis_rays - maps.depth_rays));
+    const std::string pngs = o.png ? " and a PNG per layer beside it (" + analysis_png_paths(o.output)[1] + ", ...)" : "";
+    const std::string stats = o.stats_path.empty() ? "" : ", " + o.stats_path;
+    std::printf("  wrote %s%s%s\n", o.output.c_str(), pngs.c_str(), stats.c_str());
   }
   return 0;
 }
