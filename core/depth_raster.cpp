@@ -168,7 +168,10 @@ void draw_span_sse(const RowSpan& s) {
       inside = simd::lane_mask(any);
     }
     if (any == 0) continue;
-    const __m128 t = _mm_div_ps(offset4, _mm_add_ps(_mm_mul_ps(nx, fx), normal_row));
+    // No nearer than the triangle's nearest corner: its rounding could put a pixel a few ulps
+    // in front of it, and the early-out above, which trusts z_near, would then decide by how
+    // the pixels are grouped into blocks (a NaN stays NaN, and is not drawn).
+    const __m128 t = _mm_max_ps(near4, _mm_div_ps(offset4, _mm_add_ps(_mm_mul_ps(nx, fx), normal_row)));
     if (whole) {
       const __m128 current = _mm_loadu_ps(z_row + x);
       const __m128 nearer = _mm_and_ps(_mm_and_ps(inside, _mm_cmpgt_ps(t, zero)), _mm_cmplt_ps(t, current));
@@ -224,7 +227,7 @@ __attribute__((target("avx2"))) void draw_span_avx2(const RowSpan& s) {
       inside = _mm256_castsi256_ps(_mm256_load_si256(reinterpret_cast<const __m256i*>(bits)));
     }
     if (any == 0) continue;
-    const __m256 t = _mm256_div_ps(offset8, _mm256_add_ps(_mm256_mul_ps(nx, fx), normal_row));
+    const __m256 t = _mm256_max_ps(near8, _mm256_div_ps(offset8, _mm256_add_ps(_mm256_mul_ps(nx, fx), normal_row)));
     if (whole) {
       const __m256 current = _mm256_loadu_ps(z_row + x);
       const __m256 nearer =
@@ -258,7 +261,8 @@ bool has_avx2() {
 // between all its triangles; the 2D test rounds relative to the pixel and breaks ties
 // consistently, so that one triangle of a fan takes each pixel.
 // column_scale and column_offset take a film x to a pixel column: x = x_film s + c. No pixel the
-// triangle covers is nearer than z_near: four pixels already nearer than it are not tested.
+// triangle covers is nearer than z_near (its depths are clamped to it): a block of pixels already
+// nearer than it is not tested.
 void draw_triangle(const glm::vec3 (&v)[3], int x0, int x1, int y0, int y1, float z_near, const float* film_x,
                    const float* film_y, float column_scale, float column_offset, float max_film_x, float max_film_y,
                    int width, float* depth, bool eight_wide) {

@@ -7,6 +7,7 @@
 #include <tbb/task_arena.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <random>
 #include <string>
@@ -46,6 +47,11 @@ Image drawn_depth(const Scene& scene, const Camera& camera, int threads, RasterB
   Image z(camera.width, camera.height, 1, kMissDepth);
   rasterize_depth(scene, camera, camera.width, camera.height, z.pixels.data(), arena, blocks);
   return z;
+}
+
+// The same floats bit for bit (== would take -0 for 0).
+bool same_bits(const Image& a, const Image& b) {
+  return a.pixels.size() == b.pixels.size() && std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(float)) == 0;
 }
 
 Camera origin_camera(int width, int height, float yfov = 0.8f) {
@@ -120,7 +126,7 @@ TEST(DepthRaster, EightPixelBlocksDrawTheSameBitsAsFour) {
       int covered = 0;
       for (float z : sse.pixels) covered += z < kMissDepth;
       EXPECT_GT(covered, size.x * size.y / 2) << name;
-      EXPECT_EQ(wide.pixels, sse.pixels) << name << " at " << size.x << "x" << size.y;
+      EXPECT_TRUE(same_bits(wide, sse)) << name << " at " << size.x << "x" << size.y;
     }
   // A floor 1 cm below the eye, from 5 cm to 200 m, its triangles seen edge-on toward the horizon.
   const int w = 83, h = 61;
@@ -138,10 +144,42 @@ TEST(DepthRaster, EightPixelBlocksDrawTheSameBitsAsFour) {
     }
   const Scene floor = scene_of({mesh_of(positions, triangles)});
   const Image sse = drawn_depth(floor, camera, 1, RasterBlocks::sse);
-  EXPECT_EQ(drawn_depth(floor, camera, 1, RasterBlocks::widest).pixels, sse.pixels);
+  EXPECT_TRUE(same_bits(drawn_depth(floor, camera, 1, RasterBlocks::widest), sse));
   int covered = 0;
   for (float z : sse.pixels) covered += z < kMissDepth;
   EXPECT_GT(covered, w * h / 5);
+}
+
+// A block whose pixels are all at the triangle's nearest depth or nearer is skipped; a pixel's
+// depth computed a few ulps in front of that corner must not then depend on how the pixels are
+// grouped into blocks (a review found 468 of 4,000 such cases differing: 2 against 1.99999988).
+// A quad at depth 2 over the left columns, then triangles whose nearest corner is at depth 2 on
+// a pixel centre's ray among them, reaching into the empty columns.
+TEST(DepthRaster, ATriangleAtTheDepthOfWhatIsDrawnDrawsAlikeInEveryBlockSize) {
+  if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "no AVX2: only the four-pixel blocks run";
+  const int w = 16, h = 8;
+  const Camera camera = origin_camera(w, h);
+  const auto ray = [&](float px, float py) { return glm::vec3(pixel_direction(camera, int(px), int(py))); };
+  std::mt19937 rng(25);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  int differing = 0, below_corner = 0;
+  for (int k = 0; k < 1000; ++k) {
+    // The quad over columns 0 to 7, at depth 2 exactly (its corners on the view's -z axis' plane).
+    const float d = 2.0f, tx = camera.tan_half_x, ty = camera.tan_half_y;
+    Mesh quad = mesh_of({{-tx * d, -ty * d, -d}, {0.0f, -ty * d, -d}, {0.0f, ty * d, -d}, {-tx * d, ty * d, -d}}, {{0, 1, 2}, {0, 2, 3}});
+    // A triangle with its nearest corner on the ray of pixel (4-7, y), at depth 2, the others
+    // deeper and to the right.
+    const glm::vec3 corner = ray(4.0f + 4.0f * u(rng), float(h) * u(rng)) * d;
+    const glm::vec3 b = ray(8.0f + 8.0f * u(rng), float(h) * u(rng)) * (d + 0.5f + 3.0f * u(rng));
+    const glm::vec3 c = ray(8.0f + 8.0f * u(rng), float(h) * u(rng)) * (d + 0.5f + 3.0f * u(rng));
+    const Scene scene = scene_of({quad, mesh_of({corner, b, c}, {{0, 1, 2}})});
+    const Image sse = drawn_depth(scene, camera, 1, RasterBlocks::sse);
+    const Image wide = drawn_depth(scene, camera, 1, RasterBlocks::widest);
+    differing += !same_bits(sse, wide);
+    for (float z : sse.pixels) below_corner += z < d;
+  }
+  EXPECT_EQ(differing, 0);
+  EXPECT_EQ(below_corner, 0) << "a depth in front of the triangle's nearest corner";
 }
 
 // A plane cut into a grid of triangles whose vertices sit on pixel-centre rays, so that pixel
@@ -188,7 +226,7 @@ TEST(DepthRaster, WatertightWherePixelCentresLieOnSharedEdgesAndVertices) {
       const Scene scene = scene_of({mesh_of(positions, triangles)});
       const Image drawn = drawn_depth(scene, camera, 2);
       // The four-pixel blocks too, where the processor's eight-pixel ones drew the above.
-      ASSERT_EQ(drawn_depth(scene, camera, 2, RasterBlocks::sse).pixels, drawn.pixels);
+      ASSERT_TRUE(same_bits(drawn_depth(scene, camera, 2, RasterBlocks::sse), drawn));
       // Against the traced map where the surface bends behind the camera (the tracer has no
       // hole there either), else against the plane.
       const Image traced = last_row_behind ? traced_depth(scene, camera) : Image();

@@ -272,12 +272,6 @@ std::vector<Tick> required_ticks(const FalseColorScale& s) {
   double mid = s.log ? std::sqrt(lo * hi) : 0.5 * (lo + hi);
   // A symmetric range's middle should print as 0, not as rounding residue.
   if (!s.log && std::abs(mid) < 1e-6 * (hi - lo)) mid = 0.0;
-  if (s.counts && !s.log) {
-    // The whole number nearest the middle, where there is one between the ends (else the
-    // middle as it is: a scale of 0 to 1 holds no count between).
-    const double whole = std::round(mid);
-    if (whole > lo && whole < hi) return {{0.0, lo}, {(whole - lo) / (hi - lo), whole}, {1.0, hi}};
-  }
   return {{0.0, lo}, {0.5, mid}, {1.0, hi}};
 }
 
@@ -522,11 +516,14 @@ FalseColorPicture compose(const std::vector<const Image*>& maps,
       for (double v = std::floor(lo / step + 1.0) * step; v < hi && candidate.size() < 64; v += step)
         if (v > lo) candidate.push_back({(v - lo) / (hi - lo), v});
       candidate.push_back(required[2]);
-      if (candidate.size() >= 3 && try_ticks(candidate, &texts, &left_x)) {
+      if (try_ticks(candidate, &texts, &left_x)) {
         ticks = candidate;
         break;
       }
     }
+    // No whole number between the ends fits beside them (0 to 1.17, say): the ends alone, which
+    // the picture's width was made for.
+    if (ticks.empty() && try_ticks({required[0], required[2]}, &texts, &left_x)) ticks = {required[0], required[2]};
   } else {
     const std::vector<Tick> quarters = {required[0], optional[0], required[1], optional[1],
                                         required[2]};

@@ -320,6 +320,19 @@ TEST(FalseColor, CountsTickAtWholeNumbers) {
   ASSERT_GE(many.tick_labels.size(), 3u);
   for (const std::string& t : many.tick_labels) EXPECT_EQ(t.find('.'), std::string::npos) << t;
   expect_text_drawn(many);
+  // A scale of 0 to 1: its ends, no 0.5 of an occluder.
+  s.hi = 1.0f;
+  EXPECT_EQ(render_false_color(gradient(320, 8, 0, 1), s).tick_labels, (std::vector<std::string>{"0", "1"}));
+  // auto_scale's percentiles give ends between whole numbers (a review: 1 beside 1.01 did not
+  // fit, and the picture threw): the whole numbers that fit, else the ends alone.
+  for (const float hi : {1.01f, 1.17f, 2.3f, 11.6f})
+    for (const int width : {16, 128, 200, 320, 640}) {
+      s.hi = hi;
+      std::vector<std::string> labels;
+      ASSERT_NO_THROW(labels = render_false_color(gradient(width, 8, 0, hi), s).tick_labels) << hi << " " << width;
+      ASSERT_GE(labels.size(), 2u);
+      for (size_t i = 1; i + 1 < labels.size(); ++i) EXPECT_EQ(labels[i].find('.'), std::string::npos) << labels[i];
+    }
   s.counts = false;
   s.hi = 5.0f;
   EXPECT_EQ(render_false_color(gradient(320, 8, 0, 5), s).tick_labels,

@@ -1206,11 +1206,15 @@ Scene load_gltf_bytes(const std::string& name, const std::uint8_t* bytes, std::s
   if (!ok) {
     // Some tinygltf failures (an empty embedded image, say) only explain themselves in the warnings.
     std::string why = trimmed(!err.empty() ? err : !warn_text.empty() ? warn_text : "malformed glTF");
-    // tinygltf's words for a buffer or image file that is not there.
+    // tinygltf's words for a buffer or image file that fs_file_exists refused: not there, or not
+    // a regular file inside the scene's folder.
     const std::string not_found = "File not found : ";
-    if (why.rfind(not_found, 0) == 0)
-      why = "the file '" + why.substr(not_found.size()) + "' it refers to is missing (looked in " +
-            (folder.empty() ? std::string("the current folder") : "'" + folder + "'") + ")";
+    if (why.rfind(not_found, 0) == 0) {
+      const std::string file = why.substr(not_found.size());
+      why = folder.empty() ? "the file '" + file + "' it refers to cannot be read: the scene came with no folder to read it from"
+                           : "the file '" + file + "' it refers to is missing, or is not a regular file inside the scene's folder '" +
+                                 folder + "'";
+    }
     throw InputError(name, "", why);
   }
   if (!err.empty()) forward_warnings(name, err);  // non-fatal complaints tinygltf filed as errors

@@ -243,7 +243,7 @@ TEST(BadInputGltf, MissingOrShortBufferIsRefused) {
   CubesCopy c("buffer");
   fs::path scene = c.write();
   fs::remove(c.dir / "cubes.bin");
-  expect_refused(render(scene, c.dir), c.dir, {scene.string(), "the file 'cubes.bin' it refers to is missing", c.dir.string()});
+  expect_refused(render(scene, c.dir), c.dir, {scene.string(), "the file 'cubes.bin' it refers to is missing, or is not a regular file inside the scene's folder", c.dir.string()});
 
   c.bin.resize(100);
   scene = c.write();
@@ -251,7 +251,7 @@ TEST(BadInputGltf, MissingOrShortBufferIsRefused) {
 
   c.doc["buffers"][0]["uri"] = "/dev/zero";  // never read as a stream without end
   scene = c.write();
-  expect_refused(render(scene, c.dir), c.dir, {scene.string(), "/dev/zero", "is missing"});
+  expect_refused(render(scene, c.dir), c.dir, {scene.string(), "/dev/zero", "not a regular file inside the scene's folder"});
 }
 
 TEST(BadInputGltf, WrongTypesAreRefused) {

@@ -29,8 +29,11 @@ Image read_reference(const std::string& path, int width, int height, ReferenceSe
       return -1.0;
     };
     const double focus = number("focusDistance"), aperture = number("apertureDiameter"), bounces = number("bounces");
+    const double blades = number("blades"), rotation = header.count("bladeRotation") ? number("bladeRotation") : 0.0;
     if (std::isfinite(focus) && focus > 0.0) settings->focus_distance = float(focus);
     if (std::isfinite(aperture) && aperture >= 0.0) settings->aperture_diameter = float(aperture);
+    if (blades >= 0.0 && blades < 1e6) settings->blades = int(blades);
+    if (std::isfinite(rotation)) settings->blade_rotation = float(rotation);
     if (bounces >= 0.0 && bounces < 1e6) settings->bounces = int(bounces);
   }
   return rgb;
@@ -51,7 +54,14 @@ std::string reference_mismatch(const ReferenceSettings& reference, const RenderM
     std::snprintf(text, sizeof text, "aperture %.3g mm", double(reference.aperture_diameter) * 1e3);
     add(text);
   }
-  if (reference.bounces >= 0 && reference.bounces != render.bounces) add(std::to_string(reference.bounces) + " bounces");
+  if (lens && reference.blades >= 0 && reference.blades != render.blades)
+    add(reference.blades == 0 ? std::string("a round aperture") : std::to_string(reference.blades) + " blades");
+  else if (lens && reference.blades > 0 && differs(reference.blade_rotation, render.blade_rotation)) {
+    std::snprintf(text, sizeof text, "blades turned %.3g deg", double(reference.blade_rotation));
+    add(text);
+  }
+  if (reference.bounces >= 0 && reference.bounces != render.bounces)
+    add(std::to_string(reference.bounces) + (reference.bounces == 1 ? " bounce" : " bounces"));
   return out.empty() ? "" : "the reference was made at " + out + ": the error measures the difference";
 }
 

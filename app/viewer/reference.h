@@ -13,14 +13,17 @@ namespace fdof::view {
 struct ReferenceSettings {
   float focus_distance = -1.0f;     // metres
   float aperture_diameter = -1.0f;  // metres
+  int blades = -1;                  // 0: a disk
+  float blade_rotation = 0.0f;      // degrees (where blades > 0)
   int bounces = -1;
 };
 
 // read_reference_rgb (core/exr_io.h) with non-finite values as black; `settings` from its header.
 Image read_reference(const std::string& path, int width, int height, ReferenceSettings* settings = nullptr);
 
-// "" where the reference was made with the lens and bounces of `render` (to 0.1%), or where its
-// header does not say; else what differs, for the status: the error then measures the change.
+// "" where the reference was made with the lens (focus, aperture, blades and their rotation) and
+// bounces of `render` (to 0.1%), or where its header does not say; else what differs, for the
+// status: the error then measures the change. Through a pinhole the focus does not matter.
 std::string reference_mismatch(const ReferenceSettings& reference, const RenderMetadata& render);
 
 struct ReferenceErrors {

@@ -520,10 +520,27 @@ TEST(Reference, AReferenceOfAnotherLensIsNamedAsSuch) {
   moved.focus_distance = 0.6f;
   EXPECT_NE(reference_mismatch(settings, moved).find("focus 2.473 m"), std::string::npos) << reference_mismatch(settings, moved);
   moved = meta;
-  moved.aperture_diameter = 0.0f;  // a pinhole against a lens: the aperture differs, the focus does not matter
+  moved.aperture_diameter = 0.0f;  // a pinhole against a lens
   EXPECT_NE(reference_mismatch(settings, moved).find("aperture 35 mm"), std::string::npos);
   moved.bounces = 0;
-  EXPECT_NE(reference_mismatch(settings, moved).find("1 bounces"), std::string::npos);
+  EXPECT_NE(reference_mismatch(settings, moved).find("1 bounce:"), std::string::npos) << reference_mismatch(settings, moved);
+  // Two pinholes: the focus does not matter.
+  ReferenceSettings pinhole = settings;
+  pinhole.aperture_diameter = 0.0f;
+  moved = meta;
+  moved.aperture_diameter = 0.0f;
+  moved.focus_distance = 0.6f;
+  EXPECT_EQ(reference_mismatch(pinhole, moved), "");
+  // A bladed aperture against a disk, and blades turned.
+  moved = meta;
+  moved.blades = 6;
+  EXPECT_NE(reference_mismatch(settings, moved).find("a round aperture"), std::string::npos);
+  ReferenceSettings bladed = settings;
+  bladed.blades = 6;
+  bladed.blade_rotation = 30.0f;
+  EXPECT_NE(reference_mismatch(bladed, moved).find("blades turned 30 deg"), std::string::npos);
+  moved.blade_rotation = 30.0f;
+  EXPECT_EQ(reference_mismatch(bladed, moved), "");
   // Within rounding of the header's float: the same lens.
   moved = meta;
   moved.focus_distance = 2.473f * (1.0f + 1e-5f);
