@@ -115,8 +115,8 @@ struct RowSpan {
 // Columns film_x holds past the image's last: a block reads whole registers.
 constexpr int kFilmPadding = 8;
 
-// Whether the pixel at column x, whose edge values e[k] are unsure for the edges in `unsure`
-// (bit k), lies inside: those edges by the 2D test, the others by their sign.
+// Whether the pixel at column x, with edge values e[k] of which one or more are within their
+// rounding of 0, lies inside: those edges by the 2D test, the others by their sign.
 bool inside_unsure(const RowSpan& s, int x, const float (&e)[3]) {
   const glm::vec2 q(s.film_x[x], s.film_y);
   for (int k = 0; k < 3; ++k) {
@@ -168,19 +168,23 @@ void draw_span_sse(const RowSpan& s) {
       inside = simd::lane_mask(any);
     }
     if (any == 0) continue;
-    // No nearer than the triangle's nearest corner: its rounding could put a pixel a few ulps
-    // in front of it, and the early-out above, which trusts z_near, would then decide by how
-    // the pixels are grouped into blocks (a NaN stays NaN, and is not drawn).
-    const __m128 t = _mm_max_ps(near4, _mm_div_ps(offset4, _mm_add_ps(_mm_mul_ps(nx, fx), normal_row)));
+    // A depth in front of the eye, no nearer than the triangle's nearest corner: its rounding
+    // could put a pixel a few ulps in front of it, and the early-out above, which trusts z_near,
+    // would then decide by how the pixels are grouped into blocks. (A NaN or a depth behind the
+    // eye, from a plane nearly through it, is not drawn, as before.)
+    const __m128 t_plane = _mm_div_ps(offset4, _mm_add_ps(_mm_mul_ps(nx, fx), normal_row));
+    const __m128 ahead = _mm_and_ps(inside, _mm_cmpgt_ps(t_plane, zero));
+    const __m128 t = _mm_max_ps(near4, t_plane);
     if (whole) {
       const __m128 current = _mm_loadu_ps(z_row + x);
-      const __m128 nearer = _mm_and_ps(_mm_and_ps(inside, _mm_cmpgt_ps(t, zero)), _mm_cmplt_ps(t, current));
+      const __m128 nearer = _mm_and_ps(ahead, _mm_cmplt_ps(t, current));
       _mm_storeu_ps(z_row + x, simd::select(current, t, nearer));
     } else {
       alignas(16) float tv[4];
       _mm_store_ps(tv, t);
+      const int drawn = _mm_movemask_ps(ahead);
       for (int i = 0; i < 4 && x + i < s.width; ++i)
-        if ((any >> i & 1) && tv[i] > 0.0f && tv[i] < z_row[x + i]) z_row[x + i] = tv[i];
+        if ((drawn >> i & 1) && tv[i] < z_row[x + i]) z_row[x + i] = tv[i];
     }
   }
 }
@@ -227,17 +231,19 @@ __attribute__((target("avx2"))) void draw_span_avx2(const RowSpan& s) {
       inside = _mm256_castsi256_ps(_mm256_load_si256(reinterpret_cast<const __m256i*>(bits)));
     }
     if (any == 0) continue;
-    const __m256 t = _mm256_max_ps(near8, _mm256_div_ps(offset8, _mm256_add_ps(_mm256_mul_ps(nx, fx), normal_row)));
+    const __m256 t_plane = _mm256_div_ps(offset8, _mm256_add_ps(_mm256_mul_ps(nx, fx), normal_row));
+    const __m256 ahead = _mm256_and_ps(inside, _mm256_cmp_ps(t_plane, zero, _CMP_GT_OQ));
+    const __m256 t = _mm256_max_ps(near8, t_plane);
     if (whole) {
       const __m256 current = _mm256_loadu_ps(z_row + x);
-      const __m256 nearer =
-          _mm256_and_ps(_mm256_and_ps(inside, _mm256_cmp_ps(t, zero, _CMP_GT_OQ)), _mm256_cmp_ps(t, current, _CMP_LT_OQ));
+      const __m256 nearer = _mm256_and_ps(ahead, _mm256_cmp_ps(t, current, _CMP_LT_OQ));
       _mm256_storeu_ps(z_row + x, _mm256_blendv_ps(current, t, nearer));
     } else {
       alignas(32) float tv[8];
       _mm256_store_ps(tv, t);
+      const int drawn = _mm256_movemask_ps(ahead);
       for (int i = 0; i < 8 && x + i < s.width; ++i)
-        if ((any >> i & 1) && tv[i] > 0.0f && tv[i] < z_row[x + i]) z_row[x + i] = tv[i];
+        if ((drawn >> i & 1) && tv[i] < z_row[x + i]) z_row[x + i] = tv[i];
     }
   }
 }
