@@ -128,6 +128,25 @@ bool inside_unsure(const RowSpan& s, int x, const float (&e)[3]) {
   return true;
 }
 
+// The block of N pixels from column x: `inside` (a bit per lane) with its unsure lanes decided
+// again by inside_unsure, from the lanes' edge values. A few pixels in a thousand take this.
+template <int N>
+int decide_unsure_lanes(const RowSpan& s, int x, const float (&lane_e)[3][N], int unsure_lanes, int inside) {
+  for (int i = 0; i < N; ++i) {
+    if (!(unsure_lanes >> i & 1)) continue;
+    const float ei[3] = {lane_e[0][i], lane_e[1][i], lane_e[2][i]};
+    inside = inside_unsure(s, x + i, ei) ? inside | 1 << i : inside & ~(1 << i);
+  }
+  return inside;
+}
+
+// A block that runs past the row's last pixel, lane by lane: depth t where `drawn` and nearer.
+template <int N>
+void draw_partial_block(const RowSpan& s, int x, const float (&t)[N], int drawn) {
+  for (int i = 0; i < N && x + i < s.width; ++i)
+    if ((drawn >> i & 1) && t[i] < s.z_row[x + i]) s.z_row[x + i] = t[i];
+}
+
 // The row's pixels four at a time (SSE). Each pixel's test and depth are the same arithmetic,
 // lane for lane, as draw_span_avx2's, so the two draw the same bits.
 void draw_span_sse(const RowSpan& s) {
@@ -157,14 +176,9 @@ void draw_span_sse(const RowSpan& s) {
     }
     int any = _mm_movemask_ps(inside);
     if (const int unsure_lanes = _mm_movemask_ps(_mm_and_ps(unsure, in_span)); unsure_lanes != 0) {
-      // A few pixels in a thousand: each unsure edge by the 2D test, the others as they were.
       alignas(16) float lane_e[3][4];
       for (int k = 0; k < 3; ++k) _mm_store_ps(lane_e[k], e[k]);
-      for (int i = 0; i < 4; ++i) {
-        if (!(unsure_lanes >> i & 1)) continue;
-        const float ei[3] = {lane_e[0][i], lane_e[1][i], lane_e[2][i]};
-        any = inside_unsure(s, x + i, ei) ? any | 1 << i : any & ~(1 << i);
-      }
+      any = decide_unsure_lanes(s, x, lane_e, unsure_lanes, any);
       inside = simd::lane_mask(any);
     }
     if (any == 0) continue;
@@ -182,9 +196,7 @@ void draw_span_sse(const RowSpan& s) {
     } else {
       alignas(16) float tv[4];
       _mm_store_ps(tv, t);
-      const int drawn = _mm_movemask_ps(ahead);
-      for (int i = 0; i < 4 && x + i < s.width; ++i)
-        if ((drawn >> i & 1) && tv[i] < z_row[x + i]) z_row[x + i] = tv[i];
+      draw_partial_block(s, x, tv, _mm_movemask_ps(ahead));
     }
   }
 }
@@ -221,11 +233,7 @@ __attribute__((target("avx2"))) void draw_span_avx2(const RowSpan& s) {
     if (const int unsure_lanes = _mm256_movemask_ps(_mm256_and_ps(unsure, in_span)); unsure_lanes != 0) {
       alignas(32) float lane_e[3][8];
       for (int k = 0; k < 3; ++k) _mm256_store_ps(lane_e[k], e[k]);
-      for (int i = 0; i < 8; ++i) {
-        if (!(unsure_lanes >> i & 1)) continue;
-        const float ei[3] = {lane_e[0][i], lane_e[1][i], lane_e[2][i]};
-        any = inside_unsure(s, x + i, ei) ? any | 1 << i : any & ~(1 << i);
-      }
+      any = decide_unsure_lanes(s, x, lane_e, unsure_lanes, any);
       alignas(32) int32_t bits[8];
       for (int i = 0; i < 8; ++i) bits[i] = any >> i & 1 ? -1 : 0;
       inside = _mm256_castsi256_ps(_mm256_load_si256(reinterpret_cast<const __m256i*>(bits)));
@@ -241,9 +249,7 @@ __attribute__((target("avx2"))) void draw_span_avx2(const RowSpan& s) {
     } else {
       alignas(32) float tv[8];
       _mm256_store_ps(tv, t);
-      const int drawn = _mm256_movemask_ps(ahead);
-      for (int i = 0; i < 8 && x + i < s.width; ++i)
-        if ((drawn >> i & 1) && tv[i] < z_row[x + i]) z_row[x + i] = tv[i];
+      draw_partial_block(s, x, tv, _mm256_movemask_ps(ahead));
     }
   }
 }

@@ -317,15 +317,10 @@ int run_analyze(const std::vector<std::string>& args) {
     std::printf("  stages:");
     for (const StageTime& s : maps.stages) std::printf(" %s %.2f ms,", s.name.c_str(), s.seconds * 1e3);
     std::printf(" total %.2f ms\n", maps.total_seconds * 1e3);
-    if (maps.depth_drawn)
-      std::printf("  depth map: rasterized; rays the analysis traced: %llu (its cells' %llu camera rays and %llu shadow rays)\n",
-                  (unsigned long long)maps.analysis_rays, (unsigned long long)maps.depth_rays,
-                  (unsigned long long)(maps.analysis_rays - maps.depth_rays));
-    else
-      std::printf("  depth map: traced; rays the analysis traced: %llu (the depth map's %llu camera rays, one a pixel, and "
-                  "%llu shadow rays)\n",
-                  (unsigned long long)maps.analysis_rays, (unsigned long long)maps.depth_rays,
-                  (unsigned long long)(maps.analysis_rays - maps.depth_rays));
+    std::printf("  depth map: %s; rays the analysis traced: %llu (%s %llu camera rays%s and %llu shadow rays)\n",
+                maps.depth_drawn ? "rasterized" : "traced", (unsigned long long)maps.analysis_rays,
+                maps.depth_drawn ? "its cells'" : "the depth map's", (unsigned long long)maps.depth_rays,
+                maps.depth_drawn ? "" : ", one a pixel,", (unsigned long long)(maps.analysis_rays - maps.depth_rays));
     const std::string pngs = o.png ? " and a PNG per layer beside it (" + analysis_png_paths(o.output)[1] + ", ...)" : "";
     const std::string stats = o.stats_path.empty() ? "" : ", " + o.stats_path;
     std::printf("  wrote %s%s%s\n", o.output.c_str(), pngs.c_str(), stats.c_str());

@@ -431,19 +431,17 @@ PanelActions draw_panel(ViewerControls& c, PanelText& text, const PanelStatus& s
   }
   ImGui::PopItemWidth();
   ImGui::EndChild();
-  {
-    ImGui::Separator();
-    const ImVec4 red(1, 0.4f, 0.4f, 1);
-    if (!failed.empty()) {
-      ImGui::PushStyleColor(ImGuiCol_Text, red);
-      ImGui::TextWrapped("%s", failed.c_str());
-      ImGui::PopStyleColor();
-    }
-    if (!s.message.empty()) {
-      if (s.message_is_error) ImGui::PushStyleColor(ImGuiCol_Text, red);
-      ImGui::TextWrapped("%s", s.message.c_str());
-      if (s.message_is_error) ImGui::PopStyleColor();
-    }
+  ImGui::Separator();
+  const ImVec4 red(1, 0.4f, 0.4f, 1);
+  if (!failed.empty()) {
+    ImGui::PushStyleColor(ImGuiCol_Text, red);
+    ImGui::TextWrapped("%s", failed.c_str());
+    ImGui::PopStyleColor();
+  }
+  if (!s.message.empty()) {
+    if (s.message_is_error) ImGui::PushStyleColor(ImGuiCol_Text, red);
+    ImGui::TextWrapped("%s", s.message.c_str());
+    if (s.message_is_error) ImGui::PopStyleColor();
   }
   ImGui::End();
   return a;
